@@ -1,0 +1,165 @@
+"""Planar two-link arm without gravity, THEORY [P1]-[P5].
+
+The arm is the plant of the paper's example (Slotine & Li's two-link arm with an end
+effector lumped into link 2).  Everything the 1 kHz loop touches is written in scalar
+closed form: for a 2x2 system, explicit formulas are several times faster than numpy's
+general solvers, and the integrator is called 10 times per control period.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Callable, Optional, Sequence, Tuple
+
+import numpy as np
+
+#: A torque disturbance d(t, q, dq) -> (d1, d2) added to the applied torque, [P1].
+TorqueDisturbance = Callable[[float, Tuple[float, float], Tuple[float, float]], Tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Physical parameters of the arm (THEORY §1, the paper's values as defaults).
+
+    Link 1 has mass ``m1``, length ``l1``, centre of mass at ``lc1`` and inertia ``i1``;
+    link 2 with the end effector has mass ``me``, centre of mass at ``lce`` at angle ``de``
+    from the link axis, and inertia ``ie``.
+    """
+
+    m1: float = 2.0
+    me: float = 3.0
+    l1: float = 1.2
+    lc1: float = 0.8
+    lce: float = 0.75
+    i1: float = 0.11
+    ie: float = 0.23
+    de: float = math.pi / 6.0
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class TwoLinkArm:
+    """Dynamics ``M(q) q'' + C(q, q') q' = u + d`` of the two-link arm, [P1].
+
+    The state is ``x = [q1, q1', q2, q2']`` (THEORY §1 ordering, also used by the
+    fuzzy approximator's input vector).
+    """
+
+    n_joints = 2
+
+    def __init__(self, params: ArmParams | None = None) -> None:
+        self.params = params or ArmParams()
+        p = self.params
+        # [P2] lumped inertia coefficients.
+        self.a1 = p.i1 + p.m1 * p.lc1**2 + p.ie + p.me * p.lce**2 + p.me * p.l1**2
+        self.a2 = p.ie + p.me * p.lce**2
+        self.a3 = p.me * p.l1 * p.lce * math.cos(p.de)
+        self.a4 = p.me * p.l1 * p.lce * math.sin(p.de)
+        self._accel = _accel_function(self.a1, self.a2, self.a3, self.a4)
+
+    # ------------------------------------------------------------------ matrices
+    def mass_matrix(self, q: Sequence[float]) -> np.ndarray:
+        """Inertia matrix M(q), [P3] (the seed's eq. 49 is wrong; see doc/theory.md)."""
+        c, s = math.cos(q[1]), math.sin(q[1])
+        m12 = self.a2 + self.a3 * c + self.a4 * s
+        m11 = self.a1 + 2.0 * (self.a3 * c + self.a4 * s)
+        return np.array([[m11, m12], [m12, self.a2]])
+
+    def coriolis_matrix(self, q: Sequence[float], dq: Sequence[float]) -> np.ndarray:
+        """Coriolis/centripetal matrix C(q, q'), [P4]."""
+        h = self.a3 * math.sin(q[1]) - self.a4 * math.cos(q[1])
+        return np.array([[-h * dq[1], -h * (dq[0] + dq[1])], [h * dq[0], 0.0]])
+
+    def kinetic_energy(self, q: Sequence[float], dq: Sequence[float]) -> float:
+        """``½ q'ᵀ M q'``, conserved when u = d = 0 (THEORY §1 check)."""
+        dq_arr = np.asarray(dq, dtype=float)
+        return 0.5 * float(dq_arr @ self.mass_matrix(q) @ dq_arr)
+
+    def forward_dynamics(self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> np.ndarray:
+        """Joint accelerations ``q'' = M⁻¹ (tau − C q')``, [P5] (tau includes any disturbance)."""
+        return np.array(self._accel(float(q[1]), float(dq[0]), float(dq[1]), float(tau[0]), float(tau[1])))
+
+    # --------------------------------------------------------------- integration
+    def step(
+        self,
+        t: float,
+        x: Sequence[float],
+        u: Sequence[float],
+        dt: float,
+        substeps: int,
+        disturbance: Optional[TorqueDisturbance] = None,
+    ) -> np.ndarray:
+        """Advance ``x`` from ``t`` to ``t + dt`` with ``substeps`` classical RK4 steps.
+
+        ``u`` is held constant over the whole interval (zero-order hold of the control
+        period); the disturbance is evaluated at every RK4 stage time, so a smooth d(t)
+        is integrated to fourth order.
+        """
+        q1, dq1, q2, dq2 = (float(v) for v in x)
+        u1, u2 = float(u[0]), float(u[1])
+        h = dt / substeps
+        hh = 0.5 * h
+        h6 = h / 6.0
+        acc = self._accel
+        if disturbance is None:
+            for _ in range(substeps):
+                k1a, k1b = acc(q2, dq1, dq2, u1, u2)
+                v1, v2 = dq1 + hh * k1a, dq2 + hh * k1b
+                k2a, k2b = acc(q2 + hh * dq2, v1, v2, u1, u2)
+                w1, w2 = dq1 + hh * k2a, dq2 + hh * k2b
+                k3a, k3b = acc(q2 + hh * v2, w1, w2, u1, u2)
+                o1, o2 = dq1 + h * k3a, dq2 + h * k3b
+                k4a, k4b = acc(q2 + h * w2, o1, o2, u1, u2)
+                q1 += h6 * (dq1 + 2.0 * (v1 + w1) + o1)
+                q2 += h6 * (dq2 + 2.0 * (v2 + w2) + o2)
+                dq1 += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+                dq2 += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+            return np.array((q1, dq1, q2, dq2))
+        d = disturbance
+        for i in range(substeps):
+            ts = t + i * h
+            d1, d2 = d(ts, (q1, q2), (dq1, dq2))
+            k1a, k1b = acc(q2, dq1, dq2, u1 + d1, u2 + d2)
+            x1, x2, v1, v2 = q1 + hh * dq1, q2 + hh * dq2, dq1 + hh * k1a, dq2 + hh * k1b
+            d1, d2 = d(ts + hh, (x1, x2), (v1, v2))
+            k2a, k2b = acc(x2, v1, v2, u1 + d1, u2 + d2)
+            y1, y2, w1, w2 = q1 + hh * v1, q2 + hh * v2, dq1 + hh * k2a, dq2 + hh * k2b
+            d1, d2 = d(ts + hh, (y1, y2), (w1, w2))
+            k3a, k3b = acc(y2, w1, w2, u1 + d1, u2 + d2)
+            z1, z2, o1, o2 = q1 + h * w1, q2 + h * w2, dq1 + h * k3a, dq2 + h * k3b
+            d1, d2 = d(ts + h, (z1, z2), (o1, o2))
+            k4a, k4b = acc(z2, o1, o2, u1 + d1, u2 + d2)
+            q1 += h6 * (dq1 + 2.0 * (v1 + w1) + o1)
+            q2 += h6 * (dq2 + 2.0 * (v2 + w2) + o2)
+            dq1 += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
+            dq2 += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
+        return np.array((q1, dq1, q2, dq2))
+
+    def min_eig_inverse_mass(self, samples: int = 721) -> float:
+        """σ0 of THEORY §1: min over q2 of λ_min(M⁻¹) = 1 / max over q2 of λ_max(M)."""
+        q2 = np.linspace(-math.pi, math.pi, samples)
+        return float(1.0 / max(np.linalg.eigvalsh(self.mass_matrix((0.0, v))).max() for v in q2))
+
+
+def _accel_function(a1: float, a2: float, a3: float, a4: float) -> Callable[..., Tuple[float, float]]:
+    """[P3]-[P5] in closed form, ``(q2, q1', q2', tau1, tau2) -> (q1'', q2'')``.
+
+    A closure over the [P2] coefficients: the integrator calls it 40 times per control
+    period, and local constants avoid the attribute look-ups of a method.
+    """
+    sin, cos = math.sin, math.cos
+
+    def accel(q2: float, dq1: float, dq2: float, t1: float, t2: float) -> Tuple[float, float]:
+        s, c = sin(q2), cos(q2)
+        p = a3 * c + a4 * s
+        h = a3 * s - a4 * c  # [P4]
+        m11 = a1 + 2.0 * p  # [P3]
+        m12 = a2 + p
+        r1 = t1 + h * dq2 * (2.0 * dq1 + dq2)  # tau − C q'
+        r2 = t2 - h * dq1 * dq1
+        det = m11 * a2 - m12 * m12
+        return (a2 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det  # M⁻¹ (tau − C q'), Cramer
+
+    return accel

@@ -1,0 +1,198 @@
+"""Robust adaptive fuzzy MIMO tracking controller, THEORY [C1]-[C14] with the fixes of §6.
+
+Per control tick: fuzzy estimates F̂ = θ_f ξ, Ĝ = θ_g ξ ([F1], §3); the regularised-inverse
+certainty-equivalence law u_c, its residual u_0 and the robust term u_r ([C6]-[C11]); then
+one forward-Euler step of the adaptive laws ([C12]-[C14]) over the control period, followed
+by the δ floor (fix 2) and the projection of Ĝ's rule consequents (fix 3).
+
+The effort of a tick is computed from the parameters *before* that tick's adaptation
+(THEORY §5, "discretisation used as the reference").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .fuzzy import FuzzyBasis
+from .linalg import min_singular_value, project_sym_part, spd_solve
+from .reference import ReferenceSample
+from .tracking import ControlOutput, tracking_errors
+
+_FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class AfcParams:
+    """Design parameters, THEORY §7 defaults; each §6 fix is a named switch or value.
+
+    ``xi_g_bar`` is the m×m bound matrix Ξ̄_g given row-major.
+    """
+
+    lam: Sequence[float] = (30.0, 30.0)
+    k0: Sequence[float] = (5.0, 5.0)
+    eps0: float = 1e-3  # fix 4 (paper: 0.1)
+    eta_f: float = 0.5
+    eta_g: float = 0.5
+    eta_delta: float = 0.001
+    xi_f_bar: Sequence[float] = (0.2, 0.2)
+    xi_g_bar: Sequence[float] = (0.2, 0.2, 0.2, 0.2)
+    sigma0: float = 0.068  # fix 5
+    delta0: float = 0.01  # fix 2 (paper: 0)
+    delta_min: float = 1e-3  # fix 2
+    delta_floor: bool = True  # fix 2 (paper: no floor)
+    g0: float = 1.0  # fix 1 (paper: 0)
+    g_min: float = 0.05  # fix 3
+    projection: bool = True  # fix 3 (paper: none)
+    robust: bool = True  # [C11]: case (a) off, case (b) on
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.lam)
+
+    def __post_init__(self) -> None:
+        for name in ("lam", "k0", "xi_f_bar", "xi_g_bar"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        m = len(self.lam)
+        if m == 0 or len(self.k0) != m or len(self.xi_f_bar) != m or len(self.xi_g_bar) != m * m:
+            raise ValueError("lam, k0, xi_f_bar need m entries and xi_g_bar m*m entries")
+
+
+#: The seed's parameters as printed (THEORY §6): shows why the fixes exist.
+PAPER_LITERAL = dict(eps0=0.1, delta0=0.0, delta_floor=False, g0=0.0, projection=False)
+
+
+@dataclass
+class AdaptiveState:
+    """Everything the controller learns: θ = [θ_f; vec_rowmajor(θ_g)] (rows) × rules, and δ."""
+
+    theta: np.ndarray
+    delta: float
+
+
+class AdaptiveFuzzyController:
+    """The paper's controller for an m-joint, relative-degree-2 plant, state x = [q1, q1', …]."""
+
+    def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float) -> None:
+        m = params.n_joints
+        if basis.n_inputs != 2 * m:
+            raise ValueError(f"the fuzzy basis needs {2 * m} inputs (the state), has {basis.n_inputs}")
+        if not dt > 0.0:
+            raise ValueError("dt must be > 0")
+        self.params = params
+        self.basis = basis
+        self.dt = float(dt)
+        self.n_joints = m
+        self._xi_g_bar = [tuple(params.xi_g_bar[i * m : (i + 1) * m]) for i in range(m)]  # Ξ̄_g rows
+        self.state = self.initial_state()
+
+    # ----------------------------------------------------------------- parameters
+    def initial_state(self) -> AdaptiveState:
+        """θ_f(0) = 0, Ĝ(x, 0) = g0 I (fix 1), δ(0) = δ0 (fix 2)."""
+        m, L = self.n_joints, self.basis.n_rules
+        theta = np.zeros((m + m * m, L))
+        for i in range(m):
+            theta[m + i * m + i, :] = self.params.g0
+        return AdaptiveState(theta=theta, delta=float(self.params.delta0))
+
+    def reset(self) -> None:
+        self.state = self.initial_state()
+
+    def save(self, path: str | Path) -> None:
+        """Write the learned parameters (θ, δ) with the shape they belong to, as ``.npz``."""
+        np.savez(
+            Path(path),
+            version=_FORMAT_VERSION,
+            theta=self.state.theta,
+            delta=self.state.delta,
+            n_joints=self.n_joints,
+            n_rules=self.basis.n_rules,
+        )
+
+    def load(self, path: str | Path) -> None:
+        """Restore parameters saved by :meth:`save`; refuses a file of another shape."""
+        with np.load(Path(path)) as f:
+            if int(f["version"]) != _FORMAT_VERSION:
+                raise ValueError(f"{path}: unsupported parameter file version {int(f['version'])}")
+            if int(f["n_joints"]) != self.n_joints or int(f["n_rules"]) != self.basis.n_rules:
+                raise ValueError(
+                    f"{path}: parameters for {int(f['n_joints'])} joints × {int(f['n_rules'])} rules, "
+                    f"controller has {self.n_joints} × {self.basis.n_rules}"
+                )
+            theta, delta = np.array(f["theta"], dtype=float), float(f["delta"])
+        if not (np.all(np.isfinite(theta)) and np.isfinite(delta)):
+            raise ValueError(f"{path}: parameters are not finite")
+        self.state = AdaptiveState(theta=theta, delta=delta)
+
+    def estimates(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """F̂(x) = θ_f ξ (m) and Ĝ(x) = θ_g ξ (m×m) as arrays ([F1], THEORY §3), for analysis."""
+        m = self.n_joints
+        est = self.state.theta @ self.basis(x)
+        return est[:m], est[m:].reshape(m, m)
+
+    def parameter_norms(self) -> tuple[float, float]:
+        """Frobenius norms ‖θ_f‖, ‖θ_g‖ (boundedness over long runs, THEORY §7 metrics)."""
+        m = self.n_joints
+        th = self.state.theta
+        f, g = th[:m].ravel(), th[m:].ravel()
+        return math.sqrt(float(f @ f)), math.sqrt(float(g @ g))
+
+    # ------------------------------------------------------------------ the law
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample) -> ControlOutput:
+        """Effort u for this tick ([C6]-[C11]), then adapt θ, δ over one period ([C12]-[C14])."""
+        p = self.params
+        m = self.n_joints
+        x = tuple(float(v) for v in x)
+        _, _, kappa, chi = tracking_errors(x, ref, p.lam)  # [C1]-[C3]
+        xi = self.basis(x)  # [F1]
+        est = (self.state.theta @ xi).tolist()
+        f_hat, g_hat = est[:m], [est[m + i * m : m + (i + 1) * m] for i in range(m)]  # §3
+        w = [c - f + k * kk for c, f, k, kk in zip(chi, f_hat, p.k0, kappa)]  # [C6]
+        ggt = [[sum(a * b for a, b in zip(gi, gj)) for gj in g_hat] for gi in g_hat]
+        for i in range(m):
+            ggt[i][i] += p.eps0
+        y = spd_solve(ggt, w)  # y = R w, R = (ε0 I + Ĝ Ĝᵀ)⁻¹  [C6]
+        u_c = tuple(sum(g_hat[i][j] * y[i] for i in range(m)) for j in range(m))  # [C7] Ĝᵀ R w
+        u_0 = tuple(p.eps0 * v for v in y)  # [C8]
+        b = [
+            xf + sum(xg * abs(uc) for xg, uc in zip(row, u_c)) + abs(u0)
+            for xf, row, u0 in zip(p.xi_f_bar, self._xi_g_bar, u_0)
+        ]
+        phi = sum(abs(k) * bi for k, bi in zip(kappa, b))  # [C9]
+        delta = self.state.delta
+        den = p.sigma0 * sum(k * k for k in kappa) + delta
+        # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
+        gain = phi / den if (p.robust and phi != 0.0) else 0.0
+        u_r = tuple(k * gain for k in kappa)
+        u = tuple(a + r for a, r in zip(u_c, u_r))  # [C11]
+        theta_f_norm, theta_g_norm = self.parameter_norms()  # of the θ that produced u
+
+        # [C12], [C13]: θ_fi' = −η_f ξ κ_i,  θ_gij' = −η_g ξ κ_i u_cj, forward Euler over dt.
+        step_f, step_g = -self.dt * p.eta_f, -self.dt * p.eta_g
+        coeff = [step_f * k for k in kappa] + [step_g * k * uc for k in kappa for uc in u_c]
+        self.state.theta += np.multiply.outer(coeff, xi)
+        if gain != 0.0:
+            # [C14] δ' = −η0 Φ / (σ0‖κ‖² + δ), frozen at the floor δ_min (fix 2).
+            delta_next = delta - self.dt * p.eta_delta * gain
+            if p.delta_floor:
+                delta_next = max(delta_next, p.delta_min) if delta > p.delta_min else delta
+            self.state.delta = delta_next
+        if p.projection:
+            project_sym_part(self.state.theta[m:], m, p.g_min)  # fix 3
+
+        internals = {
+            "kappa": kappa,
+            "u_c": u_c,
+            "u_0": u_0,
+            "u_r": u_r,
+            "delta": delta,
+            "phi": phi,
+            "theta_f_norm": theta_f_norm,
+            "theta_g_norm": theta_g_norm,
+            "min_sigma_g_hat": min_singular_value(g_hat),
+        }
+        return ControlOutput(u, internals)

@@ -1,0 +1,58 @@
+"""The simulated plant: arm + disturbances + an optional payload change, stepped per period.
+
+One class owns "what the plant does in one period" so that the offline simulation and the
+ROS plant_node integrate identically (a requirement for the lockstep equality test).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .arm import ArmParams, TorqueDisturbance, TwoLinkArm
+
+
+@dataclass(frozen=True)
+class PayloadChange:
+    """At ``time`` the mass and inertia of link 2 (with its load) become ``mass``, ``inertia``.
+
+    The change takes effect at the first plant step that starts at or after ``time``
+    (a step never straddles two models), like grasping an object between two samples.
+    """
+
+    time: float
+    mass: float
+    inertia: float
+
+
+class Plant:
+    """Integrates [P1] over one period ``step_size`` with ``substeps`` RK4 sub-steps (ZOH on u)."""
+
+    def __init__(
+        self,
+        params: ArmParams,
+        step_size: float,
+        substeps: int,
+        disturbance: Optional[TorqueDisturbance] = None,
+        payload: Optional[PayloadChange] = None,
+    ) -> None:
+        self.step_size = step_size
+        self.substeps = substeps
+        self.disturbance = disturbance
+        self.payload = payload
+        self.nominal_arm = TwoLinkArm(params)
+        self.loaded_arm = (
+            TwoLinkArm(replace(params, me=payload.mass, ie=payload.inertia)) if payload else None
+        )
+
+    def arm_at(self, t: float) -> TwoLinkArm:
+        """The arm model in force for a step starting at ``t``."""
+        if self.loaded_arm is not None and t >= self.payload.time - 1e-12:
+            return self.loaded_arm
+        return self.nominal_arm
+
+    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+        """State at ``t + step_size`` from state ``x`` at ``t`` under constant torque ``u``."""
+        return self.arm_at(t).step(t, x, u, self.step_size, self.substeps, self.disturbance)

@@ -1,0 +1,126 @@
+"""Offline closed loop: the reference implementation the ROS pipeline must reproduce.
+
+Timeline of one control tick k (t_k = k·T_c): sample the state x_k, evaluate the reference
+at t_k, compute u_k = controller.update(t_k, x_k, ref_k), hold u_k while the plant advances
+T_c / step_size plant steps.  Sample k of the result is (t_k, x_k, ref_k, u_k).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Sequence
+
+import numpy as np
+
+from .plant import Plant
+from .reference import SinusoidReference
+from .tracking import Controller
+
+
+@dataclass
+class SimResult:
+    """Samples at the control ticks; arrays are truncated at divergence."""
+
+    t: np.ndarray
+    x: np.ndarray  # (N, 2m) state at t_k
+    qd: np.ndarray  # (N, m)
+    dqd: np.ndarray  # (N, m)
+    u: np.ndarray  # (N, m) effort applied over [t_k, t_k+1)
+    internals: Dict[str, np.ndarray] = field(default_factory=dict)
+    diverged: bool = False
+    message: str = ""
+    wall_time_s: float = 0.0
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.x[:, 0::2]
+
+    @property
+    def dq(self) -> np.ndarray:
+        return self.x[:, 1::2]
+
+
+def steps_per_tick(control_period: float, step_size: float) -> int:
+    """Plant steps per control period; the two must be commensurate (integer ratio)."""
+    ratio = control_period / step_size
+    k = int(round(ratio))
+    if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
+        raise ValueError(
+            f"control period {control_period} s must be an integer multiple of the plant step {step_size} s"
+        )
+    return k
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    reference: SinusoidReference,
+    x0: np.ndarray,
+    duration: float,
+    control_period: float,
+    error_bound: float = 10.0,
+    effort_bound: float = 1e5,
+) -> SimResult:
+    """Run the loop for ``duration`` s; stop early and flag ``diverged`` if the state or effort
+    stops being finite, a tracking error exceeds ``error_bound`` rad (the arm is lost) or an
+    effort exceeds ``effort_bound`` N·m (about 200× the largest transient of any working law
+    on the paper's arm: no actuator delivers it)."""
+    k_steps = steps_per_tick(control_period, plant.step_size)
+    n = int(round(duration / control_period))
+    m = reference.n_joints
+    ts = np.arange(n) * control_period
+    xs = np.empty((n, 2 * m))
+    qds = np.empty((n, m))
+    dqds = np.empty((n, m))
+    us = np.empty((n, m))
+    internals: Dict[str, np.ndarray] = {}
+    x = np.asarray(x0, dtype=float).copy()
+    diverged, message = False, ""
+    start = time.perf_counter()
+    with np.errstate(all="ignore"):
+        for k in range(n):
+            t = float(ts[k])
+            ref = reference.sample(t)
+            out = controller.update(t, x, ref)
+            xs[k], qds[k], dqds[k], us[k] = x, ref.q, ref.dq, out.effort
+            for name, value in out.internals.items():
+                if name not in internals:
+                    internals[name] = np.full((n,) + np.shape(value), np.nan)
+                internals[name][k] = value
+            reason = _divergence(x, out.effort, ref.q, error_bound, effort_bound)
+            if reason:
+                diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
+                n = k + 1
+                break
+            for j in range(k_steps):
+                x = plant.step(t + j * plant.step_size, x, out.effort)
+    wall = time.perf_counter() - start
+    return SimResult(
+        t=ts[:n],
+        x=xs[:n],
+        qd=qds[:n],
+        dqd=dqds[:n],
+        u=us[:n],
+        internals={k: v[:n] for k, v in internals.items()},
+        diverged=diverged,
+        message=message,
+        wall_time_s=wall,
+    )
+
+
+def _divergence(
+    x: np.ndarray, u: Sequence[float], qd: Sequence[float], error_bound: float, effort_bound: float
+) -> Optional[str]:
+    if not np.all(np.isfinite(x)):
+        return "state is not finite"
+    if not all(math.isfinite(v) for v in u):
+        return "effort is not finite"
+    umax = max(abs(v) for v in u)
+    if umax > effort_bound:
+        return f"effort {umax:.3g} N m exceeds the bound {effort_bound:g} N m"
+    err = max(abs(a - b) for a, b in zip(qd, x[0::2]))
+    if err > error_bound:
+        return f"tracking error {err:.3g} rad exceeds the bound {error_bound:g} rad"
+    return None

@@ -1,0 +1,239 @@
+"""Every tunable of the three nodes, declared once: type, default, range, description.
+
+The same table drives the ROS parameter declarations (with ``ParameterDescriptor``s) and
+the offline simulation's reading of a scenario file, so a value means the same thing in
+both and is checked by the same rules.  Types follow ROS 2 parameter types strictly, as
+``--params-file`` does: ``3`` is an integer and is refused where a double is declared.
+
+No rclpy import here: the offline tools and the unit tests run without ROS.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+
+from .core.arm import ArmParams
+from .core.controller import AfcParams
+
+DOUBLE, INTEGER, BOOL, STRING = "double", "integer", "bool", "string"
+DOUBLE_ARRAY, STRING_ARRAY = "double_array", "string_array"
+
+N_JOINTS = 2  # the package's plant is the two-link arm; the core itself is general in m
+
+
+class ParameterError(ValueError):
+    """A parameter value that breaks its declared rule; the message names source, key and rule."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One declared parameter.  Ranges apply to each element of an array."""
+
+    name: str
+    type: str
+    default: Any
+    description: str
+    low: Optional[float] = None
+    high: Optional[float] = None
+    low_open: bool = False  # range excludes ``low`` (e.g. a mass must be > 0)
+    length: Optional[int] = None  # required array length
+    choices: Optional[Tuple[str, ...]] = None
+    read_only: bool = True
+
+    def rule(self) -> str:
+        """Human-readable statement of what values are allowed."""
+        parts = [f"a {self.type}"]
+        if self.length is not None:
+            parts.append(f"of {self.length} elements")
+        if self.low is not None or self.high is not None:
+            lo = "-inf" if self.low is None else f"{self.low:g}"
+            hi = "inf" if self.high is None else f"{self.high:g}"
+            bracket = "(" if self.low_open else "["
+            each = "each " if self.type.endswith("_array") else ""
+            parts.append(f"{each}in {bracket}{lo}, {hi}]")
+        if self.choices:
+            parts.append("one of " + ", ".join(self.choices))
+        return " ".join(parts)
+
+    def check(self, value: Any) -> Any:
+        """Return ``value`` normalised (arrays as tuples), or raise ParameterError(rule)."""
+        if self.type in (DOUBLE_ARRAY, STRING_ARRAY):
+            if not isinstance(value, (list, tuple)):
+                raise ParameterError(self._bad(value))
+            scalar = DOUBLE if self.type == DOUBLE_ARRAY else STRING
+            items = tuple(_check_scalar(scalar, v) for v in value)
+            if any(v is None for v in items) or not items:
+                raise ParameterError(self._bad(value))
+            if self.length is not None and len(items) != self.length:
+                raise ParameterError(self._bad(value))
+            if scalar == DOUBLE and not all(self._in_range(v) for v in items):
+                raise ParameterError(self._bad(value))
+            return items
+        checked = _check_scalar(self.type, value)
+        if checked is None:
+            raise ParameterError(self._bad(value))
+        if self.type in (DOUBLE, INTEGER) and not self._in_range(checked):
+            raise ParameterError(self._bad(value))
+        if self.choices and checked not in self.choices:
+            raise ParameterError(self._bad(value))
+        return checked
+
+    def _in_range(self, v: float) -> bool:
+        if not math.isfinite(v):
+            return False
+        if self.low is not None and (v < self.low or (self.low_open and v == self.low)):
+            return False
+        return self.high is None or v <= self.high
+
+    def _bad(self, value: Any) -> str:
+        return f"must be {self.rule()}, got {value!r} ({_yaml_type(value)})"
+
+
+def _check_scalar(kind: str, v: Any) -> Any:
+    """The value if it has ROS type ``kind`` exactly (bool is not an integer), else None."""
+    if kind == DOUBLE:
+        return float(v) if isinstance(v, float) else None
+    if kind == INTEGER:
+        return v if isinstance(v, int) and not isinstance(v, bool) else None
+    if kind == BOOL:
+        return v if isinstance(v, bool) else None
+    if kind == STRING:
+        return v if isinstance(v, str) and v else None
+    raise AssertionError(kind)
+
+
+def _yaml_type(v: Any) -> str:
+    for t, name in ((bool, BOOL), (int, INTEGER), (float, DOUBLE), (str, STRING), (list, "array"), (dict, "mapping")):
+        if isinstance(v, t):
+            return name
+    return type(v).__name__
+
+
+def _positive(name: str, default: float, desc: str, high: Optional[float] = None) -> ParamSpec:
+    return ParamSpec(name, DOUBLE, default, desc, low=0.0, high=high, low_open=True)
+
+
+def _arm_specs(prefix: str, whose: str) -> Tuple[ParamSpec, ...]:
+    """[P2] parameters of the arm, under ``prefix`` (plant: the truth; controller: its model)."""
+    d = ArmParams()
+    return (
+        _positive(f"{prefix}.m1", d.m1, f"{whose}: mass of link 1 [kg]"),
+        _positive(f"{prefix}.me", d.me, f"{whose}: mass of link 2 with end effector [kg]"),
+        _positive(f"{prefix}.l1", d.l1, f"{whose}: length of link 1 [m]"),
+        _positive(f"{prefix}.lc1", d.lc1, f"{whose}: distance joint 1 to the centre of mass of link 1 [m]"),
+        _positive(f"{prefix}.lce", d.lce, f"{whose}: distance joint 2 to the centre of mass of link 2 [m]"),
+        _positive(f"{prefix}.i1", d.i1, f"{whose}: inertia of link 1 about its centre of mass [kg m^2]"),
+        _positive(f"{prefix}.ie", d.ie, f"{whose}: inertia of link 2 about its centre of mass [kg m^2]"),
+        ParamSpec(f"{prefix}.de", DOUBLE, d.de, f"{whose}: angle of link 2's centre of mass from its axis [rad]",
+                  low=-math.pi, high=math.pi),
+    )
+
+
+def _joint_names() -> ParamSpec:
+    return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"),
+                     "Joint names, in the order of every per-joint array", length=N_JOINTS)
+
+
+def _pair(name: str, default: Sequence[float], desc: str, **kw: Any) -> ParamSpec:
+    return ParamSpec(name, DOUBLE_ARRAY, tuple(default), desc, length=N_JOINTS, **kw)
+
+
+_AFC = AfcParams()
+
+PLANT: Tuple[ParamSpec, ...] = (
+    _joint_names(),
+    *_arm_specs("arm", "plant"),
+    _pair("initial_positions", (0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, 0.25, 0])",
+          low=-100.0, high=100.0),
+    _pair("initial_velocities", (0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0),
+    _positive("step_size", 0.001, "Plant step: time advanced per step with the torque held [s]", high=0.1),
+    ParamSpec("substeps", INTEGER, 10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000),
+    ParamSpec("disturbance.torque.enabled", BOOL, False, "Add d(t) = bias + amplitude sin(omega t + phase) (case b)"),
+    _pair("disturbance.torque.bias", (2.0, 1.0), "Constant part of d(t) [N m]", low=-1e4, high=1e4),
+    _pair("disturbance.torque.amplitude", (5.0, 2.5), "Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4),
+    ParamSpec("disturbance.torque.omega", DOUBLE, 2.0, "Angular frequency of d(t) [rad/s]", low=0.0, high=1e4),
+    ParamSpec("disturbance.torque.phase", DOUBLE, 0.0, "Phase of d(t) [rad]", low=-math.pi, high=math.pi),
+    ParamSpec("disturbance.friction.enabled", BOOL, False, "Add viscous + Coulomb joint friction"),
+    _pair("disturbance.friction.viscous", (0.5, 0.5), "Viscous friction coefficients [N m s/rad]", low=0.0, high=1e3),
+    _pair("disturbance.friction.coulomb", (0.3, 0.3), "Coulomb friction torques [N m]", low=0.0, high=1e3),
+    _positive("disturbance.friction.smoothing", 0.01, "Velocity scale of the tanh that smooths sign(q') [rad/s]",
+              high=10.0),
+    ParamSpec("disturbance.noise.enabled", BOOL, False, "Add seeded Gaussian torque noise"),
+    _pair("disturbance.noise.std", (0.5, 0.5), "Standard deviation of the noise [N m]", low=0.0, high=1e3),
+    _positive("disturbance.noise.sample_period", 0.01, "Noise sample period; linear in between [s]", high=10.0),
+    ParamSpec("disturbance.noise.seed", INTEGER, 0, "Seed of the noise generator", low=0, high=2**31 - 1),
+    ParamSpec("disturbance.payload.enabled", BOOL, False, "Change link 2's mass and inertia at a given time"),
+    ParamSpec("disturbance.payload.time", DOUBLE, 10.0, "Time of the payload change [s]", low=0.0, high=1e6),
+    _positive("disturbance.payload.mass", 4.0, "Mass of link 2 with its payload after the change [kg]"),
+    _positive("disturbance.payload.inertia", 0.3, "Inertia of link 2 with its payload after the change [kg m^2]"),
+)
+
+CONTROLLER: Tuple[ParamSpec, ...] = (
+    _joint_names(),
+    ParamSpec("controller_type", STRING, "afc", "Control law: robust adaptive fuzzy, PD or computed torque",
+              choices=("afc", "pd", "ct")),
+    ParamSpec("control_rate", DOUBLE, 1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)",
+              low=1.0, high=10000.0),
+    _pair("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
+    _pair("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
+          low=0.0, high=1e4, low_open=True),
+    _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),
+    ParamSpec("afc.eta_f", DOUBLE, _AFC.eta_f, "η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3),
+    ParamSpec("afc.eta_g", DOUBLE, _AFC.eta_g, "η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3),
+    ParamSpec("afc.eta_delta", DOUBLE, _AFC.eta_delta, "η0, adaptation gain of δ, [C14]", low=0.0, high=1e3),
+    _pair("afc.xi_f_bar", _AFC.xi_f_bar, "ξ̄_f, bound of F's approximation error, [C9]", low=0.0, high=1e3),
+    ParamSpec("afc.xi_g_bar", DOUBLE_ARRAY, _AFC.xi_g_bar, "Ξ̄_g row-major (m×m), bound of G's approximation error, [C9]",
+              low=0.0, high=1e3, length=N_JOINTS * N_JOINTS),
+    _positive("afc.sigma0", _AFC.sigma0, "σ0 of Assumption 1, G ≥ σ0 I, [C10] (fix 5)", high=1e3),
+    ParamSpec("afc.delta0", DOUBLE, _AFC.delta0, "δ(0), [C14] (fix 2; paper: 0)", low=0.0, high=1e3),
+    _positive("afc.delta_min", _AFC.delta_min, "Floor of δ: δ' = 0 at δ ≤ δ_min (fix 2)", high=1e3),
+    ParamSpec("afc.delta_floor", BOOL, _AFC.delta_floor, "Enforce the δ floor (fix 2; paper: no)"),
+    ParamSpec("afc.g0", DOUBLE, _AFC.g0, "Ĝ(x, 0) = g0 I (fix 1; paper: 0)", low=0.0, high=1e3),
+    _positive("afc.g_min", _AFC.g_min, "Projection bound sym(Ĝ) ≥ g_min I (fix 3)", high=1e3),
+    ParamSpec("afc.projection", BOOL, _AFC.projection, "Project Ĝ's rule consequents (fix 3; paper: no)"),
+    ParamSpec("afc.robust", BOOL, _AFC.robust, "Add the robust term u_r, [C11] (case a: off, case b: on)"),
+    ParamSpec("fuzzy.centers", DOUBLE_ARRAY, (-1.25, 0.0, 1.25), "Gaussian membership centres, every input (eq. 55)",
+              low=-1e3, high=1e3),
+    _positive("fuzzy.width", 0.5, "Gaussian membership standard deviation σ, every input (eq. 55)", high=1e3),
+    *_arm_specs("model", "controller's model (ct, pd)"),
+)
+
+REFERENCE: Tuple[ParamSpec, ...] = (
+    _joint_names(),
+    _pair("amplitude", (1.0, 1.0), "A of q_d = A sin(omega t + phase) + offset [rad]", low=-100.0, high=100.0),
+    _pair("omega", (1.0, 1.0), "Angular frequency of the reference [rad/s]", low=0.0, high=1e3),
+    _pair("phase", (0.0, 0.0), "Phase of the reference [rad]", low=-math.pi, high=math.pi),
+    _pair("offset", (0.0, 0.0), "Offset of the reference [rad]", low=-100.0, high=100.0),
+)
+
+#: Parameters every rclpy node declares itself; accepted in a file, never declared by us.
+ROS_BUILTIN = {"use_sim_time": ParamSpec("use_sim_time", BOOL, False, "Use /clock as the time source")}
+
+SCHEMAS: Dict[str, Tuple[ParamSpec, ...]] = {
+    "plant_node": PLANT,
+    "controller_node": CONTROLLER,
+    "reference_node": REFERENCE,
+}
+
+
+def validate(node: str, values: Mapping[str, Any], source: str) -> Dict[str, Any]:
+    """Defaults overlaid with ``values``, every key known and every value within its rule.
+
+    Raises ParameterError naming ``source``, the node, the key and the rule.
+    """
+    specs = {s.name: s for s in SCHEMAS[node]}
+    out = {name: spec.default for name, spec in specs.items()}
+    for key, value in values.items():
+        spec = specs.get(key) or ROS_BUILTIN.get(key)
+        if spec is None:
+            close = difflib.get_close_matches(key, list(specs), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ParameterError(f"{source}: {node}: unknown parameter '{key}'{hint}")
+        try:
+            out[key] = spec.check(value)
+        except ParameterError as exc:
+            raise ParameterError(f"{source}: {node}.{key}: {exc}") from None
+    return out

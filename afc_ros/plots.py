@@ -1,0 +1,113 @@
+"""PNG figures like the seed's Figs 1-6, for one run or several overlaid (afc vs pd vs ct).
+
+* ``positions.png`` / ``velocities.png``: q, q' against the reference, one row per joint
+  (seed Figs 1-2 and 4-5);
+* ``efforts.png``: control inputs (seed Figs 3 and 6);
+* ``errors.png``: tracking errors;
+* ``internals.png``: the adaptive controller's δ, ‖θ_f‖, ‖θ_g‖, σ_min(Ĝ), Φ and ‖u_r‖.
+
+Efforts and errors get a second column that starts after the initial transient, where
+the curves the paper is about are visible at all; the first column shows the whole run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Sequence, Tuple
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from .core.simulate import SimResult  # noqa: E402
+
+Run = Tuple[str, SimResult]  # (label, samples)
+
+_TRANSIENT_S = 2.0
+
+
+def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str]) -> List[Path]:
+    """Write every figure for ``runs`` into ``out_dir``; returns the paths written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [
+        _tracking(runs, out_dir / "positions.png", f"{title}: position tracking", joint_names, "q", "rad"),
+        _tracking(runs, out_dir / "velocities.png", f"{title}: velocity tracking", joint_names, "dq", "rad/s"),
+        _two_column(runs, out_dir / "efforts.png", f"{title}: control inputs", joint_names,
+                    lambda r: r.u, "u [N m]"),
+        _two_column(runs, out_dir / "errors.png", f"{title}: tracking errors", joint_names,
+                    lambda r: r.qd - r.q, "e = q_d − q [rad]"),
+    ]
+    adaptive = [(label, r) for label, r in runs if "theta_f_norm" in r.internals]
+    if adaptive:
+        paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: adaptive controller"))
+    return paths
+
+
+def _tracking(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str], which: str, unit: str) -> Path:
+    fig, axes = plt.subplots(len(joints), 1, figsize=(9, 3.0 * len(joints)), sharex=True, squeeze=False)
+    ref_t, ref = runs[0][1].t, (runs[0][1].qd if which == "q" else runs[0][1].dqd)
+    for j, (ax, name) in enumerate(zip(axes[:, 0], joints)):
+        ax.plot(ref_t, ref[:, j], "k--", lw=1.2, label="reference")
+        for label, r in runs:
+            ax.plot(r.t, (r.q if which == "q" else r.dq)[:, j], lw=1.0, label=label)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    return _save(fig, path, title)
+
+
+def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str], series, ylabel: str) -> Path:
+    fig, axes = plt.subplots(len(joints), 2, figsize=(12, 3.0 * len(joints)), squeeze=False)
+    for j, name in enumerate(joints):
+        for label, r in runs:
+            y = series(r)[:, j]
+            late = r.t >= _TRANSIENT_S
+            axes[j, 0].plot(r.t, y, lw=0.9, label=label)
+            axes[j, 1].plot(r.t[late], y[late], lw=0.9, label=label)
+        axes[j, 0].set_ylabel(f"{name}: {ylabel}")
+        axes[j, 0].set_title("whole run" if j == 0 else "", fontsize=9)
+        axes[j, 1].set_title(f"after t = {_TRANSIENT_S:g} s" if j == 0 else "", fontsize=9)
+        for ax in axes[j]:
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    return _save(fig, path, title)
+
+
+def _internals(runs: Sequence[Run], path: Path, title: str) -> Path:
+    panels = (
+        ("delta", "δ", True),
+        ("phi", "Φ", True),
+        ("theta_f_norm", "‖θ_f‖", False),
+        ("theta_g_norm", "‖θ_g‖", False),
+        ("min_sigma_g_hat", "σ_min(Ĝ)", False),
+        ("u_r", "‖u_r‖ [N m]", True),
+    )
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    for ax, (key, label, log) in zip(axes.ravel(), panels):
+        for run_label, r in runs:
+            y = r.internals[key]
+            y = np.linalg.norm(y, axis=1) if y.ndim == 2 else y
+            if log:
+                y = np.where(y > 0, y, np.nan)
+            ax.plot(r.t, y, lw=0.9, label=run_label)
+        if log:
+            ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path, title)
+
+
+def _save(fig, path: Path, title: str) -> Path:
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

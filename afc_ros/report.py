@@ -1,0 +1,80 @@
+"""``metrics.json`` and the printed tables: one format for the simulation, the ROS run and bag analysis."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Dict, Mapping, Sequence
+
+from .core.metrics import tracking_metrics
+from .core.simulate import SimResult
+
+#: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).
+FINAL_INTERNALS = ("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat")
+
+_ROWS = (
+    ("rms_error", "RMS e [rad]"),
+    ("rms_error_last_half", "RMS e, last half [rad]"),
+    ("max_error_last_half", "max |e|, last half [rad]"),
+    ("rms_velocity_error", "RMS e' [rad/s]"),
+    ("max_effort", "max |u| [N m]"),
+)
+
+
+def run_metrics(
+    result: SimResult, *, controller: str, scenario: str, duration: float, joint_names: Sequence[str]
+) -> Dict[str, Any]:
+    """The metrics.json document of one run (THEORY §7 metrics plus run facts)."""
+    doc: Dict[str, Any] = {
+        "scenario": scenario,
+        "controller": controller,
+        "duration": duration,
+        "simulated_time": float(result.t[-1] + (result.t[1] - result.t[0])) if len(result.t) > 1 else 0.0,
+        "samples": int(len(result.t)),
+        "joint_names": list(joint_names),
+        "diverged": bool(result.diverged),
+        "message": result.message,
+        "wall_time_s": result.wall_time_s,
+    }
+    doc.update(tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u))
+    for name in FINAL_INTERNALS:
+        series = result.internals.get(name)
+        value = float(series[-1]) if series is not None and len(series) else None
+        doc[name] = value if value is not None and math.isfinite(value) else None
+    return doc
+
+
+def write_metrics(doc: Mapping[str, Any], out_dir: Path) -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "metrics.json"
+    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
+    """Side-by-side table of several runs of one scenario (columns: controller × joint)."""
+    if not docs:
+        return ""
+    joints = docs[0]["joint_names"]
+    headers = [f"{d['controller']}:{j}" for d in docs for j in joints]
+    width = max(12, *(len(h) + 2 for h in headers))
+    lines = [f"scenario {docs[0]['scenario']}, {docs[0]['duration']:g} s simulated"]
+    lines.append(f"{'':<28}" + "".join(f"{h:>{width}}" for h in headers))
+    for key, label in _ROWS:
+        cells = [_fmt(d[key][i]) if d[key] else "-" for d in docs for i in range(len(joints))]
+        lines.append(f"{label:<28}" + "".join(f"{c:>{width}}" for c in cells))
+    for d in docs:
+        state = "DIVERGED: " + d["message"] if d["diverged"] else "ok"
+        finals = ", ".join(f"{n}={_fmt(d[n])}" for n in FINAL_INTERNALS if d.get(n) is not None)
+        speed = d["simulated_time"] / d["wall_time_s"] if d["wall_time_s"] > 0 else float("nan")
+        lines.append(f"  {d['controller']}: {state}; wall {d['wall_time_s']:.2f} s ({speed:.1f}x real time)"
+                     + (f"; final {finals}" if finals else ""))
+    return "\n".join(lines)
+

@@ -1,0 +1,184 @@
+"""Scenario files: ROS 2 parameter files read without ROS, and the core objects they describe.
+
+A scenario (``config/scenarios/*.yaml``) has one section per node, ``plant_node:``,
+``controller_node:``, ``reference_node:``, each with ``ros__parameters:``; the very same
+file is given to ``ros2 run ... --ros-args --params-file`` and to ``python -m afc_ros.sim``.
+Sections are matched as ROS matches them: the wildcard ``/**`` first, then the node's own
+section (``plant_node``, ``/plant_node`` or ``/<namespace>/plant_node``).  Nested mappings
+flatten to dotted names (``arm: {m1: 2.0}`` is ``arm.m1``).
+
+The builders here are the single place where parameters become core objects, used by the
+offline simulation and by the nodes alike.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, Mapping, Optional
+
+import numpy as np
+import yaml
+
+from .core.arm import ArmParams, TwoLinkArm
+from .core.baselines import ComputedTorqueController, PdController
+from .core.controller import PAPER_LITERAL, AdaptiveFuzzyController, AfcParams
+from .core.disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
+from .core.fuzzy import FuzzyBasis
+from .core.plant import PayloadChange, Plant
+from .core.reference import SinusoidReference
+from .core.tracking import Controller
+from .params import ParameterError, SCHEMAS, validate
+
+NODES = tuple(SCHEMAS)
+
+#: Controller parameters that reproduce the seed as printed (THEORY §6), for --paper-literal.
+PAPER_LITERAL_OVERRIDES: Dict[str, Any] = {f"afc.{k}": v for k, v in PAPER_LITERAL.items()}
+
+
+class _RosYamlLoader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-3`` as a float (YAML 1.1 wants ``1.0e-3``), as ROS does."""
+
+
+_RosYamlLoader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_RosYamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"), list("-+0123456789.")
+)
+
+
+def read_params_file(path: str | Path) -> Dict[str, Any]:
+    """Parse a ROS 2 parameter file; errors name the file (and the line for YAML syntax)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        doc = yaml.load(text, Loader=_RosYamlLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        raise ParameterError(f"{path}:{where}: not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"{path}: expected a mapping of node names to 'ros__parameters' sections")
+    return doc
+
+
+def node_parameters(doc: Mapping[str, Any], node: str, source: str) -> Dict[str, Any]:
+    """Flat ``{dotted_name: value}`` for ``node``: the ``/**`` section overlaid by the node's own."""
+    wildcard, own = {}, []
+    for key, section in doc.items():
+        name = str(key).strip("/")
+        if name == "**":
+            wildcard = _section(section, key, source)
+        elif name.split("/")[-1] == node:
+            own.append((key, _section(section, key, source)))
+    if len(own) > 1:
+        raise ParameterError(f"{source}: several sections for {node}: {', '.join(str(k) for k, _ in own)}")
+    return {**wildcard, **(own[0][1] if own else {})}
+
+
+def _section(section: Any, key: Any, source: str) -> Dict[str, Any]:
+    if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+        raise ParameterError(f"{source}: {key}: expected a 'ros__parameters:' mapping")
+    extra = set(section) - {"ros__parameters"}
+    if extra:
+        raise ParameterError(f"{source}: {key}: unexpected keys {sorted(extra)} beside 'ros__parameters'")
+    return _flatten(section["ros__parameters"])
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
+    for k, v in d.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, name + "."))
+        else:
+            out[name] = v
+    return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Validated parameters of the three nodes, as read from one file."""
+
+    name: str
+    source: str
+    plant: Dict[str, Any] = field(default_factory=dict)
+    controller: Dict[str, Any] = field(default_factory=dict)
+    reference: Dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def control_period(self) -> float:
+        return 1.0 / self.controller["control_rate"]
+
+
+def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str, Any]]] = None) -> Scenario:
+    """Read and validate a scenario file; ``overrides[node][key]`` replace file values."""
+    path = Path(path)
+    doc = read_params_file(path)
+    sections = {}
+    for node in NODES:
+        values = node_parameters(doc, node, str(path))
+        values.update((overrides or {}).get(node, {}))
+        sections[node] = validate(node, values, str(path))
+    return Scenario(path.stem, str(path), sections["plant_node"], sections["controller_node"],
+                    sections["reference_node"])
+
+
+# ---------------------------------------------------------------------- builders
+def arm_params(p: Mapping[str, Any], prefix: str) -> ArmParams:
+    """ArmParams from ``<prefix>.m1`` … ``<prefix>.de`` (``arm`` for the plant, ``model`` for CT/PD)."""
+    return ArmParams(**{f: p[f"{prefix}.{f}"] for f in ArmParams.__dataclass_fields__})
+
+
+def build_plant(p: Mapping[str, Any]) -> Plant:
+    """The plant of [P1] with the disturbances enabled in ``disturbance.*``."""
+    parts = []
+    if p["disturbance.torque.enabled"]:
+        parts.append(SinusoidalTorque(p["disturbance.torque.bias"], p["disturbance.torque.amplitude"],
+                                      p["disturbance.torque.omega"], p["disturbance.torque.phase"]))
+    if p["disturbance.friction.enabled"]:
+        parts.append(Friction(p["disturbance.friction.viscous"], p["disturbance.friction.coulomb"],
+                              p["disturbance.friction.smoothing"]))
+    if p["disturbance.noise.enabled"]:
+        parts.append(RandomTorqueNoise(p["disturbance.noise.std"], p["disturbance.noise.sample_period"],
+                                       p["disturbance.noise.seed"]))
+    disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
+    payload = None
+    if p["disturbance.payload.enabled"]:
+        payload = PayloadChange(p["disturbance.payload.time"], p["disturbance.payload.mass"],
+                                p["disturbance.payload.inertia"])
+    return Plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload)
+
+
+def initial_state(p: Mapping[str, Any]) -> np.ndarray:
+    """x0 = [q1, q1', q2, q2'] from ``initial_positions`` and ``initial_velocities``."""
+    x0 = np.empty(2 * len(p["initial_positions"]))
+    x0[0::2], x0[1::2] = p["initial_positions"], p["initial_velocities"]
+    return x0
+
+
+def afc_params(p: Mapping[str, Any]) -> AfcParams:
+    fields = {f: p[f"afc.{f}"] for f in AfcParams.__dataclass_fields__ if f"afc.{f}" in p}
+    return AfcParams(lam=p["lambda_gains"], k0=p["k0_gains"], **fields)
+
+
+def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Controller:
+    """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
+    kind = kind or p["controller_type"]
+    if kind == "afc":
+        n_inputs = 2 * len(p["lambda_gains"])
+        basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
+        return AdaptiveFuzzyController(afc_params(p), basis, 1.0 / p["control_rate"])
+    model = TwoLinkArm(arm_params(p, "model"))
+    if kind == "ct":
+        return ComputedTorqueController(model, p["lambda_gains"], p["k0_gains"])
+    if kind == "pd":
+        return PdController(model, p["lambda_gains"], p["k0_gains"])
+    raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
+
+
+def build_reference(p: Mapping[str, Any]) -> SinusoidReference:
+    return SinusoidReference(p["amplitude"], p["omega"], p["phase"], p["offset"])

@@ -1,0 +1,100 @@
+"""``python -m afc_ros.sim SCENARIO.yaml``: the offline closed loop, without ROS.
+
+Runs the scenario's plant, reference and control law(s) exactly as the ROS pipeline does in
+lockstep (same parameters, same integrator, same control period), prints a metrics table
+and, with ``--out DIR``, writes ``DIR/metrics.json`` and the figures.  With several
+controllers each gets ``DIR/<controller>/`` and ``DIR/`` holds the overlaid figures and
+``summary.json``.
+
+Exit status: 0 all runs tracked, 1 a run diverged (reported, never a traceback),
+2 bad arguments or an invalid scenario file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+from .core.simulate import SimResult, simulate
+from .params import ParameterError
+from .plots import write_figures
+from .report import format_table, run_metrics, write_metrics
+from .scenario import (
+    PAPER_LITERAL_OVERRIDES,
+    Scenario,
+    build_controller,
+    build_plant,
+    build_reference,
+    initial_state,
+    load_scenario,
+)
+
+CONTROLLERS = ("afc", "pd", "ct")
+DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
+
+
+def run_offline(scenario: Scenario, kind: str, duration: float) -> SimResult:
+    """One closed-loop run of ``scenario`` with control law ``kind``."""
+    return simulate(
+        build_plant(scenario.plant),
+        build_controller(scenario.controller, kind),
+        build_reference(scenario.reference),
+        initial_state(scenario.plant),
+        duration,
+        scenario.control_period,
+    )
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m afc_ros.sim", description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario", type=Path, help="scenario file (a ROS 2 parameter file, config/scenarios/*.yaml)")
+    p.add_argument("--controller", nargs="+", choices=CONTROLLERS + ("all",),
+                   help="control law(s) to run (default: the file's controller_type; 'all' = afc pd ct)")
+    p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
+    p.add_argument("--out", type=Path, help="run directory for metrics.json and figures")
+    p.add_argument("--paper-literal", action="store_true",
+                   help="the seed's parameters as printed: δ(0)=0, θ_g(0)=0, ε0=0.1, no projection, no δ floor")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    if not 0.0 < args.duration <= 1e6:
+        print(f"error: --duration must be in (0, 1e6] s, got {args.duration:g}", file=sys.stderr)
+        return 2
+    overrides = {"controller_node": dict(PAPER_LITERAL_OVERRIDES)} if args.paper_literal else None
+    try:
+        scenario = load_scenario(args.scenario, overrides)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    kinds: List[str] = list(CONTROLLERS) if args.controller and "all" in args.controller else (
+        args.controller or [scenario.controller["controller_type"]])
+    name = scenario.name + ("_paper_literal" if args.paper_literal else "")
+    joints = scenario.plant["joint_names"]
+    docs, runs = [], []
+    for kind in dict.fromkeys(kinds):
+        result = run_offline(scenario, kind, args.duration)
+        doc = run_metrics(result, controller=kind, scenario=name, duration=args.duration, joint_names=joints)
+        docs.append(doc)
+        runs.append((kind, result))
+        if result.diverged:
+            print(f"{name} / {kind}: {result.message}", file=sys.stderr)
+        if args.out:
+            run_dir = args.out if len(kinds) == 1 else args.out / kind
+            write_metrics(doc, run_dir)
+            write_figures([(kind, result)], run_dir, f"{name} / {kind}", joints)
+    if args.out and len(runs) > 1:
+        write_figures(runs, args.out, f"{name}: " + " vs ".join(kinds), joints)
+        (args.out / "summary.json").write_text(json.dumps(docs, indent=2, allow_nan=False) + "\n")
+    print(format_table(docs))
+    if args.out:
+        print(f"results in {args.out}/")
+    return 1 if any(d["diverged"] for d in docs) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
