@@ -1,0 +1,32 @@
+"""Shared fixtures: the paper's scenario files and their offline runs (cached per session)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from afc_ros.scenario import Scenario, load_scenario
+from afc_ros.sim import run_offline
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "config" / "scenarios"
+
+
+@pytest.fixture(scope="session")
+def paper() -> dict[str, Scenario]:
+    return {case: load_scenario(SCENARIOS / f"paper_{case}.yaml") for case in "ab"}
+
+
+@pytest.fixture(scope="session")
+def paper_runs(paper):
+    """Offline 20 s runs of both paper cases with every controller, computed once."""
+    cache = {}
+
+    def get(case: str, kind: str, duration: float = 20.0):
+        key = (case, kind, duration)
+        if key not in cache:
+            cache[key] = run_offline(paper[case], kind, duration)
+        return cache[key]
+
+    return get

@@ -1,0 +1,214 @@
+"""The adaptive law [C1]-[C14] and the fixes of THEORY §6."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from afc_ros.core import linalg
+from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
+from afc_ros.core.fuzzy import FuzzyBasis
+from afc_ros.core.reference import ReferenceSample, SinusoidReference
+from afc_ros.core.tracking import tracking_errors
+from afc_ros.scenario import build_controller
+from afc_ros.sim import run_offline
+
+DT = 1e-3
+
+
+def paper_controller(**overrides) -> AdaptiveFuzzyController:
+    return AdaptiveFuzzyController(AfcParams(**overrides), FuzzyBasis.uniform(4, [-1.25, 0.0, 1.25], 0.5), DT)
+
+
+def random_ref(rng, m=2) -> ReferenceSample:
+    return ReferenceSample(*(tuple(rng.uniform(-1, 1, m)) for _ in range(3)))
+
+
+def sym_min_eig(theta_g: np.ndarray, m: int) -> np.ndarray:
+    t = theta_g.reshape(m, m, -1).transpose(2, 0, 1)
+    return np.linalg.eigvalsh(0.5 * (t + t.transpose(0, 2, 1)))[:, 0]
+
+
+def test_initial_parameters_implement_fixes_1_and_2():
+    c = paper_controller()
+    f_hat, g_hat = c.estimates(np.array([0.3, -0.2, 0.9, 0.1]))
+    np.testing.assert_allclose(f_hat, 0.0)
+    np.testing.assert_allclose(g_hat, np.eye(2), atol=1e-15)  # Ĝ(x, 0) = g0 I
+    assert c.state.delta == 0.01
+
+
+def test_regularised_inverse_identity():
+    """[C7], [C8]: Ĝ u_c = w − u_0 with w = χ − F̂ + K0 κ, for arbitrary learned parameters."""
+    rng = np.random.default_rng(3)
+    c = paper_controller()
+    for _ in range(20):
+        c.state.theta = rng.normal(0.0, 1.0, c.state.theta.shape)
+        x, ref = rng.uniform(-1.5, 1.5, 4), random_ref(rng)
+        f_hat, g_hat = c.estimates(x)
+        _, _, kappa, chi = tracking_errors(tuple(x), ref, c.params.lam)
+        w = np.array(chi) - f_hat + np.array(c.params.k0) * np.array(kappa)
+        out = c.update(0.0, x, ref)
+        np.testing.assert_allclose(g_hat @ np.array(out.internals["u_c"]), w - np.array(out.internals["u_0"]),
+                                   rtol=1e-9, atol=1e-9 * np.abs(w).max())
+        # and u_c = Ĝᵀ (ε0 I + Ĝ Ĝᵀ)⁻¹ w, [C7]
+        u_c = g_hat.T @ np.linalg.solve(c.params.eps0 * np.eye(2) + g_hat @ g_hat.T, w)
+        np.testing.assert_allclose(out.internals["u_c"], u_c, rtol=1e-9, atol=1e-12)
+
+
+def reference_clip(theta_g: np.ndarray, m: int, g_min: float) -> np.ndarray:
+    """Textbook form of fix 3, for comparison: eigh of every sym part, clip, add the skew part back."""
+    t = theta_g.reshape(m, m, -1).transpose(2, 0, 1).copy()
+    s = 0.5 * (t + t.transpose(0, 2, 1))
+    lam, v = np.linalg.eigh(s)
+    s_clip = v @ (np.maximum(lam, g_min)[:, :, None] * v.transpose(0, 2, 1))
+    return (s_clip + (t - s)).transpose(1, 2, 0).reshape(m * m, -1)
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_projection_matches_the_eigenvalue_clip_and_keeps_compliant_rules(m):
+    rng = np.random.default_rng(m)
+    theta_g = rng.normal(0.2, 0.3, (m * m, 81))
+    before = theta_g.copy()
+    compliant = sym_min_eig(before, m) >= 0.05
+    assert 0 < compliant.sum() < 81  # the draw exercises both branches
+    changed = linalg.project_sym_part(theta_g, m, 0.05)
+    assert changed == int((~compliant).sum())
+    np.testing.assert_allclose(theta_g, reference_clip(before, m, 0.05), rtol=1e-12, atol=1e-13)
+    np.testing.assert_array_equal(theta_g[:, compliant], before[:, compliant])
+    assert sym_min_eig(theta_g, m).min() >= 0.05 - 1e-12
+    # The antisymmetric part of every rule is untouched.
+    t0, t1 = before.reshape(m, m, -1), theta_g.reshape(m, m, -1)
+    np.testing.assert_allclose(t1 - t1.transpose(1, 0, 2), t0 - t0.transpose(1, 0, 2), atol=1e-13)
+
+
+def test_projection_holds_under_adversarial_adaptation():
+    """Huge errors and gains drive θ_g hard; after every tick sym(Ĝ(x)) ≥ g_min I for any x."""
+    rng = np.random.default_rng(4)
+    c = paper_controller(eta_g=200.0, g_min=0.05)
+    probe = rng.uniform(-3, 3, (50, 4))
+    for _ in range(300):
+        c.update(0.0, rng.uniform(-3, 3, 4), ReferenceSample(*(tuple(rng.uniform(-5, 5, 2)) for _ in range(3))))
+        assert sym_min_eig(c.state.theta[2:], 2).min() >= 0.05 - 1e-12
+    for x in probe:
+        _, g_hat = c.estimates(x)
+        assert np.linalg.eigvalsh(0.5 * (g_hat + g_hat.T)).min() >= 0.05 - 1e-12
+        assert np.linalg.svd(g_hat, compute_uv=False).min() >= 0.05 - 1e-12
+
+
+def test_without_projection_the_same_adaptation_breaks_the_bound():
+    """Control for the test above: the adversarial drive does violate the bound when unprojected."""
+    rng = np.random.default_rng(4)
+    c = paper_controller(eta_g=200.0, projection=False)
+    for _ in range(300):
+        c.update(0.0, rng.uniform(-3, 3, 4), ReferenceSample(*(tuple(rng.uniform(-5, 5, 2)) for _ in range(3))))
+    assert sym_min_eig(c.state.theta[2:], 2).min() < 0.0
+
+
+@pytest.mark.parametrize("delta", [1e-3, 0.0])
+def test_robust_term_is_zero_on_the_reference(delta):
+    c = paper_controller(delta0=delta)
+    ref = SinusoidReference((1.0, 1.0), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0)).sample(0.7)
+    x = np.array([ref.q[0], ref.dq[0], ref.q[1], ref.dq[1]])
+    out = c.update(0.7, x, ref)
+    assert out.internals["kappa"] == (0.0, 0.0)
+    assert out.internals["u_r"] == (0.0, 0.0)
+    assert np.all(np.isfinite(out.effort))
+
+
+def test_robust_term_bounded_near_the_reference_with_delta_at_its_floor():
+    """u_r = κΦ/(σ0‖κ‖² + δ) ≤ ‖κ‖² b / δ_min → 0 as κ → 0, never 0/0."""
+    c = paper_controller(delta0=1e-3)
+    ref = ReferenceSample((0.2, 0.1), (0.0, 0.0), (0.0, 0.0))
+    for eps in (1e-3, 1e-6, 1e-9, 1e-12):
+        c.reset()
+        x = np.array([0.2 - eps, 0.0, 0.1 + eps, 0.0])
+        u_r = np.array(c.update(0.0, x, ref).internals["u_r"])
+        assert np.all(np.isfinite(u_r))
+        assert np.linalg.norm(u_r) < 1e4 * eps  # quadratic in κ (κ ≈ 30 eps), b ≈ 0.2…0.7
+
+
+def test_delta_floor_holds():
+    c = paper_controller(eta_delta=10.0)  # fast δ decay
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        c.update(0.0, rng.uniform(-1, 1, 4), random_ref(rng))
+        assert c.state.delta >= 1e-3
+    assert c.state.delta == 1e-3
+    literal = paper_controller(eta_delta=10.0, delta_floor=False)
+    for _ in range(200):
+        literal.update(0.0, rng.uniform(-1, 1, 4), random_ref(rng))
+    assert literal.state.delta < 0.0  # fix 2 is what keeps δ positive
+
+
+def test_adaptation_signs_are_the_stable_ones(paper):
+    """[C12]-[C14] as printed; flipping the signs of the adaptive laws must track worse."""
+    good = run_offline(paper["a"], "afc", 10.0)
+    flipped_params = dict(paper["a"].controller)
+    flipped_params["afc.eta_f"] = -0.5
+    flipped_params["afc.eta_g"] = -0.5
+    flipped = build_controller(flipped_params)
+    from afc_ros.core.simulate import simulate
+    from afc_ros.scenario import build_plant, build_reference, initial_state
+
+    bad = simulate(build_plant(paper["a"].plant), flipped, build_reference(paper["a"].reference),
+                   initial_state(paper["a"].plant), 10.0, 1e-3)
+    e_good = np.abs(good.qd - good.q)[good.t >= 5.0].max()
+    e_bad = np.abs(bad.qd - bad.q)[bad.t >= 5.0].max() if not bad.diverged else np.inf
+    assert bad.diverged or e_bad > 5 * e_good
+
+
+def test_save_load_reset(tmp_path):
+    rng = np.random.default_rng(6)
+    c = paper_controller()
+    for _ in range(50):
+        c.update(0.0, rng.uniform(-1, 1, 4), random_ref(rng))
+    path = tmp_path / "learned.npz"
+    c.save(path)
+    other = paper_controller()
+    other.load(path)
+    x, ref = rng.uniform(-1, 1, 4), random_ref(rng)
+    assert other.update(0.0, x, ref).effort == c.update(0.0, x, ref).effort
+    c.reset()
+    np.testing.assert_array_equal(c.state.theta, paper_controller().state.theta)
+    small = AdaptiveFuzzyController(AfcParams(), FuzzyBasis.uniform(4, [-1.0, 1.0], 0.5), DT)
+    with pytest.raises(ValueError, match="81 rules"):
+        small.load(path)
+
+
+def _three_joint_rms(eta: float) -> np.ndarray:
+    """RMS error over the last 2 s of 10 s on q'' = 3 sin 2q + 4 + G u (G coupled, unknown)."""
+    m = 3
+    params = AfcParams(lam=(10.0,) * m, k0=(5.0,) * m, xi_f_bar=(0.2,) * m, xi_g_bar=(0.2,) * (m * m),
+                       robust=False, sigma0=0.5, eta_f=eta, eta_g=eta)
+    c = AdaptiveFuzzyController(params, FuzzyBasis.uniform(2 * m, [-1.0, 1.0], 0.8), DT)
+    assert c.state.theta.shape == (m + m * m, 2 ** (2 * m))
+    ref = SinusoidReference((0.5,) * m, (1.0, 1.5, 2.0), (0.0,) * m, (0.0,) * m)
+    g = np.array([[0.8, 0.2, 0.0], [0.1, 1.5, 0.1], [0.0, 0.2, 0.6]])
+    x = np.zeros(2 * m)
+    errors = []
+    for k in range(10000):
+        r = ref.sample(k * DT)
+        u = np.array(c.update(k * DT, x, r).effort)
+        assert np.all(np.isfinite(u))
+        x[1::2] += DT * (3.0 * np.sin(2.0 * x[0::2]) + 4.0 + g @ u)
+        x[0::2] += DT * x[1::2]
+        errors.append(np.array(r.q) - x[0::2])
+    return np.sqrt(np.mean(np.square(errors[-2000:]), axis=0))
+
+
+def test_general_in_the_number_of_joints():
+    """m = 3, 64 rules: the same code learns an unknown coupled plant (adaptation halves the error)."""
+    learned, frozen = _three_joint_rms(0.5), _three_joint_rms(0.0)
+    assert np.all(learned < 0.1)
+    assert np.all(learned < 0.75 * frozen)
+    assert np.linalg.norm(learned) < 0.6 * np.linalg.norm(frozen)
+
+
+def test_params_validate_shapes():
+    with pytest.raises(ValueError):
+        AfcParams(lam=(1.0, 2.0), k0=(1.0,))
+    with pytest.raises(ValueError, match="inputs"):
+        AdaptiveFuzzyController(AfcParams(), FuzzyBasis.uniform(3, [0.0], 1.0), DT)
+    assert dataclasses.replace(AfcParams(), robust=False).robust is False
