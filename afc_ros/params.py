@@ -45,7 +45,7 @@ class ParamSpec:
 
     def rule(self) -> str:
         """Human-readable statement of what values are allowed."""
-        parts = [f"a {self.type}"]
+        parts = [("an " if self.type == INTEGER else "a ") + self.type]
         if self.length is not None:
             parts.append(f"of {self.length} elements")
         if self.low is not None or self.high is not None:

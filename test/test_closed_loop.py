@@ -1,0 +1,81 @@
+"""The paper's two cases closed offline: tracking, comparison with PD, long-run boundedness.
+
+Bounds are set from what the alternatives achieve on the same scenario, so that they fail
+when the law is wrong rather than when it is merely noisy:
+* matched PD leaves last-half RMS errors of 0.013-0.031 rad (both cases);
+* the adaptive law must stay below 0.01 rad (0.57°) in the last half on every joint, and
+  below PD on every joint, i.e. learn what PD cannot correct;
+* a wrong sign, a missing fix or a broken Ĝ inverse gives errors of 0.1-1 rad or divergence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from afc_ros.core.metrics import tracking_metrics
+from afc_ros.scenario import PAPER_LITERAL_OVERRIDES, load_scenario
+from afc_ros.sim import run_offline
+
+from conftest import SCENARIOS
+
+
+def metrics(r):
+    return tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)
+
+
+@pytest.mark.parametrize("case", ["a", "b"])
+def test_adaptive_law_tracks_and_beats_pd(case, paper_runs):
+    afc, pd = metrics(paper_runs(case, "afc")), metrics(paper_runs(case, "pd"))
+    assert not paper_runs(case, "afc").diverged
+    for j in range(2):
+        assert afc["rms_error_last_half"][j] < 0.01
+        assert afc["max_error_last_half"][j] < 0.025
+        assert afc["rms_error_last_half"][j] < pd["rms_error_last_half"][j]
+    assert sum(afc["rms_error_last_half"]) < 0.6 * sum(pd["rms_error_last_half"])
+
+
+def test_computed_torque_is_near_exact_without_disturbance(paper_runs):
+    ct = metrics(paper_runs("a", "ct"))
+    assert max(ct["rms_error_last_half"]) < 1e-4
+
+
+def test_robust_term_matters_under_disturbance(paper):
+    """Case (b) with the robust term off tracks measurably worse than with it on."""
+    on = metrics(run_offline(paper["b"], "afc", 20.0))
+    off_scenario = load_scenario(SCENARIOS / "paper_b.yaml", {"controller_node": {"afc.robust": False}})
+    off = metrics(run_offline(off_scenario, "afc", 20.0))
+    assert sum(on["rms_error_last_half"]) < 0.7 * sum(off["rms_error_last_half"])
+
+
+def test_case_b_stays_bounded_over_100_s(paper_runs):
+    r = paper_runs("b", "afc", 100.0)
+    assert not r.diverged
+    e = np.abs(r.qd - r.q)
+    late = r.t >= 20.0
+    # The error does not grow: the last 20 s are no worse than 20-40 s (+20 % slack).
+    window = lambda a, b: e[(r.t >= a) & (r.t < b)].max()
+    assert window(80.0, 100.0) <= 1.2 * window(20.0, 40.0)
+    assert e[late].max() < 0.025
+    theta_f, theta_g = r.internals["theta_f_norm"], r.internals["theta_g_norm"]
+    assert np.all(np.isfinite(theta_f)) and np.all(np.isfinite(theta_g))
+    assert theta_f[late].max() < 5.0 and theta_g[late].max() < 50.0
+    assert r.internals["min_sigma_g_hat"][late].min() >= 0.05 - 1e-9  # fix 3 holds all along
+    assert np.abs(r.u[late]).max() < 100.0  # no chattering spikes after the transient
+
+
+def test_paper_literal_case_b_is_detected_as_diverged():
+    literal = load_scenario(SCENARIOS / "paper_b.yaml", {"controller_node": PAPER_LITERAL_OVERRIDES})
+    r = run_offline(literal, "afc", 20.0)
+    assert r.diverged
+    assert "diverged at t =" in r.message
+    assert np.all(np.isfinite(r.u[:-1]))  # recorded samples stay finite up to the trip
+    assert r.internals["delta"][-1] < 0.0  # fix 2's failure mode: δ went negative
+
+
+def test_paper_literal_case_a_is_stuck_at_the_dead_fixed_point():
+    """θ_g(0) = 0 ⇒ u_c = 0 ⇒ θ_g' = 0 (fix 1): no torque at all, the arm never follows."""
+    literal = load_scenario(SCENARIOS / "paper_a.yaml", {"controller_node": PAPER_LITERAL_OVERRIDES})
+    r = run_offline(literal, "afc", 5.0)
+    assert np.all(r.u == 0.0)
+    assert max(metrics(r)["rms_error_last_half"]) > 0.5

@@ -1,0 +1,62 @@
+"""``python -m afc_ros.sim``: outputs, exit codes and messages, as a user runs it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from conftest import REPO, SCENARIOS
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def sim(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "afc_ros.sim", *args], cwd=REPO, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_run_writes_metrics_and_figures(tmp_path):
+    out = tmp_path / "run"
+    p = sim(str(SCENARIOS / "paper_b.yaml"), "--duration", "4", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((out / "metrics.json").read_text())
+    for key in ("rms_error", "rms_error_last_half", "max_error_last_half", "max_effort"):
+        assert len(doc[key]) == 2 and all(v >= 0 for v in doc[key])
+    assert doc["controller"] == "afc" and doc["scenario"] == "paper_b" and doc["duration"] == 4.0
+    assert doc["diverged"] is False and doc["wall_time_s"] > 0 and doc["samples"] == 4000
+    for key in ("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat"):
+        assert isinstance(doc[key], float)
+    for name in ("positions", "velocities", "efforts", "errors", "internals"):
+        data = (out / f"{name}.png").read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 20_000
+    assert "RMS e, last half" in p.stdout and "afc:joint1" in p.stdout
+
+
+def test_all_controllers_side_by_side(tmp_path):
+    p = sim(str(SCENARIOS / "paper_a.yaml"), "--duration", "2", "--controller", "all", "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [d["controller"] for d in summary] == ["afc", "pd", "ct"]
+    assert json.loads((tmp_path / "pd" / "metrics.json").read_text())["theta_f_norm"] is None
+    assert (tmp_path / "positions.png").exists() and (tmp_path / "ct" / "efforts.png").exists()
+
+
+def test_diverging_run_ends_cleanly(tmp_path):
+    p = sim(str(SCENARIOS / "paper_b.yaml"), "--paper-literal", "--out", str(tmp_path))
+    assert p.returncode == 1
+    assert "Traceback" not in p.stderr and "diverged at t =" in p.stderr
+    doc = json.loads((tmp_path / "metrics.json").read_text())  # strict JSON: no NaN
+    assert doc["diverged"] is True and doc["scenario"] == "paper_b_paper_literal"
+    assert "nan" not in p.stdout.lower()
+
+
+def test_invalid_input_is_one_clear_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller_node:\n  ros__parameters:\n    control_rate: 1000\n")
+    p = sim(str(bad))
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    assert "controller_node.control_rate: must be a double" in p.stderr and str(bad) in p.stderr
+    p = sim(str(SCENARIOS / "paper_a.yaml"), "--duration", "-1")
+    assert p.returncode == 2 and "--duration" in p.stderr
