@@ -43,7 +43,7 @@ def test_paper_files_write_every_float_as_a_float():
         ("controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
         ("controller_node:\n  ros__parameters:\n    afc: {robust: 1}\n", r"afc\.robust: must be a bool"),
         ("plant_node:\n  ros__parameters:\n    substeps: 2.0\n", r"substeps: must be an integer"),
-        ("plant_node:\n  ros__parameters:\n    arm: {m1: .nan}\n", r"arm\.m1: must be a double in \(0, inf\]"),
+        ("plant_node:\n  ros__parameters:\n    arm: {m1: .nan}\n", r"arm\.m1: must be a double in \(0, inf\)"),
         ("plant_node:\n  step_size: 0.001\n", r"plant_node: expected a 'ros__parameters:' mapping"),
         ("plant_node:\n  ros__parameters:\n    step_size: [0.001\n", r"line \d+: not valid YAML"),
         ("- just a list\n", r"expected a mapping of node names"),
@@ -97,3 +97,12 @@ def test_every_default_satisfies_its_own_rule():
         assert set(validated) == {s.name for s in specs}
         for spec in specs:
             assert spec.description and spec.rule()
+
+
+def test_parameter_reference_is_up_to_date():
+    """doc/parameters.md is generated from the declarations; regenerate with python -m afc_ros.params."""
+    from afc_ros.params import markdown
+
+    from conftest import REPO
+
+    assert (REPO / "doc" / "parameters.md").read_text() == markdown()

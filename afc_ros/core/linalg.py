@@ -17,8 +17,15 @@ Matrix = List[List[float]]
 
 
 def spd_solve(a: Matrix, b: Sequence[float]) -> List[float]:
-    """Solve ``a y = b`` for a symmetric positive definite ``a`` by Cholesky (pure Python)."""
+    """Solve ``a y = b`` for a symmetric positive definite ``a`` by Cholesky (pure Python).
+
+    2x2 (the paper's arm) by Cramer's rule: a tenth of the generic loop's cost.
+    """
     n = len(b)
+    if n == 2:
+        (a11, a12), (a21, a22) = a
+        det = a11 * a22 - a12 * a21
+        return [(a22 * b[0] - a12 * b[1]) / det, (a11 * b[1] - a21 * b[0]) / det]
     low = [[0.0] * n for _ in range(n)]
     for i in range(n):
         for j in range(i + 1):

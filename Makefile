@@ -1,0 +1,36 @@
+# Two commands do everything on a fresh machine (see README.md):
+#   make run    the main job: both paper cases, every controller, metrics + figures in runs/
+#   make test   the test suite
+# Both create the virtual environment .venv first (ROS 2 Jazzy wheels from PyPI + pins).
+
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+NOW := $(shell date +%Y%m%d-%H%M%S)
+RUN_DIR ?= runs/$(NOW)
+PYTEST_ARGS ?=
+
+.PHONY: run test bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements/ros-jazzy.txt requirements/base.txt setup.py setup.cfg package.xml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements/ros-jazzy.txt -r requirements/base.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	touch $@
+
+run: $(STAMP)
+	$(PY) -m afc_ros.sim config/scenarios/paper_a.yaml --controller all --out $(RUN_DIR)/paper_a
+	$(PY) -m afc_ros.sim config/scenarios/paper_b.yaml --controller all --out $(RUN_DIR)/paper_b
+	@echo "figures and metrics.json under $(RUN_DIR)/"
+
+test: $(STAMP)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_core.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info
