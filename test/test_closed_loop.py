@@ -79,3 +79,12 @@ def test_paper_literal_case_a_is_stuck_at_the_dead_fixed_point():
     r = run_offline(literal, "afc", 5.0)
     assert np.all(r.u == 0.0)
     assert max(metrics(r)["rms_error_last_half"]) > 0.5
+
+
+def test_adaptive_law_copes_with_friction_noise_and_a_payload_change():
+    """paper_b_harsh.yaml: case (b) + friction + seeded noise + heavier link 2 from t = 10 s."""
+    s = load_scenario(SCENARIOS / "paper_b_harsh.yaml")
+    afc, pd = metrics(run_offline(s, "afc", 20.0)), metrics(run_offline(s, "pd", 20.0))
+    for j in range(2):
+        assert afc["rms_error_last_half"][j] < 0.01
+        assert afc["rms_error_last_half"][j] < pd["rms_error_last_half"][j]
