@@ -37,7 +37,8 @@ def run_metrics(
         "message": result.message,
         "wall_time_s": result.wall_time_s,
     }
-    doc.update(tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u))
+    per_joint = tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u)
+    doc.update({k: [v if math.isfinite(v) else None for v in vs] for k, vs in per_joint.items()})
     for name in FINAL_INTERNALS:
         series = result.internals.get(name)
         value = float(series[-1]) if series is not None and len(series) else None
@@ -68,7 +69,7 @@ def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
     lines = [f"scenario {docs[0]['scenario']}, {docs[0]['duration']:g} s simulated"]
     lines.append(f"{'':<28}" + "".join(f"{h:>{width}}" for h in headers))
     for key, label in _ROWS:
-        cells = [_fmt(d[key][i]) if d[key] else "-" for d in docs for i in range(len(joints))]
+        cells = [_fmt(d[key][i]) if d[key] else "-" for d in docs for i in range(len(joints))]  # None -> "-"
         lines.append(f"{label:<28}" + "".join(f"{c:>{width}}" for c in cells))
     for d in docs:
         state = "DIVERGED: " + d["message"] if d["diverged"] else "ok"

@@ -29,7 +29,7 @@ from .core.fuzzy import FuzzyBasis
 from .core.plant import PayloadChange, Plant
 from .core.reference import SinusoidReference
 from .core.tracking import Controller
-from .params import ParameterError, SCHEMAS, validate
+from .params import ROS_BUILTIN, SCHEMAS, ParameterError, validate
 
 NODES = tuple(SCHEMAS)
 
@@ -66,7 +66,11 @@ def read_params_file(path: str | Path) -> Dict[str, Any]:
 
 
 def node_parameters(doc: Mapping[str, Any], node: str, source: str) -> Dict[str, Any]:
-    """Flat ``{dotted_name: value}`` for ``node``: the ``/**`` section overlaid by the node's own."""
+    """Flat ``{dotted_name: value}`` for ``node``: the ``/**`` section overlaid by the node's own.
+
+    As in ROS, a wildcard parameter reaches only the nodes that declare it; one that no node
+    declares is reported as unknown (it is almost certainly a typo).
+    """
     wildcard, own = {}, []
     for key, section in doc.items():
         name = str(key).strip("/")
@@ -74,9 +78,15 @@ def node_parameters(doc: Mapping[str, Any], node: str, source: str) -> Dict[str,
             wildcard = _section(section, key, source)
         elif name.split("/")[-1] == node:
             own.append((key, _section(section, key, source)))
+        elif name.split("/")[-1] not in NODES:
+            raise ParameterError(f"{source}: section '{key}' names no node of afc_ros ({', '.join(NODES)})")
     if len(own) > 1:
         raise ParameterError(f"{source}: several sections for {node}: {', '.join(str(k) for k, _ in own)}")
-    return {**wildcard, **(own[0][1] if own else {})}
+    declared = {s.name for s in SCHEMAS[node]} | set(ROS_BUILTIN)
+    for key in wildcard:
+        if not any(key in {s.name for s in specs} for specs in SCHEMAS.values()) and key not in ROS_BUILTIN:
+            validate(node, {key: wildcard[key]}, source)  # raises: unknown parameter, with a hint
+    return {**{k: v for k, v in wildcard.items() if k in declared}, **(own[0][1] if own else {})}
 
 
 def _section(section: Any, key: Any, source: str) -> Dict[str, Any]:
@@ -123,6 +133,10 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
         values = node_parameters(doc, node, str(path))
         values.update((overrides or {}).get(node, {}))
         sections[node] = validate(node, values, str(path))
+    try:
+        afc_params(sections["controller_node"])  # rules that span several parameters
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from None
     return Scenario(path.stem, str(path), sections["plant_node"], sections["controller_node"],
                     sections["reference_node"])
 
@@ -161,8 +175,12 @@ def initial_state(p: Mapping[str, Any]) -> np.ndarray:
 
 
 def afc_params(p: Mapping[str, Any]) -> AfcParams:
+    """AfcParams from ``lambda_gains``, ``k0_gains`` and ``afc.*``; cross-parameter rules raise ParameterError."""
     fields = {f: p[f"afc.{f}"] for f in AfcParams.__dataclass_fields__ if f"afc.{f}" in p}
-    return AfcParams(lam=p["lambda_gains"], k0=p["k0_gains"], **fields)
+    try:
+        return AfcParams(lam=p["lambda_gains"], k0=p["k0_gains"], **fields)
+    except ValueError as exc:
+        raise ParameterError(f"controller_node: afc.{exc}") from None
 
 
 def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Controller:

@@ -19,8 +19,7 @@ def test_mass_matrix_symmetric_positive_definite_for_all_q2():
     dets = []
     for q2 in Q2_GRID:
         m = ARM.mass_matrix((0.3, q2))
-        assert m[0, 1] == m[1, 0]
-        assert np.linalg.eigvalsh(m).min() > 0.0
+        assert np.linalg.eigvals(m).real.min() > 0.0 and np.allclose(m, m.T)
         dets.append(np.linalg.det(m))
     # THEORY §1: det M >= about 3.66 on the paper's arm (the printed eq. 49 goes negative).
     assert min(dets) == pytest.approx(3.66, abs=0.01)

@@ -31,14 +31,17 @@ def test_computed_torque_on_the_exact_model_gives_exponential_kappa():
 
 
 def test_pd_gains_are_the_linearised_computed_torque_gains():
+    """Kp = M(0) K0 Λ, Kd = M(0)(K0 + Λ), checked with unequal gains so the product order matters."""
     arm = TwoLinkArm()
-    pd = PdController(arm, LAM, K0)
+    lam, k0 = (30.0, 20.0), (5.0, 3.0)
+    pd = PdController(arm, lam, k0)
     m0 = arm.mass_matrix((0.0, 0.0))
-    np.testing.assert_allclose(pd.kp, m0 * 150.0)
-    np.testing.assert_allclose(pd.kd, m0 * 35.0)
+    np.testing.assert_allclose(pd.kp, m0 @ np.diag(k0) @ np.diag(lam))
+    np.testing.assert_allclose(pd.kd, m0 @ (np.diag(k0) + np.diag(lam)))
+    assert not np.allclose(pd.kp, np.diag(k0) @ np.diag(lam) @ m0)
     ref = SinusoidReference((1.0, 1.0), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0)).sample(0.4)
     x = (0.1, 0.2, -0.3, 0.4)
-    e, de, _, _ = tracking_errors(x, ref, LAM)
+    e, de, _, _ = tracking_errors(x, ref, lam)
     np.testing.assert_allclose(pd.update(0.4, x, ref).effort, pd.kp @ e + pd.kd @ de)
 
 

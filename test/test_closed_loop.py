@@ -88,3 +88,31 @@ def test_adaptive_law_copes_with_friction_noise_and_a_payload_change():
     for j in range(2):
         assert afc["rms_error_last_half"][j] < 0.01
         assert afc["rms_error_last_half"][j] < pd["rms_error_last_half"][j]
+
+
+def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
+    """A controller that emits NaN at tick 50: the run stops there, samples and metrics stay finite."""
+    from afc_ros.core.simulate import simulate
+    from afc_ros.core.tracking import ControlOutput
+    from afc_ros.report import run_metrics
+    from afc_ros.scenario import build_plant, build_reference, initial_state
+
+    class Broken:
+        n_joints, ticks = 2, 0
+
+        def update(self, t, x, ref):
+            self.ticks += 1
+            return ControlOutput((float("nan") if self.ticks > 50 else 0.0, 0.0), {"delta": float("nan")})
+
+        def reset(self):
+            pass
+
+    s = paper["a"]
+    r = simulate(build_plant(s.plant), Broken(), build_reference(s.reference), initial_state(s.plant), 1.0, 1e-3)
+    assert r.diverged and "effort is not finite" in r.message and len(r.t) == 50
+    assert np.all(np.isfinite(r.u))
+    doc = run_metrics(r, controller="broken", scenario="x", duration=1.0, joint_names=("a", "b"))
+    assert all(v is not None for v in doc["rms_error"]) and doc["delta"] is None
+    import json
+
+    json.dumps(doc, allow_nan=False)

@@ -108,7 +108,7 @@ def test_without_projection_the_same_adaptation_breaks_the_bound():
 
 @pytest.mark.parametrize("delta", [1e-3, 0.0])
 def test_robust_term_is_zero_on_the_reference(delta):
-    c = paper_controller(delta0=delta)
+    c = paper_controller(delta0=delta, delta_floor=delta > 0.0)  # δ = 0 is the paper-literal setting
     ref = SinusoidReference((1.0, 1.0), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0)).sample(0.7)
     x = np.array([ref.q[0], ref.dq[0], ref.q[1], ref.dq[1]])
     out = c.update(0.7, x, ref)
@@ -117,16 +117,43 @@ def test_robust_term_is_zero_on_the_reference(delta):
     assert np.all(np.isfinite(out.effort))
 
 
-def test_robust_term_bounded_near_the_reference_with_delta_at_its_floor():
-    """u_r = κΦ/(σ0‖κ‖² + δ) ≤ ‖κ‖² b / δ_min → 0 as κ → 0, never 0/0."""
+def test_robust_term_vanishes_quadratically_near_the_reference_with_delta_at_its_floor():
+    """u_r = κΦ/(σ0‖κ‖² + δ) ≈ κ |κ|ᵀb / δ_min: finite, non-zero, and shrinking as ‖κ‖² → 0."""
     c = paper_controller(delta0=1e-3)
     ref = ReferenceSample((0.2, 0.1), (0.0, 0.0), (0.0, 0.0))
-    for eps in (1e-3, 1e-6, 1e-9, 1e-12):
+    norms = []
+    for eps in (1e-4, 1e-7, 1e-10):  # κ ≈ 30 eps, so σ0‖κ‖² ≪ δ_min
         c.reset()
         x = np.array([0.2 - eps, 0.0, 0.1 + eps, 0.0])
         u_r = np.array(c.update(0.0, x, ref).internals["u_r"])
-        assert np.all(np.isfinite(u_r))
-        assert np.linalg.norm(u_r) < 1e4 * eps  # quadratic in κ (κ ≈ 30 eps), b ≈ 0.2…0.7
+        assert np.all(np.isfinite(u_r)) and np.linalg.norm(u_r) > 0.0
+        norms.append(np.linalg.norm(u_r))
+    assert norms[0] / norms[1] == pytest.approx(1e6, rel=0.01)
+    assert norms[1] / norms[2] == pytest.approx(1e6, rel=0.01)
+
+
+def test_robust_term_and_delta_law_follow_c9_c10_c14():
+    """b, Φ, u_r and the δ step against the formulas, with asymmetric bounds Ξ̄_g and ξ̄_f."""
+    rng = np.random.default_rng(8)
+    xi_f, xi_g = (0.1, 0.3), (0.2, 0.5, 0.05, 0.4)
+    c = paper_controller(xi_f_bar=xi_f, xi_g_bar=xi_g, eta_delta=0.01, delta0=0.02)
+    c.state.theta = rng.normal(0.0, 0.5, c.state.theta.shape)
+    x, ref = rng.uniform(-1, 1, 4), random_ref(rng)
+    out = c.update(0.0, x, ref)
+    k, u_c, u_0 = (np.array(out.internals[n]) for n in ("kappa", "u_c", "u_0"))
+    b = np.array(xi_f) + np.array(xi_g).reshape(2, 2) @ np.abs(u_c) + np.abs(u_0)  # [C9]
+    phi = np.abs(k) @ b
+    den = 0.068 * k @ k + 0.02
+    assert out.internals["phi"] == pytest.approx(phi, rel=1e-12)
+    np.testing.assert_allclose(out.internals["u_r"], k * phi / den, rtol=1e-12)  # [C10]
+    np.testing.assert_allclose(out.effort, u_c + k * phi / den, rtol=1e-12)  # [C11]
+    assert c.state.delta == pytest.approx(0.02 - DT * 0.01 * phi / den, rel=1e-12)  # [C14]
+
+
+def test_delta_below_its_floor_is_refused():
+    with pytest.raises(ValueError, match="delta0"):
+        AfcParams(delta0=0.0)
+    assert AfcParams(delta0=0.0, delta_floor=False).delta0 == 0.0  # the paper-literal setting
 
 
 def test_delta_floor_holds():
@@ -175,6 +202,16 @@ def test_save_load_reset(tmp_path):
     small = AdaptiveFuzzyController(AfcParams(), FuzzyBasis.uniform(4, [-1.0, 1.0], 0.5), DT)
     with pytest.raises(ValueError, match="81 rules"):
         small.load(path)
+    np.savez(tmp_path / "bad.npz", version=1, theta=np.zeros((6, 80)), delta=0.01, n_joints=2, n_rules=81)
+    with pytest.raises(ValueError, match="shape"):
+        paper_controller().load(tmp_path / "bad.npz")
+
+
+@pytest.mark.parametrize("g", [[[1.0, 1e-9], [0.0, 1e-9]], [[1e4, 0.0], [0.0, 1e-5]], [[0.3, -0.2], [0.5, 0.1]],
+                               [[0.0, 0.0], [0.0, 0.0]]])
+def test_min_singular_value_is_accurate_for_ill_conditioned_matrices(g):
+    expected = np.linalg.svd(np.array(g), compute_uv=False).min()
+    assert linalg.min_singular_value(g) == pytest.approx(expected, rel=1e-9, abs=1e-300)
 
 
 def _three_joint_rms(eta: float) -> np.ndarray:

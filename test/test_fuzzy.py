@@ -14,13 +14,21 @@ def test_paper_rule_base_has_81_rules():
     assert PAPER.n_rules == 81 and PAPER.n_inputs == 4
 
 
+def direct_eq20(x, centers, sigma):
+    """Seed eq. (20) by brute force: product of memberships per rule over the sum of all products."""
+    import itertools
+
+    fire = [np.prod([np.exp(-0.5 * ((xi - centers[j]) / sigma) ** 2) for xi, j in zip(x, js)])
+            for js in itertools.product(range(len(centers)), repeat=len(x))]
+    return np.array(fire) / np.sum(fire)
+
+
 @pytest.mark.parametrize("seed", range(5))
-def test_partition_of_unity(seed):
+def test_basis_is_the_normalised_product_inference_of_eq20(seed):
     x = np.random.default_rng(seed).uniform(-3, 3, 4)
     xi = PAPER(x)
-    assert xi.shape == (81,)
-    assert np.all(xi >= 0.0)
-    assert xi.sum() == pytest.approx(1.0, abs=1e-14)
+    assert xi.shape == (81,) and np.all(xi >= 0.0)
+    np.testing.assert_allclose(xi, direct_eq20(x, [-1.25, 0.0, 1.25], 0.5), rtol=1e-12)
 
 
 def test_kronecker_structure_and_gaussian_memberships():
@@ -43,6 +51,9 @@ def test_no_underflow_far_outside_the_centres(x):
     xi = PAPER(np.array(x))
     assert np.all(np.isfinite(xi))
     assert xi.sum() == pytest.approx(1.0, abs=1e-14)
+    # The winning rule is the product of each input's nearest centre (no underflow to uniform).
+    nearest = [int(np.argmin(np.abs(v - np.array([-1.25, 0.0, 1.25])))) for v in x]
+    assert np.argmax(xi) == np.ravel_multi_index(nearest, (3, 3, 3, 3))
 
 
 

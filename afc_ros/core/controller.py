@@ -60,6 +60,9 @@ class AfcParams:
         m = len(self.lam)
         if m == 0 or len(self.k0) != m or len(self.xi_f_bar) != m or len(self.xi_g_bar) != m * m:
             raise ValueError("lam, k0, xi_f_bar need m entries and xi_g_bar m*m entries")
+        if self.delta_floor and self.delta0 < self.delta_min:
+            # δ0 = 0 with a floor would make u_r = κΦ/(σ0‖κ‖²): discontinuous at κ = 0, it chatters.
+            raise ValueError(f"delta0 ({self.delta0:g}) must be >= delta_min ({self.delta_min:g}) with the delta floor on")
 
 
 #: The seed's parameters as printed (THEORY §6): shows why the fixes exist.
@@ -83,12 +86,24 @@ class AdaptiveFuzzyController:
             raise ValueError(f"the fuzzy basis needs {2 * m} inputs (the state), has {basis.n_inputs}")
         if not dt > 0.0:
             raise ValueError("dt must be > 0")
-        self.params = params
         self.basis = basis
         self.dt = float(dt)
         self.n_joints = m
-        self._xi_g_bar = [tuple(params.xi_g_bar[i * m : (i + 1) * m]) for i in range(m)]  # Ξ̄_g rows
+        self.params = params
         self.state = self.initial_state()
+
+    @property
+    def params(self) -> AfcParams:
+        return self._params
+
+    @params.setter
+    def params(self, params: AfcParams) -> None:
+        """Swap design parameters (e.g. adaptation gains at run time), keeping what was learned."""
+        if params.n_joints != self.n_joints:
+            raise ValueError(f"parameters for {params.n_joints} joints, controller has {self.n_joints}")
+        m = self.n_joints
+        self._params = params
+        self._xi_g_bar = [tuple(params.xi_g_bar[i * m : (i + 1) * m]) for i in range(m)]  # Ξ̄_g rows
 
     # ----------------------------------------------------------------- parameters
     def initial_state(self) -> AdaptiveState:
@@ -124,6 +139,8 @@ class AdaptiveFuzzyController:
                     f"controller has {self.n_joints} × {self.basis.n_rules}"
                 )
             theta, delta = np.array(f["theta"], dtype=float), float(f["delta"])
+        if theta.shape != self.state.theta.shape:
+            raise ValueError(f"{path}: θ has shape {theta.shape}, expected {self.state.theta.shape}")
         if not (np.all(np.isfinite(theta)) and np.isfinite(delta)):
             raise ValueError(f"{path}: parameters are not finite")
         self.state = AdaptiveState(theta=theta, delta=delta)
@@ -179,7 +196,7 @@ class AdaptiveFuzzyController:
             # [C14] δ' = −η0 Φ / (σ0‖κ‖² + δ), frozen at the floor δ_min (fix 2).
             delta_next = delta - self.dt * p.eta_delta * gain
             if p.delta_floor:
-                delta_next = max(delta_next, p.delta_min) if delta > p.delta_min else delta
+                delta_next = max(delta_next, p.delta_min)
             self.state.delta = delta_next
         if p.projection:
             project_sym_part(self.state.theta[m:], m, p.g_min)  # fix 3

@@ -10,7 +10,8 @@ product of a fixed 0/1 selector matrix with the P = Σ_i p_i squared scaled dist
 one exp and one normalisation over the L rules.  Far outside the centres every firing
 strength underflows; only then each input's distances are shifted by their minimum (which
 divides every memberships vector by its largest entry and cancels in the normalisation),
-so ξ stays a partition of unity for any finite x.
+so ξ stays a correct partition of unity up to |x_i| ≈ 1e15 (beyond, x − c rounds to the same
+number for every centre), far past any state the divergence guard lets through.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ _UNDERFLOW_GUARD = 1e-150
 
 
 class FuzzyBasis:
-    """ξ(x) ∈ R^L, L = Π_i p_i, with ξ_l ≥ 0 and Σ_l ξ_l = 1 for every finite x.
+    """ξ(x) ∈ R^L, L = Π_i p_i, with ξ_l ≥ 0 and Σ_l ξ_l = 1 (for |x_i| up to about 1e15).
 
     ``centers[i]`` and ``widths[i]`` are the Gaussian centres and standard deviations of
     input i (THEORY §3: c = {−1.25, 0, 1.25}, σ = 0.5 for each of the 4 state inputs).

@@ -41,13 +41,13 @@ def spd_solve(a: Matrix, b: Sequence[float]) -> List[float]:
 
 
 def min_singular_value(g: Matrix) -> float:
-    """σ_min(g); for 2x2 from the Frobenius norm and determinant, else by SVD."""
+    """σ_min(g); for 2x2 as |det| / σ_max (no cancellation for ill-conditioned g), else by SVD."""
     if len(g) == 2:
         (g11, g12), (g21, g22) = g
         fro2 = g11 * g11 + g12 * g12 + g21 * g21 + g22 * g22
         det = g11 * g22 - g12 * g21
-        disc = math.sqrt(max(fro2 * fro2 - 4.0 * det * det, 0.0))
-        return math.sqrt(max(0.5 * (fro2 - disc), 0.0))
+        sigma_max = math.sqrt(0.5 * (fro2 + math.sqrt(max(fro2 * fro2 - 4.0 * det * det, 0.0))))
+        return abs(det) / sigma_max if sigma_max > 0.0 else 0.0
     return float(np.linalg.svd(np.asarray(g), compute_uv=False).min())
 
 

@@ -8,9 +8,11 @@ numpy's per-call overhead costs more than the arithmetic.
 
 from __future__ import annotations
 
+import bisect
+import collections
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Tuple
+from typing import Deque, NamedTuple, Optional, Sequence, Tuple
 
 Vector = Tuple[float, ...]
 
@@ -44,6 +46,7 @@ class SinusoidReference:
         return len(self.amplitude)
 
     def sample(self, t: float) -> ReferenceSample:
+        """Exact q_d, q_d', q_d'' at time t [s]."""
         q, dq, ddq = [], [], []
         for a, w, p, o in zip(self.amplitude, self.omega, self.phase, self.offset):
             s, c = math.sin(w * t + p), math.cos(w * t + p)
@@ -51,3 +54,60 @@ class SinusoidReference:
             dq.append(a * w * c)
             ddq.append(-a * w * w * s)
         return ReferenceSample(tuple(q), tuple(dq), tuple(ddq))
+
+
+class SampledTrajectory:
+    """A reference received as samples (q, q', q'') at increasing integer-ns times.
+
+    Sampling at a stored time returns that sample exactly (the lockstep case, where the
+    reference node publishes on the control grid); between samples each quantity is
+    interpolated linearly (the real-time case, where a measurement may fall between grid
+    points).  Outside [first, last] it returns None: the caller decides to wait or hold.
+    """
+
+    def __init__(self, times_ns: Sequence[int], q: Sequence[Vector], dq: Sequence[Vector], ddq: Sequence[Vector]) -> None:
+        if not times_ns or not (len(times_ns) == len(q) == len(dq) == len(ddq)):
+            raise ValueError("a sampled trajectory needs at least one point and q, dq, ddq for every point")
+        if any(b <= a for a, b in zip(times_ns, times_ns[1:])):
+            raise ValueError("sample times must increase strictly")
+        self.times_ns = list(times_ns)
+        self._q, self._dq, self._ddq = list(q), list(dq), list(ddq)
+
+    def covers(self, t_ns: int) -> bool:
+        return self.times_ns[0] <= t_ns <= self.times_ns[-1]
+
+    def sample(self, t_ns: int) -> Optional[ReferenceSample]:
+        if not self.covers(t_ns):
+            return None
+        i = bisect.bisect_left(self.times_ns, t_ns)
+        if self.times_ns[i] == t_ns:
+            return ReferenceSample(tuple(self._q[i]), tuple(self._dq[i]), tuple(self._ddq[i]))
+        t0, t1 = self.times_ns[i - 1], self.times_ns[i]
+        a = (t_ns - t0) / (t1 - t0)
+        lerp = lambda v: tuple(x + a * (y - x) for x, y in zip(v[i - 1], v[i]))  # noqa: E731
+        return ReferenceSample(lerp(self._q), lerp(self._dq), lerp(self._ddq))
+
+
+class ReferenceBuffer:
+    """The most recent trajectories received; the newest one covering t answers.
+
+    A reference node publishes overlapping horizons ahead of time, so the sample for tick k
+    is normally already here when the state for tick k arrives, whatever the order in which
+    the two topics are delivered.
+    """
+
+    def __init__(self, keep: int = 8) -> None:
+        self._items: Deque[SampledTrajectory] = collections.deque(maxlen=keep)
+
+    def add(self, trajectory: SampledTrajectory) -> None:
+        self._items.append(trajectory)
+
+    def clear(self) -> None:
+        self._items.clear()
+
+    def sample(self, t_ns: int) -> Optional[ReferenceSample]:
+        for traj in reversed(self._items):
+            s = traj.sample(t_ns)
+            if s is not None:
+                return s
+        return None

@@ -1,8 +1,10 @@
 """Offline closed loop: the reference implementation the ROS pipeline must reproduce.
 
-Timeline of one control tick k (t_k = k·T_c): sample the state x_k, evaluate the reference
-at t_k, compute u_k = controller.update(t_k, x_k, ref_k), hold u_k while the plant advances
-T_c / step_size plant steps.  Sample k of the result is (t_k, x_k, ref_k, u_k).
+Timeline of one control tick k (t_k = k·T, T the control period, also the plant step):
+sample the state x_k, evaluate the reference at t_k, compute u_k = controller.update(t_k,
+x_k, ref_k), hold u_k while the plant advances one step to t_{k+1}.  Sample k of the result
+is (t_k, x_k, ref_k, u_k).  This is exactly what plant_node, reference_node and
+controller_node do in lockstep mode, with times on the same integer-nanosecond grid.
 """
 
 from __future__ import annotations
@@ -10,12 +12,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .plant import Plant
 from .reference import SinusoidReference
+from .timing import ns_to_seconds, seconds_to_ns
 from .tracking import Controller
 
 
@@ -42,15 +45,15 @@ class SimResult:
         return self.x[:, 1::2]
 
 
-def steps_per_tick(control_period: float, step_size: float) -> int:
-    """Plant steps per control period; the two must be commensurate (integer ratio)."""
-    ratio = control_period / step_size
-    k = int(round(ratio))
-    if k < 1 or abs(ratio - k) > 1e-9 * max(1.0, ratio):
+def check_lockstep_periods(control_period: float, step_size: float) -> int:
+    """The control period in ns; one plant step per control tick, so the two must agree."""
+    period_ns = seconds_to_ns(control_period)
+    if seconds_to_ns(step_size) != period_ns:
         raise ValueError(
-            f"control period {control_period} s must be an integer multiple of the plant step {step_size} s"
+            f"the plant step_size ({step_size:g} s) must equal the control period 1/control_rate "
+            f"({control_period:g} s) for a lockstep or offline run"
         )
-    return k
+    return period_ns
 
 
 def simulate(
@@ -67,10 +70,10 @@ def simulate(
     stops being finite, a tracking error exceeds ``error_bound`` rad (the arm is lost) or an
     effort exceeds ``effort_bound`` N·m (about 200× the largest transient of any working law
     on the paper's arm: no actuator delivers it)."""
-    k_steps = steps_per_tick(control_period, plant.step_size)
+    period_ns = check_lockstep_periods(control_period, plant.step_size)
     n = int(round(duration / control_period))
     m = reference.n_joints
-    ts = np.arange(n) * control_period
+    ts = np.array([ns_to_seconds(k * period_ns) for k in range(n)])
     xs = np.empty((n, 2 * m))
     qds = np.empty((n, m))
     dqds = np.empty((n, m))
@@ -89,13 +92,12 @@ def simulate(
                 if name not in internals:
                     internals[name] = np.full((n,) + np.shape(value), np.nan)
                 internals[name][k] = value
-            reason = _divergence(x, out.effort, ref.q, error_bound, effort_bound)
+            reason, finite = _divergence(x, out.effort, ref.q, error_bound, effort_bound)
             if reason:
                 diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
-                n = k + 1
+                n = k + 1 if finite else k  # a non-finite sample is reported, never recorded
                 break
-            for j in range(k_steps):
-                x = plant.step(t + j * plant.step_size, x, out.effort)
+            x = plant.step(t, x, out.effort)
     wall = time.perf_counter() - start
     return SimResult(
         t=ts[:n],
@@ -112,15 +114,16 @@ def simulate(
 
 def _divergence(
     x: np.ndarray, u: Sequence[float], qd: Sequence[float], error_bound: float, effort_bound: float
-) -> Optional[str]:
+) -> Tuple[Optional[str], bool]:
+    """(reason to stop or None, whether the sample is finite)."""
     if not np.all(np.isfinite(x)):
-        return "state is not finite"
+        return "state is not finite", False
     if not all(math.isfinite(v) for v in u):
-        return "effort is not finite"
+        return "effort is not finite", False
     umax = max(abs(v) for v in u)
     if umax > effort_bound:
-        return f"effort {umax:.3g} N m exceeds the bound {effort_bound:g} N m"
+        return f"effort {umax:.3g} N m exceeds the bound {effort_bound:g} N m", True
     err = max(abs(a - b) for a, b in zip(qd, x[0::2]))
     if err > error_bound:
-        return f"tracking error {err:.3g} rad exceeds the bound {error_bound:g} rad"
-    return None
+        return f"tracking error {err:.3g} rad exceeds the bound {error_bound:g} rad", True
+    return None, True

@@ -1,0 +1,113 @@
+"""Declare a node's parameters from the table in afc_ros.params, and validate every change.
+
+One validation path serves start-up and run time: a set-parameters callback, registered
+before the declarations, checks each value against its ParamSpec.  A value from
+``--params-file`` that breaks its rule therefore fails the declaration, and the node refuses
+to start with a message naming the parameter and the rule; a runtime ``ros2 param set`` that
+breaks it is rejected with the same reason.  A batch of changes is validated whole before the
+node applies any of it (never half-applied).
+"""
+
+from __future__ import annotations
+
+import array
+import math
+from typing import Any, Callable, Dict, Iterable, List, Mapping
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..params import BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError, ParamSpec
+
+_ROS_TYPE = {
+    DOUBLE: ParameterType.PARAMETER_DOUBLE,
+    INTEGER: ParameterType.PARAMETER_INTEGER,
+    BOOL: ParameterType.PARAMETER_BOOL,
+    STRING: ParameterType.PARAMETER_STRING,
+    DOUBLE_ARRAY: ParameterType.PARAMETER_DOUBLE_ARRAY,
+    STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
+}
+
+Apply = Callable[[Dict[str, Any]], None]
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """ROS descriptor: description, type, read-only flag, and the range where ROS can say it."""
+    d = ParameterDescriptor(
+        name=spec.name,
+        type=_ROS_TYPE[spec.type],
+        description=spec.description,
+        additional_constraints=spec.allowed(),
+        read_only=spec.read_only,
+    )
+    if spec.type == DOUBLE and (spec.low is not None or spec.high is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=-math.inf if spec.low is None else float(spec.low),
+            to_value=math.inf if spec.high is None else float(spec.high), step=0.0)]
+    if spec.type == INTEGER and spec.low is not None and spec.high is not None:
+        d.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    return d
+
+
+def _plain(value: Any) -> Any:
+    return list(value) if isinstance(value, array.array) else value
+
+
+class NodeParameters:
+    """The validated parameter values of one node, kept in sync with ROS.
+
+    ``apply(changes)`` is called with the full new set of values after a runtime change was
+    validated; it must build whatever it needs first and swap at the end (raising
+    ParameterError rejects the change and leaves the node as it was).
+    """
+
+    def __init__(self, node: Node, specs: Iterable[ParamSpec]) -> None:
+        self._node = node
+        self._specs = {s.name: s for s in specs}
+        self._apply: Apply | None = None
+        self.values: Dict[str, Any] = {}
+        node.add_on_set_parameters_callback(self._on_set)
+        for spec in self._specs.values():
+            try:
+                node.declare_parameter(spec.name, spec.default, descriptor(spec))
+            except InvalidParameterTypeException:
+                given = node._parameter_overrides.get(spec.name)  # the offending override, for the message
+                value = given.value if given is not None else None
+                raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, "
+                                     f"got {_plain(value)!r}") from None
+            except InvalidParameterValueException as exc:
+                raise ParameterError(str(exc).split("Reason: ")[-1] if "Reason: " in str(exc) else str(exc)) from None
+            self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
+
+    def on_change(self, apply: Apply) -> None:
+        """Start accepting runtime changes of the non-read-only parameters through ``apply``."""
+        self._apply = apply
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    def _on_set(self, params: List[Parameter]) -> SetParametersResult:
+        new: Dict[str, Any] = {}
+        for p in params:
+            spec = self._specs.get(p.name)
+            if spec is None:
+                continue  # use_sim_time and other rclpy-owned parameters
+            try:
+                new[p.name] = spec.check(_plain(p.value))
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=f"{self._node.get_name()}.{p.name}: {exc}")
+        if self._apply is None or not new:  # still declaring: validation only
+            return SetParametersResult(successful=True)
+        merged = {**self.values, **new}
+        try:
+            self._apply(merged)
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.values = merged
+        return SetParametersResult(successful=True)
+
+
+def as_mapping(values: Mapping[str, Any]) -> Dict[str, Any]:
+    return dict(values)
