@@ -128,7 +128,7 @@ def test_robust_term_vanishes_quadratically_near_the_reference_with_delta_at_its
         u_r = np.array(c.update(0.0, x, ref).internals["u_r"])
         assert np.all(np.isfinite(u_r)) and np.linalg.norm(u_r) > 0.0
         norms.append(np.linalg.norm(u_r))
-    assert norms[0] / norms[1] == pytest.approx(1e6, rel=0.01)
+    assert norms[0] / norms[1] == pytest.approx(1e6, rel=0.05)  # b itself grows ~3 % with |u_c| ∝ κ
     assert norms[1] / norms[2] == pytest.approx(1e6, rel=0.01)
 
 
