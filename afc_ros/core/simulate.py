@@ -22,6 +22,10 @@ from .timing import ns_to_seconds, seconds_to_ns
 from .tracking import Controller
 
 
+ERROR_BOUND = 10.0  # rad: the arm is lost
+EFFORT_BOUND = 1e5  # N m: no actuator of this arm delivers it
+
+
 @dataclass
 class SimResult:
     """Samples at the control ticks; arrays are truncated at divergence."""
@@ -63,8 +67,8 @@ def simulate(
     x0: np.ndarray,
     duration: float,
     control_period: float,
-    error_bound: float = 10.0,
-    effort_bound: float = 1e5,
+    error_bound: float = ERROR_BOUND,
+    effort_bound: float = EFFORT_BOUND,
 ) -> SimResult:
     """Run the loop for ``duration`` s; stop early and flag ``diverged`` if the state or effort
     stops being finite, a tracking error exceeds ``error_bound`` rad (the arm is lost) or an
@@ -92,7 +96,7 @@ def simulate(
                 if name not in internals:
                     internals[name] = np.full((n,) + np.shape(value), np.nan)
                 internals[name][k] = value
-            reason, finite = _divergence(x, out.effort, ref.q, error_bound, effort_bound)
+            reason, finite = divergence(x, out.effort, ref.q, error_bound, effort_bound)
             if reason:
                 diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
                 n = k + 1 if finite else k  # a non-finite sample is reported, never recorded
@@ -112,10 +116,11 @@ def simulate(
     )
 
 
-def _divergence(
-    x: np.ndarray, u: Sequence[float], qd: Sequence[float], error_bound: float, effort_bound: float
+def divergence(
+    x: Sequence[float], u: Sequence[float], qd: Sequence[float],
+    error_bound: float = ERROR_BOUND, effort_bound: float = EFFORT_BOUND,
 ) -> Tuple[Optional[str], bool]:
-    """(reason to stop or None, whether the sample is finite)."""
+    """(reason to stop or None, whether the sample is finite) for one sample of a run."""
     if not np.all(np.isfinite(x)):
         return "state is not finite", False
     if not all(math.isfinite(v) for v in u):

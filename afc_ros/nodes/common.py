@@ -1,0 +1,91 @@
+"""Small pieces the three nodes share: diagnostics, input counters, executables' main()."""
+
+from __future__ import annotations
+
+import collections
+import time
+from typing import Callable, Dict, Mapping, Optional, Sequence
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+
+from ..params import ParameterError
+from . import qos
+
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+STEADY = Clock(clock_type=ClockType.STEADY_TIME)
+
+
+class Health:
+    """Counters and a status line of one node, published on /diagnostics at about 1 Hz (wall)."""
+
+    def __init__(self, node: Node, name: str) -> None:
+        self._node = node
+        self._name = f"{node.get_fully_qualified_name()}: {name}"
+        self.rejected: Dict[str, int] = collections.Counter()
+        self._pub = node.create_publisher(DiagnosticArray, qos.DIAGNOSTICS_TOPIC, qos.DIAGNOSTICS)
+        self._throttle: Dict[str, float] = {}
+
+    def reject(self, what: str, reason: str) -> None:
+        """Count a rejected input and log it, at most once per second per reason."""
+        key = f"{what}: {reason}"
+        self.rejected[key] += 1
+        now = time.monotonic()
+        if now - self._throttle.get(key, -1e9) >= 1.0:
+            self._throttle[key] = now
+            self._node.get_logger().warning(f"rejected {key} ({self.rejected[key]} so far)")
+
+    def publish(self, level: int, message: str, values: Mapping[str, object]) -> None:
+        status = DiagnosticStatus(level=level, name=self._name, message=message,
+                                  hardware_id=self._node.get_name())
+        items = dict(values)
+        items.update({f"rejected {k}": v for k, v in self.rejected.items()})
+        status.values = [KeyValue(key=k, value=_fmt(v)) for k, v in items.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def _fmt(v: object) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def endpoints_ready(node: Node, publisher: Publisher) -> bool:
+    """True once every subscriber the graph knows of is matched (so the next sample reaches it)."""
+    matched = publisher.get_subscription_count()
+    return matched >= 1 and matched >= node.count_subscribers(publisher.topic_name)
+
+
+def node_names(infos: Sequence) -> set:
+    return {(i.node_namespace, i.node_name) for i in infos}
+
+
+def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) -> int:
+    """main() of an executable: refuse to start on a bad parameter, spin, shut down cleanly."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+    except ParameterError as exc:
+        rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
+        rclpy.try_shutdown()
+        return 2
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+

@@ -1,0 +1,160 @@
+"""controller_node: the control law (afc, pd or ct) between /joint_states and the effort command.
+
+Each update uses the state sample and the reference sample of the same instant (the state's
+stamp), which is what makes a lockstep run reproduce the offline simulation: DDS does not
+order messages across topics, so a state whose reference has not arrived yet waits for it.
+
+Lockstep: one update per new state sample, answered by one command.  Real-time: a timer at
+``control_rate`` updates with the newest state; a tick without a new state is counted as
+stale and publishes nothing (the plant holds the last command).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Optional, Sequence, Tuple
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from ..core.reference import ReferenceBuffer
+from ..core.timing import ns_to_seconds
+from ..params import CONTROLLER, ParameterError
+from ..scenario import afc_params, build_controller
+from . import qos
+from .common import OK, STEADY, WARN, Health, endpoints_ready, run_node
+from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
+from .ros_params import NodeParameters
+
+_RUNTIME = {"afc.eta_f", "afc.eta_g", "afc.eta_delta"}
+
+
+class ControllerNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("controller_node", **kwargs)
+        self.params = NodeParameters(self, CONTROLLER)
+        p = self.params
+        self.joints = list(p["joint_names"])
+        self.kind = p["controller_type"]
+        self.law = build_controller(p.values)
+        self.lockstep = p["mode"] == "lockstep"
+        self.references = ReferenceBuffer()
+        self.pending: Optional[Tuple[int, tuple]] = None  # newest state not yet used
+        self.last_ns: Optional[int] = None  # stamp of the state used last
+        self.unsent: Optional[Float64MultiArray] = None  # lockstep: first command awaiting a matched plant
+        self._plant_matched = not self.lockstep
+        self.ticks = self.stale = self.reference_waits = self.duplicates = 0
+        self.update_s = 0.0
+        self._state_layout: Optional[LabelledArray] = None
+        self._rate_mark = (time.monotonic(), 0, None)
+
+        self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
+        self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
+        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.STATE)
+        self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.REFERENCE)
+        self.health = Health(self, "control loop")
+        if self.lockstep:
+            self.create_timer(0.005, self._flush_unsent, clock=STEADY)
+        else:
+            self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
+        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.params.on_change(self._apply_params)
+        self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            t_ns, x = joint_state_to_x(msg, self.joints)
+        except Rejected as exc:
+            self.health.reject("joint_states", str(exc))
+            return
+        if self.last_ns is not None and t_ns <= self.last_ns:
+            self.duplicates += 1  # already answered (a re-sent state): answering twice would break lockstep
+            return
+        self.pending = (t_ns, x)
+        if self.lockstep:
+            self._try_update()
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        try:
+            self.references.add(trajectory_to_sampled(msg, self.joints))
+        except Rejected as exc:
+            self.health.reject("reference", str(exc))
+            return
+        if self.lockstep:
+            self._try_update()
+
+    def _on_tick(self) -> None:
+        if self.pending is None:
+            self.stale += 1
+            return
+        self._try_update()
+
+    # ------------------------------------------------------------------ the law
+    def _try_update(self) -> None:
+        if self.pending is None:
+            return
+        t_ns, x = self.pending
+        ref = self.references.sample(t_ns)
+        if ref is None:
+            self.reference_waits += 1  # state first, reference still on its way: wait for it
+            return
+        self.pending = None
+        self.last_ns = t_ns
+        start = time.perf_counter()
+        out = self.law.update(ns_to_seconds(t_ns), x, ref)
+        self.update_s += time.perf_counter() - start
+        self.ticks += 1
+        self._send(effort_to_command(out.effort))
+        flat = LabelledArray.flatten(t_ns, out.internals)
+        if self._state_layout is None:
+            self._state_layout = LabelledArray(list(flat))
+        self.state_pub.publish(self._state_layout.message(flat))
+
+    def _send(self, msg: Float64MultiArray) -> None:
+        """Publish a command; in lockstep the first one waits until the plant's subscription matched."""
+        if self._plant_matched or endpoints_ready(self, self.cmd_pub):
+            self._plant_matched = True
+            self.cmd_pub.publish(msg)
+        else:
+            self.unsent = msg  # a lost first command would stall the lockstep loop for good
+
+    def _flush_unsent(self) -> None:
+        if self.unsent is not None and endpoints_ready(self, self.cmd_pub):
+            msg, self.unsent = self.unsent, None
+            self._send(msg)
+
+    # ------------------------------------------------------------------ parameters
+    def _apply_params(self, values: dict) -> None:
+        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
+        if changed - _RUNTIME:
+            raise ParameterError(f"only {', '.join(sorted(_RUNTIME))} can change at run time, not {sorted(changed)}")
+        if self.kind == "afc":
+            self.law.params = afc_params(values)
+
+    def _diagnostics(self) -> None:
+        now = time.monotonic()
+        mark_wall, mark_ticks, mark_t = self._rate_mark
+        t = ns_to_seconds(self.last_ns) if self.last_ns is not None else None
+        wall_rate = (self.ticks - mark_ticks) / max(now - mark_wall, 1e-9)
+        sim_rate = ((self.ticks - mark_ticks) / (t - mark_t)) if (t is not None and mark_t is not None and t > mark_t) else 0.0
+        self._rate_mark = (now, self.ticks, t)
+        running = self.ticks > 0
+        self.health.publish(OK if running else WARN, "running" if running else "waiting for joint_states and reference", {
+            "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
+            "achieved rate [Hz, node time]": sim_rate, "updates per wall second": wall_rate,
+            "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1),
+            "stale ticks": self.stale, "waits for reference": self.reference_waits,
+            "duplicate states ignored": self.duplicates,
+        })
+
+
+def main(args: Optional[Sequence[str]] = None) -> None:
+    sys.exit(run_node(ControllerNode, args))
+
+
+if __name__ == "__main__":
+    main()

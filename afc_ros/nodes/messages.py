@@ -1,0 +1,161 @@
+"""Conversions between ROS messages and the core's plain values, with input validation.
+
+Every parser returns a value or raises Rejected with a short reason; the nodes count the
+rejections per reason and report them on /diagnostics, so a malformed message can never
+become a NaN torque.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Dict, List, Mapping, Sequence, Tuple
+
+from builtin_interfaces.msg import Duration, Time
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from ..core.reference import SampledTrajectory
+from ..core.timing import NS_PER_S
+
+MAX_JOINTS = 64  # any message claiming more is malformed (protects the loop from huge arrays)
+
+
+class Rejected(ValueError):
+    """An input message that the node refuses; the text is the counter's key."""
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def ns_to_stamp(ns: int) -> Time:
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def ns_to_duration(ns: int) -> Duration:
+    return Duration(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def _finite(values: Sequence[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def joint_order(names: Sequence[str], expected: Sequence[str]) -> List[int]:
+    """Index in ``names`` of each expected joint; Rejected unless the names are a permutation."""
+    if len(names) != len(expected):
+        raise Rejected("wrong number of joints")
+    index = {n: i for i, n in enumerate(names)}
+    if len(index) != len(names) or set(index) != set(expected):
+        raise Rejected("unknown joint names")
+    return [index[n] for n in expected]
+
+
+def joint_state_to_x(msg: JointState, joints: Sequence[str]) -> Tuple[int, Tuple[float, ...]]:
+    """(stamp in ns, x = [q1, q1', q2, q2', ...]) in ``joints`` order."""
+    if len(msg.name) > MAX_JOINTS:
+        raise Rejected("oversized message")
+    order = joint_order(msg.name, joints)
+    if len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
+        raise Rejected("missing position or velocity")
+    x: List[float] = []
+    for i in order:
+        x += (msg.position[i], msg.velocity[i])
+    if not _finite(x):
+        raise Rejected("non-finite state")
+    return stamp_to_ns(msg.header.stamp), tuple(x)
+
+
+def x_to_joint_state(t_ns: int, joints: Sequence[str], x: Sequence[float], effort: Sequence[float]) -> JointState:
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(t_ns)
+    msg.name = list(joints)
+    msg.position = [float(v) for v in x[0::2]]
+    msg.velocity = [float(v) for v in x[1::2]]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...]:
+    if len(msg.data) != n_joints:
+        raise Rejected("wrong command length")
+    u = tuple(msg.data)
+    if not _finite(u):
+        raise Rejected("non-finite command")
+    return u
+
+
+def effort_to_command(u: Sequence[float]) -> Float64MultiArray:
+    return Float64MultiArray(data=[float(v) for v in u])
+
+
+def trajectory_to_sampled(msg: JointTrajectory, joints: Sequence[str]) -> SampledTrajectory:
+    """The points of a JointTrajectory as absolute-time samples (stamp + time_from_start)."""
+    if len(msg.joint_names) > MAX_JOINTS or len(msg.points) > 100_000:
+        raise Rejected("oversized message")
+    order = joint_order(msg.joint_names, joints)
+    if not msg.points:
+        raise Rejected("no points")
+    t0 = stamp_to_ns(msg.header.stamp)
+    times, q, dq, ddq = [], [], [], []
+    m = len(joints)
+    for p in msg.points:
+        if not (len(p.positions) == len(p.velocities) == len(p.accelerations) == m):
+            raise Rejected("point without positions, velocities and accelerations for every joint")
+        times.append(t0 + p.time_from_start.sec * NS_PER_S + p.time_from_start.nanosec)
+        q.append(tuple(p.positions[i] for i in order))
+        dq.append(tuple(p.velocities[i] for i in order))
+        ddq.append(tuple(p.accelerations[i] for i in order))
+    if not all(_finite(v) for v in q + dq + ddq):
+        raise Rejected("non-finite reference")
+    try:
+        return SampledTrajectory(times, q, dq, ddq)
+    except ValueError:
+        raise Rejected("point times not increasing") from None
+
+
+def sampled_to_trajectory(t0_ns: int, step_ns: int, joints: Sequence[str], samples: Sequence) -> JointTrajectory:
+    """JointTrajectory stamped at its first point, points every ``step_ns``."""
+    msg = JointTrajectory()
+    msg.header.stamp = ns_to_stamp(t0_ns)
+    msg.joint_names = list(joints)
+    for i, s in enumerate(samples):
+        msg.points.append(JointTrajectoryPoint(positions=list(s.q), velocities=list(s.dq), accelerations=list(s.ddq),
+                                               time_from_start=ns_to_duration(i * step_ns)))
+    return msg
+
+
+class LabelledArray:
+    """Float64MultiArray whose single dimension's label lists the entries, ``t,kappa.0,...``.
+
+    The controller's ~/state: no header exists in std_msgs arrays, so the stamp is entry 0.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.names = list(names)
+        self.label = ",".join(self.names)
+
+    @staticmethod
+    def flatten(t_ns: int, values: Mapping[str, object]) -> Dict[str, float]:
+        out = {"t": t_ns / NS_PER_S}
+        for key, v in values.items():
+            if isinstance(v, (tuple, list)):
+                out.update({f"{key}.{i}": float(e) for i, e in enumerate(v)})
+            else:
+                out[key] = float(v)
+        return out
+
+    def message(self, flat: Mapping[str, float]) -> Float64MultiArray:
+        msg = Float64MultiArray(data=[flat[n] for n in self.names])
+        msg.layout.dim = [MultiArrayDimension(label=self.label, size=len(self.names), stride=len(self.names))]
+        return msg
+
+    @staticmethod
+    def parse(msg: Float64MultiArray) -> Dict[str, float]:
+        """Entries by name (for analysis); Rejected if the layout does not label them."""
+        if len(msg.layout.dim) != 1:
+            raise Rejected("unlabelled array")
+        names = msg.layout.dim[0].label.split(",")
+        if len(names) != len(msg.data):
+            raise Rejected("label does not match data")
+        return dict(zip(names, msg.data))

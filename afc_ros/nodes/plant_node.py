@@ -1,0 +1,174 @@
+"""plant_node: integrates the two-link arm and publishes /joint_states and /clock.
+
+Lockstep (default): the plant publishes the state of tick k and /clock = t_k, then advances
+exactly one step when the command for tick k arrives, so a run is deterministic and equal
+to the offline simulation.  Commands carry no stamp (the ros2_control interface), so the
+protocol relies on strict alternation: one state out, one command in.  Start-up therefore
+waits until the controller's endpoints are matched, so the first state cannot be lost.
+
+Real-time: a steady-clock timer advances one step every step_size / real_time_factor wall
+seconds with the latest command held (zero-order hold); a step without a new command counts
+as a held command.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Optional, Sequence
+
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from ..core.timing import ns_to_seconds, seconds_to_ns
+from ..params import PLANT, ParameterError
+from ..scenario import build_plant, initial_state
+from . import qos
+from .common import OK, STEADY, WARN, Health, endpoints_ready, node_names, run_node
+from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
+from .ros_params import NodeParameters
+
+_POLL_S = 0.02
+
+
+class PlantNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("plant_node", **kwargs)
+        self.params = NodeParameters(self, PLANT)
+        p = self.params
+        self.joints = list(p["joint_names"])
+        self.plant = build_plant(p.values)
+        self.x = initial_state(p.values)
+        self.step_ns = seconds_to_ns(p["step_size"])
+        self.k = 0  # tick index: the state published last is at t = k * step_ns
+        self.applied = (0.0,) * len(self.joints)  # torque over the step that ended at t_k
+        self.lockstep = p["mode"] == "lockstep"
+        self.started = False
+        self.command: Optional[tuple] = None  # realtime: latest command
+        self.fresh = False
+        self.held = 0
+        self.unexpected = 0
+        self.waited_s = 0.0
+        self._last_progress = time.monotonic()
+        self._controllers: set = set()
+        self._step_timer = None
+
+        self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
+        self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
+        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.COMMAND)
+        self.health = Health(self, "plant")
+        self.create_timer(_POLL_S, self._poll, clock=STEADY)
+        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.params.on_change(self._apply_params)
+        self.get_logger().info(
+            f"{p['mode']} mode, step {p['step_size'] * 1e3:g} ms x {p['substeps']} RK4 sub-steps; "
+            + ("waiting for a controller on " + self.cmd_sub.topic_name if p["wait_for_controller"] else "starting"))
+
+    # ------------------------------------------------------------------ start-up
+    def _controller_nodes(self) -> set:
+        """Nodes that both publish commands to us and subscribe to our states."""
+        pubs = node_names(self.get_publishers_info_by_topic(self.cmd_sub.topic_name))
+        subs = node_names(self.get_subscriptions_info_by_topic(self.state_pub.topic_name))
+        return pubs & subs
+
+    def _ready(self) -> bool:
+        if not self.params["wait_for_controller"]:
+            return True
+        return bool(self._controller_nodes()) and endpoints_ready(self, self.state_pub)
+
+    def _start(self) -> None:
+        self.started = True
+        self._controllers = self._controller_nodes()
+        who = ", ".join(name for _, name in sorted(self._controllers)) or "not waited for"
+        self.get_logger().info(f"controller: {who}; clock running")
+        self._publish()
+        if not self.lockstep:
+            self._start_step_timer(self.params["real_time_factor"])
+
+    def _poll(self) -> None:
+        if not self.started:
+            if self._ready():
+                self._start()
+            return
+        if self.lockstep:
+            waited = time.monotonic() - self._last_progress
+            if waited > self.params["command_timeout"]:
+                self.get_logger().warning(
+                    f"lockstep: no command for t = {ns_to_seconds(self.k * self.step_ns):.3f} s "
+                    f"after {waited:.1f} s; is the controller running?", throttle_duration_sec=5.0)
+            controllers = self._controller_nodes()
+            if controllers - self._controllers and endpoints_ready(self, self.state_pub):
+                # A (re)started controller never saw the state it must answer: send it again.
+                self.get_logger().info("new controller connected: re-sending the current state")
+                self._publish()
+            self._controllers = controllers
+
+    # ------------------------------------------------------------------ stepping
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        try:
+            u = command_to_effort(msg, len(self.joints))
+        except Rejected as exc:
+            self.health.reject("command", str(exc))
+            return
+        if not self.started:
+            self.unexpected += 1
+            return
+        if self.lockstep:
+            self._advance(u)
+        else:
+            self.command, self.fresh = u, True
+
+    def _advance(self, u: Sequence[float]) -> None:
+        """One plant step from t_k under u, then publish tick k+1."""
+        now = time.monotonic()
+        self.waited_s += now - self._last_progress
+        self.x = self.plant.step(ns_to_seconds(self.k * self.step_ns), self.x, u)
+        self.applied = tuple(u)
+        self.k += 1
+        self._last_progress = now
+        self._publish()
+
+    def _publish(self) -> None:
+        t_ns = self.k * self.step_ns
+        self.clock_pub.publish(Clock(clock=ns_to_stamp(t_ns)))
+        self.state_pub.publish(x_to_joint_state(t_ns, self.joints, self.x, self.applied))
+
+    def _start_step_timer(self, rtf: float) -> None:
+        if self._step_timer is not None:
+            self.destroy_timer(self._step_timer)
+        period = self.params["step_size"] / rtf if rtf > 0.0 else 0.0
+        self._step_timer = self.create_timer(period, self._realtime_step, clock=STEADY)
+
+    def _realtime_step(self) -> None:
+        if not self.fresh:
+            self.held += 1
+        self.fresh = False
+        self._advance(self.command or (0.0,) * len(self.joints))
+
+    # ------------------------------------------------------------------ parameters
+    def _apply_params(self, values: dict) -> None:
+        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
+        if changed - {"real_time_factor"}:
+            raise ParameterError(f"only real_time_factor can change at run time, not {sorted(changed)}")
+        if "real_time_factor" in changed and self.started and not self.lockstep:
+            self._start_step_timer(values["real_time_factor"])
+
+    def _diagnostics(self) -> None:
+        t = ns_to_seconds(self.k * self.step_ns)
+        waiting = self.lockstep and self.started and time.monotonic() - self._last_progress > self.params["command_timeout"]
+        message = ("waiting for a controller" if not self.started else
+                   "waiting for a command" if waiting else "running")
+        self.health.publish(WARN if (waiting or not self.started) else OK, message, {
+            "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
+            "held commands": self.held, "commands before start": self.unexpected,
+        })
+
+
+def main(args: Optional[Sequence[str]] = None) -> None:
+    sys.exit(run_node(PlantNode, args))
+
+
+if __name__ == "__main__":
+    main()

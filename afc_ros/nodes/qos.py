@@ -1,0 +1,38 @@
+"""QoS of every topic, chosen once (doc/ros_interfaces.md explains each choice).
+
+* ``STATE``: /joint_states and ~/state. Reliable, because in lockstep a lost sample stalls the
+  loop and the recorder must not lose one; volatile, so ``ros2 topic echo`` and
+  robot_state_publisher (best effort) connect; a deep history (100) so a momentarily slow
+  reader (the recorder writing a chunk) is not overrun at 1 kHz.
+* ``COMMAND``: the ros2_control forward-command-controller profile (reliable, volatile,
+  depth 10: rclcpp's SystemDefaultsQoS), so a real JointGroupEffortController interoperates.
+* ``REFERENCE``: reliable and transient-local ("latched"): a controller that starts after the
+  reference node still receives the current horizon. Subscribers must ask for
+  transient-local too (``ros2 topic pub --qos-durability transient_local`` to publish one).
+* ``CLOCK``: reliable, depth 100 for the recorder; rclpy's own /clock subscription is
+  best effort with depth 1, which a reliable publisher serves.
+* ``DIAGNOSTICS``: the diagnostic_aggregator default, reliable depth 10.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
+COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+REFERENCE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
+DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+# Topic names, relative unless global by convention (so -r __ns:=/arm1 moves the arm's topics).
+JOINT_STATES = "joint_states"
+COMMANDS = "effort_controller/commands"
+REFERENCE_TOPIC = "reference"
+CONTROLLER_STATE = "~/state"
+CLOCK_TOPIC = "/clock"
+DIAGNOSTICS_TOPIC = "/diagnostics"

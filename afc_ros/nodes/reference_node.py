@@ -1,0 +1,73 @@
+"""reference_node: publishes q_d(t) with exact derivatives as trajectory_msgs/JointTrajectory.
+
+Every 1/publish_rate seconds of node time (sim time with use_sim_time) it publishes the next
+``horizon_points`` samples on the grid k * sample_period, stamped at the first of them, so
+the controller normally holds the sample for a tick before that tick's state arrives; one
+message is also published at start-up (the topic is latched, transient-local).  On the grid
+the samples are those the offline simulation uses, bit for bit.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Optional, Sequence
+
+from rclpy.node import Node
+from trajectory_msgs.msg import JointTrajectory
+
+from ..core.timing import ns_to_seconds, seconds_to_ns
+from ..params import REFERENCE, ParameterError
+from ..scenario import build_reference
+from . import qos
+from .common import OK, STEADY, Health, run_node
+from .messages import sampled_to_trajectory
+from .ros_params import NodeParameters
+
+_SHAPE = {"amplitude", "omega", "phase", "offset"}
+
+
+class ReferenceNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("reference_node", **kwargs)
+        self.params = NodeParameters(self, REFERENCE)
+        p = self.params
+        self.joints = list(p["joint_names"])
+        self.reference = build_reference(p.values)
+        self.step_ns = seconds_to_ns(p["sample_period"])
+        span = p["horizon_points"] * p["sample_period"]
+        if span < 2.0 / p["publish_rate"]:
+            raise ParameterError(f"reference_node: horizon_points * sample_period ({span:g} s) must cover at least "
+                                 f"two publish periods ({2.0 / p['publish_rate']:g} s), or the controller starves")
+        self.published = 0
+        self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.REFERENCE)
+        self.health = Health(self, "reference")
+        self.create_timer(1.0 / p["publish_rate"], self._publish)
+        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.params.on_change(self._apply_params)
+        self._publish()
+
+    def _publish(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        first = -(-now_ns // self.step_ns)  # ceil: the next grid point at or after now
+        samples = [self.reference.sample(ns_to_seconds((first + i) * self.step_ns))
+                   for i in range(self.params["horizon_points"])]
+        self.pub.publish(sampled_to_trajectory(first * self.step_ns, self.step_ns, self.joints, samples))
+        self.published += 1
+
+    def _apply_params(self, values: dict) -> None:
+        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
+        if changed - _SHAPE:
+            raise ParameterError(f"only {', '.join(sorted(_SHAPE))} can change at run time, not {sorted(changed)}")
+        self.reference = build_reference(values)
+
+    def _diagnostics(self) -> None:
+        self.health.publish(OK, "publishing", {"messages": self.published,
+                                               "node time [s]": self.get_clock().now().nanoseconds * 1e-9})
+
+
+def main(args: Optional[Sequence[str]] = None) -> None:
+    sys.exit(run_node(ReferenceNode, args))
+
+
+if __name__ == "__main__":
+    main()

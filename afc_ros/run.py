@@ -1,0 +1,219 @@
+"""``python -m afc_ros.run SCENARIO.yaml --out DIR``: the ROS pipeline, all nodes in one process.
+
+Starts plant_node, controller_node and reference_node (rclpy, real DDS) in one
+EventsExecutor with the scenario as their ``--params-file`` and ``use_sim_time``, runs for
+``--duration`` seconds of simulated time, and writes the same ``metrics.json`` and figures as
+``python -m afc_ros.sim``, computed from what the nodes published.  A monitor node records
+/joint_states, /reference and the controller's ~/state; the torque of tick k is the effort
+the plant reports with the state of tick k+1 (the torque it applied over [t_k, t_k+1)).
+
+Exit status: 0 tracked, 1 diverged or stalled (reported), 2 bad arguments or scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .core.reference import ReferenceBuffer
+from .core.simulate import SimResult, check_lockstep_periods, divergence
+from .core.timing import ns_to_seconds, seconds_to_ns
+from .params import MODES, ParameterError
+from .plots import write_figures
+from .report import format_table, run_metrics, write_metrics
+from .scenario import Scenario, load_scenario
+
+STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled
+
+
+def _ros():
+    """rclpy and the nodes, imported late so that --help and argument errors need no ROS."""
+    import rclpy
+    from rclpy.experimental.events_executor import EventsExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from .nodes.controller_node import ControllerNode
+    from .nodes.plant_node import PlantNode
+    from .nodes.reference_node import ReferenceNode
+
+    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode
+
+
+class Recording:
+    """What the monitor saw, indexed by tick (t = k * step)."""
+
+    def __init__(self, step_ns: int, n: int) -> None:
+        self.step_ns, self.n = step_ns, n
+        self.states: Dict[int, tuple] = {}
+        self.efforts: Dict[int, tuple] = {}
+        self.internals: Dict[int, Dict[str, float]] = {}
+        self.references = ReferenceBuffer(keep=100_000)
+        self.last_progress = time.monotonic()
+        self.stop_reason: Optional[str] = None
+
+    def done(self) -> bool:
+        return self.stop_reason is not None or self.n in self.states
+
+    def result(self, wall_s: float) -> SimResult:
+        ticks = sorted(k for k in self.states if k < self.n and k + 1 in self.states)
+        t = np.array([ns_to_seconds(k * self.step_ns) for k in ticks])
+        refs = [self.references.sample(k * self.step_ns) for k in ticks]
+        m = len(self.states[0][0]) // 2 if self.states else 0
+        nan = (float("nan"),) * m
+        internals: Dict[str, List] = {}
+        for i, k in enumerate(ticks):
+            for name, value in self.internals.get(k, {}).items():
+                internals.setdefault(name, [float("nan")] * len(ticks))[i] = value
+        return SimResult(
+            t=t,
+            x=np.array([self.states[k][0] for k in ticks]).reshape(len(ticks), 2 * m),
+            qd=np.array([r.q if r else nan for r in refs]).reshape(len(ticks), m),
+            dqd=np.array([r.dq if r else nan for r in refs]).reshape(len(ticks), m),
+            u=np.array([self.states[k + 1][1] for k in ticks]).reshape(len(ticks), m),
+            internals=_group(internals),
+            diverged=self.stop_reason is not None,
+            message=self.stop_reason or "",
+            wall_time_s=wall_s,
+        )
+
+
+def _group(flat: Dict[str, List[float]]) -> Dict[str, np.ndarray]:
+    """``{"kappa.0": [...], "kappa.1": [...]}`` -> ``{"kappa": (N, 2) array}``; drops the stamp."""
+    out: Dict[str, np.ndarray] = {}
+    names = sorted({k.split(".")[0] for k in flat} - {"t"})
+    for name in names:
+        parts = sorted((k for k in flat if k.split(".")[0] == name), key=lambda k: int(k.split(".")[1]) if "." in k else 0)
+        cols = [flat[k] for k in parts]
+        out[name] = np.array(cols[0]) if parts == [name] else np.array(cols).T
+    return out
+
+
+def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_topic: str, **kwargs):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+
+    from .nodes import qos
+    from .nodes.messages import LabelledArray, Rejected, joint_state_to_x, trajectory_to_sampled
+
+    joints = list(scenario.plant["joint_names"])
+    node = node_cls("run_monitor", **kwargs)
+
+    def on_state(msg: JointState) -> None:
+        t_ns, x = joint_state_to_x(msg, joints)
+        k = t_ns // rec.step_ns
+        rec.states[k] = (x, tuple(msg.effort))
+        rec.last_progress = time.monotonic()
+        ref = rec.references.sample(t_ns)
+        if ref is not None and k <= rec.n:
+            reason, _ = divergence(x, msg.effort, ref.q)
+            if reason and rec.stop_reason is None:
+                rec.stop_reason = f"diverged at t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+
+    def on_reference(msg: JointTrajectory) -> None:
+        try:
+            rec.references.add(trajectory_to_sampled(msg, joints))
+        except Rejected:
+            pass
+
+    def on_internals(msg: Float64MultiArray) -> None:
+        values = LabelledArray.parse(msg)
+        rec.internals[seconds_to_ns(values["t"]) // rec.step_ns] = values
+
+    node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.STATE)
+    node.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, on_reference, qos.REFERENCE)
+    node.create_subscription(Float64MultiArray, controller_state_topic, on_internals, qos.STATE)
+    return node
+
+
+def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", real_time_factor: float = 1.0,
+                 controller: Optional[str] = None, progress: bool = False) -> SimResult:
+    """Run the three nodes in one process for ``duration`` s of sim time; samples per tick."""
+    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode = _ros()
+    step_ns = seconds_to_ns(scenario.plant["step_size"])
+    if mode == "lockstep":
+        check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
+    rec = Recording(step_ns, int(round(duration / ns_to_seconds(step_ns))))
+    context = rclpy.Context()
+    rclpy.init(args=["--ros-args", "--params-file", scenario.source], context=context)
+    sim_time = Parameter("use_sim_time", value=True)
+    common = dict(context=context)
+    nodes = []
+    try:
+        plant_overrides = [sim_time, Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
+        ctrl_overrides = [sim_time, Parameter("mode", value=mode)]
+        if controller:
+            ctrl_overrides.append(Parameter("controller_type", value=controller))
+        nodes.append(make_monitor(Node, scenario, rec, "/controller_node/state", parameter_overrides=[sim_time], **common))
+        nodes.append(ReferenceNode(parameter_overrides=[sim_time], **common))
+        nodes.append(ControllerNode(parameter_overrides=ctrl_overrides, **common))
+        nodes.append(PlantNode(parameter_overrides=plant_overrides, **common))
+        executor = EventsExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        start = time.perf_counter()
+        shown = start
+        while not rec.done():
+            executor.spin_once(timeout_sec=0.1)
+            now = time.monotonic()
+            if now - rec.last_progress > STALL_S and rec.stop_reason is None:
+                last = max(rec.states, default=0) * ns_to_seconds(step_ns)
+                rec.stop_reason = f"stalled at t = {last:.3f} s: no new state for {STALL_S:g} s"
+            if progress and time.perf_counter() - shown > 2.0:
+                shown = time.perf_counter()
+                t = max(rec.states, default=0) * ns_to_seconds(step_ns)
+                print(f"  t = {t:7.2f} / {duration:g} s  ({t / (shown - start):.1f}x real time)", file=sys.stderr)
+        wall = time.perf_counter() - start
+        executor.shutdown()
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return rec.result(wall)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m afc_ros.run", description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
+    p.add_argument("--out", type=Path, required=True, help="run directory for metrics.json and figures")
+    p.add_argument("--mode", choices=MODES, default="lockstep", help="time mode of plant and controller")
+    p.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
+    p.add_argument("--real-time-factor", type=float, default=1.0, help="realtime mode: sim s per wall s (0 = max)")
+    p.add_argument("--controller", choices=("afc", "pd", "ct"), help="override the file's controller_type")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    if not 0.0 < args.duration <= 1e6 or args.real_time_factor < 0.0:
+        print("error: --duration must be in (0, 1e6] s and --real-time-factor >= 0", file=sys.stderr)
+        return 2
+    try:
+        scenario = load_scenario(args.scenario)
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        kind = args.controller or scenario.controller["controller_type"]
+        result = run_pipeline(scenario, args.duration, args.mode, args.real_time_factor, kind, progress=True)
+    except (ParameterError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    doc = run_metrics(result, controller=kind, scenario=scenario.name, duration=args.duration,
+                      joint_names=scenario.plant["joint_names"])
+    doc["mode"] = args.mode
+    write_metrics(doc, args.out)
+    write_figures([(kind, result)], args.out, f"{scenario.name} / {kind} (ROS, {args.mode})", scenario.plant["joint_names"])
+    print(format_table([doc]))
+    if result.diverged:
+        print(f"{scenario.name} / {kind}: {result.message}", file=sys.stderr)
+    print(f"results in {args.out}/")
+    return 1 if result.diverged else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
