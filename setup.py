@@ -27,5 +27,11 @@ setup(
     maintainer_email="dev@afc-ros.local",
     description="Robust adaptive fuzzy control of a two-link manipulator, as ROS 2 nodes",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "plant_node = afc_ros.nodes.plant_node:main",
+            "controller_node = afc_ros.nodes.controller_node:main",
+            "reference_node = afc_ros.nodes.reference_node:main",
+        ]
+    },
 )

@@ -228,7 +228,7 @@ REFERENCE: Tuple[ParamSpec, ...] = (
     _pair("offset", (0.0, 0.0), "Offset of the reference [rad]", low=-100.0, high=100.0, read_only=False),
     ParamSpec("publish_rate", DOUBLE, 100.0, "Rate of /reference messages, on the node's clock [Hz]",
               low=0.1, high=10000.0),
-    ParamSpec("horizon_points", INTEGER, 50, "Points per /reference message, from the current time on",
+    ParamSpec("horizon_points", INTEGER, 20, "How far ahead of now /reference reaches, in points",
               low=2, high=100000),
     _positive("sample_period", 0.001, "Time between points: the control period, so lockstep samples are exact [s]",
               high=10.0),

@@ -21,7 +21,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .core.reference import ReferenceBuffer
+from .core.reference import ReferenceSample
 from .core.simulate import SimResult, check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .params import MODES, ParameterError
@@ -35,10 +35,10 @@ STALL_S = 10.0  # wall seconds without a new state before a run is declared stal
 def _ros():
     """rclpy and the nodes, imported late so that --help and argument errors need no ROS."""
     import rclpy
-    from rclpy.experimental.events_executor import EventsExecutor
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
+    from .nodes.common import events_executor as EventsExecutor
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.reference_node import ReferenceNode
@@ -54,7 +54,7 @@ class Recording:
         self.states: Dict[int, tuple] = {}
         self.efforts: Dict[int, tuple] = {}
         self.internals: Dict[int, Dict[str, float]] = {}
-        self.references = ReferenceBuffer(keep=100_000)
+        self.references: Dict[int, ReferenceSample] = {}  # by t_ns; a newer message overrides
         self.last_progress = time.monotonic()
         self.stop_reason: Optional[str] = None
 
@@ -64,7 +64,7 @@ class Recording:
     def result(self, wall_s: float) -> SimResult:
         ticks = sorted(k for k in self.states if k < self.n and k + 1 in self.states)
         t = np.array([ns_to_seconds(k * self.step_ns) for k in ticks])
-        refs = [self.references.sample(k * self.step_ns) for k in ticks]
+        refs = [self.references.get(k * self.step_ns) for k in ticks]
         m = len(self.states[0][0]) // 2 if self.states else 0
         nan = (float("nan"),) * m
         internals: Dict[str, List] = {}
@@ -111,7 +111,7 @@ def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_
         k = t_ns // rec.step_ns
         rec.states[k] = (x, tuple(msg.effort))
         rec.last_progress = time.monotonic()
-        ref = rec.references.sample(t_ns)
+        ref = rec.references.get(t_ns)
         if ref is not None and k <= rec.n:
             reason, _ = divergence(x, msg.effort, ref.q)
             if reason and rec.stop_reason is None:
@@ -119,9 +119,10 @@ def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_
 
     def on_reference(msg: JointTrajectory) -> None:
         try:
-            rec.references.add(trajectory_to_sampled(msg, joints))
+            traj = trajectory_to_sampled(msg, joints)
         except Rejected:
-            pass
+            return
+        rec.references.update((t, traj.sample(t)) for t in traj.times_ns)
 
     def on_internals(msg: Float64MultiArray) -> None:
         values = LabelledArray.parse(msg)
@@ -134,24 +135,29 @@ def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_
 
 
 def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", real_time_factor: float = 1.0,
-                 controller: Optional[str] = None, progress: bool = False) -> SimResult:
-    """Run the three nodes in one process for ``duration`` s of sim time; samples per tick."""
+                 controller: Optional[str] = None, progress: bool = False,
+                 ros_args: Sequence[str] = ()) -> SimResult:
+    """Run the three nodes in one process for ``duration`` s of sim time; samples per tick.
+
+    ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
+    """
     rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
     rec = Recording(step_ns, int(round(duration / ns_to_seconds(step_ns))))
     context = rclpy.Context()
-    rclpy.init(args=["--ros-args", "--params-file", scenario.source], context=context)
+    rclpy.init(args=["--ros-args", "--params-file", scenario.source, *ros_args], context=context)
     sim_time = Parameter("use_sim_time", value=True)
     common = dict(context=context)
     nodes = []
     try:
-        plant_overrides = [sim_time, Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
+        # The plant is the clock's source: its own time is the simulation's, it needs no /clock.
+        plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
         ctrl_overrides = [sim_time, Parameter("mode", value=mode)]
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
-        nodes.append(make_monitor(Node, scenario, rec, "/controller_node/state", parameter_overrides=[sim_time], **common))
+        nodes.append(make_monitor(Node, scenario, rec, "controller_node/state", **common))
         nodes.append(ReferenceNode(parameter_overrides=[sim_time], **common))
         nodes.append(ControllerNode(parameter_overrides=ctrl_overrides, **common))
         nodes.append(PlantNode(parameter_overrides=plant_overrides, **common))

@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import random
 from pathlib import Path
 
 import pytest
+
+# DDS isolation: every test run gets its own domain, discovery stays on this host, so
+# parallel runs (and anything else on the machine) never cross-talk.  Set before rclpy loads.
+os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid()).randint(1, 100))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.pop("ROS_STATIC_PEERS", None)
 
 from afc_ros.scenario import Scenario, load_scenario
 from afc_ros.sim import run_offline

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import collections
+import contextlib
+import sys
 import time
 from typing import Callable, Dict, Mapping, Optional, Sequence
 
@@ -65,6 +67,22 @@ def node_names(infos: Sequence) -> set:
     return {(i.node_namespace, i.node_name) for i in infos}
 
 
+def events_executor(context=None):
+    """rclpy's EventsExecutor (about 6x faster than SingleThreadedExecutor for our loop).
+
+    It enables faulthandler on sys.stderr, which fails when stderr is not a real file (pytest
+    capture, notebooks); the process's original stderr is used then.
+    """
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        with contextlib.redirect_stderr(sys.__stderr__):
+            return EventsExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
 def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, shut down cleanly."""
     rclpy.init(args=args)
@@ -75,9 +93,7 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) 
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()
         return 2
-    from rclpy.experimental.events_executor import EventsExecutor
-
-    executor = EventsExecutor()
+    executor = events_executor()
     executor.add_node(node)
     try:
         executor.spin()

@@ -99,13 +99,14 @@ def trajectory_to_sampled(msg: JointTrajectory, joints: Sequence[str]) -> Sample
     t0 = stamp_to_ns(msg.header.stamp)
     times, q, dq, ddq = [], [], [], []
     m = len(joints)
+    pick = (lambda v: tuple(v)) if order == list(range(m)) else (lambda v: tuple(v[i] for i in order))
     for p in msg.points:
         if not (len(p.positions) == len(p.velocities) == len(p.accelerations) == m):
             raise Rejected("point without positions, velocities and accelerations for every joint")
         times.append(t0 + p.time_from_start.sec * NS_PER_S + p.time_from_start.nanosec)
-        q.append(tuple(p.positions[i] for i in order))
-        dq.append(tuple(p.velocities[i] for i in order))
-        ddq.append(tuple(p.accelerations[i] for i in order))
+        q.append(pick(p.positions))
+        dq.append(pick(p.velocities))
+        ddq.append(pick(p.accelerations))
     if not all(_finite(v) for v in q + dq + ddq):
         raise Rejected("non-finite reference")
     try:

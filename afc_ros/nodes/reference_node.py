@@ -1,10 +1,11 @@
 """reference_node: publishes q_d(t) with exact derivatives as trajectory_msgs/JointTrajectory.
 
-Every 1/publish_rate seconds of node time (sim time with use_sim_time) it publishes the next
-``horizon_points`` samples on the grid k * sample_period, stamped at the first of them, so
-the controller normally holds the sample for a tick before that tick's state arrives; one
-message is also published at start-up (the topic is latched, transient-local).  On the grid
-the samples are those the offline simulation uses, bit for bit.
+Every 1/publish_rate seconds of node time (sim time with use_sim_time) it publishes the
+samples of the grid k * sample_period that are not yet published, up to ``horizon_points``
+ahead of now, stamped at the first of them, so the controller holds the sample for a tick
+before that tick's state arrives; the first message goes out at start-up (the topic is
+latched, transient-local).  On the grid the samples are those the offline simulation uses,
+bit for bit.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ class ReferenceNode(Node):
             raise ParameterError(f"reference_node: horizon_points * sample_period ({span:g} s) must cover at least "
                                  f"two publish periods ({2.0 / p['publish_rate']:g} s), or the controller starves")
         self.published = 0
+        self.next_index = 0  # first grid point not published yet
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.REFERENCE)
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
@@ -47,11 +49,20 @@ class ReferenceNode(Node):
         self._publish()
 
     def _publish(self) -> None:
+        """Publish the grid points from the first not yet published up to ``horizon_points`` ahead.
+
+        Each point goes out once (half the traffic of overlapping horizons) and still ahead of
+        time: the newest message always ends at least horizon - 1/publish_rate in the future.
+        """
         now_ns = self.get_clock().now().nanoseconds
-        first = -(-now_ns // self.step_ns)  # ceil: the next grid point at or after now
-        samples = [self.reference.sample(ns_to_seconds((first + i) * self.step_ns))
-                   for i in range(self.params["horizon_points"])]
+        current = -(-now_ns // self.step_ns)  # ceil: the grid point at or after now
+        first = max(current, self.next_index)
+        last = current + self.params["horizon_points"]
+        if last <= first:
+            return
+        samples = [self.reference.sample(ns_to_seconds(i * self.step_ns)) for i in range(first, last)]
         self.pub.publish(sampled_to_trajectory(first * self.step_ns, self.step_ns, self.joints, samples))
+        self.next_index = last
         self.published += 1
 
     def _apply_params(self, values: dict) -> None:
@@ -59,6 +70,7 @@ class ReferenceNode(Node):
         if changed - _SHAPE:
             raise ParameterError(f"only {', '.join(sorted(_SHAPE))} can change at run time, not {sorted(changed)}")
         self.reference = build_reference(values)
+        self.next_index = 0  # republish the horizon from now on with the new shape
 
     def _diagnostics(self) -> None:
         self.health.publish(OK, "publishing", {"messages": self.published,

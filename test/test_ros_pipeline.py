@@ -1,0 +1,66 @@
+"""The three nodes in one process with real rclpy and DDS: lockstep equality, determinism, real time."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from afc_ros.core.metrics import tracking_metrics
+from afc_ros.run import run_pipeline
+from afc_ros.scenario import load_scenario
+
+from conftest import SCENARIOS
+
+
+@pytest.fixture(scope="module")
+def case_b_lockstep(paper):
+    """Two 20 s lockstep runs of case (b) through ROS, computed once for the module."""
+    return [run_pipeline(paper["b"], 20.0) for _ in range(2)]
+
+
+def test_lockstep_reproduces_the_offline_simulation(case_b_lockstep, paper_runs):
+    ros, offline = case_b_lockstep[0], paper_runs("b", "afc")
+    assert not ros.diverged, ros.message
+    assert len(ros.t) == len(offline.t) == 20000
+    np.testing.assert_array_equal(ros.t, offline.t)
+    assert np.abs(ros.q - offline.q).max() <= 1e-9  # the requirement; in practice 0.0
+    assert np.abs(ros.dq - offline.dq).max() <= 1e-9
+    assert np.abs(ros.u - offline.u).max() <= 1e-9
+    np.testing.assert_array_equal(ros.qd, offline.qd)  # the reference node's samples are the offline ones
+    for name in ("delta", "theta_f_norm", "theta_g_norm", "min_sigma_g_hat", "kappa"):
+        assert np.abs(ros.internals[name] - offline.internals[name]).max() <= 1e-9, name
+
+
+def test_lockstep_is_deterministic(case_b_lockstep):
+    a, b = case_b_lockstep
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.u, b.u)
+
+
+def test_lockstep_tracks(case_b_lockstep):
+    r = case_b_lockstep[0]
+    m = tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)
+    assert max(m["rms_error_last_half"]) < 0.01 and max(m["max_error_last_half"]) < 0.025
+
+
+def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys):
+    """Paced by the wall clock: the controller's timer and the plant are not synchronised."""
+    r = run_pipeline(paper["b"], 4.0, mode="realtime", real_time_factor=1.0)
+    assert not r.diverged, r.message
+    ok = ~np.isnan(r.qd[:, 0])
+    assert ok.mean() > 0.99  # a reference sample for nearly every state
+    e = np.abs(r.qd - r.q)[ok & (r.t >= 2.0)]
+    assert e.max() < 0.05  # tracking survives the up-to-one-tick delays of an unsynchronised loop
+    assert 3.0 < r.wall_time_s < 6.0  # paced near real time
+    missing = int(np.isnan(r.internals["delta"]).sum())
+    with capsys.disabled():
+        print(f"\n  realtime 4 s: {missing} of {len(r.t)} ticks without a controller update, "
+              f"max |e| after 2 s {e.max():.4f} rad, wall {r.wall_time_s:.2f} s")
+
+
+def test_namespace_and_remapping(paper):
+    """-r __ns:=/arm1 moves every topic; a remapped joint_states topic still closes the loop."""
+    r = run_pipeline(paper["a"], 0.5, ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
+    assert not r.diverged and len(r.t) == 500
+    offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant["initial_positions"]
+    assert tuple(r.q[0]) == offline_start
