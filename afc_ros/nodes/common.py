@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import signal
 import sys
+import threading
 import time
 from typing import Callable, Dict, Mapping, Optional, Sequence
 
 import rclpy
+from rclpy.signals import SignalHandlerOptions
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
@@ -63,10 +65,6 @@ def endpoints_ready(node: Node, publisher: Publisher) -> bool:
     return matched >= 1 and matched >= node.count_subscribers(publisher.topic_name)
 
 
-def node_names(infos: Sequence) -> set:
-    return {(i.node_namespace, i.node_name) for i in infos}
-
-
 def events_executor(context=None):
     """rclpy's EventsExecutor (about 6x faster than SingleThreadedExecutor for our loop).
 
@@ -84,24 +82,29 @@ def events_executor(context=None):
 
 
 def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) -> int:
-    """main() of an executable: refuse to start on a bad parameter, spin, shut down cleanly."""
-    rclpy.init(args=args)
-    node = None
+    """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
+
+    SIGINT and SIGTERM only set a flag: the loop then stops the executor and destroys the
+    node before the context goes down, so no callback ever runs on a dead context.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = factory()
     except ParameterError as exc:
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()
         return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     executor = events_executor()
     executor.add_node(node)
     try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # spin_once in a loop, not spin(): rclpy 7.1's EventsExecutor.spin() starves timers.
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
-

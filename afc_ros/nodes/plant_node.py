@@ -3,8 +3,11 @@
 Lockstep (default): the plant publishes the state of tick k and /clock = t_k, then advances
 exactly one step when the command for tick k arrives, so a run is deterministic and equal
 to the offline simulation.  Commands carry no stamp (the ros2_control interface), so the
-protocol relies on strict alternation: one state out, one command in.  Start-up therefore
-waits until the controller's endpoints are matched, so the first state cannot be lost.
+protocol relies on strict alternation: one state out, one command in.  The plant starts
+once a command publisher exists and every subscriber of its states is matched; while it
+waits for a command it re-sends the current state every 0.5 s (a controller that started
+late, or restarted, needs it; the controller answers each stamp exactly once, so a copy
+never produces a second command).
 
 Real-time: a steady-clock timer advances one step every step_size / real_time_factor wall
 seconds with the latest command held (zero-order hold); a step without a new command counts
@@ -26,11 +29,12 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import PLANT, ParameterError
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import OK, STEADY, WARN, Health, endpoints_ready, node_names, run_node
+from .common import OK, STEADY, WARN, Health, endpoints_ready, run_node
 from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
 from .ros_params import NodeParameters
 
 _POLL_S = 0.02
+_RESEND_S = 0.5  # lockstep: re-send the current state after this long without a command
 
 
 class PlantNode(Node):
@@ -52,7 +56,8 @@ class PlantNode(Node):
         self.unexpected = 0
         self.waited_s = 0.0
         self._last_progress = time.monotonic()
-        self._controllers: set = set()
+        self._last_publish = 0.0
+        self.resent = 0
         self._step_timer = None
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
@@ -67,22 +72,16 @@ class PlantNode(Node):
             + ("waiting for a controller on " + self.cmd_sub.topic_name if p["wait_for_controller"] else "starting"))
 
     # ------------------------------------------------------------------ start-up
-    def _controller_nodes(self) -> set:
-        """Nodes that both publish commands to us and subscribe to our states."""
-        pubs = node_names(self.get_publishers_info_by_topic(self.cmd_sub.topic_name))
-        subs = node_names(self.get_subscriptions_info_by_topic(self.state_pub.topic_name))
-        return pubs & subs
-
     def _ready(self) -> bool:
+        """A controller publishes commands to us, and every subscriber of our states is matched."""
         if not self.params["wait_for_controller"]:
             return True
-        return bool(self._controller_nodes()) and endpoints_ready(self, self.state_pub)
+        return self.cmd_sub.get_publisher_count() >= 1 and endpoints_ready(self, self.state_pub)
 
     def _start(self) -> None:
         self.started = True
-        self._controllers = self._controller_nodes()
-        who = ", ".join(name for _, name in sorted(self._controllers)) or "not waited for"
-        self.get_logger().info(f"controller: {who}; clock running")
+        self.get_logger().info("controller connected; clock running" if self.params["wait_for_controller"]
+                               else "clock running")
         self._publish()
         if not self.lockstep:
             self._start_step_timer(self.params["real_time_factor"])
@@ -92,18 +91,18 @@ class PlantNode(Node):
             if self._ready():
                 self._start()
             return
-        if self.lockstep:
-            waited = time.monotonic() - self._last_progress
-            if waited > self.params["command_timeout"]:
-                self.get_logger().warning(
-                    f"lockstep: no command for t = {ns_to_seconds(self.k * self.step_ns):.3f} s "
-                    f"after {waited:.1f} s; is the controller running?", throttle_duration_sec=5.0)
-            controllers = self._controller_nodes()
-            if controllers - self._controllers and endpoints_ready(self, self.state_pub):
-                # A (re)started controller never saw the state it must answer: send it again.
-                self.get_logger().info("new controller connected: re-sending the current state")
-                self._publish()
-            self._controllers = controllers
+        if not self.lockstep:
+            return
+        waited = time.monotonic() - self._last_progress
+        if waited > self.params["command_timeout"]:
+            self.get_logger().warning(
+                f"lockstep: no command for t = {ns_to_seconds(self.k * self.step_ns):.3f} s "
+                f"after {waited:.1f} s; is the controller running?", throttle_duration_sec=5.0)
+        if time.monotonic() - self._last_publish > _RESEND_S:
+            # A controller that (re)started after this state went out never saw it.  A controller
+            # that did see it ignores the copy (it answers every stamp once), so this is safe.
+            self.resent += 1
+            self._publish()
 
     # ------------------------------------------------------------------ stepping
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -131,6 +130,7 @@ class PlantNode(Node):
         self._publish()
 
     def _publish(self) -> None:
+        self._last_publish = time.monotonic()
         t_ns = self.k * self.step_ns
         self.clock_pub.publish(Clock(clock=ns_to_stamp(t_ns)))
         self.state_pub.publish(x_to_joint_state(t_ns, self.joints, self.x, self.applied))
@@ -162,7 +162,7 @@ class PlantNode(Node):
                    "waiting for a command" if waiting else "running")
         self.health.publish(WARN if (waiting or not self.started) else OK, message, {
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
-            "held commands": self.held, "commands before start": self.unexpected,
+            "held commands": self.held, "commands before start": self.unexpected, "states re-sent": self.resent,
         })
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import array
 import math
-from typing import Any, Callable, Dict, Iterable, List, Mapping
+from typing import Any, Callable, Dict, Iterable, List
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -72,13 +72,12 @@ class NodeParameters:
         for spec in self._specs.values():
             try:
                 node.declare_parameter(spec.name, spec.default, descriptor(spec))
-            except InvalidParameterTypeException:
-                given = node._parameter_overrides.get(spec.name)  # the offending override, for the message
-                value = given.value if given is not None else None
-                raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, "
-                                     f"got {_plain(value)!r}") from None
-            except InvalidParameterValueException as exc:
-                raise ParameterError(str(exc).split("Reason: ")[-1] if "Reason: " in str(exc) else str(exc)) from None
+            except (InvalidParameterTypeException, InvalidParameterValueException):
+                # rclpy's own type or range check, or ours: one message form either way.  The
+                # offending value is only reachable through rclpy's private override table.
+                given = getattr(node, "_parameter_overrides", {}).get(spec.name)
+                value = _plain(given.value) if given is not None else "?"
+                raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
 
     def on_change(self, apply: Apply) -> None:
@@ -108,6 +107,3 @@ class NodeParameters:
         self.values = merged
         return SetParametersResult(successful=True)
 
-
-def as_mapping(values: Mapping[str, Any]) -> Dict[str, Any]:
-    return dict(values)

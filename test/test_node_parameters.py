@@ -1,0 +1,112 @@
+"""Parameters of the real nodes: refusal to start on bad files, validated runtime changes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
+
+from afc_ros.nodes.common import events_executor
+from afc_ros.nodes.controller_node import ControllerNode
+from afc_ros.nodes.plant_node import PlantNode
+from afc_ros.nodes.reference_node import ReferenceNode
+from afc_ros.params import ParameterError
+
+from conftest import REPO, SCENARIOS
+
+
+@pytest.fixture
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(SCENARIOS / "paper_b.yaml")])
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def bad_file(tmp_path, body: str):
+    path = tmp_path / "bad.yaml"
+    path.write_text(body)
+    return path
+
+
+@pytest.mark.parametrize("node_cls,body,match", [
+    (PlantNode, "plant_node:\n  ros__parameters:\n    step_size: 1\n", r"step_size: must be a double in \(0, 0.1\], got 1"),
+    (PlantNode, "plant_node:\n  ros__parameters:\n    substeps: 0\n", r"substeps: must be an integer in \[1, 1000\]"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    afc: {eps0: -0.1}\n", r"afc.eps0: must be a double in \(0, 10\]"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n", r"lambda_gains: must be a double_array of 2"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
+    (ReferenceNode, "reference_node:\n  ros__parameters:\n    horizon_points: 3\n", r"must cover at least two publish periods"),
+])
+def test_bad_parameter_file_refuses_to_start(tmp_path, node_cls, body, match):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(bad_file(tmp_path, body))])
+    try:
+        with pytest.raises(ParameterError, match=match):
+            node_cls(context=ctx)
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_executable_exits_with_one_clear_line(tmp_path):
+    path = bad_file(tmp_path, "controller_node:\n  ros__parameters:\n    control_rate: 1000\n")
+    p = subprocess.run([sys.executable, "-m", "afc_ros.nodes.controller_node", "--ros-args", "--params-file", str(path)],
+                       cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert "refusing to start: controller_node.control_rate: must be a double in [1, 10000], got 1000" in p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def set_remote(ctx, executor, target: str, params) -> list:
+    """Set parameters through the node's real /set_parameters service, from another node."""
+    client_node = rclpy.create_node("param_client", context=ctx)
+    executor.add_node(client_node)
+    try:
+        client = client_node.create_client(SetParameters, f"/{target}/set_parameters")
+        deadline = time.monotonic() + 10.0
+        while not client.service_is_ready() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        future = client.call_async(SetParameters.Request(parameters=[p.to_parameter_msg() for p in params]))
+        while not future.done() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert future.done(), "no answer from the parameter service"
+        return future.result().results
+    finally:
+        executor.remove_node(client_node)
+        client_node.destroy_node()
+
+
+def test_runtime_changes_are_validated_and_applied(context):
+    node = ControllerNode(context=context)
+    executor = events_executor(context=context)
+    executor.add_node(node)
+    try:
+        bad = set_remote(context, executor, "controller_node", [Parameter("afc.eta_f", value=-1.0)])
+        assert not bad[0].successful and "afc.eta_f" in bad[0].reason
+        assert node.law.params.eta_f == 0.5
+        wrong_type = set_remote(context, executor, "controller_node", [Parameter("afc.eta_g", value=1)])
+        assert not wrong_type[0].successful
+        frozen = set_remote(context, executor, "controller_node", [Parameter("control_rate", value=500.0)])
+        assert not frozen[0].successful and "read-only" in frozen[0].reason
+        good = set_remote(context, executor, "controller_node", [Parameter("afc.eta_f", value=0.2)])
+        assert good[0].successful
+        assert node.law.params.eta_f == 0.2 and node.get_parameter("afc.eta_f").value == 0.2
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+
+
+def test_descriptors_carry_description_range_and_read_only(context):
+    node = PlantNode(context=context)
+    try:
+        d = node.describe_parameter("step_size")
+        assert d.read_only and "Plant step" in d.description
+        assert d.floating_point_range[0].to_value == pytest.approx(0.1)
+        assert not node.describe_parameter("real_time_factor").read_only
+        assert "of 2 elements" in node.describe_parameter("initial_positions").additional_constraints
+    finally:
+        node.destroy_node()

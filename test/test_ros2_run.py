@@ -1,0 +1,184 @@
+"""Multi-process: colcon-built executables resolved exactly as ``ros2 run`` resolves them.
+
+``ros2 run afc_ros plant_node`` looks up the package prefix in the ament index
+(AMENT_PREFIX_PATH) and runs ``<prefix>/lib/afc_ros/plant_node``.  ros2cli is not installable
+here, so the test does the same two steps itself, then starts the three executables as
+separate processes with the scenario file, and watches the loop from its own node.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+
+from afc_ros.nodes import qos
+from afc_ros.nodes.common import events_executor
+from afc_ros.nodes.messages import joint_state_to_x
+
+from conftest import REPO, SCENARIOS
+from test_colcon import IGNORE
+
+EXECUTABLES = ("plant_node", "controller_node", "reference_node")
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """colcon build into a throw-away workspace; the environment `source install/setup.bash` gives."""
+    ws = tmp_path_factory.mktemp("ws")
+    shutil.copytree(REPO, ws / "src" / "afc_ros", ignore=IGNORE)
+    colcon = Path(sys.executable).with_name("colcon")
+    p = subprocess.run([str(colcon), "build", "--packages-select", "afc_ros"], cwd=ws, capture_output=True,
+                       text=True, timeout=300, env={**os.environ, "COLCON_HOME": str(ws)})
+    assert p.returncode == 0, p.stdout + p.stderr
+    prefix = ws / "install" / "afc_ros"
+    site = next(prefix.glob("lib/python3*/site-packages"))
+    env = dict(os.environ)
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(filter(None, [str(prefix), env.get("AMENT_PREFIX_PATH")]))
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(site), env.get("PYTHONPATH")]))
+    return env
+
+
+def ros2_run_path(env: dict, executable: str) -> Path:
+    """What `ros2 run afc_ros <executable>` executes: ament index prefix + lib/afc_ros/<executable>."""
+    code = "from ament_index_python.packages import get_package_prefix; print(get_package_prefix('afc_ros'))"
+    prefix = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                            timeout=60).stdout.strip()
+    path = Path(prefix) / "lib" / "afc_ros" / executable
+    assert path.is_file() and os.access(path, os.X_OK), path
+    return path
+
+
+class Processes:
+    """The started nodes; stopped with SIGINT (then SIGKILL) whatever happens in the test."""
+
+    def __init__(self) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self, env: dict, name: str, *ros_args: str) -> None:
+        self.procs[name] = subprocess.Popen(
+            [str(ros2_run_path(env, name)), "--ros-args", "--params-file", str(SCENARIOS / "paper_b.yaml"), *ros_args],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+    def stop(self) -> dict[str, int]:
+        codes = {}
+        for name, p in self.procs.items():
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        for name, p in self.procs.items():
+            try:
+                codes[name] = p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                codes[name] = p.wait(timeout=10)
+        return codes
+
+    def output(self, name: str) -> str:
+        p = self.procs[name]
+        return p.stdout.read() if p.poll() is not None else ""
+
+
+@pytest.fixture
+def processes():
+    procs = Processes()
+    yield procs
+    procs.stop()
+    assert all(p.poll() is not None for p in procs.procs.values())  # nothing left behind
+
+
+class Watcher:
+    """A separate node collecting /joint_states and /diagnostics; created before the nodes start,
+    so the plant (which waits until every state subscriber is matched) includes it from tick 0."""
+
+    def __init__(self) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("test_watcher", context=self.ctx)
+        self.states, self.diagnostics = {}, []
+        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.STATE)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, qos.DIAGNOSTICS)
+        self.executor = events_executor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def _on_state(self, msg: JointState) -> None:
+        t_ns, x = joint_state_to_x(msg, ["joint1", "joint2"])
+        self.states[t_ns] = x
+
+    def matched(self, wall_limit: float = 30.0) -> None:
+        """Wait until the plant's state publisher is matched (then it also counts us before starting)."""
+        deadline = time.monotonic() + wall_limit
+        while self.sub.get_publisher_count() < 1 and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        assert self.sub.get_publisher_count() >= 1, "plant_node never appeared"
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def until(self, duration: float, wall_limit: float = 120.0) -> None:
+        deadline, end_ns = time.monotonic() + wall_limit, int(duration * 1e9)
+        while max(self.states, default=-1) < end_ns and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.1)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+@pytest.fixture
+def watcher():
+    w = Watcher()
+    yield w
+    w.close()
+
+
+def test_three_processes_in_lockstep_reproduce_the_offline_run(installed, processes, watcher, paper_runs):
+    # Started in the "wrong" order: the plant must wait for the controller, which waits for a reference.
+    processes.start(installed, "plant_node")
+    watcher.matched()
+    processes.start(installed, "controller_node", "-p", "use_sim_time:=true")
+    time.sleep(1.0)
+    processes.start(installed, "reference_node", "-p", "use_sim_time:=true")
+    watcher.until(3.0)
+    states = watcher.states
+    codes = processes.stop()
+    offline = paper_runs("b", "afc")
+    ticks = sorted(states)
+    assert ticks[-1] >= 3_000_000_000, f"loop did not close: {len(ticks)} states\n" + processes.output("plant_node")
+    k = np.array(ticks[:3000]) // 1_000_000
+    assert np.array_equal(k, np.arange(3000))  # no tick skipped: the watcher saw every state
+    x = np.array([states[t] for t in ticks[:3000]])
+    assert np.abs(x - offline.x[:3000]).max() <= 1e-9
+    assert codes == {name: 0 for name in EXECUTABLES}, codes  # clean exit on SIGINT
+
+
+def test_three_processes_in_real_time(installed, processes, watcher):
+    realtime = ("-p", "mode:=realtime")
+    processes.start(installed, "reference_node", "-p", "use_sim_time:=true")
+    processes.start(installed, "controller_node", "-p", "use_sim_time:=true", *realtime)
+    processes.start(installed, "plant_node", *realtime)
+    start = time.monotonic()
+    watcher.until(3.0, wall_limit=30.0)
+    wall = time.monotonic() - start
+    states, diagnostics = watcher.states, watcher.diagnostics
+    ticks = sorted(states)
+    assert ticks[-1] >= 3_000_000_000
+    t = np.array(ticks) * 1e-9
+    q = np.array([states[k][0::2] for k in ticks])
+    e = np.abs(np.sin(t)[:, None] - q)[t >= 1.5]
+    assert e.max() < 0.05, e.max()
+    assert wall < 15.0  # paced near real time, not stalled
+    held = [kv.value for d in diagnostics for s in d.status if "plant" in s.name for kv in s.values
+            if kv.key == "held commands"]
+    print(f"\n  multi-process realtime 3 s: max |e| after 1.5 s {e.max():.4f} rad, "
+          f"held commands (last report) {held[-1] if held else 'n/a'}, wall {wall:.1f} s")
