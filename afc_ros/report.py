@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
-from typing import Any, Dict, Mapping, Sequence
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 from .core.metrics import tracking_metrics
 from .core.simulate import SimResult
+from .plots import write_figures
 
 #: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).
 FINAL_INTERNALS = ("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat")
@@ -44,6 +46,27 @@ def run_metrics(
         value = float(series[-1]) if series is not None and len(series) else None
         doc[name] = value if value is not None and math.isfinite(value) else None
     return doc
+
+
+def write_runs(out: Optional[Path], name: str, joints: Sequence[str], runs: Sequence[Tuple[str, SimResult, Dict]],
+               title_suffix: str = "") -> None:
+    """One run: ``out/metrics.json`` + figures; several: ``out/<controller>/`` each, overlays and
+    ``out/summary.json`` in ``out``.  Prints the table (and where the results are)."""
+    if out is not None:
+        for kind, result, doc in runs:
+            run_dir = out if len(runs) == 1 else out / kind
+            write_metrics(doc, run_dir)
+            write_figures([(kind, result)], run_dir, f"{name} / {kind}{title_suffix}", joints)
+        if len(runs) > 1:
+            write_figures([(k, r) for k, r, _ in runs], out, f"{name}: " + " vs ".join(k for k, _, _ in runs)
+                          + title_suffix, joints)
+            (out / "summary.json").write_text(json.dumps([d for _, _, d in runs], indent=2, allow_nan=False) + "\n")
+    print(format_table([d for _, _, d in runs]))
+    for kind, result, _ in runs:
+        if result.diverged:
+            print(f"{name} / {kind}: {result.message}", file=sys.stderr)
+    if out is not None:
+        print(f"results in {out}/")
 
 
 def write_metrics(doc: Mapping[str, Any], out_dir: Path) -> Path:

@@ -25,9 +25,9 @@ from .core.reference import ReferenceSample
 from .core.simulate import SimResult, check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .params import MODES, ParameterError
-from .plots import write_figures
-from .report import format_table, run_metrics, write_metrics
+from .report import run_metrics, write_runs
 from .scenario import Scenario, load_scenario
+from .sim import CONTROLLERS, DEFAULT_DURATION, controllers_to_run
 
 STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled
 
@@ -190,9 +190,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
     p.add_argument("--out", type=Path, required=True, help="run directory for metrics.json and figures")
     p.add_argument("--mode", choices=MODES, default="lockstep", help="time mode of plant and controller")
-    p.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
+    p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
     p.add_argument("--real-time-factor", type=float, default=1.0, help="realtime mode: sim s per wall s (0 = max)")
-    p.add_argument("--controller", choices=("afc", "pd", "ct"), help="override the file's controller_type")
+    p.add_argument("--controller", nargs="+", choices=CONTROLLERS + ("all",),
+                   help="control law(s), one pipeline run each (default: the file's controller_type)")
     return p
 
 
@@ -201,24 +202,22 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not 0.0 < args.duration <= 1e6 or args.real_time_factor < 0.0:
         print("error: --duration must be in (0, 1e6] s and --real-time-factor >= 0", file=sys.stderr)
         return 2
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    runs = []
     try:
         scenario = load_scenario(args.scenario)
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        kind = args.controller or scenario.controller["controller_type"]
-        result = run_pipeline(scenario, args.duration, args.mode, args.real_time_factor, kind, progress=True)
+        joints = scenario.plant["joint_names"]
+        for kind in controllers_to_run(args.controller, scenario.controller["controller_type"]):
+            print(f"{scenario.name} / {kind}: ROS pipeline, {args.mode}, {args.duration:g} s", file=sys.stderr)
+            result = run_pipeline(scenario, args.duration, args.mode, args.real_time_factor, kind, progress=True)
+            doc = run_metrics(result, controller=kind, scenario=scenario.name, duration=args.duration, joint_names=joints)
+            doc["mode"] = args.mode
+            runs.append((kind, result, doc))
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    doc = run_metrics(result, controller=kind, scenario=scenario.name, duration=args.duration,
-                      joint_names=scenario.plant["joint_names"])
-    doc["mode"] = args.mode
-    write_metrics(doc, args.out)
-    write_figures([(kind, result)], args.out, f"{scenario.name} / {kind} (ROS, {args.mode})", scenario.plant["joint_names"])
-    print(format_table([doc]))
-    if result.diverged:
-        print(f"{scenario.name} / {kind}: {result.message}", file=sys.stderr)
-    print(f"results in {args.out}/")
-    return 1 if result.diverged else 0
+    write_runs(args.out, scenario.name, joints, runs, f" (ROS, {args.mode})")
+    return 1 if any(r.diverged for _, r, _ in runs) else 0
 
 
 if __name__ == "__main__":

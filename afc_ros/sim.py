@@ -13,15 +13,13 @@ Exit status: 0 all runs tracked, 1 a run diverged (reported, never a traceback),
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import List, Optional, Sequence
 
 from .core.simulate import SimResult, simulate
 from .params import ParameterError
-from .plots import write_figures
-from .report import format_table, run_metrics, write_metrics
+from .report import run_metrics, write_runs
 from .scenario import (
     PAPER_LITERAL_OVERRIDES,
     Scenario,
@@ -33,6 +31,13 @@ from .scenario import (
 )
 
 CONTROLLERS = ("afc", "pd", "ct")
+
+
+def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:
+    """--controller values ('all' = every law), or the scenario's controller_type."""
+    if not requested:
+        return [default]
+    return list(CONTROLLERS) if "all" in requested else list(dict.fromkeys(requested))
 DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
 
 
@@ -71,29 +76,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    kinds: List[str] = list(CONTROLLERS) if args.controller and "all" in args.controller else (
-        args.controller or [scenario.controller["controller_type"]])
+    kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
     name = scenario.name + ("_paper_literal" if args.paper_literal else "")
     joints = scenario.plant["joint_names"]
-    docs, runs = [], []
-    for kind in dict.fromkeys(kinds):
-        result = run_offline(scenario, kind, args.duration)
-        doc = run_metrics(result, controller=kind, scenario=name, duration=args.duration, joint_names=joints)
-        docs.append(doc)
-        runs.append((kind, result))
-        if result.diverged:
-            print(f"{name} / {kind}: {result.message}", file=sys.stderr)
-        if args.out:
-            run_dir = args.out if len(kinds) == 1 else args.out / kind
-            write_metrics(doc, run_dir)
-            write_figures([(kind, result)], run_dir, f"{name} / {kind}", joints)
-    if args.out and len(runs) > 1:
-        write_figures(runs, args.out, f"{name}: " + " vs ".join(kinds), joints)
-        (args.out / "summary.json").write_text(json.dumps(docs, indent=2, allow_nan=False) + "\n")
-    print(format_table(docs))
-    if args.out:
-        print(f"results in {args.out}/")
-    return 1 if any(d["diverged"] for d in docs) else 0
+    runs = []
+    try:
+        for kind in kinds:
+            result = run_offline(scenario, kind, args.duration)
+            runs.append((kind, result, run_metrics(result, controller=kind, scenario=name, duration=args.duration,
+                                                   joint_names=joints)))
+    except ValueError as exc:  # e.g. a plant step that differs from the control period
+        print(f"error: {args.scenario}: {exc}", file=sys.stderr)
+        return 2
+    write_runs(args.out, name, joints, runs)
+    return 1 if any(r.diverged for _, r, _ in runs) else 0
 
 
 if __name__ == "__main__":

@@ -60,3 +60,21 @@ def test_invalid_input_is_one_clear_line(tmp_path):
     assert "controller_node.control_rate: must be a double" in p.stderr and str(bad) in p.stderr
     p = sim(str(SCENARIOS / "paper_a.yaml"), "--duration", "-1")
     assert p.returncode == 2 and "--duration" in p.stderr
+
+
+def test_ros_run_tool_writes_the_same_metrics_as_the_simulation(tmp_path):
+    """python -m afc_ros.run: the ROS pipeline in one process, same outputs and keys as afc_ros.sim."""
+    ros_out, sim_out = tmp_path / "ros", tmp_path / "sim"
+    p = subprocess.run([sys.executable, "-m", "afc_ros.run", str(SCENARIOS / "paper_b.yaml"), "--duration", "1.5",
+                        "--controller", "afc", "pd", "--out", str(ros_out)], cwd=REPO, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert sim(str(SCENARIOS / "paper_b.yaml"), "--duration", "1.5", "--controller", "afc", "pd",
+               "--out", str(sim_out)).returncode == 0
+    for kind in ("afc", "pd"):
+        ros = json.loads((ros_out / kind / "metrics.json").read_text())
+        offline = json.loads((sim_out / kind / "metrics.json").read_text())
+        assert ros["mode"] == "lockstep" and set(offline) <= set(ros)
+        for key in ("rms_error", "max_error_last_half", "max_effort", "rms_velocity_error"):
+            assert ros[key] == offline[key], key  # lockstep: identical samples, identical metrics
+    assert (ros_out / "positions.png").exists() and "pd:joint2" in p.stdout
