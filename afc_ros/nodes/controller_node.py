@@ -56,9 +56,8 @@ class ControllerNode(Node):
         self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.STATE)
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.REFERENCE)
         self.health = Health(self, "control loop")
-        if self.lockstep:
-            self.create_timer(0.005, self._flush_unsent, clock=STEADY)
-        else:
+        self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=STEADY) if self.lockstep else None
+        if not self.lockstep:
             self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
         self.create_timer(1.0, self._diagnostics, clock=STEADY)
         self.params.on_change(self._apply_params)
@@ -117,6 +116,8 @@ class ControllerNode(Node):
     def _send(self, msg: Float64MultiArray) -> None:
         """Publish a command; in lockstep the first one waits until the plant's subscription matched."""
         if self._plant_matched or endpoints_ready(self, self.cmd_pub):
+            if self._flush_timer is not None:
+                self._flush_timer.cancel()  # matched once: the retry timer has done its job
             self._plant_matched = True
             self.cmd_pub.publish(msg)
         else:

@@ -1,0 +1,192 @@
+"""Speed of the ROS pipeline, measured in one run on this machine (not a test).
+
+Prints, side by side:
+* the bare rclpy round trip (publish -> callback -> reply) between two nodes, in one process
+  (EventsExecutor) and across two processes: the floor any lockstep step pays;
+* the lockstep step of the three nodes (plant, controller, reference) on paper case (b):
+  in one process, with and without the run tool's monitor, and as three processes;
+* where one in-process step goes: plant step and controller update (measured inside the
+  nodes) against the messaging around them;
+and ratios to real time (1 kHz control) and to the round-trip floor.
+
+Usage: python benchmarks/bench_ros.py
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import rclpy  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from afc_ros.nodes import qos  # noqa: E402
+from afc_ros.nodes.common import events_executor  # noqa: E402
+from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402
+from afc_ros.nodes.plant_node import PlantNode  # noqa: E402
+from afc_ros.nodes.reference_node import ReferenceNode  # noqa: E402
+from afc_ros.run import run_pipeline  # noqa: E402
+from afc_ros.scenario import load_scenario  # noqa: E402
+
+SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
+ECHO = """
+import sys, rclpy
+from std_msgs.msg import Float64MultiArray
+from afc_ros.nodes import qos
+from afc_ros.nodes.common import events_executor
+rclpy.init()
+node = rclpy.create_node("bench_echo")
+pub = node.create_publisher(Float64MultiArray, "bench_pong", qos.COMMAND)
+node.create_subscription(Float64MultiArray, "bench_ping", pub.publish, qos.COMMAND)
+ex = events_executor(); ex.add_node(node)
+while rclpy.ok():
+    ex.spin_once(timeout_sec=0.1)
+"""
+
+
+def round_trip_us(n: int, other_process: bool) -> float:
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    ping = rclpy.create_node("bench_ping", context=ctx)
+    ex = events_executor(context=ctx)
+    echo_proc = None
+    if other_process:
+        echo_proc = subprocess.Popen([sys.executable, "-c", ECHO])
+    else:
+        echo = rclpy.create_node("bench_echo", context=ctx)
+        back = echo.create_publisher(Float64MultiArray, "bench_pong", qos.COMMAND)
+        echo.create_subscription(Float64MultiArray, "bench_ping", back.publish, qos.COMMAND)
+        ex.add_node(echo)
+    pub = ping.create_publisher(Float64MultiArray, "bench_ping", qos.COMMAND)
+    got = [0]
+
+    def on_pong(msg: Float64MultiArray) -> None:
+        got[0] += 1
+        if got[0] < n:
+            pub.publish(msg)
+
+    ping.create_subscription(Float64MultiArray, "bench_pong", on_pong, qos.COMMAND)
+    ex.add_node(ping)
+    deadline = time.monotonic() + 20
+    while (pub.get_subscription_count() < 1 or ping.count_publishers("bench_pong") < 1) and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    for _ in range(20):
+        ex.spin_once(timeout_sec=0.02)
+    start = time.perf_counter()
+    pub.publish(Float64MultiArray(data=[1.0, 2.0]))
+    while got[0] < n:
+        ex.spin_once(timeout_sec=1.0)
+    elapsed = time.perf_counter() - start
+    ex.shutdown()
+    if echo_proc:
+        echo_proc.terminate()
+        echo_proc.wait()
+    rclpy.try_shutdown(context=ctx)
+    return elapsed / n * 1e6
+
+
+def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
+    """(µs per lockstep step, µs in plant steps, µs in controller updates) over ``wall_s``."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(SCENARIO)])
+    sim = [Parameter("use_sim_time", value=True)]
+    nodes = [ReferenceNode(context=ctx, parameter_overrides=sim), ControllerNode(context=ctx, parameter_overrides=sim),
+             PlantNode(context=ctx)]
+    plant, controller = nodes[2], nodes[1]
+    step_s = [0.0]
+    original = plant.plant.step
+
+    def timed_step(*a):
+        t0 = time.perf_counter()
+        out = original(*a)
+        step_s[0] += time.perf_counter() - t0
+        return out
+
+    plant.plant.step = timed_step
+    ex = events_executor(context=ctx)
+    for node in nodes:
+        ex.add_node(node)
+    while plant.k < 200:  # start-up and the first transient out of the way
+        ex.spin_once(timeout_sec=0.1)
+    k0, s0, u0 = plant.k, step_s[0], controller.update_s
+    start = time.perf_counter()
+    while time.perf_counter() - start < wall_s:
+        ex.spin_once(timeout_sec=0.1)
+    steps = plant.k - k0
+    elapsed = time.perf_counter() - start
+    out = (elapsed / steps * 1e6, (step_s[0] - s0) / steps * 1e6, (controller.update_s - u0) / steps * 1e6)
+    ex.shutdown()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+    return out
+
+
+def three_processes(wall_s: float) -> float:
+    """µs per lockstep step with each node in its own process (measured from /clock)."""
+    env = dict(os.environ)
+    args = ["--ros-args", "--params-file", str(SCENARIO)]
+    procs = [subprocess.Popen([sys.executable, "-m", f"afc_ros.nodes.{name}", *args, *extra], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for name, extra in (("reference_node", ["-p", "use_sim_time:=true"]),
+                                 ("controller_node", ["-p", "use_sim_time:=true"]), ("plant_node", []))]
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("bench_clock", context=ctx)
+    last = [0]
+    node.create_subscription(Clock, "/clock", lambda m: last.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec),
+                             qos.CLOCK)
+    ex = events_executor(context=ctx)
+    ex.add_node(node)
+    try:
+        deadline = time.monotonic() + 60
+        while last[0] < 200_000_000 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        t0, start = last[0], time.perf_counter()
+        while time.perf_counter() - start < wall_s:
+            ex.spin_once(timeout_sec=0.1)
+        steps = (last[0] - t0) / 1e6
+        return (time.perf_counter() - start) / max(steps, 1) * 1e6
+    finally:
+        ex.shutdown()
+        rclpy.try_shutdown(context=ctx)
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=10)
+
+
+def main() -> None:
+    print(f"python {sys.version.split()[0]}, rclpy EventsExecutor, Fast DDS, ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
+    rt_in = round_trip_us(3000, other_process=False)
+    rt_mp = round_trip_us(1000, other_process=True)
+    step, plant_us, ctrl_us = three_nodes_in_process(6.0)
+    scenario = load_scenario(SCENARIO)
+    with_monitor = run_pipeline(scenario, 5.0)
+    monitored = with_monitor.wall_time_s / len(with_monitor.t) * 1e6
+    mp = three_processes(8.0)
+    period = 1000.0
+    print("\nbare round trip (publish -> callback -> reply)")
+    print(f"  one process     {rt_in:8.1f} µs")
+    print(f"  two processes   {rt_mp:8.1f} µs")
+    print("\nlockstep step, paper case (b), afc")
+    print(f"  3 nodes, one process         {step:8.1f} µs   {period / step:5.2f}x real time   "
+          f"{step / rt_in:4.1f}x the in-process round trip")
+    print(f"    of which plant step {plant_us:.1f} µs, controller update {ctrl_us:.1f} µs, "
+          f"messaging and callbacks {step - plant_us - ctrl_us:.1f} µs")
+    print(f"  + run tool's monitor         {monitored:8.1f} µs   {period / monitored:5.2f}x real time")
+    print(f"  3 processes                  {mp:8.1f} µs   {period / mp:5.2f}x real time   "
+          f"{mp / rt_mp:4.1f}x the cross-process round trip")
+
+
+if __name__ == "__main__":
+    main()
