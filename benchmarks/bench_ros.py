@@ -39,17 +39,21 @@ from afc_ros.scenario import load_scenario  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
 ECHO = """
-import sys, rclpy
+import signal, threading, rclpy
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
 from afc_ros.nodes import qos
 from afc_ros.nodes.common import events_executor
-rclpy.init()
+rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+stop = threading.Event()
+signal.signal(signal.SIGTERM, lambda *_: stop.set())
 node = rclpy.create_node("bench_echo")
 pub = node.create_publisher(Float64MultiArray, "bench_pong", qos.COMMAND)
 node.create_subscription(Float64MultiArray, "bench_ping", pub.publish, qos.COMMAND)
 ex = events_executor(); ex.add_node(node)
-while rclpy.ok():
+while not stop.is_set():
     ex.spin_once(timeout_sec=0.1)
+ex.shutdown(); node.destroy_node(); rclpy.try_shutdown()
 """
 
 
