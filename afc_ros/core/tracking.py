@@ -7,7 +7,7 @@ tuples of floats (see afc_ros.core.reference for why).
 
 from __future__ import annotations
 
-from typing import Dict, NamedTuple, Protocol, Sequence, Tuple, Union
+from typing import Dict, NamedTuple, Protocol, Sequence, Union
 
 from .reference import ReferenceSample, Vector
 

@@ -54,7 +54,6 @@ class PlantNode(Node):
         self.fresh = False
         self.held = 0
         self.unexpected = 0
-        self.waited_s = 0.0
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
         self.resent = 0
@@ -80,6 +79,7 @@ class PlantNode(Node):
 
     def _start(self) -> None:
         self.started = True
+        self._last_progress = time.monotonic()
         self.get_logger().info("controller connected; clock running" if self.params["wait_for_controller"]
                                else "clock running")
         self._publish()
@@ -121,12 +121,10 @@ class PlantNode(Node):
 
     def _advance(self, u: Sequence[float]) -> None:
         """One plant step from t_k under u, then publish tick k+1."""
-        now = time.monotonic()
-        self.waited_s += now - self._last_progress
         self.x = self.plant.step(ns_to_seconds(self.k * self.step_ns), self.x, u)
         self.applied = tuple(u)
         self.k += 1
-        self._last_progress = now
+        self._last_progress = time.monotonic()
         self._publish()
 
     def _publish(self) -> None:
