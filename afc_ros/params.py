@@ -41,6 +41,7 @@ class ParamSpec:
     low_open: bool = False  # range excludes ``low`` (e.g. a mass must be > 0)
     length: Optional[int] = None  # required array length
     choices: Optional[Tuple[str, ...]] = None
+    unique: bool = False  # array elements must differ (names)
     read_only: bool = True
 
     def rule(self) -> str:
@@ -60,6 +61,8 @@ class ParamSpec:
             parts.append(f"{each}in {lo}, {hi}")
         if self.choices:
             parts.append("one of " + ", ".join(self.choices))
+        if self.unique:
+            parts.append("all different")
         return " ".join(parts)
 
     def check(self, value: Any) -> Any:
@@ -74,6 +77,8 @@ class ParamSpec:
             if self.length is not None and len(items) != self.length:
                 raise ParameterError(self._bad(value))
             if scalar == DOUBLE and not all(self._in_range(v) for v in items):
+                raise ParameterError(self._bad(value))
+            if self.unique and len(set(items)) != len(items):
                 raise ParameterError(self._bad(value))
             return items
         checked = _check_scalar(self.type, value)
@@ -138,7 +143,7 @@ def _arm_specs(prefix: str, whose: str) -> Tuple[ParamSpec, ...]:
 
 def _joint_names() -> ParamSpec:
     return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"),
-                     "Joint names, in the order of every per-joint array", length=N_JOINTS)
+                     "Joint names, in the order of every per-joint array", length=N_JOINTS, unique=True)
 
 
 def _pair(name: str, default: Sequence[float], desc: str, **kw: Any) -> ParamSpec:

@@ -107,10 +107,14 @@ def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_
     node = node_cls("run_monitor", **kwargs)
 
     def on_state(msg: JointState) -> None:
-        t_ns, x = joint_state_to_x(msg, joints)
+        try:
+            t_ns, x = joint_state_to_x(msg, joints)
+        except Rejected:
+            return  # the controller counts and reports malformed states
         k = t_ns // rec.step_ns
+        if k > max(rec.states, default=-1):
+            rec.last_progress = time.monotonic()  # a new tick, not a re-sent copy
         rec.states[k] = (x, tuple(msg.effort))
-        rec.last_progress = time.monotonic()
         ref = rec.references.get(t_ns)
         if ref is not None and k <= rec.n:
             reason, _ = divergence(x, msg.effort, ref.q)
@@ -125,7 +129,10 @@ def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_
         rec.references.update((t, traj.sample(t)) for t in traj.times_ns)
 
     def on_internals(msg: Float64MultiArray) -> None:
-        values = LabelledArray.parse(msg)
+        try:
+            values = LabelledArray.parse(msg)
+        except Rejected:
+            return
         rec.internals[seconds_to_ns(values["t"]) // rec.step_ns] = values
 
     node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.STATE)
@@ -150,7 +157,7 @@ def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", re
     rclpy.init(args=["--ros-args", "--params-file", scenario.source, *ros_args], context=context)
     sim_time = Parameter("use_sim_time", value=True)
     common = dict(context=context)
-    nodes = []
+    nodes, executor = [], None
     try:
         # The plant is the clock's source: its own time is the simulation's, it needs no /clock.
         plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
@@ -166,6 +173,7 @@ def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", re
             executor.add_node(node)
         start = time.perf_counter()
         shown = start
+        rec.last_progress = time.monotonic()
         while not rec.done():
             executor.spin_once(timeout_sec=0.1)
             now = time.monotonic()
@@ -177,8 +185,9 @@ def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", re
                 t = max(rec.states, default=0) * ns_to_seconds(step_ns)
                 print(f"  t = {t:7.2f} / {duration:g} s  ({t / (shown - start):.1f}x real time)", file=sys.stderr)
         wall = time.perf_counter() - start
-        executor.shutdown()
     finally:
+        if executor is not None:
+            executor.shutdown()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -216,6 +225,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted: the runs finished so far are written", file=sys.stderr)
+        if not runs:
+            return 130
     write_runs(args.out, scenario.name, joints, runs, f" (ROS, {args.mode})")
     return 1 if any(r.diverged for _, r, _ in runs) else 0
 

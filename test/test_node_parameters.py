@@ -41,6 +41,9 @@ def bad_file(tmp_path, body: str):
     (ControllerNode, "controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n", r"lambda_gains: must be a double_array of 2"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
     (ReferenceNode, "reference_node:\n  ros__parameters:\n    horizon_points: 3\n", r"must cover at least two publish periods"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    contro_rate: 500.0\n",
+     r"unknown parameter 'contro_rate' \(did you mean 'control_rate'\?\)"),
+    (PlantNode, "/**:\n  ros__parameters:\n    joint_names: [a, a]\n", r"joint_names: must be a string_array of 2 elements all different"),
 ])
 def test_bad_parameter_file_refuses_to_start(tmp_path, node_cls, body, match):
     ctx = rclpy.Context()
@@ -110,3 +113,17 @@ def test_descriptors_carry_description_range_and_read_only(context):
         assert "of 2 elements" in node.describe_parameter("initial_positions").additional_constraints
     finally:
         node.destroy_node()
+
+
+def test_wildcard_parameters_reach_only_the_nodes_that_declare_them(tmp_path):
+    """`/**: {mode: realtime}` sets the plant's and the controller's mode; the reference node ignores it."""
+    path = bad_file(tmp_path, "/**:\n  ros__parameters:\n    mode: realtime\n")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(path)])
+    try:
+        nodes = [PlantNode(context=ctx), ReferenceNode(context=ctx)]
+        assert nodes[0].params["mode"] == "realtime"
+        for node in nodes:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

@@ -62,13 +62,16 @@ def ros2_run_path(env: dict, executable: str) -> Path:
 class Processes:
     """The started nodes; stopped with SIGINT (then SIGKILL) whatever happens in the test."""
 
-    def __init__(self) -> None:
+    def __init__(self, log_dir: Path) -> None:
         self.procs: dict[str, subprocess.Popen] = {}
+        self.log_dir = log_dir
 
     def start(self, env: dict, name: str, *ros_args: str) -> None:
+        log = open(self.log_dir / f"{name}.log", "w")  # a file, not a pipe: a chatty node never blocks
         self.procs[name] = subprocess.Popen(
             [str(ros2_run_path(env, name)), "--ros-args", "--params-file", str(SCENARIOS / "paper_b.yaml"), *ros_args],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+            env=env, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        log.close()
 
     def stop(self) -> dict[str, int]:
         codes = {}
@@ -84,13 +87,12 @@ class Processes:
         return codes
 
     def output(self, name: str) -> str:
-        p = self.procs[name]
-        return p.stdout.read() if p.poll() is not None else ""
+        return (self.log_dir / f"{name}.log").read_text()
 
 
 @pytest.fixture
-def processes():
-    procs = Processes()
+def processes(tmp_path):
+    procs = Processes(tmp_path)
     yield procs
     procs.stop()
     assert all(p.poll() is not None for p in procs.procs.values())  # nothing left behind
@@ -129,6 +131,16 @@ class Watcher:
         while max(self.states, default=-1) < end_ns and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.1)
 
+    def plant_diagnostics(self, key: str, wall_limit: float = 5.0) -> list:
+        """Values of ``key`` in the plant's /diagnostics so far, waiting for one report if needed."""
+        deadline = time.monotonic() + wall_limit
+        while True:
+            values = [kv.value for d in self.diagnostics for s in d.status if "plant" in s.name
+                      for kv in s.values if kv.key == key]
+            if values or time.monotonic() > deadline:
+                return values
+            self.executor.spin_once(timeout_sec=0.1)
+
     def close(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
@@ -164,21 +176,28 @@ def test_three_processes_in_lockstep_reproduce_the_offline_run(installed, proces
 
 def test_three_processes_in_real_time(installed, processes, watcher):
     realtime = ("-p", "mode:=realtime")
+    processes.start(installed, "plant_node", *realtime)
+    watcher.matched()
     processes.start(installed, "reference_node", "-p", "use_sim_time:=true")
     processes.start(installed, "controller_node", "-p", "use_sim_time:=true", *realtime)
-    processes.start(installed, "plant_node", *realtime)
     start = time.monotonic()
     watcher.until(3.0, wall_limit=30.0)
     wall = time.monotonic() - start
-    states, diagnostics = watcher.states, watcher.diagnostics
+    states = watcher.states
     ticks = sorted(states)
     assert ticks[-1] >= 3_000_000_000
+    assert ticks[0] == 0 and len(ticks) > 0.99 * (ticks[-1] // 1_000_000)  # watched from the first state
     t = np.array(ticks) * 1e-9
     q = np.array([states[k][0::2] for k in ticks])
-    e = np.abs(np.sin(t)[:, None] - q)[t >= 1.5]
-    assert e.max() < 0.05, e.max()
+    err = np.abs(np.sin(t)[:, None] - q)
+    e = err[t >= 1.5]
+    windows = [f"{a:.1f}:{err[(t >= a) & (t < a + 0.5)].max():.3f}" for a in np.arange(0.0, 3.0, 0.5)]
+    status = {s.name: (s.message, {kv.key: kv.value for kv in s.values}) for d in watcher.diagnostics for s in d.status}
+    assert e.max() < 0.05, (e.max(), windows, status)
     assert wall < 15.0  # paced near real time, not stalled
-    held = [kv.value for d in diagnostics for s in d.status if "plant" in s.name for kv in s.values
-            if kv.key == "held commands"]
+    held = [int(v) for v in watcher.plant_diagnostics("held commands")]
+    codes = processes.stop()
+    assert codes == {name: 0 for name in EXECUTABLES}, codes
+    assert held and 0 <= held[-1] < len(ticks)  # counted, and not every step
     print(f"\n  multi-process realtime 3 s: max |e| after 1.5 s {e.max():.4f} rad, "
           f"held commands (last report) {held[-1] if held else 'n/a'}, wall {wall:.1f} s")

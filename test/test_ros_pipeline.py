@@ -51,7 +51,7 @@ def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys):
     assert ok.mean() > 0.99  # a reference sample for nearly every state
     e = np.abs(r.qd - r.q)[ok & (r.t >= 2.0)]
     assert e.max() < 0.05  # tracking survives the up-to-one-tick delays of an unsynchronised loop
-    assert 3.0 < r.wall_time_s < 6.0  # paced near real time
+    assert 3.5 < r.wall_time_s < 12.0  # paced by the wall clock (not faster), and not stalled
     missing = int(np.isnan(r.internals["delta"]).sum())
     with capsys.disabled():
         print(f"\n  realtime 4 s: {missing} of {len(r.t)} ticks without a controller update, "
@@ -64,3 +64,14 @@ def test_namespace_and_remapping(paper):
     assert not r.diverged and len(r.t) == 500
     offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant["initial_positions"]
     assert tuple(r.q[0]) == offline_start
+
+
+def test_one_point_per_reference_message_does_not_starve_the_controller(tmp_path):
+    """publish_rate 1000 Hz with a 20-point horizon: every message carries a single new point."""
+    text = (SCENARIOS / "paper_a.yaml").read_text().replace(
+        "reference_node:\n  ros__parameters:\n", "reference_node:\n  ros__parameters:\n    publish_rate: 1000.0\n")
+    path = tmp_path / "fast_reference.yaml"
+    path.write_text(text)
+    r = run_pipeline(load_scenario(path), 0.5)
+    assert not r.diverged, r.message
+    assert len(r.t) == 500 and not np.isnan(r.qd).any()

@@ -89,21 +89,32 @@ class SampledTrajectory:
 
 
 class ReferenceBuffer:
-    """The most recent trajectories received; the newest one covering t answers.
+    """The trajectories received and still useful; the newest one covering t answers.
 
-    A reference node publishes overlapping horizons ahead of time, so the sample for tick k
-    is normally already here when the state for tick k arrives, whatever the order in which
-    the two topics are delivered.
+    A reference node publishes horizons ahead of time, so the sample for tick k is normally
+    here before the state for tick k arrives, whatever the order in which the two topics are
+    delivered.  Trajectories are dropped by time (:meth:`prune`), never by count: at a high
+    publish rate one message may hold a single point, and evicting by count could discard
+    the sample of the current tick.  ``limit`` only bounds memory against a flood.
     """
 
-    def __init__(self, keep: int = 8) -> None:
-        self._items: Deque[SampledTrajectory] = collections.deque(maxlen=keep)
+    def __init__(self, limit: int = 10_000) -> None:
+        self._items: Deque[SampledTrajectory] = collections.deque(maxlen=limit)
 
     def add(self, trajectory: SampledTrajectory) -> None:
         self._items.append(trajectory)
 
     def clear(self) -> None:
         self._items.clear()
+
+    def prune(self, before_ns: int) -> None:
+        """Forget trajectories that end before ``before_ns`` (the controller is past them)."""
+        self._items = collections.deque((t for t in self._items if t.times_ns[-1] >= before_ns),
+                                        maxlen=self._items.maxlen)
+
+    def end_ns(self) -> Optional[int]:
+        """Latest time any stored trajectory reaches (for "waiting for a reference" messages)."""
+        return max((t.times_ns[-1] for t in self._items), default=None)
 
     def sample(self, t_ns: int) -> Optional[ReferenceSample]:
         for traj in reversed(self._items):

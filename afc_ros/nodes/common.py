@@ -59,10 +59,32 @@ def _fmt(v: object) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
-def endpoints_ready(node: Node, publisher: Publisher) -> bool:
-    """True once every subscriber the graph knows of is matched (so the next sample reaches it)."""
-    matched = publisher.get_subscription_count()
-    return matched >= 1 and matched >= node.count_subscribers(publisher.topic_name)
+class MatchGate:
+    """Has ``publisher`` matched every subscriber the graph knows of?  (Then the next sample
+    reaches them all.)  A subscriber that can never match — incompatible QoS, a crashed
+    process the graph still lists — must not block for ever: after ``grace_s`` with at least
+    one match, the gate opens with a warning naming the topic."""
+
+    def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0) -> None:
+        self._node, self._pub, self._grace = node, publisher, grace_s
+        self._first_match: Optional[float] = None
+
+    def open(self) -> bool:
+        matched = self._pub.get_subscription_count()
+        if matched < 1:
+            self._first_match = None
+            return False
+        known = self._node.count_subscribers(self._pub.topic_name)
+        if matched >= known:
+            return True
+        now = time.monotonic()
+        self._first_match = self._first_match or now
+        if now - self._first_match < self._grace:
+            return False
+        self._node.get_logger().warning(
+            f"{known - matched} of {known} subscribers of {self._pub.topic_name} are not matched "
+            "(incompatible QoS?); going on without them")
+        return True
 
 
 def events_executor(context=None):

@@ -25,7 +25,7 @@ from ..core.timing import ns_to_seconds
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import OK, STEADY, WARN, Health, endpoints_ready, run_node
+from .common import OK, STEADY, WARN, Health, MatchGate, run_node
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
@@ -44,8 +44,8 @@ class ControllerNode(Node):
         self.references = ReferenceBuffer()
         self.pending: Optional[Tuple[int, tuple]] = None  # newest state not yet used
         self.last_ns: Optional[int] = None  # stamp of the state used last
-        self.unsent: Optional[Float64MultiArray] = None  # lockstep: first command awaiting a matched plant
-        self._plant_matched = not self.lockstep
+        self.unsent: Optional[Float64MultiArray] = None  # first command awaiting a matched plant
+        self._plant_matched = False
         self.ticks = self.stale = self.reference_waits = self.duplicates = 0
         self.update_s = 0.0
         self._state_layout: Optional[LabelledArray] = None
@@ -56,7 +56,11 @@ class ControllerNode(Node):
         self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.STATE)
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.REFERENCE)
         self.health = Health(self, "control loop")
-        self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=STEADY) if self.lockstep else None
+        self._gate = MatchGate(self, self.cmd_pub)
+        self.overruns = 0  # updates that took longer than the control period
+        self._period_s = 1.0 / p["control_rate"]
+        self._last_update_wall: Optional[float] = None
+        self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=STEADY)
         if not self.lockstep:
             self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
         self.create_timer(1.0, self._diagnostics, clock=STEADY)
@@ -79,10 +83,13 @@ class ControllerNode(Node):
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         try:
-            self.references.add(trajectory_to_sampled(msg, self.joints))
+            trajectory = trajectory_to_sampled(msg, self.joints)
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
+        if self.last_ns is not None:
+            self.references.prune(self.last_ns)
+        self.references.add(trajectory)
         if self.lockstep:
             self._try_update()
 
@@ -99,13 +106,16 @@ class ControllerNode(Node):
         t_ns, x = self.pending
         ref = self.references.sample(t_ns)
         if ref is None:
-            self.reference_waits += 1  # state first, reference still on its way: wait for it
+            self.reference_waits += 1  # a reference check that found no sample for the state yet
             return
         self.pending = None
         self.last_ns = t_ns
         start = time.perf_counter()
         out = self.law.update(ns_to_seconds(t_ns), x, ref)
-        self.update_s += time.perf_counter() - start
+        elapsed = time.perf_counter() - start
+        self.update_s += elapsed
+        self.overruns += elapsed > self._period_s
+        self._last_update_wall = time.monotonic()
         self.ticks += 1
         self._send(effort_to_command(out.effort))
         flat = LabelledArray.flatten(t_ns, out.internals)
@@ -114,8 +124,8 @@ class ControllerNode(Node):
         self.state_pub.publish(self._state_layout.message(flat))
 
     def _send(self, msg: Float64MultiArray) -> None:
-        """Publish a command; in lockstep the first one waits until the plant's subscription matched."""
-        if self._plant_matched or endpoints_ready(self, self.cmd_pub):
+        """Publish a command; the first one waits until the plant's subscription is matched."""
+        if self._plant_matched or self._gate.open():
             if self._flush_timer is not None:
                 self._flush_timer.cancel()  # matched once: the retry timer has done its job
             self._plant_matched = True
@@ -124,7 +134,7 @@ class ControllerNode(Node):
             self.unsent = msg  # a lost first command would stall the lockstep loop for good
 
     def _flush_unsent(self) -> None:
-        if self.unsent is not None and endpoints_ready(self, self.cmd_pub):
+        if self.unsent is not None and self._gate.open():
             msg, self.unsent = self.unsent, None
             self._send(msg)
 
@@ -133,8 +143,9 @@ class ControllerNode(Node):
         changed = {k for k, v in values.items() if v != self.params.values.get(k)}
         if changed - _RUNTIME:
             raise ParameterError(f"only {', '.join(sorted(_RUNTIME))} can change at run time, not {sorted(changed)}")
-        if self.kind == "afc":
-            self.law.params = afc_params(values)
+        if self.kind != "afc":
+            raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
+        self.law.params = afc_params(values)
 
     def _diagnostics(self) -> None:
         now = time.monotonic()
@@ -143,12 +154,20 @@ class ControllerNode(Node):
         wall_rate = (self.ticks - mark_ticks) / max(now - mark_wall, 1e-9)
         sim_rate = ((self.ticks - mark_ticks) / (t - mark_t)) if (t is not None and mark_t is not None and t > mark_t) else 0.0
         self._rate_mark = (now, self.ticks, t)
-        running = self.ticks > 0
-        self.health.publish(OK if running else WARN, "running" if running else "waiting for joint_states and reference", {
+        stalled = self._last_update_wall is not None and now - self._last_update_wall > 1.0
+        if self.ticks == 0 or stalled:
+            end = self.references.end_ns()
+            waiting = (f"no reference sample for t = {ns_to_seconds(self.pending[0]):.3f} s (references reach "
+                       f"{'nothing' if end is None else f'{ns_to_seconds(end):.3f} s'}; is reference_node running, "
+                       "with the same use_sim_time?)") if self.pending else "waiting for joint_states"
+            level, message = WARN, ("stalled: " if stalled else "") + waiting
+        else:
+            level, message = OK, "running"
+        self.health.publish(level, message, {
             "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
-            "achieved rate [Hz, node time]": sim_rate, "updates per wall second": wall_rate,
-            "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1),
-            "stale ticks": self.stale, "waits for reference": self.reference_waits,
+            "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
+            "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
+            "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates,
         })
 

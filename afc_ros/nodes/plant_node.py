@@ -29,7 +29,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import PLANT, ParameterError
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import OK, STEADY, WARN, Health, endpoints_ready, run_node
+from .common import OK, STEADY, WARN, Health, MatchGate, run_node
 from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
 from .ros_params import NodeParameters
 
@@ -56,6 +56,7 @@ class PlantNode(Node):
         self.unexpected = 0
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
+        self._last_command_wall: Optional[float] = None
         self.resent = 0
         self._step_timer = None
 
@@ -63,6 +64,9 @@ class PlantNode(Node):
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
         self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.COMMAND)
         self.health = Health(self, "plant")
+        self._gate = MatchGate(self, self.state_pub)
+        self.late_steps = 0  # realtime: steps that started more than one period late
+        self._last_step_wall: Optional[float] = None
         self.create_timer(_POLL_S, self._poll, clock=STEADY)
         self.create_timer(1.0, self._diagnostics, clock=STEADY)
         self.params.on_change(self._apply_params)
@@ -75,7 +79,7 @@ class PlantNode(Node):
         """A controller publishes commands to us, and every subscriber of our states is matched."""
         if not self.params["wait_for_controller"]:
             return True
-        return self.cmd_sub.get_publisher_count() >= 1 and endpoints_ready(self, self.state_pub)
+        return self.cmd_sub.get_publisher_count() >= 1 and self._gate.open()
 
     def _start(self) -> None:
         self.started = True
@@ -92,6 +96,11 @@ class PlantNode(Node):
                 self._start()
             return
         if not self.lockstep:
+            if self._last_command_wall is None or time.monotonic() - self._last_command_wall > self.params["command_timeout"]:
+                self.get_logger().warning("realtime: no command received for the last "
+                                          f"{self.params['command_timeout']:g} s; holding "
+                                          + ("zero torque" if self.command is None else "the last command"),
+                                          throttle_duration_sec=5.0)
             return
         waited = time.monotonic() - self._last_progress
         if waited > self.params["command_timeout"]:
@@ -118,6 +127,7 @@ class PlantNode(Node):
             self._advance(u)
         else:
             self.command, self.fresh = u, True
+            self._last_command_wall = time.monotonic()
 
     def _advance(self, u: Sequence[float]) -> None:
         """One plant step from t_k under u, then publish tick k+1."""
@@ -140,6 +150,11 @@ class PlantNode(Node):
         self._step_timer = self.create_timer(period, self._realtime_step, clock=STEADY)
 
     def _realtime_step(self) -> None:
+        now = time.monotonic()
+        rtf = self.params["real_time_factor"]
+        if self._last_step_wall is not None and rtf > 0.0 and now - self._last_step_wall > 2.0 * self.params["step_size"] / rtf:
+            self.late_steps += 1  # an overrun: the loop could not keep the pace
+        self._last_step_wall = now
         if not self.fresh:
             self.held += 1
         self.fresh = False
@@ -160,7 +175,8 @@ class PlantNode(Node):
                    "waiting for a command" if waiting else "running")
         self.health.publish(WARN if (waiting or not self.started) else OK, message, {
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
-            "held commands": self.held, "commands before start": self.unexpected, "states re-sent": self.resent,
+            "held commands": self.held, "late steps (overruns)": self.late_steps,
+            "commands before start": self.unexpected, "states re-sent": self.resent,
         })
 
 

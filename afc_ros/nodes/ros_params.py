@@ -1,16 +1,19 @@
 """Declare a node's parameters from the table in afc_ros.params, and validate every change.
 
 One validation path serves start-up and run time: a set-parameters callback, registered
-before the declarations, checks each value against its ParamSpec.  A value from
+before the declarations, checks each value against its ParamSpec; after the declarations a
+value that no declared parameter uses (a misspelt name) refuses the start too.  A value from
 ``--params-file`` that breaks its rule therefore fails the declaration, and the node refuses
 to start with a message naming the parameter and the rule; a runtime ``ros2 param set`` that
-breaks it is rejected with the same reason.  A batch of changes is validated whole before the
-node applies any of it (never half-applied).
+breaks it is rejected with the same reason.  Each set request (one parameter for
+``set_parameters``, all of them for ``set_parameters_atomically``) is validated whole before
+the node applies any of it, so a node never holds a half-applied change.
 """
 
 from __future__ import annotations
 
 import array
+import difflib
 import math
 from typing import Any, Callable, Dict, Iterable, List
 
@@ -19,7 +22,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..params import BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError, ParamSpec
+from ..params import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, SCHEMAS, STRING, STRING_ARRAY, ParameterError,
+                      ParamSpec)
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -79,6 +83,21 @@ class NodeParameters:
                 value = _plain(given.value) if given is not None else "?"
                 raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
+        self._refuse_unknown()
+
+    def _refuse_unknown(self) -> None:
+        """A value in the node's --params-file section that no parameter uses is a typo: refuse.
+
+        rclpy would silently ignore it; the offline loader refuses the same file the same way.
+        """
+        overrides = getattr(self._node, "_parameter_overrides", {})
+        # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
+        known = {s.name for specs in SCHEMAS.values() for s in specs} | set(ROS_BUILTIN)
+        unknown = sorted(n for n in overrides if n not in known and not n.startswith("qos_overrides."))
+        if unknown:
+            close = difflib.get_close_matches(unknown[0], list(self._specs), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ParameterError(f"{self._node.get_name()}: unknown parameter '{unknown[0]}'{hint}")
 
     def on_change(self, apply: Apply) -> None:
         """Start accepting runtime changes of the non-read-only parameters through ``apply``."""
