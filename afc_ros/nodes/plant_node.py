@@ -56,7 +56,7 @@ class PlantNode(Node):
         self.unexpected = 0
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
-        self._last_command_wall: Optional[float] = None
+        self._last_command_wall = 0.0
         self.resent = 0
         self._step_timer = None
 
@@ -83,7 +83,7 @@ class PlantNode(Node):
 
     def _start(self) -> None:
         self.started = True
-        self._last_progress = time.monotonic()
+        self._last_progress = self._last_command_wall = time.monotonic()
         self.get_logger().info("controller connected; clock running" if self.params["wait_for_controller"]
                                else "clock running")
         self._publish()
@@ -96,7 +96,7 @@ class PlantNode(Node):
                 self._start()
             return
         if not self.lockstep:
-            if self._last_command_wall is None or time.monotonic() - self._last_command_wall > self.params["command_timeout"]:
+            if time.monotonic() - self._last_command_wall > self.params["command_timeout"]:
                 self.get_logger().warning("realtime: no command received for the last "
                                           f"{self.params['command_timeout']:g} s; holding "
                                           + ("zero torque" if self.command is None else "the last command"),
