@@ -12,7 +12,7 @@ import pytest
 
 
 
-def _claim_domain() -> int:
+def claim_domain() -> int:
     """A ROS domain no other test run on this machine holds: an exclusive lock per domain id,
     kept for the life of this process (the kernel drops it when the process ends)."""
     ids = list(range(1, 101))
@@ -32,7 +32,7 @@ def _claim_domain() -> int:
 _DOMAIN_LOCKS: list = []
 # DDS isolation: every test run gets its own domain, discovery stays on this host, so
 # parallel runs (and anything else on the machine) never cross-talk.  Set before rclpy loads.
-os.environ["ROS_DOMAIN_ID"] = str(_claim_domain())
+os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
 
