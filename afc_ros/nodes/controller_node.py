@@ -29,9 +29,6 @@ from .common import OK, STEADY, WARN, Health, MatchGate, run_node
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
-_RUNTIME = {"afc.eta_f", "afc.eta_g", "afc.eta_delta"}
-
-
 class ControllerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
@@ -139,10 +136,8 @@ class ControllerNode(Node):
             self._send(msg)
 
     # ------------------------------------------------------------------ parameters
-    def _apply_params(self, values: dict) -> None:
-        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
-        if changed - _RUNTIME:
-            raise ParameterError(f"only {', '.join(sorted(_RUNTIME))} can change at run time, not {sorted(changed)}")
+    def _apply_params(self, values: dict, changed: dict) -> None:
+        """The adaptation gains afc.eta_* (the only runtime parameters) of the adaptive law."""
         if self.kind != "afc":
             raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
         self.law.params = afc_params(values)

@@ -26,7 +26,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ..core.timing import ns_to_seconds, seconds_to_ns
-from ..params import PLANT, ParameterError
+from ..params import PLANT
 from ..scenario import build_plant, initial_state
 from . import qos
 from .common import OK, STEADY, WARN, Health, MatchGate, run_node
@@ -161,10 +161,8 @@ class PlantNode(Node):
         self._advance(self.command or (0.0,) * len(self.joints))
 
     # ------------------------------------------------------------------ parameters
-    def _apply_params(self, values: dict) -> None:
-        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
-        if changed - {"real_time_factor"}:
-            raise ParameterError(f"only real_time_factor can change at run time, not {sorted(changed)}")
+    def _apply_params(self, values: dict, changed: dict) -> None:
+        """real_time_factor (the only runtime parameter): re-pace a running real-time plant."""
         if "real_time_factor" in changed and self.started and not self.lockstep:
             self._start_step_timer(values["real_time_factor"])
 

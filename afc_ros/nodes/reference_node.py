@@ -24,9 +24,6 @@ from .common import OK, STEADY, Health, run_node
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
-_SHAPE = {"amplitude", "omega", "phase", "offset"}
-
-
 class ReferenceNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
@@ -65,10 +62,8 @@ class ReferenceNode(Node):
         self.next_index = last
         self.published += 1
 
-    def _apply_params(self, values: dict) -> None:
-        changed = {k for k, v in values.items() if v != self.params.values.get(k)}
-        if changed - _SHAPE:
-            raise ParameterError(f"only {', '.join(sorted(_SHAPE))} can change at run time, not {sorted(changed)}")
+    def _apply_params(self, values: dict, changed: dict) -> None:
+        """The reference's shape (amplitude, omega, phase, offset: its runtime parameters)."""
         self.reference = build_reference(values)
         self.next_index = 0  # republish the horizon from now on with the new shape
 

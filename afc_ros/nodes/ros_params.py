@@ -34,7 +34,7 @@ _ROS_TYPE = {
     STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
 }
 
-Apply = Callable[[Dict[str, Any]], None]
+Apply = Callable[[Dict[str, Any], Dict[str, Any]], None]  # (all values, the changed ones)
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -62,9 +62,11 @@ def _plain(value: Any) -> Any:
 class NodeParameters:
     """The validated parameter values of one node, kept in sync with ROS.
 
-    ``apply(changes)`` is called with the full new set of values after a runtime change was
-    validated; it must build whatever it needs first and swap at the end (raising
-    ParameterError rejects the change and leaves the node as it was).
+    ``apply(values, changed)`` is called with the full new set of values and the changed ones
+    after a runtime change was validated; it must build whatever it needs first and swap at
+    the end (raising ParameterError rejects the change and leaves the node as it was).  Which
+    parameters may change at all is the table's ``read_only`` flag, which the descriptors make
+    rclpy enforce before this class is asked.
     """
 
     def __init__(self, node: Node, specs: Iterable[ParamSpec]) -> None:
@@ -119,8 +121,11 @@ class NodeParameters:
         if self._apply is None or not new:  # still declaring: validation only
             return SetParametersResult(successful=True)
         merged = {**self.values, **new}
+        changed = {k: v for k, v in new.items() if v != self.values.get(k)}
+        if not changed:
+            return SetParametersResult(successful=True)
         try:
-            self._apply(merged)
+            self._apply(merged, changed)
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.values = merged
