@@ -1,0 +1,101 @@
+"""Message definitions and type hashes, read from the installed interface packages.
+
+rosbag2 stores with every schema the "complete message definition" in the ``ros2msg``
+encoding (rosbag2 docs/message_definition_encoding.md): the type's ``.msg`` text, then every
+type it uses, recursively, each once, preceded by a line of 80 ``=`` and ``MSG: pkg/Type``.
+Like rosbag2, dependencies are the field types of each definition in sorted order, visited
+depth first; an unqualified type belongs to the package of the definition naming it.
+Readers (rosbags, Foxglove, mcap_ros2) rebuild their decoders from this text alone.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import re
+import sys
+from pathlib import Path
+from typing import Iterator, List, Set, Tuple
+
+DELIMITER = "=" * 80 + "\n"
+
+_PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+               "int32", "uint32", "int64", "uint64", "string", "wstring"}
+# A field line starts with its type, optionally an array suffix, then white space.
+_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+
+
+class DefinitionNotFound(LookupError):
+    """No ``share/<pkg>/msg/<Type>.msg`` on the search path."""
+
+
+def _share_roots() -> Iterator[Path]:
+    """``share/`` of every ament prefix, then of this interpreter's prefix (a venv with the
+    ROS wheels from PyPI has no AMENT_PREFIX_PATH)."""
+    seen: Set[Path] = set()
+    for prefix in [*os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep), sys.prefix]:
+        if prefix and (root := Path(prefix) / "share") not in seen:
+            seen.add(root)
+            yield root
+
+
+def split_type(type_name: str) -> Tuple[str, str, str]:
+    """``pkg/msg/Type`` or ``pkg/Type`` -> (pkg, "msg", Type)."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        return parts[0], "msg", parts[1]
+    if len(parts) == 3:
+        return parts[0], parts[1], parts[2]
+    raise DefinitionNotFound(f"not a message type name: {type_name!r}")
+
+
+@functools.lru_cache(maxsize=None)
+def _interface_file(type_name: str, suffix: str) -> Path:
+    pkg, kind, name = split_type(type_name)
+    for root in _share_roots():
+        path = root / pkg / kind / f"{name}{suffix}"
+        if path.is_file():
+            return path
+    raise DefinitionNotFound(f"{pkg}/{kind}/{name}{suffix} not found under "
+                             + ", ".join(str(r) for r in _share_roots()))
+
+
+def dependencies(text: str, package: str) -> List[str]:
+    """Field types of one ``.msg`` text that are messages, sorted, as ``pkg/Type``."""
+    deps = set()
+    for match in _FIELD_TYPE.finditer(text):
+        name = match.group(1)
+        if name in _PRIMITIVES:
+            continue
+        deps.add(name if "/" in name else f"{package}/{name}")
+    return sorted(deps)
+
+
+@functools.lru_cache(maxsize=None)
+def full_text(type_name: str) -> str:
+    """The complete ``ros2msg`` definition of ``type_name`` (``sensor_msgs/msg/JointState``)."""
+    seen: Set[str] = set()
+
+    def append(name: str) -> str:
+        text = _interface_file(name, ".msg").read_text()
+        out = text
+        for dep in dependencies(text, split_type(name)[0]):
+            if dep not in seen:
+                seen.add(dep)
+                out += "\n" + DELIMITER + f"MSG: {dep}\n" + append(dep)
+        return out
+
+    return append(type_name)
+
+
+@functools.lru_cache(maxsize=None)
+def type_hash(type_name: str) -> str:
+    """The RIHS01 type description hash ROS 2 computed at build time (``<Type>.json``)."""
+    pkg, kind, name = split_type(type_name)
+    doc = json.loads(_interface_file(type_name, ".json").read_text())
+    wanted = f"{pkg}/{kind}/{name}"
+    for entry in doc.get("type_hashes", []):
+        if entry.get("type_name") == wanted:
+            return entry["hash_string"]
+    raise DefinitionNotFound(f"no type hash for {wanted} in its .json description")

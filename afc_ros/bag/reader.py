@@ -1,0 +1,216 @@
+"""Read bags (a rosbag2 directory or a bare .mcap) and recover one whose recorder died.
+
+Reading uses the ``mcap`` library and, for decoded messages, Foxglove's ``mcap_ros2``
+decoder built from the schemas stored in the file, so no ROS install is needed to analyse.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Iterable, Iterator, List, NamedTuple, Optional
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, IndexType, Writer
+from mcap_ros2.decoder import DecoderFactory
+
+from .writer import (CUSTOM_DATA_RECORD, PROFILE, BagSummary, CrashSafeFile, TopicInfo, dump_yaml,
+                     metadata_document)
+
+
+class BagError(RuntimeError):
+    """Not a bag, or not one this reader can open; the text says which file and why."""
+
+
+class RawMessage(NamedTuple):
+    topic: str
+    type: str
+    log_time_ns: int
+    publish_time_ns: int
+    data: bytes
+
+
+class DecodedMessage(NamedTuple):
+    topic: str
+    log_time_ns: int
+    publish_time_ns: int
+    msg: Any  # attribute access like the ROS message (msg.header.stamp.sec)
+
+
+def read_metadata(bag: Path) -> Optional[Dict[str, Any]]:
+    """metadata.yaml's ``rosbag2_bagfile_information``, or None without one."""
+    path = Path(bag) / "metadata.yaml"
+    if not path.is_file():
+        return None
+    doc = yaml.safe_load(path.read_text()) or {}
+    return doc.get("rosbag2_bagfile_information")
+
+
+def mcap_file(bag: Path) -> Path:
+    """The MCAP file of a bag directory (via metadata.yaml, else the only ``*.mcap``) or itself."""
+    bag = Path(bag)
+    if bag.is_file():
+        return bag
+    if not bag.is_dir():
+        raise BagError(f"{bag}: no such bag (a rosbag2 directory or an .mcap file)")
+    info = read_metadata(bag)
+    if info and info.get("relative_file_paths"):
+        files = info["relative_file_paths"]
+        if len(files) != 1:
+            raise BagError(f"{bag}: split bags ({len(files)} files) are not supported")
+        return bag / files[0]
+    found = sorted(bag.glob("*.mcap"))
+    if len(found) != 1:
+        raise BagError(f"{bag}: expected one .mcap file, found {len(found)}")
+    return found[0]
+
+
+def custom_data(bag: Path) -> Dict[str, str]:
+    """metadata.yaml's custom_data (what the recording run said about itself)."""
+    info = read_metadata(bag) if Path(bag).is_dir() else None
+    if info and info.get("custom_data"):
+        return {str(k): str(v) for k, v in info["custom_data"].items()}
+    with open(mcap_file(bag), "rb") as f:
+        for record in make_reader(f).iter_metadata():
+            if record.name == CUSTOM_DATA_RECORD:
+                return dict(record.metadata)
+    return {}
+
+
+def topic_types(bag: Path) -> Dict[str, str]:
+    """Topic name -> message type, from the file's channels and schemas."""
+    with open(mcap_file(bag), "rb") as f:
+        summary = make_reader(f).get_summary()
+    if summary is None:
+        raise BagError(f"{bag}: the MCAP file has no summary (unfinished? try: python -m afc_ros.bag recover)")
+    return {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+
+
+def iter_raw(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:
+    """Messages in file order (the recorder's receive order), serialized."""
+    with open(mcap_file(bag), "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(topics=topics, log_time_order=False):
+            yield RawMessage(channel.topic, schema.name if schema else "", message.log_time,
+                             message.publish_time, message.data)
+
+
+def iter_decoded(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[DecodedMessage]:
+    """Messages in file order, decoded with the definitions stored in the bag."""
+    with open(mcap_file(bag), "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=False):
+            yield DecodedMessage(channel.topic, message.log_time, message.publish_time, decoded)
+
+
+@dataclass
+class Recovery:
+    """What ``recover`` found and did."""
+
+    bag: Path
+    complete: bool  # the file had its summary: nothing was rewritten
+    messages: int
+    topics: Dict[str, int]
+    stopped_at: str  # why reading stopped ("" for a complete file)
+    original: Optional[Path]  # where the unfinished file was kept
+
+
+def _is_complete(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return make_reader(f).get_summary() is not None
+    except (McapError, struct.error, ValueError, EOFError):
+        return False
+
+
+def recover(bag: Path) -> Recovery:
+    """Make a bag whose recorder was killed readable again (``ros2 bag reindex``'s job).
+
+    Every record up to the last complete chunk is streamed (CRCs checked) into a new,
+    finalised MCAP in place of the old file, which is kept as ``<file>.unfinished``;
+    metadata.yaml is rebuilt from the channels.  A complete file is left as it is and only a
+    missing metadata.yaml is written.
+    """
+    bag = Path(bag)
+    if not bag.is_dir():
+        raise BagError(f"{bag}: recover works on a bag directory")
+    path = mcap_file(bag)
+    if _is_complete(path):
+        summary, extra = _summary_of_complete(path)
+        if read_metadata(bag) is None:
+            (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(summary, path.name, extra)))
+        return Recovery(bag, True, summary.message_count,
+                        {t.name: t.message_count for t in summary.topics.values()}, "", None)
+    original = path.with_name(path.name + ".unfinished")
+    os.replace(path, original)
+    summary, extra, stopped = _rewrite(original, path)
+    (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(summary, path.name, extra)))
+    return Recovery(bag, False, summary.message_count,
+                    {t.name: t.message_count for t in summary.topics.values()}, stopped, original)
+
+
+def _topic_info(channel: Channel, schema_name: str) -> TopicInfo:
+    qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]") or []
+    return TopicInfo(channel.topic, schema_name, qos, channel.metadata.get("topic_type_hash", ""))
+
+
+def _summary_of_complete(path: Path):
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        s = reader.get_summary()
+        extra = {}
+        for record in reader.iter_metadata():
+            if record.name == CUSTOM_DATA_RECORD:
+                extra = dict(record.metadata)
+    summary = BagSummary()
+    for cid, channel in s.channels.items():
+        info = _topic_info(channel, s.schemas[channel.schema_id].name)
+        info.message_count = s.statistics.channel_message_counts.get(cid, 0) if s.statistics else 0
+        summary.topics[channel.topic] = info
+    if s.statistics and s.statistics.message_count:
+        summary.start_ns, summary.end_ns = s.statistics.message_start_time, s.statistics.message_end_time
+    return summary, extra
+
+
+def _rewrite(source: Path, target: Path):
+    """Stream ``source`` into a finalised ``target`` until the first incomplete record."""
+    summary, extra = BagSummary(), {}
+    schemas: Dict[int, Schema] = {}
+    channels: Dict[int, TopicInfo] = {}
+    new_schema: Dict[int, int] = {}
+    file = CrashSafeFile(target)
+    out = Writer(file, compression=CompressionType.ZSTD, index_types=IndexType.ALL)
+    out.start(profile=PROFILE, library="afc_ros recover")
+    stopped = "end of file"
+    with open(source, "rb") as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    schema = schemas[record.schema_id]
+                    if record.schema_id not in new_schema:
+                        new_schema[record.schema_id] = out.register_schema(schema.name, schema.encoding, schema.data)
+                    info = _topic_info(record, schema.name)
+                    info.channel_id = out.register_channel(record.topic, record.message_encoding,
+                                                           new_schema[record.schema_id], dict(record.metadata))
+                    channels[record.id] = summary.topics[record.topic] = info
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    info = channels[record.channel_id]
+                    out.add_message(info.channel_id, record.log_time, record.data, record.publish_time,
+                                    record.sequence)
+                    summary.note(info, record.log_time)
+                elif isinstance(record, Metadata):
+                    if record.name == CUSTOM_DATA_RECORD:
+                        extra = dict(record.metadata)
+                    out.add_metadata(record.name, dict(record.metadata))
+        except (McapError, struct.error, ValueError, EOFError) as exc:
+            stopped = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+    out.finish()
+    file.close()
+    return summary, extra, stopped
