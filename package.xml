@@ -22,8 +22,12 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- MCAP bags: the mcap and mcap-ros2-support Python libraries (pip; requirements/base.txt) -->
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- an independent bag reader for the compatibility tests: rosbags (pip) -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -20,7 +20,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "matplotlib"],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
+                      "zstandard", "lz4"],
     extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="afc_ros developers",
@@ -32,6 +33,8 @@ setup(
             "plant_node = afc_ros.nodes.plant_node:main",
             "controller_node = afc_ros.nodes.controller_node:main",
             "reference_node = afc_ros.nodes.reference_node:main",
+            "recorder_node = afc_ros.nodes.recorder_node:main",
+            "replay_node = afc_ros.nodes.replay_node:main",
         ]
     },
 )

@@ -239,6 +239,36 @@ REFERENCE: Tuple[ParamSpec, ...] = (
               high=10.0),
 )
 
+#: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).
+RECORDED_TOPICS = ("joint_states", "reference", "effort_controller/commands", "controller_node/state",
+                   "/clock", "/diagnostics")
+COMPRESSIONS = ("zstd", "lz4", "none")
+
+RECORDER: Tuple[ParamSpec, ...] = (
+    ParamSpec("output", STRING, "rosbag2_{stamp}",
+              "Bag directory to create; {stamp} becomes the start time (YYYY_MM_DD-HH_MM_SS), as rosbag2 names it"),
+    ParamSpec("topics", STRING_ARRAY, RECORDED_TOPICS,
+              "Topics to record; known ones are subscribed at once, others when first discovered", unique=True),
+    ParamSpec("storage.compression", STRING, "zstd", "Compression of each MCAP chunk", choices=COMPRESSIONS),
+    ParamSpec("storage.chunk_size", INTEGER, 768 * 1024, "MCAP chunk size before compression [bytes]",
+              low=4096, high=2**30),
+    ParamSpec("flush_interval", DOUBLE, 1.0,
+              "Close the open chunk after this many wall seconds, bounding what a SIGKILL can lose; 0 = never [s]",
+              low=0.0, high=3600.0),
+)
+
+REPLAY: Tuple[ParamSpec, ...] = (
+    ParamSpec("rate", DOUBLE, 1.0, "Playback speed: recorded seconds per wall second", low=0.01, high=1000.0),
+    ParamSpec("start_offset", DOUBLE, 0.0, "Skip this much of the bag's beginning [s]", low=0.0, high=1e9),
+    ParamSpec("topics", STRING_ARRAY, ("*",), "Topics to play: names or fnmatch patterns of the recorded names"),
+    ParamSpec("loop", BOOL, False, "Start over at the end (time jumps back; /clock too)"),
+    ParamSpec("clock", BOOL, False,
+              "Publish /clock from the recorded times, as ros2 bag play --clock (recorded /clock is then not played)"),
+    ParamSpec("clock_rate", DOUBLE, 100.0, "Rate of the published /clock [Hz, wall]", low=1.0, high=10000.0),
+    ParamSpec("delay", DOUBLE, 0.0, "Wall seconds to wait before playing, for subscribers to connect [s]",
+              low=0.0, high=3600.0),
+)
+
 #: Parameters every rclpy node declares itself; accepted in a file, never declared by us.
 ROS_BUILTIN = {"use_sim_time": ParamSpec("use_sim_time", BOOL, False, "Use /clock as the time source")}
 
@@ -246,6 +276,12 @@ SCHEMAS: Dict[str, Tuple[ParamSpec, ...]] = {
     "plant_node": PLANT,
     "controller_node": CONTROLLER,
     "reference_node": REFERENCE,
+}
+
+#: The bag tools' nodes: not part of a scenario file, documented and declared the same way.
+TOOLS: Dict[str, Tuple[ParamSpec, ...]] = {
+    "recorder_node": RECORDER,
+    "replay_node": REPLAY,
 }
 
 
@@ -278,7 +314,7 @@ def markdown() -> str:
         "Parameters are read-only at run time except those marked *runtime*. Types are ROS 2",
         "parameter types and are checked strictly: write `3.0`, not `3`, for a double.",
     ]
-    for node, specs in SCHEMAS.items():
+    for node, specs in {**SCHEMAS, **TOOLS}.items():
         lines += ["", f"## {node}", "", "| name | type | default | allowed | description |", "|---|---|---|---|---|"]
         for s in specs:
             default = list(s.default) if isinstance(s.default, tuple) else s.default

@@ -83,13 +83,13 @@ def custom_data(bag: Path) -> Dict[str, str]:
     return {}
 
 
-def topic_types(bag: Path) -> Dict[str, str]:
-    """Topic name -> message type, from the file's channels and schemas."""
-    with open(mcap_file(bag), "rb") as f:
-        summary = make_reader(f).get_summary()
-    if summary is None:
-        raise BagError(f"{bag}: the MCAP file has no summary (unfinished? try: python -m afc_ros.bag recover)")
-    return {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+def topics(bag: Path) -> Dict[str, TopicInfo]:
+    """Recorded topics (type, offered QoS, type hash, message count), from the file's summary."""
+    path = mcap_file(bag)
+    if not _is_complete(path):
+        raise BagError(f"{bag}: the MCAP file has no summary (recorder killed? "
+                       f"python -m afc_ros.bag recover {bag})")
+    return _summary_of_complete(path)[0].topics
 
 
 def iter_raw(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:

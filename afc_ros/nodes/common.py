@@ -8,7 +8,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Callable, Dict, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -103,8 +103,15 @@ def events_executor(context=None):
     return EventsExecutor(context=context)
 
 
-def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) -> int:
+def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, *,
+             executor: Optional[Callable[[], Any]] = None, until: Optional[Callable[[], bool]] = None,
+             on_stop: Optional[Callable[[Node, Any], None]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
+
+    ``executor``: a factory for another executor than the EventsExecutor (the recorder
+    needs MessageInfo, which only the classic executors deliver).  ``until``: also stop
+    when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
+    before the node is destroyed (the recorder drains what DDS still holds).
 
     SIGINT and SIGTERM only set a flag: the loop then stops the executor and destroys the
     node before the context goes down, so no callback ever runs on a dead context.
@@ -119,14 +126,16 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    executor = events_executor()
-    executor.add_node(node)
+    spinner = (executor or events_executor)()
+    spinner.add_node(node)
     try:
         # spin_once in a loop, not spin(): rclpy 7.1's EventsExecutor.spin() starves timers.
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        while not stop.is_set() and rclpy.ok() and not (until and until()):
+            spinner.spin_once(timeout_sec=0.1)
+        if on_stop is not None and rclpy.ok():
+            on_stop(node, spinner)
     finally:
-        executor.shutdown()
+        spinner.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

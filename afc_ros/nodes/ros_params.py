@@ -22,8 +22,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..params import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, SCHEMAS, STRING, STRING_ARRAY, ParameterError,
-                      ParamSpec)
+from ..params import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, SCHEMAS, STRING, STRING_ARRAY, TOOLS,
+                      ParameterError, ParamSpec)
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -94,7 +94,7 @@ class NodeParameters:
         """
         overrides = getattr(self._node, "_parameter_overrides", {})
         # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
-        known = {s.name for specs in SCHEMAS.values() for s in specs} | set(ROS_BUILTIN)
+        known = {s.name for specs in (*SCHEMAS.values(), *TOOLS.values()) for s in specs} | set(ROS_BUILTIN)
         unknown = sorted(n for n in overrides if n not in known and not n.startswith("qos_overrides."))
         if unknown:
             close = difflib.get_close_matches(unknown[0], list(self._specs), n=1)

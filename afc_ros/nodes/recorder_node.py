@@ -1,0 +1,220 @@
+"""recorder_node: records topics into a rosbag2-layout MCAP bag (what ``ros2 bag record -s mcap`` does).
+
+* Serialized CDR straight from the subscription (``raw=True``): nothing is deserialised.
+* Topics whose type and QoS this package defines (``afc_ros.nodes.qos``) are subscribed in
+  the constructor, before any publisher exists, so no early message is missed; any other
+  topic is subscribed as soon as discovery shows it, with a QoS adapted to its publishers
+  (reliable / transient-local only if every publisher offers it), as rosbag2 adapts.
+* ``log_time`` is the receive time on the node's clock (sim time with ``use_sim_time``),
+  ``publish_time`` the DDS source timestamp where rclpy hands it over (the executable's
+  SingleThreadedExecutor); rclpy 7.1's EventsExecutor cannot deliver MessageInfo
+  ("SystemError: null argument to internal routine"), so in-process under it publish_time =
+  log_time, as rosbag2 before Iron wrote.
+* Received and written messages are counted per topic, published on /diagnostics and logged
+  at the end; a write error is counted and logged, never ignored.
+* The bag is finalised by ``close()`` (destroy_node; the executable does it on Ctrl-C and
+  SIGTERM).  After a SIGKILL, ``python -m afc_ros.bag recover BAG`` restores everything up to
+  the last chunk written, and a chunk is closed at least every ``flush_interval`` seconds.
+"""
+
+from __future__ import annotations
+
+import datetime
+import importlib
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..bag.writer import BagWriter, TopicInfo, qos_profile
+from ..params import RECORDER, ParameterError
+from . import qos
+from .common import ERROR, OK, STEADY, Health, run_node
+from .ros_params import NodeParameters
+
+DISCOVERY_PERIOD_S = 0.1
+
+#: Topics this package publishes: type and the QoS their publishers offer.
+KNOWN_TOPICS: Dict[str, tuple] = {
+    qos.JOINT_STATES: ("sensor_msgs/msg/JointState", qos.STATE),
+    qos.REFERENCE_TOPIC: ("trajectory_msgs/msg/JointTrajectory", qos.REFERENCE),
+    qos.COMMANDS: ("std_msgs/msg/Float64MultiArray", qos.COMMAND),
+    "controller_node/state": ("std_msgs/msg/Float64MultiArray", qos.STATE),
+    qos.CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", qos.CLOCK),
+    qos.DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", qos.DIAGNOSTICS),
+}
+
+
+def message_class(type_name: str) -> type:
+    """``sensor_msgs/msg/JointState`` -> the generated Python class."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def qos_document(profile: QoSProfile) -> Dict[str, Any]:
+    """An rclpy QoS profile in rosbag2's metadata form."""
+    def duration(d) -> Optional[Dict[str, int]]:
+        ns = d.nanoseconds
+        return None if ns == 0 or ns >= 9223372036854775807 else {"sec": ns // 10**9, "nsec": ns % 10**9}
+
+    return qos_profile(
+        reliability=profile.reliability.name.lower(), durability=profile.durability.name.lower(),
+        history=profile.history.name.lower(), depth=profile.depth, deadline=duration(profile.deadline),
+        lifespan=duration(profile.lifespan), liveliness=profile.liveliness.name.lower(),
+        liveliness_lease_duration=duration(profile.liveliness_lease_duration))
+
+
+def adapted_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
+    """A subscription QoS every offered profile can serve, and as strong as they all allow."""
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+@dataclass
+class TopicCounts:
+    received: int = 0
+    written: int = 0
+
+
+def bag_path(template: str, now: Optional[datetime.datetime] = None) -> Path:
+    stamp = (now or datetime.datetime.now()).strftime("%Y_%m_%d-%H_%M_%S")
+    return Path(template.replace("{stamp}", stamp))
+
+
+class RecorderNode(Node):
+    """Records the configured topics until ``close()``.
+
+    ``message_info``: subscribe with callbacks taking MessageInfo (publish_time = source
+    timestamp); only under an executor that supports it (not EventsExecutor in rclpy 7.1).
+    ``custom_data``: extra key/values for metadata.yaml (the run tool names the scenario).
+    """
+
+    def __init__(self, *, message_info: bool = False, custom_data: Optional[Mapping[str, str]] = None,
+                 **kwargs) -> None:
+        super().__init__("recorder_node", **kwargs)
+        self.params = NodeParameters(self, RECORDER)
+        p = self.params
+        self.counts: Dict[str, TopicCounts] = {}
+        self._message_info = message_info
+        self._pending: List[str] = []  # resolved names waiting for discovery
+        self._closed = False
+        data = {"recorded_by": f"afc_ros {self.get_fully_qualified_name()}", **(custom_data or {})}
+        try:
+            self.writer = BagWriter(bag_path(p["output"]), compression=p["storage.compression"],
+                                    chunk_size=p["storage.chunk_size"], custom_data=data)
+        except (FileExistsError, OSError) as exc:
+            raise ParameterError(f"recorder_node.output: cannot create the bag: {exc}") from None
+        self.health = Health(self, "recorder")
+        known = {self.resolve_topic_name(name): spec for name, spec in KNOWN_TOPICS.items()}
+        for name in p["topics"]:
+            resolved = self.resolve_topic_name(name)
+            if resolved in known:
+                type_name, profile = known[resolved]
+                self._subscribe(resolved, type_name, profile, [qos_document(profile)])
+            else:
+                self._pending.append(resolved)
+        if self._pending:
+            self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=STEADY)
+        if p["flush_interval"] > 0:
+            self.create_timer(p["flush_interval"], self.writer.flush, clock=STEADY)
+        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.get_logger().info(f"recording {len(p['topics'])} topics into {self.writer.path}")
+
+    @property
+    def bag(self) -> Path:
+        return self.writer.path
+
+    def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
+        topic = self.writer.add_topic(name, type_name, offered)
+        counts = self.counts[name] = TopicCounts()
+        self.create_subscription(message_class(type_name), name, self._callback(topic, counts), profile, raw=True)
+
+    def _callback(self, topic: TopicInfo, counts: TopicCounts) -> Callable:
+        clock, write, reject = self.get_clock(), self.writer.write, self.health.reject
+
+        def store(data: bytes, publish_ns: Optional[int]) -> None:
+            counts.received += 1
+            now = clock.now().nanoseconds
+            try:
+                write(topic, data, now, now if publish_ns is None else publish_ns)
+            except (OSError, ValueError) as exc:  # disk full, closed bag: counted, logged, visible
+                reject(topic.name, f"write failed: {exc}")
+                return
+            counts.written += 1
+
+        if self._message_info:
+            return lambda data, info: store(data, info["source_timestamp"])
+        return lambda data: store(data, None)
+
+    def _discover(self) -> None:
+        types = dict(self.get_topic_names_and_types())
+        for name in list(self._pending):
+            publishers = self.get_publishers_info_by_topic(name)
+            if name not in types or not publishers:
+                continue
+            if len(types[name]) != 1:
+                self.health.reject(name, f"several types on one topic ({', '.join(types[name])}): not recorded")
+                continue
+            self._pending.remove(name)
+            offered = [info.qos_profile for info in publishers]
+            self._subscribe(name, types[name][0], adapted_qos(offered), [qos_document(q) for q in offered])
+            self.get_logger().info(f"discovered {name} ({types[name][0]}): recording it")
+        if not self._pending:
+            self._discovery.cancel()
+
+    def _diagnostics(self) -> None:
+        lost = sum(c.received - c.written for c in self.counts.values())
+        values = {f"{name} received": c.received for name, c in self.counts.items()}
+        values.update({f"{name} written": c.written for name, c in self.counts.items()})
+        values["waiting for"] = ", ".join(self._pending) or "-"
+        self.health.publish(ERROR if lost else OK, f"{lost} messages not written" if lost else "recording", values)
+
+    def drain(self, spin_once: Callable[..., None], quiet_s: float = 0.3, limit_s: float = 10.0) -> None:
+        """Take what DDS still holds for us (a stop request must not lose queued messages):
+        spin until nothing new arrived for ``quiet_s``."""
+        start = last_change = time.monotonic()
+        seen = -1
+        while time.monotonic() - last_change < quiet_s and time.monotonic() - start < limit_s:
+            total = sum(c.received for c in self.counts.values())
+            if total != seen:
+                seen, last_change = total, time.monotonic()
+            spin_once(timeout_sec=0.05)
+
+    def report(self) -> str:
+        """One line per topic: received and written."""
+        width = max((len(n) for n in self.counts), default=5)
+        lines = [f"  {name:<{width}}  received {c.received:>8}  written {c.written:>8}"
+                 for name, c in self.counts.items()]
+        lines += [f"  {name:<{width}}  never published" for name in self._pending]
+        return "\n".join(lines)
+
+    def close(self) -> Path:
+        """Finalise the bag (idempotent) and log what was recorded."""
+        if self._closed:
+            return self.writer.path
+        self._closed = True
+        path = self.writer.close()
+        total = sum(c.written for c in self.counts.values())
+        self.get_logger().info(f"bag {path} closed: {total} messages\n{self.report()}")
+        return path
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args: Optional[Sequence[str]] = None) -> None:
+    sys.exit(run_node(lambda: RecorderNode(message_info=True), args, executor=SingleThreadedExecutor,
+                      on_stop=lambda node, executor: node.drain(executor.spin_once)))
+
+
+if __name__ == "__main__":
+    main()
