@@ -1,11 +1,14 @@
-"""``python -m afc_ros.run SCENARIO.yaml --out DIR``: the ROS pipeline, all nodes in one process.
+"""``python -m afc_ros.run SCENARIO.yaml --out DIR``: the ROS pipeline, all nodes in one process, recorded.
 
-Starts plant_node, controller_node and reference_node (rclpy, real DDS) in one
-EventsExecutor with the scenario as their ``--params-file`` and ``use_sim_time``, runs for
-``--duration`` seconds of simulated time, and writes the same ``metrics.json`` and figures as
-``python -m afc_ros.sim``, computed from what the nodes published.  A monitor node records
-/joint_states, /reference and the controller's ~/state; the torque of tick k is the effort
-the plant reports with the state of tick k+1 (the torque it applied over [t_k, t_k+1)).
+Starts recorder_node, reference_node, controller_node and plant_node (rclpy, real DDS) in
+one EventsExecutor with the scenario as their ``--params-file`` and ``use_sim_time``, runs
+for ``--duration`` seconds of simulated time, closes the bag, and analyses it exactly as
+``python -m afc_ros.analyze`` does: ``metrics.json`` and figures next to the bag.  With
+several controllers each run gets ``DIR/<controller>/`` (bag ``<scenario>_<controller>/``),
+and ``DIR`` the overlaid figures and ``summary.json``.
+
+A small watcher follows /joint_states and /reference only to stop the run: at the end, when
+the loop diverges (``core.simulate.divergence``) or when no new state came for 10 s.
 
 Exit status: 0 tracked, 1 diverged or stalled (reported), 2 bad arguments or scenario.
 """
@@ -17,15 +20,13 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Optional, Sequence, Tuple
 
-import numpy as np
-
-from .core.reference import ReferenceSample
+from .analyze import BagRun
 from .core.simulate import SimResult, check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .params import MODES, ParameterError
-from .report import run_metrics, write_runs
+from .report import write_runs
 from .scenario import Scenario, load_scenario
 from .sim import CONTROLLERS, DEFAULT_DURATION, controllers_to_run
 
@@ -38,133 +39,110 @@ def _ros():
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
+    from .nodes import qos
     from .nodes.common import events_executor as EventsExecutor
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
+    from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
-    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode
+    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode, qos
 
 
-class Recording:
-    """What the monitor saw, indexed by tick (t = k * step)."""
+class Watch:
+    """Progress of a run, from /joint_states and /reference: is it done, diverged, stalled?"""
 
     def __init__(self, step_ns: int, n: int) -> None:
         self.step_ns, self.n = step_ns, n
-        self.states: Dict[int, tuple] = {}
-        self.efforts: Dict[int, tuple] = {}
-        self.internals: Dict[int, Dict[str, float]] = {}
-        self.references: Dict[int, ReferenceSample] = {}  # by t_ns; a newer message overrides
+        self.last_tick = -1
+        self.states_seen = 0
+        self.references: Dict[int, Tuple[float, ...]] = {}  # t_ns -> q_d, until its state came
         self.last_progress = time.monotonic()
         self.stop_reason: Optional[str] = None
 
     def done(self) -> bool:
-        return self.stop_reason is not None or self.n in self.states
+        return self.stop_reason is not None or self.last_tick >= self.n
 
-    def result(self, wall_s: float) -> SimResult:
-        ticks = sorted(k for k in self.states if k < self.n and k + 1 in self.states)
-        t = np.array([ns_to_seconds(k * self.step_ns) for k in ticks])
-        refs = [self.references.get(k * self.step_ns) for k in ticks]
-        m = len(self.states[0][0]) // 2 if self.states else 0
-        nan = (float("nan"),) * m
-        internals: Dict[str, List] = {}
-        for i, k in enumerate(ticks):
-            for name, value in self.internals.get(k, {}).items():
-                internals.setdefault(name, [float("nan")] * len(ticks))[i] = value
-        return SimResult(
-            t=t,
-            x=np.array([self.states[k][0] for k in ticks]).reshape(len(ticks), 2 * m),
-            qd=np.array([r.q if r else nan for r in refs]).reshape(len(ticks), m),
-            dqd=np.array([r.dq if r else nan for r in refs]).reshape(len(ticks), m),
-            u=np.array([self.states[k + 1][1] for k in ticks]).reshape(len(ticks), m),
-            internals=_group(internals),
-            diverged=self.stop_reason is not None,
-            message=self.stop_reason or "",
-            wall_time_s=wall_s,
-        )
+    def state(self, t_ns: int, x: Sequence[float], effort: Sequence[float]) -> None:
+        self.states_seen += 1
+        k = t_ns // self.step_ns
+        if k > self.last_tick:
+            self.last_tick, self.last_progress = k, time.monotonic()  # a new tick, not a re-sent copy
+        qd = self.references.pop(t_ns, None)
+        if qd is not None and self.stop_reason is None:
+            reason, _ = divergence(x, effort, qd)
+            if reason:
+                self.stop_reason = f"diverged at t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+
+    def check_stall(self) -> None:
+        if time.monotonic() - self.last_progress > STALL_S and self.stop_reason is None:
+            last = max(self.last_tick, 0) * ns_to_seconds(self.step_ns)
+            self.stop_reason = f"stalled at t = {last:.3f} s: no new state for {STALL_S:g} s"
 
 
-def _group(flat: Dict[str, List[float]]) -> Dict[str, np.ndarray]:
-    """``{"kappa.0": [...], "kappa.1": [...]}`` -> ``{"kappa": (N, 2) array}``; drops the stamp."""
-    out: Dict[str, np.ndarray] = {}
-    names = sorted({k.split(".")[0] for k in flat} - {"t"})
-    for name in names:
-        parts = sorted((k for k in flat if k.split(".")[0] == name), key=lambda k: int(k.split(".")[1]) if "." in k else 0)
-        cols = [flat[k] for k in parts]
-        out[name] = np.array(cols[0]) if parts == [name] else np.array(cols).T
-    return out
-
-
-def make_monitor(node_cls, scenario: Scenario, rec: Recording, controller_state_topic: str, **kwargs):
+def make_watcher(node_cls, scenario: Scenario, watch: Watch, **kwargs):
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory
 
     from .nodes import qos
-    from .nodes.messages import LabelledArray, Rejected, joint_state_to_x, trajectory_to_sampled
+    from .nodes.messages import Rejected, joint_state_to_x, trajectory_to_sampled
 
     joints = list(scenario.plant["joint_names"])
-    node = node_cls("run_monitor", **kwargs)
+    node = node_cls("run_watcher", **kwargs)
 
     def on_state(msg: JointState) -> None:
         try:
             t_ns, x = joint_state_to_x(msg, joints)
         except Rejected:
             return  # the controller counts and reports malformed states
-        k = t_ns // rec.step_ns
-        if k > max(rec.states, default=-1):
-            rec.last_progress = time.monotonic()  # a new tick, not a re-sent copy
-        rec.states[k] = (x, tuple(msg.effort))
-        ref = rec.references.get(t_ns)
-        if ref is not None and k <= rec.n:
-            reason, _ = divergence(x, msg.effort, ref.q)
-            if reason and rec.stop_reason is None:
-                rec.stop_reason = f"diverged at t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+        watch.state(t_ns, x, msg.effort)
 
     def on_reference(msg: JointTrajectory) -> None:
         try:
             traj = trajectory_to_sampled(msg, joints)
         except Rejected:
             return
-        rec.references.update((t, traj.sample(t)) for t in traj.times_ns)
-
-    def on_internals(msg: Float64MultiArray) -> None:
-        try:
-            values = LabelledArray.parse(msg)
-        except Rejected:
-            return
-        rec.internals[seconds_to_ns(values["t"]) // rec.step_ns] = values
+        watch.references.update((t, traj.sample(t).q) for t in traj.times_ns)
 
     node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.STATE)
     node.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, on_reference, qos.REFERENCE)
-    node.create_subscription(Float64MultiArray, controller_state_topic, on_internals, qos.STATE)
     return node
 
 
-def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", real_time_factor: float = 1.0,
-                 controller: Optional[str] = None, progress: bool = False,
-                 ros_args: Sequence[str] = ()) -> SimResult:
-    """Run the three nodes in one process for ``duration`` s of sim time; samples per tick.
+def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lockstep",
+                 real_time_factor: float = 1.0, controller: Optional[str] = None, progress: bool = False,
+                 ros_args: Sequence[str] = ()) -> Tuple[SimResult, BagRun]:
+    """Run and record the nodes in one process for ``duration`` s of sim time into ``bag``;
+    returns the samples analysed from the bag, and the bag's analysis.
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode = _ros()
+    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode, qos = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
-    rec = Recording(step_ns, int(round(duration / ns_to_seconds(step_ns))))
+    watch = Watch(step_ns, int(round(duration / ns_to_seconds(step_ns))))
+    kind = controller or scenario.controller["controller_type"]
+    facts = {"scenario": scenario.name, "controller": kind, "mode": mode, "duration": repr(duration),
+             "step_size": repr(scenario.plant["step_size"]), "joint_names": ",".join(scenario.plant["joint_names"]),
+             "scenario_file": str(scenario.source)}
     context = rclpy.Context()
     rclpy.init(args=["--ros-args", "--params-file", scenario.source, *ros_args], context=context)
     sim_time = Parameter("use_sim_time", value=True)
     common = dict(context=context)
-    nodes, executor = [], None
+    nodes, executor, recorder = [], None, None
+    wall = 0.0
     try:
-        # The plant is the clock's source: its own time is the simulation's, it needs no /clock.
+        # The recorder first: subscribed before anything publishes.  The plant is the clock's
+        # source: its own time is the simulation's, it needs no /clock.
+        recorder = RecorderNode(custom_data=facts, parameter_overrides=[
+            sim_time, Parameter("output", value=str(bag)), Parameter("flush_interval", value=0.0)], **common)
+        nodes.append(recorder)
         plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
         ctrl_overrides = [sim_time, Parameter("mode", value=mode)]
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
-        nodes.append(make_monitor(Node, scenario, rec, "controller_node/state", **common))
+        nodes.append(make_watcher(Node, scenario, watch, **common))
         nodes.append(ReferenceNode(parameter_overrides=[sim_time], **common))
         nodes.append(ControllerNode(parameter_overrides=ctrl_overrides, **common))
         nodes.append(PlantNode(parameter_overrides=plant_overrides, **common))
@@ -173,25 +151,38 @@ def run_pipeline(scenario: Scenario, duration: float, mode: str = "lockstep", re
             executor.add_node(node)
         start = time.perf_counter()
         shown = start
-        rec.last_progress = time.monotonic()
-        while not rec.done():
+        watch.last_progress = time.monotonic()
+        while not watch.done():
             executor.spin_once(timeout_sec=0.1)
-            now = time.monotonic()
-            if now - rec.last_progress > STALL_S and rec.stop_reason is None:
-                last = max(rec.states, default=0) * ns_to_seconds(step_ns)
-                rec.stop_reason = f"stalled at t = {last:.3f} s: no new state for {STALL_S:g} s"
+            watch.check_stall()
             if progress and time.perf_counter() - shown > 2.0:
                 shown = time.perf_counter()
-                t = max(rec.states, default=0) * ns_to_seconds(step_ns)
+                t = max(watch.last_tick, 0) * ns_to_seconds(step_ns)
                 print(f"  t = {t:7.2f} / {duration:g} s  ({t / (shown - start):.1f}x real time)", file=sys.stderr)
         wall = time.perf_counter() - start
+        # The recorder must hold every state the watcher saw (the last one pairs the last effort).
+        states = recorder.counts[recorder.resolve_topic_name(qos.JOINT_STATES)]
+        caught_up = time.monotonic() + 5.0
+        while states.received < watch.states_seen and time.monotonic() < caught_up:
+            executor.spin_once(timeout_sec=0.01)
+        # Stop the loop (no executor spins the other nodes any more), then let the recorder
+        # take what DDS still holds for it: a new executor is told of every unread message.
+        executor.shutdown()
+        executor = EventsExecutor(context=context)
+        executor.add_node(recorder)
+        recorder.drain(executor.spin_once)
+        recorder.writer.custom_data["wall_time_s"] = repr(wall)
     finally:
         if executor is not None:
             executor.shutdown()
         for node in nodes:
-            node.destroy_node()
+            node.destroy_node()  # the recorder closes its bag
         rclpy.try_shutdown(context=context)
-    return rec.result(wall)
+    analysed = BagRun(bag)
+    result = analysed.result(wall)
+    if watch.stop_reason and not result.diverged:  # stalled: the bag cannot tell
+        result.diverged, result.message = True, watch.stop_reason
+    return result, analysed
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -216,12 +207,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         scenario = load_scenario(args.scenario)
         joints = scenario.plant["joint_names"]
-        for kind in controllers_to_run(args.controller, scenario.controller["controller_type"]):
-            print(f"{scenario.name} / {kind}: ROS pipeline, {args.mode}, {args.duration:g} s", file=sys.stderr)
-            result = run_pipeline(scenario, args.duration, args.mode, args.real_time_factor, kind, progress=True)
-            doc = run_metrics(result, controller=kind, scenario=scenario.name, duration=args.duration, joint_names=joints)
-            doc["mode"] = args.mode
-            runs.append((kind, result, doc))
+        kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
+        for kind in kinds:
+            run_dir = args.out / kind if len(kinds) > 1 else args.out
+            bag = run_dir / f"{scenario.name}_{kind}"
+            if bag.exists():
+                raise ValueError(f"{bag} exists already: choose another --out")
+            print(f"{scenario.name} / {kind}: ROS pipeline, {args.mode}, {args.duration:g} s -> {bag}",
+                  file=sys.stderr)
+            result, analysed = run_pipeline(scenario, args.duration, bag, args.mode, args.real_time_factor, kind,
+                                            progress=True)
+            runs.append((kind, result, analysed.metrics(result)))
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,200 @@
+"""``python -m afc_ros.analyze BAG [BAG ...] --out DIR``: metrics and figures from recorded bags.
+
+Reads each bag with the ``mcap`` reader and the ROS 2 decoder built from the definitions
+stored in it (no ROS install needed), rebuilds the per-tick samples from the recorded topics
+and writes what ``python -m afc_ros.sim`` writes for a simulation: ``metrics.json``, the
+figures (seed Figs 1-6; several bags overlaid) and a printed comparison table.
+
+Samples, per control tick k (t_k = k * step):
+* state x_k: the JointState stamped t_k on ``joint_states``;
+* reference: the /reference point at t_k (points are header stamp + time_from_start);
+* effort u_k: the effort the plant reports with state k+1, the torque it applied over
+  [t_k, t_k+1) (the command topic carries no stamp, so this is the exact pairing);
+* internals: the controller's ``controller_node/state`` entries stamped t_k.
+A run that diverged is cut where the offline rule (``core.simulate.divergence``) cuts it.
+
+Exit status: 0 every bag analysed and tracked, 1 a run diverged, 2 a bag could not be read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .bag import reader
+from .core.simulate import SimResult, divergence
+from .core.timing import NS_PER_S, seconds_to_ns
+from .report import run_metrics, write_runs
+
+STATE_TYPE = "sensor_msgs/msg/JointState"
+REFERENCE_TYPE = "trajectory_msgs/msg/JointTrajectory"
+ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
+
+
+def _stamp(t: Any) -> int:
+    return t.sec * NS_PER_S + t.nanosec
+
+
+def _pick(topics: Dict[str, str], type_name: str, suffix: str, bag: Path, required: bool = True) -> Optional[str]:
+    """The one recorded topic of ``type_name`` whose name ends with ``suffix``."""
+    found = [n for n, t in topics.items() if t == type_name and n.endswith(suffix)]
+    if len(found) > 1:
+        raise reader.BagError(f"{bag}: several {suffix} topics ({', '.join(found)}); analyse one arm per bag")
+    if not found and required:
+        raise reader.BagError(f"{bag}: no {type_name} topic named *{suffix}")
+    return found[0] if found else None
+
+
+class BagRun:
+    """The samples of one recorded run, and what its recorder said about it."""
+
+    def __init__(self, bag: Path) -> None:
+        self.bag = Path(bag)
+        self.facts = reader.custom_data(self.bag)
+        topics = {name: t.type for name, t in reader.topics(self.bag).items()}
+        self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
+        self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
+        self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
+        self.joints: List[str] = [j for j in self.facts.get("joint_names", "").split(",") if j]
+        self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
+        self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
+        self.internals: Dict[int, Dict[str, float]] = {}
+        wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic) if t]
+        for m in reader.iter_decoded(self.bag, topics=wanted):
+            if m.topic == self.state_topic:
+                self._state(m.msg)
+            elif m.topic == self.reference_topic:
+                self._reference(m.msg)
+            else:
+                self._internal(m.msg)
+        if not self.states:
+            raise reader.BagError(f"{self.bag}: {self.state_topic} has no usable message")
+
+    def _order(self, names: Sequence[str]) -> Optional[List[int]]:
+        if not self.joints:
+            self.joints = list(names)
+        index = {n: i for i, n in enumerate(names)}
+        return [index[j] for j in self.joints] if set(index) == set(self.joints) else None
+
+    def _state(self, msg: Any) -> None:
+        order = self._order(msg.name)
+        if order is None or len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
+            return  # not this arm's state (the controller rejects and counts these live)
+        x = tuple(v for i in order for v in (msg.position[i], msg.velocity[i]))
+        effort = tuple(msg.effort[i] for i in order) if len(msg.effort) == len(msg.name) else (math.nan,) * len(order)
+        self.states[_stamp(msg.header.stamp)] = (x, effort)
+
+    def _reference(self, msg: Any) -> None:
+        order = self._order(msg.joint_names)
+        if order is None:
+            return
+        t0 = _stamp(msg.header.stamp)
+        for p in msg.points:  # a newer message overrides a point, as the controller's buffer does
+            self.references[t0 + _stamp(p.time_from_start)] = (tuple(p.positions[i] for i in order),
+                                                               tuple(p.velocities[i] for i in order))
+
+    def _internal(self, msg: Any) -> None:
+        if len(msg.layout.dim) != 1:
+            return
+        names = msg.layout.dim[0].label.split(",")
+        if len(names) == len(msg.data) and "t" in names:
+            values = dict(zip(names, msg.data))
+            self.internals[seconds_to_ns(values.pop("t"))] = values
+
+    def step_ns(self) -> int:
+        """The control period: from the recorder's facts, else the most common stamp spacing."""
+        if "step_size" in self.facts:
+            return seconds_to_ns(float(self.facts["step_size"]))
+        stamps = np.array(sorted(self.states), dtype=np.int64)
+        if len(stamps) < 2:
+            raise reader.BagError(f"{self.bag}: fewer than two states, no step to infer")
+        values, counts = np.unique(np.diff(stamps), return_counts=True)
+        return int(values[np.argmax(counts)])
+
+    def result(self, wall_time_s: float = 0.0) -> SimResult:
+        """Per-tick samples; ticks whose state, next state (the effort) or reference is missing
+        are left out, a divergence cuts the run as offline."""
+        step = self.step_ns()
+        n = int(round(float(self.facts["duration"]) * NS_PER_S / step)) if "duration" in self.facts else None
+        ticks = sorted(t // step for t in self.states if t % step == 0)
+        ticks = [k for k in ticks if (k + 1) * step in self.states and k * step in self.references
+                 and (n is None or k < n)]
+        m = len(self.joints)
+        x = np.array([self.states[k * step][0] for k in ticks], dtype=float).reshape(len(ticks), 2 * m)
+        u = np.array([self.states[(k + 1) * step][1] for k in ticks], dtype=float).reshape(len(ticks), m)
+        qd = np.array([self.references[k * step][0] for k in ticks], dtype=float).reshape(len(ticks), m)
+        dqd = np.array([self.references[k * step][1] for k in ticks], dtype=float).reshape(len(ticks), m)
+        diverged, message, keep = False, "", len(ticks)
+        for i in range(len(ticks)):
+            reason, finite = divergence(x[i], u[i], qd[i])
+            if reason:
+                diverged, message = True, f"diverged at t = {ticks[i] * step / NS_PER_S:.3f} s: {reason}"
+                keep = i + 1 if finite else i
+                break
+        ticks = ticks[:keep]
+        return SimResult(t=np.array([k * step / NS_PER_S for k in ticks]), x=x[:keep], qd=qd[:keep], dqd=dqd[:keep],
+                         u=u[:keep], internals=self._internal_series([k * step for k in ticks]),
+                         diverged=diverged, message=message, wall_time_s=wall_time_s)
+
+    def _internal_series(self, stamps: Sequence[int]) -> Dict[str, np.ndarray]:
+        """``{"kappa.0": ..., "kappa.1": ...}`` per tick -> ``{"kappa": (N, 2)}``; NaN where missing."""
+        names = sorted({name for v in self.internals.values() for name in v})
+        flat = {name: np.array([self.internals.get(t, {}).get(name, math.nan) for t in stamps]) for name in names}
+        out: Dict[str, np.ndarray] = {}
+        for base in sorted({name.split(".")[0] for name in names}):
+            parts = sorted((n for n in names if n.split(".")[0] == base),
+                           key=lambda n: int(n.split(".")[1]) if "." in n else -1)
+            out[base] = flat[base] if parts == [base] else np.stack([flat[p] for p in parts], axis=1)
+        return out
+
+    def label(self) -> str:
+        return self.facts.get("controller") or self.bag.name
+
+    def metrics(self, result: SimResult) -> Dict[str, Any]:
+        duration = float(self.facts.get("duration", result.t[-1] if len(result.t) else 0.0))
+        doc = run_metrics(result, controller=self.label(), scenario=self.facts.get("scenario", self.bag.name),
+                          duration=duration, joint_names=self.joints)
+        doc["mode"] = self.facts.get("mode", "unknown")
+        doc["bag"] = str(self.bag)
+        return doc
+
+
+def analyze(bags: Sequence[Path], out: Optional[Path]) -> List[Tuple[str, SimResult, Dict[str, Any]]]:
+    """Analyse ``bags`` (one scenario, e.g. afc vs pd vs ct) and write the results to ``out``."""
+    runs = []
+    for bag in bags:
+        run = BagRun(bag)
+        result = run.result(float(run.facts.get("wall_time_s", 0.0)))
+        runs.append((run.label(), result, run.metrics(result)))
+    labels = [label for label, _, _ in runs]
+    if len(set(labels)) != len(labels):  # e.g. two afc bags: tell them apart by bag name
+        runs = [(Path(b).name, r, {**d, "controller": Path(b).name}) for b, (_, r, d) in zip(bags, runs)]
+    first = runs[0][2]
+    write_runs(out, first["scenario"], first["joint_names"], runs, " (bag)")
+    return runs
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m afc_ros.analyze", description=__doc__.split("\n\n")[0])
+    p.add_argument("bags", type=Path, nargs="+", help="bag directories (or .mcap files)")
+    p.add_argument("--out", type=Path, required=True, help="directory for metrics.json and figures")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        runs = analyze(args.bags, args.out)
+    except (reader.BagError, OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 1 if any(r.diverged for _, r, _ in runs) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
