@@ -41,8 +41,10 @@ def _stamp(t: Any) -> int:
 
 
 def _pick(topics: Dict[str, str], type_name: str, suffix: str, bag: Path, required: bool = True) -> Optional[str]:
-    """The one recorded topic of ``type_name`` whose name ends with ``suffix``."""
-    found = [n for n, t in topics.items() if t == type_name and n.endswith(suffix)]
+    """The one recorded topic of ``type_name`` whose name ends with ``suffix`` (or the only one
+    of that type: a remapped topic)."""
+    of_type = [n for n, t in topics.items() if t == type_name]
+    found = [n for n in of_type if n.endswith(suffix)] or (of_type if len(of_type) == 1 else [])
     if len(found) > 1:
         raise reader.BagError(f"{bag}: several {suffix} topics ({', '.join(found)}); analyse one arm per bag")
     if not found and required:

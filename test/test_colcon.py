@@ -8,9 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import REPO
-
-IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", "build", "install", "log", "__pycache__", "*.egg-info")
+from conftest import IGNORE, REPO
 
 
 def test_colcon_build_installs_an_ament_python_package(tmp_path):

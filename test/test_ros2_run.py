@@ -8,13 +8,7 @@ separate processes with the scenario file, and watches the loop from its own nod
 
 from __future__ import annotations
 
-import os
-import shutil
-import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,85 +20,9 @@ from afc_ros.nodes import qos
 from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.messages import Rejected, joint_state_to_x
 
-from conftest import REPO, SCENARIOS, claim_domain
-from test_colcon import IGNORE
+from conftest import claim_domain
 
 EXECUTABLES = ("plant_node", "controller_node", "reference_node")
-
-
-@pytest.fixture(scope="module")
-def installed(tmp_path_factory):
-    """colcon build into a throw-away workspace; the environment `source install/setup.bash` gives."""
-    ws = tmp_path_factory.mktemp("ws")
-    shutil.copytree(REPO, ws / "src" / "afc_ros", ignore=IGNORE)
-    colcon = Path(sys.executable).with_name("colcon")
-    p = subprocess.run([str(colcon), "build", "--packages-select", "afc_ros"], cwd=ws, capture_output=True,
-                       text=True, timeout=300, env={**os.environ, "COLCON_HOME": str(ws)})
-    assert p.returncode == 0, p.stdout + p.stderr
-    prefix = ws / "install" / "afc_ros"
-    site = next(prefix.glob("lib/python3*/site-packages"))
-    env = dict(os.environ)
-    env["AMENT_PREFIX_PATH"] = os.pathsep.join(filter(None, [str(prefix), env.get("AMENT_PREFIX_PATH")]))
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(site), env.get("PYTHONPATH")]))
-    return env
-
-
-def ros2_run_path(env: dict, executable: str) -> Path:
-    """What `ros2 run afc_ros <executable>` executes: ament index prefix + lib/afc_ros/<executable>."""
-    code = "from ament_index_python.packages import get_package_prefix; print(get_package_prefix('afc_ros'))"
-    prefix = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
-                            timeout=60).stdout.strip()
-    path = Path(prefix) / "lib" / "afc_ros" / executable
-    assert path.is_file() and os.access(path, os.X_OK), path
-    return path
-
-
-class Processes:
-    """The started nodes; stopped with SIGINT (then SIGKILL) whatever happens in the test."""
-
-    def __init__(self, log_dir: Path) -> None:
-        self.procs: dict[str, subprocess.Popen] = {}
-        self.log_dir = log_dir
-
-    def start(self, env: dict, name: str, *ros_args: str, scenario: str = "paper_b") -> None:
-        log = open(self.log_dir / f"{name}.log", "w")  # a file, not a pipe: a chatty node never blocks
-        self.procs[name] = subprocess.Popen(
-            [str(ros2_run_path(env, name)), "--ros-args", "--params-file", str(SCENARIOS / f"{scenario}.yaml"), *ros_args],
-            env=env, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True)
-        log.close()
-
-    def stop(self) -> dict[str, int]:
-        codes = {}
-        for name, p in self.procs.items():
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for name, p in self.procs.items():
-            try:
-                codes[name] = p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                codes[name] = p.wait(timeout=10)
-        return codes
-
-    def output(self, name: str) -> str:
-        return (self.log_dir / f"{name}.log").read_text()
-
-
-@pytest.fixture
-def domain(installed):
-    """A fresh DDS domain per test: endpoints of the previous test's processes linger in the
-    graph until their lease expires (seconds), and would count as subscribers not yet matched."""
-    env = dict(installed)
-    env["ROS_DOMAIN_ID"] = str(claim_domain())
-    return env
-
-
-@pytest.fixture
-def processes(tmp_path):
-    procs = Processes(tmp_path)
-    yield procs
-    procs.stop()
-    assert all(p.poll() is not None for p in procs.procs.values())  # nothing left behind
 
 
 class Watcher:

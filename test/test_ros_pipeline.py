@@ -1,4 +1,5 @@
-"""The three nodes in one process with real rclpy and DDS: lockstep equality, determinism, real time."""
+"""The nodes in one process with real rclpy and DDS, recorded and analysed from the bag:
+lockstep equality with the offline loop, determinism, real time, namespaces."""
 
 from __future__ import annotations
 
@@ -12,10 +13,16 @@ from afc_ros.scenario import load_scenario
 from conftest import SCENARIOS
 
 
+def run(scenario, duration, bag, **kwargs):
+    """The samples the analysis reads back from the run's bag."""
+    result, _ = run_pipeline(scenario, duration, bag, **kwargs)
+    return result
+
+
 @pytest.fixture(scope="module")
-def case_b_lockstep(paper):
+def case_b_lockstep(paper, tmp_path_factory):
     """Two 20 s lockstep runs of case (b) through ROS, computed once for the module."""
-    return [run_pipeline(paper["b"], 20.0) for _ in range(2)]
+    return [run(paper["b"], 20.0, tmp_path_factory.mktemp("b") / f"run{i}") for i in range(2)]
 
 
 def test_lockstep_reproduces_the_offline_simulation(case_b_lockstep, paper_runs):
@@ -43,13 +50,12 @@ def test_lockstep_tracks(case_b_lockstep):
     assert max(m["rms_error_last_half"]) < 0.01 and max(m["max_error_last_half"]) < 0.025
 
 
-def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys):
+def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys, tmp_path):
     """Paced by the wall clock: the controller's timer and the plant are not synchronised."""
-    r = run_pipeline(paper["b"], 4.0, mode="realtime", real_time_factor=1.0)
+    r = run(paper["b"], 4.0, tmp_path / "rt", mode="realtime", real_time_factor=1.0)
     assert not r.diverged, r.message
-    ok = ~np.isnan(r.qd[:, 0])
-    assert ok.mean() > 0.99  # a reference sample for nearly every state
-    e = np.abs(r.qd - r.q)[ok & (r.t >= 2.0)]
+    assert len(r.t) > 0.99 * 4000  # a state, the next one and a reference sample for nearly every tick
+    e = np.abs(r.qd - r.q)[r.t >= 2.0]
     assert e.max() < 0.05  # tracking survives the up-to-one-tick delays of an unsynchronised loop
     assert 3.5 < r.wall_time_s < 12.0  # paced by the wall clock (not faster), and not stalled
     missing = int(np.isnan(r.internals["delta"]).sum())
@@ -58,10 +64,14 @@ def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys):
               f"max |e| after 2 s {e.max():.4f} rad, wall {r.wall_time_s:.2f} s")
 
 
-def test_namespace_and_remapping(paper):
-    """-r __ns:=/arm1 moves every topic; a remapped joint_states topic still closes the loop."""
-    r = run_pipeline(paper["a"], 0.5, ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
+def test_namespace_and_remapping(paper, tmp_path):
+    """-r __ns:=/arm1 moves every topic (the recorder's too); a remapped joint_states topic still
+    closes the loop and is recorded under its new name."""
+    r, analysed = run_pipeline(paper["a"], 0.5, tmp_path / "ns",
+                               ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
     assert not r.diverged and len(r.t) == 500
+    assert analysed.state_topic == "/arm1/measured"
+    assert analysed.internals_topic == "/arm1/controller_node/state"
     offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant["initial_positions"]
     assert tuple(r.q[0]) == offline_start
 
@@ -72,6 +82,6 @@ def test_one_point_per_reference_message_does_not_starve_the_controller(tmp_path
         "reference_node:\n  ros__parameters:\n", "reference_node:\n  ros__parameters:\n    publish_rate: 1000.0\n")
     path = tmp_path / "fast_reference.yaml"
     path.write_text(text)
-    r = run_pipeline(load_scenario(path), 0.5)
+    r = run(load_scenario(path), 0.5, tmp_path / "bag")
     assert not r.diverged, r.message
     assert len(r.t) == 500 and not np.isnan(r.qd).any()

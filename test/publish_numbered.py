@@ -1,0 +1,55 @@
+"""Test helper process: publish N numbered messages per topic at a fixed rate, then exit.
+
+``python publish_numbered.py N RATE``: on /joint_states (JointState, position [i]),
+effort_controller/commands (Float64MultiArray [i]) and /clock (Clock i ms), in that order per
+tick, with the QoS this package's nodes offer.  Starts only once every topic's publisher is
+matched (as the plant waits for its subscribers), so every message has a reader.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from afc_ros.nodes import qos
+from afc_ros.nodes.messages import ns_to_stamp
+
+
+def main() -> int:
+    n, rate = int(sys.argv[1]), float(sys.argv[2])
+    rclpy.init()
+    node = rclpy.create_node("publish_numbered")
+    pubs = [node.create_publisher(JointState, "/joint_states", qos.STATE),
+            node.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND),
+            node.create_publisher(Clock, "/clock", qos.CLOCK)]
+    deadline = time.monotonic() + 30.0
+    while any(p.get_subscription_count() < 1 for p in pubs):
+        if time.monotonic() > deadline:
+            print("no subscriber matched", file=sys.stderr)
+            return 1
+        time.sleep(0.01)
+    time.sleep(0.2)
+    start = time.monotonic()
+    for i in range(n):
+        js = JointState(name=["joint1"], position=[float(i)], velocity=[0.0], effort=[0.0])
+        js.header.stamp = ns_to_stamp(i * 1_000_000)
+        pubs[0].publish(js)
+        pubs[1].publish(Float64MultiArray(data=[float(i)]))
+        pubs[2].publish(Clock(clock=ns_to_stamp(i * 1_000_000)))
+        delay = start + (i + 1) / rate - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+    print(f"published {n} per topic in {time.monotonic() - start:.2f} s", flush=True)
+    time.sleep(0.5)  # reliable: let the last samples be acknowledged before the writers go
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
