@@ -267,6 +267,9 @@ REPLAY: Tuple[ParamSpec, ...] = (
     ParamSpec("clock_rate", DOUBLE, 100.0, "Rate of the published /clock [Hz, wall]", low=1.0, high=10000.0),
     ParamSpec("delay", DOUBLE, 0.0, "Wall seconds to wait before playing, for subscribers to connect [s]",
               low=0.0, high=3600.0),
+    ParamSpec("wait_for_subscribers", INTEGER, 0,
+              "Before playing, wait (at most 30 s, then play anyway with a warning) until every played "
+              "topic has this many matched subscribers", low=0, high=1000),
 )
 
 #: Parameters every rclpy node declares itself; accepted in a file, never declared by us.

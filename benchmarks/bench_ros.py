@@ -4,7 +4,7 @@ Prints, side by side:
 * the bare rclpy round trip (publish -> callback -> reply) between two nodes, in one process
   (EventsExecutor) and across two processes: the floor any lockstep step pays;
 * the lockstep step of the three nodes (plant, controller, reference) on paper case (b):
-  in one process, with and without the run tool's monitor, and as three processes;
+  in one process, bare and as the run tool runs it (with the recorder), and as three processes;
 * where one in-process step goes: plant step and controller update (measured inside the
   nodes) against the messaging around them;
 and ratios to real time (1 kHz control) and to the round-trip floor.
@@ -18,6 +18,7 @@ import os
 import random
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -175,8 +176,9 @@ def main() -> None:
     rt_mp = round_trip_us(1000, other_process=True)
     step, plant_us, ctrl_us = three_nodes_in_process(6.0)
     scenario = load_scenario(SCENARIO)
-    with_monitor = run_pipeline(scenario, 5.0)
-    monitored = with_monitor.wall_time_s / len(with_monitor.t) * 1e6
+    with tempfile.TemporaryDirectory() as tmp:
+        recorded, _ = run_pipeline(scenario, 5.0, Path(tmp) / "bench")
+    monitored = recorded.wall_time_s / len(recorded.t) * 1e6
     mp = three_processes(8.0)
     period = 1000.0
     print("\nbare round trip (publish -> callback -> reply)")
@@ -187,7 +189,7 @@ def main() -> None:
           f"{step / rt_in:4.1f}x the in-process round trip")
     print(f"    of which plant step {plant_us:.1f} µs, controller update {ctrl_us:.1f} µs, "
           f"messaging and callbacks {step - plant_us - ctrl_us:.1f} µs")
-    print(f"  + run tool's monitor         {monitored:8.1f} µs   {period / monitored:5.2f}x real time")
+    print(f"  + recorder and run watcher   {monitored:8.1f} µs   {period / monitored:5.2f}x real time")
     print(f"  3 processes                  {mp:8.1f} µs   {period / mp:5.2f}x real time   "
           f"{mp / rt_mp:4.1f}x the cross-process round trip")
 

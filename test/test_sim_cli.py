@@ -78,3 +78,21 @@ def test_ros_run_tool_writes_the_same_metrics_as_the_simulation(tmp_path):
         for key in ("rms_error", "max_error_last_half", "max_effort", "rms_velocity_error"):
             assert ros[key] == offline[key], key  # lockstep: identical samples, identical metrics
     assert (ros_out / "positions.png").exists() and "pd:joint2" in p.stdout
+
+    # each run's bag sits next to its metrics; analysing the bags again gives the same numbers
+    bags = [ros_out / kind / f"paper_b_{kind}" for kind in ("afc", "pd")]
+    assert all((b / "metadata.yaml").is_file() and (b / f"{b.name}_0.mcap").is_file() for b in bags)
+    again = tmp_path / "again"
+    a = subprocess.run([sys.executable, "-m", "afc_ros.analyze", *map(str, bags), "--out", str(again)], cwd=REPO,
+                       capture_output=True, text=True, timeout=300)
+    assert a.returncode == 0, a.stderr
+    assert "afc:joint1" in a.stdout and "pd:joint2" in a.stdout
+    for kind in ("afc", "pd"):
+        doc = json.loads((again / kind / "metrics.json").read_text())
+        ros = json.loads((ros_out / kind / "metrics.json").read_text())
+        assert {k: v for k, v in doc.items() if k != "bag"} == {k: v for k, v in ros.items() if k != "bag"}
+    for figure in ("positions", "velocities", "efforts", "errors", "internals"):
+        assert (again / f"{figure}.png").stat().st_size > 10_000, figure
+    bad = subprocess.run([sys.executable, "-m", "afc_ros.analyze", str(tmp_path / "nope"), "--out", str(again)],
+                         cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "no such bag" in bad.stderr and "Traceback" not in bad.stderr

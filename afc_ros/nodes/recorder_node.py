@@ -69,13 +69,19 @@ def qos_document(profile: QoSProfile) -> Dict[str, Any]:
         liveliness_lease_duration=duration(profile.liveliness_lease_duration))
 
 
+def recording_qos(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
+    """The recorder's subscription QoS: the publishers' reliability and durability, and
+    KEEP_ALL, so a moment of recorder lag (a chunk being compressed) never overwrites a sample
+    in the reader's history; a reliable publisher is held back instead."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=reliability, durability=durability)
+
+
 def adapted_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
     """A subscription QoS every offered profile can serve, and as strong as they all allow."""
     reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
     latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+    return recording_qos(ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
 @dataclass
@@ -117,8 +123,9 @@ class RecorderNode(Node):
         for name in p["topics"]:
             resolved = self.resolve_topic_name(name)
             if resolved in known:
-                type_name, profile = known[resolved]
-                self._subscribe(resolved, type_name, profile, [qos_document(profile)])
+                type_name, offered = known[resolved]
+                self._subscribe(resolved, type_name, recording_qos(offered.reliability, offered.durability),
+                                [qos_document(offered)])
             else:
                 self._pending.append(resolved)
         if self._pending:

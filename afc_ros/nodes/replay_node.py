@@ -35,6 +35,7 @@ from .messages import ns_to_stamp
 from .recorder_node import message_class
 from .ros_params import NodeParameters
 
+MATCH_TIMEOUT_S = 30.0
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 _DURABILITY = {"transient_local": DurabilityPolicy.TRANSIENT_LOCAL, "volatile": DurabilityPolicy.VOLATILE}
 
@@ -78,8 +79,22 @@ class ReplayNode(Node):
                                + (" with /clock" if p["clock"] else ""))
         self._thread.start()
 
+    def _wait_for_subscribers(self, wanted: int) -> None:
+        deadline = time.monotonic() + MATCH_TIMEOUT_S
+        while not self._stop.is_set():
+            short = [n for n, pub in self.publishers_by_topic.items() if pub.get_subscription_count() < wanted]
+            if not short:
+                return
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f"{len(short)} topics have fewer than {wanted} subscribers after "
+                                          f"{MATCH_TIMEOUT_S:g} s ({', '.join(short)}); playing anyway")
+                return
+            time.sleep(0.01)
+
     def _play(self) -> None:
         p = self.params.values
+        if p["wait_for_subscribers"]:
+            self._wait_for_subscribers(p["wait_for_subscribers"])
         time.sleep(p["delay"])
         try:
             while not self._stop.is_set():

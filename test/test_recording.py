@@ -1,0 +1,137 @@
+"""Recording and replay with real nodes, real DDS, real processes and real files.
+
+The recorder and replay executables are the colcon-built ones, resolved as ``ros2 run``
+resolves them; bags are checked with rosbags (Ternaris), a reader we did not write.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from afc_ros.bag import reader
+from afc_ros.run import run_pipeline
+
+HELPER = Path(__file__).with_name("publish_numbered.py")
+STORE = get_typestore(Stores.ROS2_JAZZY)
+NUMBERED = ("/joint_states", "/effort_controller/commands", "/clock")
+
+
+def numbers(bag: Path) -> dict:
+    """Per topic, the number each recorded message carries, in recorded order; and the times."""
+    out = {t: [] for t in NUMBERED}
+    times = {t: [] for t in NUMBERED}
+    with AnyReader([bag], default_typestore=STORE) as r:
+        for conn, t, raw in r.messages():
+            msg = r.deserialize(raw, conn.msgtype)
+            value = {"/joint_states": lambda m: m.position[0], "/effort_controller/commands": lambda m: m.data[0],
+                     "/clock": lambda m: (m.clock.sec * 10**9 + m.clock.nanosec) // 1_000_000}[conn.topic](msg)
+            out[conn.topic].append(int(value))
+            times[conn.topic].append(t)
+    return out, times
+
+
+def start_recorder(processes, env, bag: Path, *extra: str, name: str = "recorder_node"):
+    topics = "[" + ", ".join(NUMBERED) + "]"
+    return processes.start(env, name, "-p", f"output:={bag}", "-p", f"topics:={topics}", *extra,
+                           scenario=None, executable="recorder_node")
+
+
+def publish(env, n: int, rate: float = 1000.0, wait: bool = True) -> subprocess.Popen:
+    p = subprocess.Popen([sys.executable, str(HELPER), str(n), str(rate)], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    if wait:
+        out, _ = p.communicate(timeout=120)
+        assert p.returncode == 0, out
+    return p
+
+
+def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, capsys):
+    """10 000 messages on each of three topics at 1 kHz from another process: all in the bag, in order."""
+    bag = tmp_path / "numbered"
+    start_recorder(processes, domain, bag)
+    n = 10_000
+    publish(domain, n)
+    assert processes.stop_one("recorder_node", signal.SIGINT) == 0  # Ctrl-C: a clean, finalised bag
+    got, times = numbers(bag)
+    for topic in NUMBERED:
+        assert got[topic] == list(range(n)), f"{topic}: {len(got[topic])} of {n}"
+    log = processes.output("recorder_node")
+    for topic in NUMBERED:
+        assert f"{topic}" in log and f"received    {n}  written    {n}" in log, log
+    with open(reader.mcap_file(bag), "rb") as f:
+        from mcap.reader import make_reader
+        msgs = [m for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
+    early = sum(m.publish_time < m.log_time for m in msgs)
+    assert early > 0.99 * n  # publish_time is the DDS source timestamp, before the receive time
+    with capsys.disabled():
+        span = (times["/joint_states"][-1] - times["/joint_states"][0]) / 1e9
+        print(f"\n  recorder: {3 * n} of {3 * n} messages at 1 kHz per topic over {span:.1f} s")
+
+
+def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processes, tmp_path):
+    env = domain
+    clean, killed = tmp_path / "terminated", tmp_path / "killed"
+    start_recorder(processes, env, clean, name="terminated")
+    start_recorder(processes, env, killed, "-p", "flush_interval:=0.5", name="killed")
+    publisher = publish(env, 4000, wait=False)
+    time.sleep(3.5)  # about 2.5 s of messages written, the publisher still running
+    assert processes.stop_one("killed", signal.SIGKILL) == -signal.SIGKILL
+    out, _ = publisher.communicate(timeout=60)
+    assert publisher.returncode == 0, out
+    assert processes.stop_one("terminated", signal.SIGTERM) == 0
+    got, _ = numbers(clean)
+    assert all(got[t] == list(range(4000)) for t in NUMBERED)  # SIGTERM: complete and finalised
+
+    assert not (killed / "metadata.yaml").exists()
+    with pytest.raises(reader.BagError):
+        reader.topics(killed)
+    p = subprocess.run([sys.executable, "-m", "afc_ros.bag", "recover", str(killed)], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0 and "recovered" in p.stdout, p.stdout + p.stderr
+    got, _ = numbers(killed)
+    for topic in NUMBERED:
+        k = len(got[topic])
+        assert got[topic] == list(range(k)), topic  # a gap-free prefix: nothing lost before the last chunk
+        assert k >= 1000, f"{topic}: only {k} messages survived (flush_interval 0.5 s)"
+
+
+def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes, tmp_path, paper):
+    """Record a lockstep run, replay it with replay_node, record the replay, compare."""
+    original = tmp_path / "original"
+    result, _ = run_pipeline(paper["a"], 1.0, original)
+    assert not result.diverged
+    topics = ["/joint_states", "/reference", "/effort_controller/commands", "/controller_node/state", "/clock"]
+    listed = "[" + ", ".join(topics) + "]"
+    replayed = tmp_path / "replayed"
+    processes.start(domain, "recorder_node", "-p", f"output:={replayed}", "-p", f"topics:={listed}", scenario=None)
+    time.sleep(1.0)
+    start = time.monotonic()
+    play = processes.start(domain, "replay_node", "-p", "rate:=1.0", "-p", "wait_for_subscribers:=1", "-p", "delay:=0.2",
+                           "-p", f"topics:={listed}",
+                           scenario=None, argv=[str(original)])
+    assert play.wait(timeout=120) == 0, processes.output("replay_node")  # exits at the end of the bag
+    wall = time.monotonic() - start
+    assert processes.stop_one("recorder_node") == 0
+    recorded = {t: [] for t in topics}
+    played = {t: [] for t in topics}
+    times = []
+    for m in reader.iter_raw(original, topics=topics):
+        recorded[m.topic].append(m.data)
+    for m in reader.iter_raw(replayed, topics=topics):
+        played[m.topic].append(m.data)
+        if m.topic == "/joint_states":
+            times.append(m.log_time_ns)
+    for topic in topics:
+        assert len(played[topic]) == len(recorded[topic]) > 0, topic
+        assert played[topic] == recorded[topic], topic  # byte for byte, in order
+    span = (times[-1] - times[0]) / 1e9  # the bag spans 1 s of sim time; played at rate 1
+    assert 0.8 < span < 1.5, span
+    assert wall < 30.0
