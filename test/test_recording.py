@@ -135,3 +135,58 @@ def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes,
     span = (times[-1] - times[0]) / 1e9  # the bag spans 1 s of sim time; played at rate 1
     assert 0.8 < span < 1.5, span
     assert wall < 30.0
+
+
+def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
+    """In one process: clock:=true publishes /clock from the recorded times (and replaces the
+    recorded /clock), start_offset skips the beginning, topics filters, loop jumps back."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from afc_ros.nodes import qos
+    from afc_ros.nodes.common import events_executor
+    from afc_ros.nodes.replay_node import ReplayNode
+
+    bag = tmp_path / "original"
+    run_pipeline(paper["a"], 1.0, bag)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    listener = rclpy.create_node("listener", context=ctx)
+    clocks, stamps, other = [], [], []
+    listener.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                                 qos.CLOCK)
+    listener.create_subscription(JointState, "/joint_states",
+                                 lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos.STATE)
+    listener.create_subscription(JointState, "/effort_controller/commands", other.append, qos.COMMAND)
+    replay = ReplayNode(bag, context=ctx, parameter_overrides=[
+        Parameter("clock", value=True), Parameter("clock_rate", value=200.0), Parameter("rate", value=2.0),
+        Parameter("start_offset", value=0.5), Parameter("topics", value=["/joint_*", "/clock"]),
+        Parameter("loop", value=True), Parameter("wait_for_subscribers", value=1)])
+    executor = events_executor(context=ctx)
+    executor.add_node(listener)
+    executor.add_node(replay)
+    try:
+        deadline = time.monotonic() + 30.0
+        while replay.loops < 2 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.shutdown()
+        replay.destroy_node()
+        listener.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert replay.loops >= 2
+    assert stamps and min(stamps) >= 500_000_000  # the first half second skipped
+    jumps = [i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1]]
+    assert len(jumps) >= 1 and stamps[jumps[0]] == 500_000_000  # the loop starts over at the offset
+    first_pass = stamps[:jumps[0]]
+    assert first_pass == list(range(500_000_000, 500_000_000 + 1_000_000 * len(first_pass), 1_000_000))
+    assert len(first_pass) >= 500  # every state from 0.5 s to the end
+    assert not other  # filtered out
+    # /clock comes from the replay only (the recorded 1 kHz /clock is not played): each pass is
+    # 0.5 s of bag at rate 2, 0.25 s of wall time, about 50 clocks at 200 Hz (500 if recorded)
+    clock_jumps = [i for i in range(1, len(clocks)) if clocks[i] < clocks[i - 1]]
+    assert 1 <= len(clock_jumps) <= replay.loops + 1  # monotonic within a pass, one jump back per loop
+    assert 30 <= clock_jumps[0] <= 120, clock_jumps[0]
+    assert all(500_000_000 <= c <= 1_001_000_000 for c in clocks)
