@@ -135,8 +135,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     try:
         # The recorder first: subscribed before anything publishes.  The plant is the clock's
         # source: its own time is the simulation's, it needs no /clock.
-        recorder = RecorderNode(custom_data=facts, parameter_overrides=[
-            sim_time, Parameter("output", value=str(bag)), Parameter("flush_interval", value=0.0)], **common)
+        recorder = RecorderNode(custom_data=facts, parameter_overrides=[sim_time, Parameter("output", value=str(bag))],
+                                **common)
         nodes.append(recorder)
         plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
         ctrl_overrides = [sim_time, Parameter("mode", value=mode)]

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
@@ -67,7 +68,6 @@ def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, ca
     for topic in NUMBERED:
         assert f"{topic}" in log and f"received    {n}  written    {n}" in log, log
     with open(reader.mcap_file(bag), "rb") as f:
-        from mcap.reader import make_reader
         msgs = [m for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
     early = sum(m.publish_time < m.log_time for m in msgs)
     assert early > 0.99 * n  # publish_time is the DDS source timestamp, before the receive time
@@ -144,11 +144,14 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
     from rclpy.parameter import Parameter
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
 
-    from afc_ros.nodes import qos
     from afc_ros.nodes.common import events_executor
     from afc_ros.nodes.replay_node import ReplayNode
 
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     bag = tmp_path / "original"
     run_pipeline(paper["a"], 1.0, bag)
     ctx = rclpy.Context()
@@ -156,10 +159,10 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
     listener = rclpy.create_node("listener", context=ctx)
     clocks, stamps, other = [], [], []
     listener.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
-                                 qos.CLOCK)
+                                 keep_all)
     listener.create_subscription(JointState, "/joint_states",
-                                 lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos.STATE)
-    listener.create_subscription(JointState, "/effort_controller/commands", other.append, qos.COMMAND)
+                                 lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), keep_all)
+    listener.create_subscription(Float64MultiArray, "/effort_controller/commands", other.append, keep_all)
     replay = ReplayNode(bag, context=ctx, parameter_overrides=[
         Parameter("clock", value=True), Parameter("clock_rate", value=200.0), Parameter("rate", value=2.0),
         Parameter("start_offset", value=0.5), Parameter("topics", value=["/joint_*", "/clock"]),

@@ -112,13 +112,14 @@ class ReplayNode(Node):
         rate, offset_ns = p["rate"], int(round(p["start_offset"] * 1e9))
         clock_period = 1.0 / p["clock_rate"]
         first: Optional[int] = None
-        start = time.monotonic()
-        next_clock = start
+        start = next_clock = 0.0
         for m in reader.iter_raw(self.bag, topics=list(self.publishers_by_topic)):
             if first is None:
                 first = m.log_time_ns + offset_ns
             if m.log_time_ns < first:
                 continue  # before the start offset
+            if not start:  # the schedule starts at the first message played, not before the skip
+                start = next_clock = time.monotonic()
             due = start + (m.log_time_ns - first) / 1e9 / rate
             while True:
                 now = time.monotonic()
