@@ -20,7 +20,6 @@ from afc_ros.nodes import qos
 from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.messages import Rejected, joint_state_to_x
 
-from conftest import claim_domain
 
 EXECUTABLES = ("plant_node", "controller_node", "reference_node")
 
