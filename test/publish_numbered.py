@@ -1,8 +1,9 @@
 """Test helper process: publish N numbered messages per topic at a fixed rate, then exit.
 
-``python publish_numbered.py N RATE``: on /joint_states (JointState, position [i]),
+``python publish_numbered.py N RATE [DEPTH]``: on /joint_states (JointState, position [i]),
 effort_controller/commands (Float64MultiArray [i]) and /clock (Clock i ms), in that order per
-tick, with the QoS this package's nodes offer.  Starts only once every topic's publisher is
+tick, with the QoS this package's nodes offer (or that reliability and durability with a
+history of DEPTH, to provoke losses).  Starts only once every topic's publisher is
 matched (as the plant waits for its subscribers), so every message has a reader.
 """
 
@@ -12,6 +13,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -22,11 +24,15 @@ from afc_ros.nodes.messages import ns_to_stamp
 
 def main() -> int:
     n, rate = int(sys.argv[1]), float(sys.argv[2])
+    profiles = [qos.STATE, qos.COMMAND, qos.CLOCK]
+    if len(sys.argv) > 3:
+        profiles = [QoSProfile(depth=int(sys.argv[3]), reliability=p.reliability, durability=p.durability)
+                    for p in profiles]
     rclpy.init()
     node = rclpy.create_node("publish_numbered")
-    pubs = [node.create_publisher(JointState, "/joint_states", qos.STATE),
-            node.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND),
-            node.create_publisher(Clock, "/clock", qos.CLOCK)]
+    pubs = [node.create_publisher(JointState, "/joint_states", profiles[0]),
+            node.create_publisher(Float64MultiArray, "/effort_controller/commands", profiles[1]),
+            node.create_publisher(Clock, "/clock", profiles[2])]
     deadline = time.monotonic() + 30.0
     while any(p.get_subscription_count() < 1 for p in pubs):
         if time.monotonic() > deadline:

@@ -45,8 +45,9 @@ def start_recorder(processes, env, bag: Path, *extra: str, name: str = "recorder
                            scenario=None, executable="recorder_node")
 
 
-def publish(env, n: int, rate: float = 1000.0, wait: bool = True) -> subprocess.Popen:
-    p = subprocess.Popen([sys.executable, str(HELPER), str(n), str(rate)], env=env, stdout=subprocess.PIPE,
+def publish(env, n: int, rate: float = 1000.0, wait: bool = True, depth: int = 0) -> subprocess.Popen:
+    extra = [str(depth)] if depth else []
+    p = subprocess.Popen([sys.executable, str(HELPER), str(n), str(rate), *extra], env=env, stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True)
     if wait:
         out, _ = p.communicate(timeout=120)
@@ -74,6 +75,30 @@ def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, ca
     with capsys.disabled():
         span = (times["/joint_states"][-1] - times["/joint_states"][0]) / 1e9
         print(f"\n  recorder: {3 * n} of {3 * n} messages at 1 kHz per topic over {span:.1f} s")
+
+
+def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_path):
+    """A recorder frozen for 1 s (SIGSTOP) behind publishers that keep a history of one: DDS
+    drops what they overwrite, and the recorder must say how many, per topic, not just go on."""
+    bag = tmp_path / "frozen"
+    recorder = start_recorder(processes, domain, bag)
+    publisher = publish(domain, 3000, wait=False, depth=1)
+    time.sleep(2.0)  # matched and recording
+    recorder.send_signal(signal.SIGSTOP)
+    time.sleep(1.0)
+    recorder.send_signal(signal.SIGCONT)
+    out, _ = publisher.communicate(timeout=60)
+    assert publisher.returncode == 0, out
+    assert processes.stop_one("recorder_node") == 0
+    got, _ = numbers(bag)
+    log = processes.output("recorder_node")
+    for topic in NUMBERED:
+        seq = got[topic]
+        assert seq == sorted(set(seq)) and len(seq) < 3000  # in order, no duplicates, some missing
+        line = next(line for line in log.splitlines() if line.strip().startswith(topic + " "))
+        lost = int(line.split("LOST")[1])
+        assert len(seq) + lost == 3000, line  # every missing message is accounted for
+    assert "lost before reaching the recorder" in log
 
 
 def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processes, tmp_path):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -88,6 +89,7 @@ def adapted_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
 class TopicCounts:
     received: int = 0
     written: int = 0
+    lost: int = 0  # samples DDS reports as never delivered (a publisher overwrote them unacknowledged)
 
 
 def bag_path(template: str, now: Optional[datetime.datetime] = None) -> Path:
@@ -142,10 +144,24 @@ class RecorderNode(Node):
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
         topic = self.writer.add_topic(name, type_name, offered)
         counts = self.counts[name] = TopicCounts()
-        self.create_subscription(message_class(type_name), name, self._callback(topic, counts), profile, raw=True)
+        events = SubscriptionEventCallbacks(message_lost=lambda info: self._lost(name, counts, info),
+                                            incompatible_qos=lambda info: self._incompatible(name, info))
+        self.create_subscription(message_class(type_name), name, self._callback(topic, counts), profile, raw=True,
+                                 event_callbacks=events)
+
+    def _lost(self, name: str, counts: TopicCounts, info) -> None:
+        """DDS says samples of ``name`` will never arrive (a publisher with a short history
+        overwrote them before we acknowledged): count them and say so, never silently."""
+        counts.lost += info.total_count_change
+        self.get_logger().error(f"{name}: {counts.lost} messages lost before reaching the recorder",
+                                throttle_duration_sec=1.0)
+
+    def _incompatible(self, name: str, info) -> None:
+        self.get_logger().error(f"{name}: a publisher offers a QoS this subscription cannot match "
+                                f"({info.last_policy_kind}); its messages are not recorded", throttle_duration_sec=1.0)
 
     def _callback(self, topic: TopicInfo, counts: TopicCounts) -> Callable:
-        clock, write, reject = self.get_clock(), self.writer.write, self.health.reject
+        clock, write, warn = self.get_clock(), self.writer.write, self.get_logger().error
 
         def store(data: bytes, publish_ns: Optional[int]) -> None:
             counts.received += 1
@@ -153,7 +169,7 @@ class RecorderNode(Node):
             try:
                 write(topic, data, now, now if publish_ns is None else publish_ns)
             except (OSError, ValueError) as exc:  # disk full, closed bag: counted, logged, visible
-                reject(topic.name, f"write failed: {exc}")
+                warn(f"{topic.name}: write failed: {exc}", throttle_duration_sec=1.0)
                 return
             counts.written += 1
 
@@ -168,7 +184,8 @@ class RecorderNode(Node):
             if name not in types or not publishers:
                 continue
             if len(types[name]) != 1:
-                self.health.reject(name, f"several types on one topic ({', '.join(types[name])}): not recorded")
+                self.get_logger().error(f"{name}: several types on one topic ({', '.join(types[name])}): not recorded",
+                                        throttle_duration_sec=5.0)
                 continue
             self._pending.remove(name)
             offered = [info.qos_profile for info in publishers]
@@ -178,11 +195,13 @@ class RecorderNode(Node):
             self._discovery.cancel()
 
     def _diagnostics(self) -> None:
-        lost = sum(c.received - c.written for c in self.counts.values())
+        lost = sum(c.received - c.written + c.lost for c in self.counts.values())
         values = {f"{name} received": c.received for name, c in self.counts.items()}
         values.update({f"{name} written": c.written for name, c in self.counts.items()})
+        values.update({f"{name} lost": c.lost for name, c in self.counts.items()})
         values["waiting for"] = ", ".join(self._pending) or "-"
-        self.health.publish(ERROR if lost else OK, f"{lost} messages not written" if lost else "recording", values)
+        self.health.publish(ERROR if lost else OK, f"{lost} messages lost or not written" if lost else "recording",
+                            values)
 
     def drain(self, spin_once: Callable[..., None], quiet_s: float = 0.3, limit_s: float = 10.0) -> None:
         """Take what DDS still holds for us (a stop request must not lose queued messages):
@@ -199,7 +218,7 @@ class RecorderNode(Node):
         """One line per topic: received and written."""
         width = max((len(n) for n in self.counts), default=5)
         lines = [f"  {name:<{width}}  received {c.received:>8}  written {c.written:>8}"
-                 for name, c in self.counts.items()]
+                 + (f"  LOST {c.lost}" if c.lost else "") for name, c in self.counts.items()]
         lines += [f"  {name:<{width}}  never published" for name in self._pending]
         return "\n".join(lines)
 
