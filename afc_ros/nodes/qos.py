@@ -36,3 +36,14 @@ REFERENCE_TOPIC = "reference"
 CONTROLLER_STATE = "~/state"
 CLOCK_TOPIC = "/clock"
 DIAGNOSTICS_TOPIC = "/diagnostics"
+
+#: What this package's nodes publish: topic (as the nodes name it) -> (type, offered QoS).
+#: The recorder subscribes to these at once, before any publisher exists.
+PUBLISHED = {
+    JOINT_STATES: ("sensor_msgs/msg/JointState", STATE),
+    REFERENCE_TOPIC: ("trajectory_msgs/msg/JointTrajectory", REFERENCE),
+    COMMANDS: ("std_msgs/msg/Float64MultiArray", COMMAND),
+    "controller_node/state": ("std_msgs/msg/Float64MultiArray", STATE),  # the controller's ~/state
+    CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", CLOCK),
+    DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS),
+}

@@ -1,7 +1,7 @@
 """recorder_node: records topics into a rosbag2-layout MCAP bag (what ``ros2 bag record -s mcap`` does).
 
 * Serialized CDR straight from the subscription (``raw=True``): nothing is deserialised.
-* Topics whose type and QoS this package defines (``afc_ros.nodes.qos``) are subscribed in
+* Topics whose type and QoS this package defines (``qos.PUBLISHED``) are subscribed in
   the constructor, before any publisher exists, so no early message is missed; any other
   topic is subscribed as soon as discovery shows it, with a QoS adapted to its publishers
   (reliable / transient-local only if every publisher offers it), as rosbag2 adapts.
@@ -39,17 +39,6 @@ from .common import ERROR, OK, STEADY, Health, run_node
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1
-
-#: Topics this package publishes: type and the QoS their publishers offer.
-KNOWN_TOPICS: Dict[str, tuple] = {
-    qos.JOINT_STATES: ("sensor_msgs/msg/JointState", qos.STATE),
-    qos.REFERENCE_TOPIC: ("trajectory_msgs/msg/JointTrajectory", qos.REFERENCE),
-    qos.COMMANDS: ("std_msgs/msg/Float64MultiArray", qos.COMMAND),
-    "controller_node/state": ("std_msgs/msg/Float64MultiArray", qos.STATE),
-    qos.CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", qos.CLOCK),
-    qos.DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", qos.DIAGNOSTICS),
-}
-
 
 def message_class(type_name: str) -> type:
     """``sensor_msgs/msg/JointState`` -> the generated Python class."""
@@ -121,7 +110,7 @@ class RecorderNode(Node):
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"recorder_node.output: cannot create the bag: {exc}") from None
         self.health = Health(self, "recorder")
-        known = {self.resolve_topic_name(name): spec for name, spec in KNOWN_TOPICS.items()}
+        known = {self.resolve_topic_name(name): spec for name, spec in qos.PUBLISHED.items()}
         for name in p["topics"]:
             resolved = self.resolve_topic_name(name)
             if resolved in known:
