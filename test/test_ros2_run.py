@@ -108,11 +108,11 @@ def test_three_processes_in_lockstep_reproduce_the_offline_run(domain, processes
 def test_three_processes_in_real_time(domain, processes, watcher):
     """Paced by the wall clock, unsynchronised: the nodes keep pace, count held commands on
     /diagnostics and stop cleanly.  Tracking is asserted in one process (test_ros_pipeline).
-    Across three processes it is measured and printed, not asserted: in about one run in five
-    here the reference node falls to 10-20 messages per second instead of 100 (four busy
-    1 kHz Python processes on two cores), the controller finds no reference sample for its
-    states and sends no commands, and the arm runs open loop; see the closing note of issue 3.
-    The reliability issue (real time under load) owns that defect."""
+    Across three processes it is measured and printed, not asserted: in about one run in
+    five here the controller sends almost no commands (e.g. 2596 held of 2856 steps) and the
+    arm runs open loop (1.32 rad).  The likely cause is the one behind the reference node's
+    missed sim-time timer (reference_node.CATCH_UP_S): the controller's real-time tick is an
+    rclpy timer on sim time.  The reliability issue (real time under load) owns that defect."""
     installed = domain
     realtime = ("-p", "mode:=realtime")
     processes.start(installed, "plant_node", *realtime)

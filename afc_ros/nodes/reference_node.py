@@ -24,6 +24,9 @@ from .common import OK, STEADY, Health, run_node
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
+CATCH_UP_S = 0.01  # wall seconds between safety-net checks for a missed publish
+
+
 class ReferenceNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
@@ -41,6 +44,10 @@ class ReferenceNode(Node):
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.REFERENCE)
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
+        # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in
+        # about 1 of 6 three-process lockstep runs: node time 0.53 s, last publish at 0.51 s, the
+        # loop deadlocked). A wall-clock timer calls the same idempotent publish as a safety net.
+        self.create_timer(CATCH_UP_S, self._publish, clock=STEADY)
         self.create_timer(1.0, self._diagnostics, clock=STEADY)
         self.params.on_change(self._apply_params)
         self._publish()
