@@ -127,3 +127,50 @@ def test_wildcard_parameters_reach_only_the_nodes_that_declare_them(tmp_path):
             node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("overrides,match", [
+    ({"topics": ["joint_states", "/joint_states"]}, r"recorder_node.topics: /joint_states named twice"),
+    ({"topics": ["no spaces allowed"]}, r"recorder_node.topics: not a valid topic name"),
+    ({"storage.compression": "bz2"}, r"storage.compression: must be a string one of zstd, lz4, none"),
+    ({"storage.chunk_size": 10}, r"storage.chunk_size: must be an integer in \[4096"),
+    ({"output": "EXISTS"}, r"recorder_node.output: cannot create the bag: .*exists already"),
+])
+def test_recorder_refuses_bad_parameters_and_creates_nothing(tmp_path, overrides, match):
+    from afc_ros.nodes.recorder_node import RecorderNode
+
+    (tmp_path / "EXISTS").mkdir()
+    values = {"output": str(tmp_path / "bag"), **overrides}
+    if values["output"] == "EXISTS":
+        values["output"] = str(tmp_path / "EXISTS")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        with pytest.raises(ParameterError, match=match):
+            RecorderNode(context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert not (tmp_path / "bag").exists()  # a refused start leaves no half-made bag
+
+
+def test_replay_refuses_a_missing_bag_and_unmatched_topics(tmp_path):
+    from afc_ros.nodes.replay_node import ReplayNode
+
+    p = subprocess.run([sys.executable, "-m", "afc_ros.nodes.replay_node", str(tmp_path / "nope")], cwd=REPO,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "no such bag" in p.stderr and "Traceback" not in p.stderr
+    p = subprocess.run([sys.executable, "-m", "afc_ros.nodes.replay_node"], cwd=REPO, capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and "usage: replay_node BAG" in p.stderr
+    from afc_ros.bag.writer import BagWriter, qos_profile
+
+    w = BagWriter(tmp_path / "tiny")
+    w.add_topic("/clock", "rosgraph_msgs/msg/Clock", [qos_profile("reliable", "volatile")])
+    bag = w.close()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        with pytest.raises(ParameterError, match=r"replay_node.topics: \['/nothing\*'\] matches none of \['/clock'\]"):
+            ReplayNode(bag, context=ctx, parameter_overrides=[Parameter("topics", value=["/nothing*"])])
+    finally:
+        rclpy.try_shutdown(context=ctx)

@@ -103,6 +103,13 @@ class RecorderNode(Node):
         self._message_info = message_info
         self._pending: List[str] = []  # resolved names waiting for discovery
         self._closed = False
+        try:
+            topics = [self.resolve_topic_name(name) for name in p["topics"]]
+        except Exception as exc:  # rclpy's InvalidTopicNameException and kin: one clear line
+            raise ParameterError(f"recorder_node.topics: not a valid topic name: {exc}") from None
+        twice = sorted({t for t in topics if topics.count(t) > 1})
+        if twice:
+            raise ParameterError(f"recorder_node.topics: {', '.join(twice)} named twice (after resolution)")
         data = {"recorded_by": f"afc_ros {self.get_fully_qualified_name()}", **(custom_data or {})}
         try:
             self.writer = BagWriter(bag_path(p["output"]), compression=p["storage.compression"],
@@ -111,8 +118,7 @@ class RecorderNode(Node):
             raise ParameterError(f"recorder_node.output: cannot create the bag: {exc}") from None
         self.health = Health(self, "recorder")
         known = {self.resolve_topic_name(name): spec for name, spec in qos.PUBLISHED.items()}
-        for name in p["topics"]:
-            resolved = self.resolve_topic_name(name)
+        for resolved in topics:
             if resolved in known:
                 type_name, offered = known[resolved]
                 self._subscribe(resolved, type_name, recording_qos(offered.reliability, offered.durability),
@@ -125,10 +131,6 @@ class RecorderNode(Node):
             self.create_timer(p["flush_interval"], self.writer.flush, clock=STEADY)
         self.create_timer(1.0, self._diagnostics, clock=STEADY)
         self.get_logger().info(f"recording {len(p['topics'])} topics into {self.writer.path}")
-
-    @property
-    def bag(self) -> Path:
-        return self.writer.path
 
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
         topic = self.writer.add_topic(name, type_name, offered)
