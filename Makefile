@@ -38,6 +38,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py
 	$(PY) benchmarks/bench_ros.py
+	$(PY) benchmarks/bench_bag.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

@@ -41,7 +41,8 @@ def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: S
     ]
     adaptive = [(label, r) for label, r in runs if "theta_f_norm" in r.internals]
     if adaptive:
-        paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: adaptive controller"))
+        labels = ", ".join(label for label, _ in adaptive)
+        paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: internals of {labels}"))
     return paths
 
 
@@ -54,9 +55,14 @@ def _tracking(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str]
             ax.plot(r.t, (r.q if which == "q" else r.dq)[:, j], lw=1.0, label=label)
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(loc="upper right", fontsize=8)
+    _legend_above(axes[0, 0], 1 + len(runs))
     axes[-1, 0].set_xlabel("t [s]")
     return _save(fig, path, title)
+
+
+def _legend_above(ax, n: int) -> None:
+    """One row of entries just above the top panel, where it hides no curve."""
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=n, fontsize=8, frameon=False)
 
 
 def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str], series, ylabel: str) -> Path:
@@ -68,13 +74,13 @@ def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[st
             axes[j, 0].plot(r.t, y, lw=0.9, label=label)
             axes[j, 1].plot(r.t[late], y[late], lw=0.9, label=label)
         axes[j, 0].set_ylabel(f"{name}: {ylabel}")
-        axes[j, 0].set_title("whole run" if j == 0 else "", fontsize=9)
-        axes[j, 1].set_title(f"after t = {_TRANSIENT_S:g} s" if j == 0 else "", fontsize=9)
+        axes[j, 0].set_title("whole run" if j == 0 else "", fontsize=9, loc="left")
+        axes[j, 1].set_title(f"after t = {_TRANSIENT_S:g} s" if j == 0 else "", fontsize=9, loc="left")
         for ax in axes[j]:
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    axes[0, 0].legend(loc="upper right", fontsize=8)
+    _legend_above(axes[0, 1], len(runs))
     return _save(fig, path, title)
 
 

@@ -89,7 +89,7 @@ def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_
     recorder.send_signal(signal.SIGCONT)
     out, _ = publisher.communicate(timeout=60)
     assert publisher.returncode == 0, out
-    assert processes.stop_one("recorder_node") == 0
+    assert processes.stop_one("recorder_node") == 1  # finalised, but the exit status says data was lost
     got, _ = numbers(bag)
     log = processes.output("recorder_node")
     for topic in NUMBERED:

@@ -1,7 +1,7 @@
 """``python -m afc_ros.bag info BAG`` / ``python -m afc_ros.bag recover BAG``.
 
-``info`` prints what ``ros2 bag info`` prints (files, duration, start, messages, topics with
-type, count and serialization format).  ``recover`` makes the bag of a killed recorder
+``info`` prints what ``ros2 bag info`` prints, in its layout (files, size, duration, start and
+end, messages, topics with type, count and serialization format), plus the custom data.  ``recover`` makes the bag of a killed recorder
 readable again (see ``reader.recover``).  Exit status 0, or 2 with one line naming the bag.
 """
 
@@ -9,31 +9,51 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Optional, Sequence
 
 from . import reader
 
 
+def _seconds(ns: int) -> str:
+    """Exact decimal seconds of an integer nanosecond count (no float rounding)."""
+    return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"
+
+
+def _date(ns: int) -> str:
+    """``ros2 bag info``'s form: local date and time with nanoseconds, then the seconds."""
+    stamp = time.strftime("%b %e %Y %H:%M:%S", time.localtime(ns // 1_000_000_000))
+    return f"{stamp}.{ns % 1_000_000_000:09d} ({_seconds(ns)})"
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
+        n /= 1024
+    return ""
+
+
 def info(bag: Path) -> str:
+    """What ``ros2 bag info`` prints for the bag (plus its custom data)."""
     topics = reader.topics(bag)
     path = reader.mcap_file(bag)
-    meta = reader.read_metadata(bag) if bag.is_dir() else None
-    stats = meta or {}
-    start = stats.get("starting_time", {}).get("nanoseconds_since_epoch", 0)
-    duration = stats.get("duration", {}).get("nanoseconds", 0)
+    start, end = reader.time_span(bag)
+    meta = (reader.read_metadata(bag) if Path(bag).is_dir() else None) or {}
     lines = [
         f"Files:             {path.name}",
-        f"Bag size:          {path.stat().st_size / 1024:.1f} KiB",
+        f"Bag size:          {_size(path.stat().st_size)}",
         "Storage id:        mcap",
-        f"ROS distro:        {stats.get('ros_distro', '?')}",
-        f"Duration:          {duration / 1e9:.9f}s",
-        f"Start:             {start / 1e9:.9f}s (ns since epoch {start})",
+        f"ROS Distro:        {meta.get('ros_distro', 'unknown')}",
+        f"Duration:          {_seconds(end - start)}s",
+        f"Start:             {_date(start)}",
+        f"End:               {_date(end)}",
         f"Messages:          {sum(t.message_count for t in topics.values())}",
-        "Topic information:",
     ]
-    lines += [f"  Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | Serialization Format: cdr"
-              for t in topics.values()]
+    entries = [f"Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | Serialization Format: cdr"
+               for t in topics.values()]
+    lines += [("Topic information: " if i == 0 else " " * 19) + e for i, e in enumerate(entries)]
     custom = reader.custom_data(bag)
     if custom:
         lines.append("Custom data:       " + ", ".join(f"{k}={v}" for k, v in custom.items()))

@@ -92,6 +92,16 @@ def topics(bag: Path) -> Dict[str, TopicInfo]:
     return _summary_of_complete(path)[0].topics
 
 
+def time_span(bag: Path) -> tuple:
+    """(first, last) log time in ns, from the file's statistics."""
+    with open(mcap_file(bag), "rb") as f:
+        summary = make_reader(f).get_summary()
+    stats = summary.statistics if summary else None
+    if stats is None or not stats.message_count:
+        return 0, 0
+    return stats.message_start_time, stats.message_end_time
+
+
 def iter_raw(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:
     """Messages in file order (the recorder's receive order), serialized."""
     with open(mcap_file(bag), "rb") as f:

@@ -22,7 +22,11 @@ from . import qos
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
-STEADY = Clock(clock_type=ClockType.STEADY_TIME)
+def steady_clock() -> Clock:
+    """A steady (wall) clock for one node's timers.  One per node, not one per process: the
+    EventsExecutor manages timers per clock object and warns from 8 timers on one, which the
+    in-process pipeline reached with a shared clock."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
 
 
 class Health:

@@ -25,13 +25,14 @@ from ..core.timing import ns_to_seconds
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import OK, STEADY, WARN, Health, MatchGate, run_node
+from .common import OK, WARN, Health, MatchGate, run_node, steady_clock
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
 class ControllerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
+        self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, CONTROLLER)
         p = self.params
         self.joints = list(p["joint_names"])
@@ -57,10 +58,10 @@ class ControllerNode(Node):
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
         self._last_update_wall: Optional[float] = None
-        self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=STEADY)
+        self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
         if not self.lockstep:
             self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
-        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
 

@@ -29,7 +29,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import PLANT
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import OK, STEADY, WARN, Health, MatchGate, run_node
+from .common import OK, WARN, Health, MatchGate, run_node, steady_clock
 from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
 from .ros_params import NodeParameters
 
@@ -40,6 +40,7 @@ _RESEND_S = 0.5  # lockstep: re-send the current state after this long without a
 class PlantNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("plant_node", **kwargs)
+        self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, PLANT)
         p = self.params
         self.joints = list(p["joint_names"])
@@ -67,8 +68,8 @@ class PlantNode(Node):
         self._gate = MatchGate(self, self.state_pub)
         self.late_steps = 0  # realtime: steps that started more than one period late
         self._last_step_wall: Optional[float] = None
-        self.create_timer(_POLL_S, self._poll, clock=STEADY)
-        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.create_timer(_POLL_S, self._poll, clock=self.steady)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(
             f"{p['mode']} mode, step {p['step_size'] * 1e3:g} ms x {p['substeps']} RK4 sub-steps; "
@@ -147,7 +148,7 @@ class PlantNode(Node):
         if self._step_timer is not None:
             self.destroy_timer(self._step_timer)
         period = self.params["step_size"] / rtf if rtf > 0.0 else 0.0
-        self._step_timer = self.create_timer(period, self._realtime_step, clock=STEADY)
+        self._step_timer = self.create_timer(period, self._realtime_step, clock=self.steady)
 
     def _realtime_step(self) -> None:
         now = time.monotonic()

@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..params import RECORDER, ParameterError
 from . import qos
-from .common import ERROR, OK, STEADY, Health, run_node
+from .common import ERROR, OK, Health, run_node, steady_clock
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1
@@ -97,12 +97,14 @@ class RecorderNode(Node):
     def __init__(self, *, message_info: bool = False, custom_data: Optional[Mapping[str, str]] = None,
                  **kwargs) -> None:
         super().__init__("recorder_node", **kwargs)
+        self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, RECORDER)
         p = self.params
         self.counts: Dict[str, TopicCounts] = {}
         self._message_info = message_info
         self._pending: List[str] = []  # resolved names waiting for discovery
         self._closed = False
+        self._last_error: Dict[str, float] = {}
         try:
             topics = [self.resolve_topic_name(name) for name in p["topics"]]
         except Exception as exc:  # rclpy's InvalidTopicNameException and kin: one clear line
@@ -126,10 +128,10 @@ class RecorderNode(Node):
             else:
                 self._pending.append(resolved)
         if self._pending:
-            self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=STEADY)
+            self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=self.steady)
         if p["flush_interval"] > 0:
-            self.create_timer(p["flush_interval"], self.writer.flush, clock=STEADY)
-        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+            self.create_timer(p["flush_interval"], self.writer.flush, clock=self.steady)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.get_logger().info(f"recording {len(p['topics'])} topics into {self.writer.path}")
 
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
@@ -144,15 +146,26 @@ class RecorderNode(Node):
         """DDS says samples of ``name`` will never arrive (a publisher with a short history
         overwrote them before we acknowledged): count them and say so, never silently."""
         counts.lost += info.total_count_change
-        self.get_logger().error(f"{name}: {counts.lost} messages lost before reaching the recorder",
-                                throttle_duration_sec=1.0)
+        self._error(name, f"{name}: {counts.lost} messages lost before reaching the recorder")
 
     def _incompatible(self, name: str, info) -> None:
-        self.get_logger().error(f"{name}: a publisher offers a QoS this subscription cannot match "
-                                f"({info.last_policy_kind}); its messages are not recorded", throttle_duration_sec=1.0)
+        self._error(name, f"{name}: a publisher offers a QoS this subscription cannot match "
+                          f"({info.last_policy_kind}); its messages are not recorded")
+
+    def _error(self, topic: str, text: str) -> None:
+        """Log an error at most once a second per topic (rclpy's throttle is per call site)."""
+        now = time.monotonic()
+        if now - self._last_error.get(topic, -1e9) >= 1.0:
+            self._last_error[topic] = now
+            self.get_logger().error(text)
+
+    @property
+    def lost(self) -> int:
+        """Messages that did not make it into the bag: lost upstream or not written."""
+        return sum(c.lost + c.received - c.written for c in self.counts.values())
 
     def _callback(self, topic: TopicInfo, counts: TopicCounts) -> Callable:
-        clock, write, warn = self.get_clock(), self.writer.write, self.get_logger().error
+        clock, write, error = self.get_clock(), self.writer.write, self._error
 
         def store(data: bytes, publish_ns: Optional[int]) -> None:
             counts.received += 1
@@ -160,7 +173,7 @@ class RecorderNode(Node):
             try:
                 write(topic, data, now, now if publish_ns is None else publish_ns)
             except (OSError, ValueError) as exc:  # disk full, closed bag: counted, logged, visible
-                warn(f"{topic.name}: write failed: {exc}", throttle_duration_sec=1.0)
+                error(topic.name, f"{topic.name}: write failed: {exc}")
                 return
             counts.written += 1
 
@@ -186,7 +199,7 @@ class RecorderNode(Node):
             self._discovery.cancel()
 
     def _diagnostics(self) -> None:
-        lost = sum(c.received - c.written + c.lost for c in self.counts.values())
+        lost = self.lost
         values = {f"{name} received": c.received for name, c in self.counts.items()}
         values.update({f"{name} written": c.written for name, c in self.counts.items()})
         values.update({f"{name} lost": c.lost for name, c in self.counts.items()})
@@ -220,7 +233,10 @@ class RecorderNode(Node):
         self._closed = True
         path = self.writer.close()
         total = sum(c.written for c in self.counts.values())
-        self.get_logger().info(f"bag {path} closed: {total} messages\n{self.report()}")
+        if self.lost:
+            self.get_logger().error(f"bag {path} closed: {total} messages, {self.lost} LOST\n{self.report()}")
+        else:
+            self.get_logger().info(f"bag {path} closed: {total} messages\n{self.report()}")
         return path
 
     def destroy_node(self) -> None:
@@ -229,8 +245,16 @@ class RecorderNode(Node):
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(lambda: RecorderNode(message_info=True), args, executor=SingleThreadedExecutor,
-                      on_stop=lambda node, executor: node.drain(executor.spin_once)))
+    """Exit status 0, 2 on a refused start, 1 when messages were lost (the bag is still finalised)."""
+    made: List[RecorderNode] = []
+
+    def make() -> RecorderNode:
+        made.append(RecorderNode(message_info=True))
+        return made[0]
+
+    status = run_node(make, args, executor=SingleThreadedExecutor,
+                      on_stop=lambda node, executor: node.drain(executor.spin_once))
+    sys.exit(status or (1 if made and made[0].lost else 0))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import REFERENCE, ParameterError
 from ..scenario import build_reference
 from . import qos
-from .common import OK, STEADY, Health, run_node
+from .common import OK, Health, run_node, steady_clock
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
@@ -30,6 +30,7 @@ CATCH_UP_S = 0.01  # wall seconds between safety-net checks for a missed publish
 class ReferenceNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
+        self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, REFERENCE)
         p = self.params
         self.joints = list(p["joint_names"])
@@ -47,8 +48,8 @@ class ReferenceNode(Node):
         # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in
         # about 1 of 6 three-process lockstep runs: node time 0.53 s, last publish at 0.51 s, the
         # loop deadlocked). A wall-clock timer calls the same idempotent publish as a safety net.
-        self.create_timer(CATCH_UP_S, self._publish, clock=STEADY)
-        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self._publish()
 

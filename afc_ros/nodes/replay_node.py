@@ -30,7 +30,7 @@ from rosgraph_msgs.msg import Clock
 from ..bag import reader
 from ..params import REPLAY, ParameterError
 from . import qos
-from .common import OK, STEADY, Health, run_node
+from .common import OK, Health, run_node, steady_clock
 from .messages import ns_to_stamp
 from .recorder_node import message_class
 from .ros_params import NodeParameters
@@ -40,10 +40,14 @@ _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": Reliabili
 _DURABILITY = {"transient_local": DurabilityPolicy.TRANSIENT_LOCAL, "volatile": DurabilityPolicy.VOLATILE}
 
 
+REPLAY_DEPTH = 1000  # history of every replay publisher: absorbs a subscriber's hiccup at kHz rates
+
+
 def recorded_qos(offered: List[Dict]) -> QoSProfile:
-    """The publisher QoS for a recorded topic: as its first recorded publisher offered it."""
+    """The publisher QoS for a recorded topic: reliability and durability as its first recorded
+    publisher offered them; a deep history (a replay at rate > 1 outpaces the original)."""
     first = offered[0] if offered else {}
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(100, int(first.get("depth", 0))),
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(REPLAY_DEPTH, int(first.get("depth", 0))),
                       reliability=_RELIABILITY.get(first.get("reliability"), ReliabilityPolicy.RELIABLE),
                       durability=_DURABILITY.get(first.get("durability"), DurabilityPolicy.VOLATILE))
 
@@ -51,6 +55,7 @@ def recorded_qos(offered: List[Dict]) -> QoSProfile:
 class ReplayNode(Node):
     def __init__(self, bag: Path, **kwargs) -> None:
         super().__init__("replay_node", **kwargs)
+        self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, REPLAY)
         p = self.params
         self.bag = Path(bag)
@@ -73,13 +78,14 @@ class ReplayNode(Node):
         self.finished = threading.Event()
         self._stop = threading.Event()
         self.health = Health(self, "replay")
-        self.create_timer(1.0, self._diagnostics, clock=STEADY)
+        self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self._thread = threading.Thread(target=self._play, name="replay", daemon=True)
         self.get_logger().info(f"playing {len(chosen)} topics of {self.bag} at rate {p['rate']:g}"
                                + (" with /clock" if p["clock"] else ""))
         self._thread.start()
 
     def _wait_for_subscribers(self, wanted: int) -> None:
+        self.get_logger().info(f"waiting for {wanted} subscriber(s) on every played topic")
         deadline = time.monotonic() + MATCH_TIMEOUT_S
         while not self._stop.is_set():
             short = [n for n, pub in self.publishers_by_topic.items() if pub.get_subscription_count() < wanted]
