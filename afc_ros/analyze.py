@@ -6,7 +6,8 @@ and writes what ``python -m afc_ros.sim`` writes for a simulation: ``metrics.jso
 figures (seed Figs 1-6; several bags overlaid) and a printed comparison table.
 
 Samples, per control tick k (t_k = k * step):
-* state x_k: the JointState stamped t_k on ``joint_states``;
+* state x_k: the first well-formed JointState stamped t_k on ``joint_states`` (a later,
+  different one with the same stamp is counted in ``conflicting_states``, not used);
 * reference: the /reference point at t_k (points are header stamp + time_from_start);
 * effort u_k: the effort the plant reports with state k+1, the torque it applied over
   [t_k, t_k+1) (the command topic carries no stamp, so this is the exact pairing);
@@ -66,6 +67,7 @@ class BagRun:
         self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
         self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
         self.internals: Dict[int, Dict[str, float]] = {}
+        self.conflicts = 0  # states whose stamp an earlier, different state had
         wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic) if t]
         for m in reader.iter_decoded(self.bag, topics=wanted):
             if m.topic == self.state_topic:
@@ -89,7 +91,15 @@ class BagRun:
             return  # not this arm's state (the controller rejects and counts these live)
         x = tuple(v for i in order for v in (msg.position[i], msg.velocity[i]))
         effort = tuple(msg.effort[i] for i in order) if len(msg.effort) == len(msg.name) else (math.nan,) * len(order)
-        self.states[_stamp(msg.header.stamp)] = (x, effort)
+        if not all(math.isfinite(v) for v in x):
+            return  # refused by the controller too
+        t = _stamp(msg.header.stamp)
+        if t in self.states:
+            # The plant re-sends a state unchanged while it waits; anything else with a known stamp
+            # is another publisher (or a bad replay): the first state of a stamp stands, and counts.
+            self.conflicts += self.states[t] != (x, effort)
+            return
+        self.states[t] = (x, effort)
 
     def _reference(self, msg: Any) -> None:
         order = self._order(msg.joint_names)
@@ -163,6 +173,7 @@ class BagRun:
                           duration=duration, joint_names=self.joints)
         doc["mode"] = self.facts.get("mode", "unknown")
         doc["bag"] = str(self.bag)
+        doc["conflicting_states"] = self.conflicts
         return doc
 
 

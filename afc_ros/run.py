@@ -39,14 +39,13 @@ def _ros():
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from .nodes import qos
     from .nodes.common import events_executor as EventsExecutor
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
-    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode, qos
+    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
 
 
 class Watch:
@@ -55,7 +54,6 @@ class Watch:
     def __init__(self, step_ns: int, n: int) -> None:
         self.step_ns, self.n = step_ns, n
         self.last_tick = -1
-        self.states_seen = 0
         self.references: Dict[int, Tuple[float, ...]] = {}  # t_ns -> q_d, until its state came
         self.last_progress = time.monotonic()
         self.stop_reason: Optional[str] = None
@@ -64,7 +62,6 @@ class Watch:
         return self.stop_reason is not None or self.last_tick >= self.n
 
     def state(self, t_ns: int, x: Sequence[float], effort: Sequence[float]) -> None:
-        self.states_seen += 1
         k = t_ns // self.step_ns
         if k > self.last_tick:
             self.last_tick, self.last_progress = k, time.monotonic()  # a new tick, not a re-sent copy
@@ -104,8 +101,8 @@ def make_watcher(node_cls, scenario: Scenario, watch: Watch, **kwargs):
             return
         watch.references.update((t, traj.sample(t).q) for t in traj.times_ns)
 
-    node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.STATE)
-    node.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, on_reference, qos.REFERENCE)
+    node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.inbound(qos.STATE))
+    node.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, on_reference, qos.inbound(qos.REFERENCE))
     return node
 
 
@@ -117,7 +114,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode, qos = _ros()
+    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
@@ -160,16 +157,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
                 t = max(watch.last_tick, 0) * ns_to_seconds(step_ns)
                 print(f"  t = {t:7.2f} / {duration:g} s  ({t / (shown - start):.1f}x real time)", file=sys.stderr)
         wall = time.perf_counter() - start
-        # The recorder must hold every state the watcher saw (the last one pairs the last effort).
-        states = recorder.counts[recorder.resolve_topic_name(qos.JOINT_STATES)]
-        caught_up = time.monotonic() + 5.0
-        while states.received < watch.states_seen and time.monotonic() < caught_up:
-            executor.spin_once(timeout_sec=0.01)
-        # Stop the loop (no executor spins the other nodes any more), then let the recorder
-        # take what DDS still holds for it: a new executor is told of every unread message.
-        executor.shutdown()
-        executor = EventsExecutor(context=context)
-        executor.add_node(recorder)
+        # Stop the loop where it is: the plant leaves the executor (it steps no more), every other
+        # node keeps running while the recorder takes what is still in flight.
+        executor.remove_node(nodes[-1])
         recorder.drain(executor.spin_once)
         recorder.writer.custom_data["wall_time_s"] = repr(wall)
     finally:

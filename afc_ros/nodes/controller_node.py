@@ -51,8 +51,8 @@ class ControllerNode(Node):
 
         self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
         self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.STATE)
-        self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.REFERENCE)
+        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.inbound(qos.STATE))
+        self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
         self.health = Health(self, "control loop")
         self._gate = MatchGate(self, self.cmd_pub)
         self.overruns = 0  # updates that took longer than the control period

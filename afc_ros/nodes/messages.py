@@ -53,11 +53,13 @@ def joint_order(names: Sequence[str], expected: Sequence[str]) -> List[int]:
 
 def joint_state_to_x(msg: JointState, joints: Sequence[str]) -> Tuple[int, Tuple[float, ...]]:
     """(stamp in ns, x = [q1, q1', q2, q2', ...]) in ``joints`` order."""
-    if len(msg.name) > MAX_JOINTS:
+    if max(len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort)) > MAX_JOINTS:
         raise Rejected("oversized message")
     order = joint_order(msg.name, joints)
+    if not msg.velocity:
+        raise Rejected("missing velocity")
     if len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
-        raise Rejected("missing position or velocity")
+        raise Rejected("array lengths differ from the names")
     x: List[float] = []
     for i in order:
         x += (msg.position[i], msg.velocity[i])
@@ -77,6 +79,7 @@ def x_to_joint_state(t_ns: int, joints: Sequence[str], x: Sequence[float], effor
 
 
 def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...]:
+    """The effort of a command, or Rejected (the node keeps the last good one, as ros2_control)."""
     if len(msg.data) != n_joints:
         raise Rejected("wrong command length")
     u = tuple(msg.data)

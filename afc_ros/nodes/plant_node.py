@@ -63,7 +63,7 @@ class PlantNode(Node):
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
-        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.COMMAND)
+        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.inbound(qos.COMMAND))
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
         self.late_steps = 0  # realtime: steps that started more than one period late

@@ -29,6 +29,19 @@ CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=Relia
 DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
+INBOUND_DEPTH = 1000
+
+
+def inbound(offered: QoSProfile) -> QoSProfile:
+    """A node's subscription to a topic offered with ``offered``: the same reliability and
+    durability, and a deep queue of its own.  A burst (malformed or foreign messages, a slow
+    callback such as a 10^6-element message) must never push a genuine message out of the
+    reader's history: in lockstep one lost state, command or reference point stalls the loop
+    (a fault-injection test found exactly that with the publishers' depth of 10)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INBOUND_DEPTH, reliability=offered.reliability,
+                      durability=offered.durability)
+
+
 # Topic names, relative unless global by convention (so -r __ns:=/arm1 moves the arm's topics).
 JOINT_STATES = "joint_states"
 COMMANDS = "effort_controller/commands"

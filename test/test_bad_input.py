@@ -1,0 +1,71 @@
+"""Malformed input thrown at a running pipeline from another process changes nothing.
+
+The in-process lockstep pipeline (recorded) runs case (b) while a separate process publishes
+every malformed kind of message on /joint_states, /reference and the command topic, plus
+well-formed states from the past.  Each is refused and counted by reason on /diagnostics,
+and the loop's samples stay those of the offline simulation, bit for bit: no malformed
+message ever became a torque.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from afc_ros.bag import reader
+from afc_ros.run import run_pipeline
+
+HELPER = Path(__file__).with_name("inject_bad_input.py")
+
+
+def latest_diagnostics(bag: Path) -> dict:
+    """Per node (status name), the values of its last /diagnostics report in the bag."""
+    out = {}
+    for m in reader.iter_decoded(bag, topics=["/diagnostics"]):
+        for status in m.msg.status:
+            out[status.name] = {kv.key: kv.value for kv in status.values}
+    return out
+
+
+def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_runs, tmp_path, capsys):
+    injector = subprocess.Popen([sys.executable, str(HELPER), "60"], env=dict(os.environ), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    try:
+        result, analysed = run_pipeline(paper["b"], 10.0, tmp_path / "attacked")
+    finally:
+        out, err = injector.communicate(timeout=120)
+    assert injector.returncode == 0, err
+    sent = json.loads(out)
+    assert sent["joint_states"] > 0 and sent["reference"] > 0 and sent["command"] > 0
+
+    offline = paper_runs("b", "afc", 10.0)
+    assert not result.diverged, result.message
+    assert len(result.t) == len(offline.t) == 10_000
+    np.testing.assert_array_equal(result.x, offline.x)  # not one sample changed
+    np.testing.assert_array_equal(result.u, offline.u)
+    assert np.all(np.isfinite(result.u))
+    # the well-formed states from the past are in the bag too; the analysis keeps the first
+    # state of each stamp (the plant's) and counts the others
+    assert analysed.conflicts == sent["backwards"]
+
+    diag = latest_diagnostics(tmp_path / "attacked")
+    controller = next(v for k, v in diag.items() if k.startswith("/controller_node"))
+    plant = next(v for k, v in diag.items() if k.startswith("/plant_node"))
+    for reason in ("non-finite state", "array lengths differ from the names", "missing velocity",
+                   "unknown joint names", "wrong number of joints", "oversized message"):
+        assert int(controller.get(f"rejected joint_states: {reason}", 0)) > 0, reason
+    for reason in ("non-finite reference", "wrong number of joints", "no points",
+                   "point without positions, velocities and accelerations for every joint"):
+        assert int(controller.get(f"rejected reference: {reason}", 0)) > 0, reason
+    for reason in ("non-finite command", "wrong command length"):
+        assert int(plant.get(f"rejected command: {reason}", 0)) > 0, reason
+    assert int(controller["duplicate states ignored"]) > 0  # the states from the past
+    rejected = sum(int(v) for k, v in controller.items() if k.startswith("rejected"))
+    with capsys.disabled():
+        print(f"\n  bad input: sent {sent}; controller refused {rejected} (last report), "
+              f"samples identical to offline")

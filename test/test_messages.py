@@ -1,0 +1,95 @@
+"""The message parsers every node trusts: each malformed input is refused with its reason.
+
+Real generated message classes, no DDS: what a node does with a message before any law sees it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from builtin_interfaces.msg import Duration
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from afc_ros.nodes.messages import (Rejected, command_to_effort, joint_state_to_x, ns_to_stamp,
+                                    trajectory_to_sampled)
+
+JOINTS = ["joint1", "joint2"]
+
+
+def state(name=("joint1", "joint2"), position=(0.5, 0.25), velocity=(0.1, 0.2), effort=(), t_ns=1_000_000):
+    msg = JointState(name=list(name), position=list(position), velocity=list(velocity), effort=list(effort))
+    msg.header.stamp = ns_to_stamp(t_ns)
+    return msg
+
+
+def test_joint_state_in_the_nodes_order_even_when_reordered():
+    assert joint_state_to_x(state(), JOINTS) == (1_000_000, (0.5, 0.1, 0.25, 0.2))
+    swapped = state(name=("joint2", "joint1"), position=(0.25, 0.5), velocity=(0.2, 0.1))
+    assert joint_state_to_x(swapped, JOINTS) == (1_000_000, (0.5, 0.1, 0.25, 0.2))  # reordered by name
+
+
+@pytest.mark.parametrize("msg,reason", [
+    (state(position=(math.nan, 0.0)), "non-finite state"),
+    (state(velocity=(0.0, math.inf)), "non-finite state"),
+    (state(position=(0.5,)), "array lengths differ from the names"),
+    (state(velocity=()), "missing velocity"),
+    (state(name=("joint1", "elbow")), "unknown joint names"),
+    (state(name=("joint1", "joint1")), "unknown joint names"),
+    (state(name=("joint1",), position=(0.5,), velocity=(0.1,)), "wrong number of joints"),
+    (state(position=[0.0] * 1_000_000), "oversized message"),
+])
+def test_joint_state_rejections(msg, reason):
+    with pytest.raises(Rejected, match=f"^{reason}$"):
+        joint_state_to_x(msg, JOINTS)
+
+
+@pytest.mark.parametrize("data,reason", [
+    ([1.0], "wrong command length"),
+    ([1.0, 2.0, 3.0], "wrong command length"),
+    ([math.nan, 0.0], "non-finite command"),
+    ([0.0, -math.inf], "non-finite command"),
+    ([0.0] * 1_000_000, "wrong command length"),
+])
+def test_command_rejections(data, reason):
+    with pytest.raises(Rejected, match=f"^{reason}$"):
+        command_to_effort(Float64MultiArray(data=data), 2)
+    assert command_to_effort(Float64MultiArray(data=[1.5, -2.0]), 2) == (1.5, -2.0)
+
+
+def trajectory(names=("joint1", "joint2"), points=None):
+    msg = JointTrajectory(joint_names=list(names))
+    msg.header.stamp = ns_to_stamp(0)
+    msg.points = points if points is not None else [
+        JointTrajectoryPoint(positions=[0.1 * k, 0.2 * k], velocities=[1.0, 1.0], accelerations=[0.0, 0.0],
+                             time_from_start=Duration(sec=0, nanosec=k * 1_000_000)) for k in range(3)]
+    return msg
+
+
+def point(positions=(0.0, 0.0), velocities=(0.0, 0.0), accelerations=(0.0, 0.0), ns=0):
+    return JointTrajectoryPoint(positions=list(positions), velocities=list(velocities),
+                                accelerations=list(accelerations), time_from_start=Duration(sec=0, nanosec=ns))
+
+
+def test_reference_reordered_by_name():
+    swapped = trajectory(names=("joint2", "joint1"))
+    sampled = trajectory_to_sampled(swapped, JOINTS)
+    assert sampled.sample(2_000_000).q == (0.4, 0.2)
+
+
+@pytest.mark.parametrize("msg,reason", [
+    (trajectory(points=[point(positions=(math.nan, 0.0))]), "non-finite reference"),
+    (trajectory(points=[point(velocities=(math.inf, 0.0))]), "non-finite reference"),
+    (trajectory(points=[point(positions=(0.0,))]), "point without positions, velocities and accelerations"),
+    (trajectory(points=[point(accelerations=())]), "point without positions, velocities and accelerations"),
+    (trajectory(points=[]), "no points"),
+    (trajectory(names=("joint1",)), "wrong number of joints"),
+    (trajectory(names=("joint1", "wrist")), "unknown joint names"),
+    (trajectory(points=[point(ns=2_000_000), point(ns=1_000_000)]), "point times not increasing"),
+    (trajectory(points=[point(ns=k) for k in range(100_001)]), "oversized message"),
+])
+def test_reference_rejections(msg, reason):
+    with pytest.raises(Rejected, match=f"^{reason}"):
+        trajectory_to_sampled(msg, JOINTS)
