@@ -171,6 +171,8 @@ PLANT: Tuple[ParamSpec, ...] = (
           low=-100.0, high=100.0),
     _pair("initial_velocities", (0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0),
     _positive("step_size", 0.001, "Plant step: time advanced per step with the torque held [s]", high=0.1),
+    _pair("effort_limit", (0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; "
+          "0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     ParamSpec("substeps", INTEGER, 10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000),
     ParamSpec("disturbance.torque.enabled", BOOL, False, "Add d(t) = bias + amplitude sin(omega t + phase) (case b)"),
     _pair("disturbance.torque.bias", (2.0, 1.0), "Constant part of d(t) [N m]", low=-1e4, high=1e4),
@@ -202,6 +204,8 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     _pair("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
     _pair("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
           low=0.0, high=1e4, low_open=True),
+    _pair("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
+          "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),
     ParamSpec("afc.eta_f", DOUBLE, _AFC.eta_f, "η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3, read_only=False),
     ParamSpec("afc.eta_g", DOUBLE, _AFC.eta_g, "η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3, read_only=False),

@@ -164,7 +164,7 @@ def build_plant(p: Mapping[str, Any]) -> Plant:
     if p["disturbance.payload.enabled"]:
         payload = PayloadChange(p["disturbance.payload.time"], p["disturbance.payload.mass"],
                                 p["disturbance.payload.inertia"])
-    return Plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload)
+    return Plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload, p["effort_limit"])
 
 
 def initial_state(p: Mapping[str, Any]) -> np.ndarray:
@@ -189,12 +189,12 @@ def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Contro
     if kind == "afc":
         n_inputs = 2 * len(p["lambda_gains"])
         basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
-        return AdaptiveFuzzyController(afc_params(p), basis, 1.0 / p["control_rate"])
+        return AdaptiveFuzzyController(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
     model = TwoLinkArm(arm_params(p, "model"))
     if kind == "ct":
-        return ComputedTorqueController(model, p["lambda_gains"], p["k0_gains"])
+        return ComputedTorqueController(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     if kind == "pd":
-        return PdController(model, p["lambda_gains"], p["k0_gains"])
+        return PdController(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
 
 

@@ -116,3 +116,26 @@ def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
     import json
 
     json.dumps(doc, allow_nan=False)
+
+
+def limited(case: str, controller: float, plant: float):
+    return load_scenario(SCENARIOS / f"paper_{case}.yaml", {"controller_node": {"effort_limit": [controller] * 2},
+                                                           "plant_node": {"effort_limit": [plant] * 2}})
+
+
+def test_saturated_adaptive_law_still_tracks(paper_runs):
+    """Case (b) with 200 N m per joint (the unlimited law peaks at 1118 N m during learning):
+    the torque never exceeds it, learning pauses while clamped, and tracking degrades gracefully."""
+    r = run_offline(limited("b", 200.0, 200.0), "afc", 20.0)
+    free = paper_runs("b", "afc")
+    assert not r.diverged and np.abs(r.u).max() <= 200.0
+    assert r.internals["saturated"].sum() > 10
+    for j in range(2):
+        assert metrics(r)["rms_error_last_half"][j] < 1.5 * metrics(free)["rms_error_last_half"][j]
+
+
+def test_plant_limit_holds_whatever_the_controller_commands():
+    """The plant's effort_limit is independent: a controller allowed 400 N m, actuators 150 N m."""
+    r = run_offline(limited("b", 400.0, 150.0), "afc", 5.0)
+    assert np.abs(r.u).max() <= 150.0  # the recorded effort is what the plant applied
+    assert not r.diverged

@@ -249,3 +249,33 @@ def test_params_validate_shapes():
     with pytest.raises(ValueError, match="inputs"):
         AdaptiveFuzzyController(AfcParams(), FuzzyBasis.uniform(3, [0.0], 1.0), DT)
     assert dataclasses.replace(AfcParams(), robust=False).robust is False
+
+
+def test_saturation_bounds_the_effort_and_freezes_adaptation():
+    """effort_limit: |u_j| <= limit_j on every tick; a clamped tick leaves θ and δ untouched
+    (no wind-up on torque the arm never got), an unclamped one adapts."""
+    c = paper_controller()
+    c.effort_limit = (5.0, 0.0)  # joint 1 limited, joint 2 unlimited
+    rng = np.random.default_rng(3)
+    clamped = adapted = 0
+    for k in range(300):
+        x = rng.normal(0.0, 0.5, 4)
+        before = (c.state.theta.copy(), c.state.delta)
+        out = c.update(k * 1e-3, x, random_ref(rng))
+        assert abs(out.effort[0]) <= 5.0
+        if out.internals["saturated"]:
+            clamped += 1
+            assert np.array_equal(c.state.theta, before[0]) and c.state.delta == before[1]
+        else:
+            adapted += 1
+            assert not np.array_equal(c.state.theta, before[0])
+    assert clamped > 0 and adapted > 0
+
+
+def test_saturation_passes_non_finite_effort_through_for_the_divergence_check():
+    from afc_ros.core.tracking import saturate
+
+    assert saturate((1e9, -1e9, 3.0), (10.0, 10.0, 0.0)) == ((10.0, -10.0, 3.0), True)
+    assert saturate((1.0, 2.0), (10.0, 10.0)) == ((1.0, 2.0), False)
+    u, clamped = saturate((float("nan"), 1.0), (10.0, 10.0))
+    assert np.isnan(u[0]) and not clamped  # never turned into a valid-looking torque

@@ -85,3 +85,33 @@ def test_one_point_per_reference_message_does_not_starve_the_controller(tmp_path
     r = run(load_scenario(path), 0.5, tmp_path / "bag")
     assert not r.diverged, r.message
     assert len(r.t) == 500 and not np.isnan(r.qd).any()
+
+
+def test_effort_limits_in_lockstep_match_offline_and_are_counted(tmp_path):
+    """Controller limit 200 N m, actuators 150 N m: the ROS loop still equals the offline loop
+    sample for sample, and both nodes count their clamped ticks on /diagnostics."""
+    from afc_ros.analyze import BagRun
+    from afc_ros.bag import reader
+    from afc_ros.sim import run_offline
+
+    text = (SCENARIOS / "paper_b.yaml").read_text()
+    text = text.replace("plant_node:\n  ros__parameters:\n", "plant_node:\n  ros__parameters:\n"
+                        "    effort_limit: [150.0, 150.0]\n")
+    text = text.replace("controller_node:\n  ros__parameters:\n", "controller_node:\n  ros__parameters:\n"
+                        "    effort_limit: [200.0, 200.0]\n")
+    path = tmp_path / "limited.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    r = run(scenario, 3.0, tmp_path / "bag")
+    offline = run_offline(scenario, "afc", 3.0)
+    np.testing.assert_array_equal(r.x, offline.x)
+    np.testing.assert_array_equal(r.u, offline.u)
+    assert np.abs(r.u).max() == 150.0
+    np.testing.assert_array_equal(r.internals["saturated"], offline.internals["saturated"])
+    counters = {}
+    for m in reader.iter_decoded(tmp_path / "bag", topics=["/diagnostics"]):
+        for status in m.msg.status:
+            counters.update({f"{status.name.split(':')[0]} {kv.key}": kv.value for kv in status.values})
+    assert int(counters["/controller_node saturated ticks"]) > 0
+    assert int(counters["/plant_node saturated steps"]) > 0
+    assert BagRun(tmp_path / "bag").conflicts == 0

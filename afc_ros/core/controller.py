@@ -14,14 +14,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
 from .fuzzy import FuzzyBasis
 from .linalg import min_singular_value, project_sym_part, spd_solve
 from .reference import ReferenceSample
-from .tracking import ControlOutput, tracking_errors
+from .tracking import ControlOutput, saturate, tracking_errors
 
 _FORMAT_VERSION = 1
 
@@ -80,7 +80,10 @@ class AdaptiveState:
 class AdaptiveFuzzyController:
     """The paper's controller for an m-joint, relative-degree-2 plant, state x = [q1, q1', …]."""
 
-    def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float) -> None:
+    def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float,
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        """``effort_limit``: per joint, |u_j| ≤ limit_j (0 = unlimited); while any joint is
+        clamped the adaptation is frozen (no wind-up; doc/decisions.md "Effort saturation")."""
         m = params.n_joints
         if basis.n_inputs != 2 * m:
             raise ValueError(f"the fuzzy basis needs {2 * m} inputs (the state), has {basis.n_inputs}")
@@ -89,6 +92,9 @@ class AdaptiveFuzzyController:
         self.basis = basis
         self.dt = float(dt)
         self.n_joints = m
+        if effort_limit is not None and len(effort_limit) != m:
+            raise ValueError(f"effort_limit needs {m} entries")
+        self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
         self.params = params
         self.state = self.initial_state()
 
@@ -185,21 +191,11 @@ class AdaptiveFuzzyController:
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0
         u_r = tuple(k * gain for k in kappa)
-        u = tuple(a + r for a, r in zip(u_c, u_r))  # [C11]
+        u, saturated = saturate(tuple(a + r for a, r in zip(u_c, u_r)), self.effort_limit)  # [C11], clamped
         theta_f_norm, theta_g_norm = self.parameter_norms()  # of the θ that produced u
 
-        # [C12], [C13]: θ_fi' = −η_f ξ κ_i,  θ_gij' = −η_g ξ κ_i u_cj, forward Euler over dt.
-        step_f, step_g = -self.dt * p.eta_f, -self.dt * p.eta_g
-        coeff = [step_f * k for k in kappa] + [step_g * k * uc for k in kappa for uc in u_c]
-        self.state.theta += np.multiply.outer(coeff, xi)
-        if gain != 0.0:
-            # [C14] δ' = −η0 Φ / (σ0‖κ‖² + δ), frozen at the floor δ_min (fix 2).
-            delta_next = delta - self.dt * p.eta_delta * gain
-            if p.delta_floor:
-                delta_next = max(delta_next, p.delta_min)
-            self.state.delta = delta_next
-        if p.projection:
-            project_sym_part(self.state.theta[m:], m, p.g_min)  # fix 3
+        if not saturated:  # conditional integration: no adaptation on a torque the arm did not get
+            self._adapt(kappa, u_c, xi, gain, delta)
 
         internals = {
             "kappa": kappa,
@@ -211,5 +207,23 @@ class AdaptiveFuzzyController:
             "theta_f_norm": theta_f_norm,
             "theta_g_norm": theta_g_norm,
             "min_sigma_g_hat": min_singular_value(g_hat),
+            "saturated": float(saturated),
         }
         return ControlOutput(u, internals)
+
+    def _adapt(self, kappa: Sequence[float], u_c: Sequence[float], xi: np.ndarray, gain: float,
+               delta: float) -> None:
+        """One forward-Euler step of [C12]-[C14] over dt, then the δ floor and the projection."""
+        p, m = self.params, self.n_joints
+        # [C12], [C13]: θ_fi' = −η_f ξ κ_i,  θ_gij' = −η_g ξ κ_i u_cj.
+        step_f, step_g = -self.dt * p.eta_f, -self.dt * p.eta_g
+        coeff = [step_f * k for k in kappa] + [step_g * k * uc for k in kappa for uc in u_c]
+        self.state.theta += np.multiply.outer(coeff, xi)
+        if gain != 0.0:
+            # [C14] δ' = −η0 Φ / (σ0‖κ‖² + δ), frozen at the floor δ_min (fix 2).
+            delta_next = delta - self.dt * p.eta_delta * gain
+            if p.delta_floor:
+                delta_next = max(delta_next, p.delta_min)
+            self.state.delta = delta_next
+        if p.projection:
+            project_sym_part(self.state.theta[m:], m, p.g_min)  # fix 3

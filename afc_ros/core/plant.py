@@ -7,11 +7,12 @@ ROS plant_node integrate identically (a requirement for the lockstep equality te
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
 from .arm import ArmParams, TorqueDisturbance, TwoLinkArm
+from .tracking import saturate
 
 
 @dataclass(frozen=True)
@@ -37,8 +38,12 @@ class Plant:
         substeps: int,
         disturbance: Optional[TorqueDisturbance] = None,
         payload: Optional[PayloadChange] = None,
+        effort_limit: Optional[Sequence[float]] = None,
     ) -> None:
+        """``effort_limit``: what the actuators deliver, |u_j| ≤ limit_j (0 = unlimited),
+        independent of any limit in the controller."""
         self.step_size = step_size
+        self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
         self.substeps = substeps
         self.disturbance = disturbance
         self.payload = payload
@@ -53,6 +58,12 @@ class Plant:
             return self.loaded_arm
         return self.nominal_arm
 
+    def actuate(self, u: Sequence[float]) -> Tuple[Tuple[float, ...], bool]:
+        """The torque the actuators apply for a command ``u`` (clamped), and whether it was."""
+        return saturate(u, self.effort_limit)
+
     def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
-        """State at ``t + step_size`` from state ``x`` at ``t`` under constant torque ``u``."""
-        return self.arm_at(t).step(t, x, u, self.step_size, self.substeps, self.disturbance)
+        """State at ``t + step_size`` from state ``x`` at ``t`` under the constant torque the
+        actuators make of ``u`` (``actuate``)."""
+        applied, _ = self.actuate(u)
+        return self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)

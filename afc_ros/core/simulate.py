@@ -34,7 +34,7 @@ class SimResult:
     x: np.ndarray  # (N, 2m) state at t_k
     qd: np.ndarray  # (N, m)
     dqd: np.ndarray  # (N, m)
-    u: np.ndarray  # (N, m) effort applied over [t_k, t_k+1)
+    u: np.ndarray  # (N, m) effort applied over [t_k, t_k+1) (after the plant's effort limit)
     internals: Dict[str, np.ndarray] = field(default_factory=dict)
     diverged: bool = False
     message: str = ""
@@ -91,12 +91,13 @@ def simulate(
             t = float(ts[k])
             ref = reference.sample(t)
             out = controller.update(t, x, ref)
-            xs[k], qds[k], dqds[k], us[k] = x, ref.q, ref.dq, out.effort
+            applied, _ = plant.actuate(out.effort)  # what the plant reports, as plant_node does
+            xs[k], qds[k], dqds[k], us[k] = x, ref.q, ref.dq, applied
             for name, value in out.internals.items():
                 if name not in internals:
                     internals[name] = np.full((n,) + np.shape(value), np.nan)
                 internals[name][k] = value
-            reason, finite = divergence(x, out.effort, ref.q, error_bound, effort_bound)
+            reason, finite = divergence(x, applied, ref.q, error_bound, effort_bound)
             if reason:
                 diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
                 n = k + 1 if finite else k  # a non-finite sample is reported, never recorded

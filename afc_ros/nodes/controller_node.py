@@ -44,7 +44,7 @@ class ControllerNode(Node):
         self.last_ns: Optional[int] = None  # stamp of the state used last
         self.unsent: Optional[Float64MultiArray] = None  # first command awaiting a matched plant
         self._plant_matched = False
-        self.ticks = self.stale = self.reference_waits = self.duplicates = 0
+        self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
         self.update_s = 0.0
         self._state_layout: Optional[LabelledArray] = None
         self._rate_mark = (time.monotonic(), 0, None)
@@ -115,6 +115,7 @@ class ControllerNode(Node):
         self.overruns += elapsed > self._period_s
         self._last_update_wall = time.monotonic()
         self.ticks += 1
+        self.saturated += bool(out.internals.get("saturated"))
         self._send(effort_to_command(out.effort))
         flat = LabelledArray.flatten(t_ns, out.internals)
         if self._state_layout is None:
@@ -164,7 +165,7 @@ class ControllerNode(Node):
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
             "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
             "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
-            "duplicate states ignored": self.duplicates,
+            "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
         })
 
 

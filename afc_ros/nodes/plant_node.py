@@ -54,6 +54,7 @@ class PlantNode(Node):
         self.command: Optional[tuple] = None  # realtime: latest command
         self.fresh = False
         self.held = 0
+        self.saturated = 0  # steps whose command exceeded effort_limit (the torque was clamped)
         self.unexpected = 0
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
@@ -132,8 +133,9 @@ class PlantNode(Node):
 
     def _advance(self, u: Sequence[float]) -> None:
         """One plant step from t_k under u, then publish tick k+1."""
+        self.applied, clamped = self.plant.actuate(u)
+        self.saturated += clamped
         self.x = self.plant.step(ns_to_seconds(self.k * self.step_ns), self.x, u)
-        self.applied = tuple(u)
         self.k += 1
         self._last_progress = time.monotonic()
         self._publish()
@@ -176,6 +178,7 @@ class PlantNode(Node):
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
             "held commands": self.held, "late steps (overruns)": self.late_steps,
             "commands before start": self.unexpected, "states re-sent": self.resent,
+            "saturated steps": self.saturated,
         })
 
 
