@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
+import numpy as np
+
 from .core.metrics import tracking_metrics
 from .core.simulate import SimResult
 from .plots import write_figures
@@ -41,6 +43,8 @@ def run_metrics(
     }
     per_joint = tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u)
     doc.update({k: [v if math.isfinite(v) else None for v in vs] for k, vs in per_joint.items()})
+    saturated = result.internals.get("saturated")
+    doc["saturated_ticks"] = int(np.nansum(saturated)) if saturated is not None else None  # effort_limit hits
     for name in FINAL_INTERNALS:
         series = result.internals.get(name)
         value = float(series[-1]) if series is not None and len(series) else None
