@@ -57,14 +57,14 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     controller = next(v for k, v in diag.items() if k.startswith("/controller_node"))
     plant = next(v for k, v in diag.items() if k.startswith("/plant_node"))
     for reason in ("non-finite state", "array lengths differ from the names", "missing velocity",
-                   "unknown joint names", "wrong number of joints", "oversized message"):
+                   "unknown joint names", "wrong number of joints", "oversized message", "stamp going backwards"):
         assert int(controller.get(f"rejected joint_states: {reason}", 0)) > 0, reason
     for reason in ("non-finite reference", "wrong number of joints", "no points",
                    "point without positions, velocities and accelerations for every joint"):
         assert int(controller.get(f"rejected reference: {reason}", 0)) > 0, reason
     for reason in ("non-finite command", "wrong command length"):
         assert int(plant.get(f"rejected command: {reason}", 0)) > 0, reason
-    assert int(controller["duplicate states ignored"]) > 0  # the states from the past
+    assert int(controller["time jumps back"]) == 0  # old stamps alone are not a time jump
     rejected = sum(int(v) for k, v in controller.items() if k.startswith("rejected"))
     with capsys.disabled():
         print(f"\n  bad input: sent {sent}; controller refused {rejected} (last report), "

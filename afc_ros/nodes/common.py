@@ -13,7 +13,8 @@ from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
@@ -61,6 +62,14 @@ class Health:
 
 def _fmt(v: object) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def on_time_jump_back(node: Node, callback: Callable[[int], None]) -> Any:
+    """Call ``callback(delta_ns)`` (delta < 0) whenever the node's clock jumps back: with
+    use_sim_time, a restarted plant or a looping replay starts /clock over.  Keep the returned
+    handle as long as the node lives (rclpy drops the callback with it)."""
+    threshold = JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1), on_clock_change=False)
+    return node.get_clock().create_jump_callback(threshold, post_callback=lambda jump: callback(jump.delta.nanoseconds))
 
 
 class MatchGate:

@@ -25,7 +25,7 @@ from ..core.timing import ns_to_seconds
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import OK, WARN, Health, MatchGate, run_node, steady_clock
+from .common import OK, WARN, Health, MatchGate, on_time_jump_back, run_node, steady_clock
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
@@ -45,6 +45,7 @@ class ControllerNode(Node):
         self.unsent: Optional[Float64MultiArray] = None  # first command awaiting a matched plant
         self._plant_matched = False
         self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
+        self.time_jumps = 0
         self.update_s = 0.0
         self._state_layout: Optional[LabelledArray] = None
         self._rate_mark = (time.monotonic(), 0, None)
@@ -54,6 +55,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.inbound(qos.STATE))
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
         self.health = Health(self, "control loop")
+        self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self._gate = MatchGate(self, self.cmd_pub)
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
@@ -72,12 +74,26 @@ class ControllerNode(Node):
         except Rejected as exc:
             self.health.reject("joint_states", str(exc))
             return
-        if self.last_ns is not None and t_ns <= self.last_ns:
+        if self.last_ns is not None and t_ns == self.last_ns:
             self.duplicates += 1  # already answered (a re-sent state): answering twice would break lockstep
+            return
+        if self.last_ns is not None and t_ns < self.last_ns:
+            # Older than the state answered last, and the clock did not jump back (that resets
+            # last_ns): a stale or foreign message, never a reason to command the arm.
+            self.health.reject("joint_states", "stamp going backwards")
             return
         self.pending = (t_ns, x)
         if self.lockstep:
             self._try_update()
+
+    def _on_time_jump_back(self, delta_ns: int) -> None:
+        """/clock went back (plant restart, bag loop): the loop starts over at the new time.
+        The learned parameters are kept: it is the same arm (doc/decisions.md, "Time jumps")."""
+        self.time_jumps += 1
+        self.last_ns, self.pending = None, None
+        self.references.clear()
+        self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
+                                  "(learned parameters kept)")
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         try:
@@ -166,6 +182,7 @@ class ControllerNode(Node):
             "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
             "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
+            "time jumps back": self.time_jumps,
         })
 
 

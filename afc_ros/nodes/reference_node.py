@@ -20,7 +20,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import REFERENCE, ParameterError
 from ..scenario import build_reference
 from . import qos
-from .common import OK, Health, run_node, steady_clock
+from .common import OK, Health, on_time_jump_back, run_node, steady_clock
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
@@ -50,6 +50,7 @@ class ReferenceNode(Node):
         # loop deadlocked). A wall-clock timer calls the same idempotent publish as a safety net.
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
+        self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.params.on_change(self._apply_params)
         self._publish()
 
@@ -69,6 +70,12 @@ class ReferenceNode(Node):
         self.pub.publish(sampled_to_trajectory(first * self.step_ns, self.step_ns, self.joints, samples))
         self.next_index = last
         self.published += 1
+
+    def _on_time_jump_back(self, delta_ns: int) -> None:
+        """/clock went back (plant restart, bag loop): publish the horizon from the new time."""
+        self.next_index = 0
+        self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: republishing from now")
+        self._publish()
 
     def _apply_params(self, values: dict, changed: dict) -> None:
         """The reference's shape (amplitude, omega, phase, offset: its runtime parameters)."""

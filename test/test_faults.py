@@ -1,0 +1,154 @@
+"""Process faults with the colcon-built executables: a node killed and started again.
+
+Real processes (resolved as ``ros2 run`` resolves them), real DDS; the test watches the loop
+from its own node and injects the fault with SIGKILL.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from afc_ros.nodes import qos
+from afc_ros.nodes.common import events_executor
+from afc_ros.nodes.messages import LabelledArray, Rejected, joint_state_to_x
+
+SIM = ("-p", "use_sim_time:=true")
+
+
+class Timeline:
+    """Every state in arrival order (a restart repeats stamps), and the latest diagnostics."""
+
+    def __init__(self, domain_id: int) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node("fault_watcher", context=self.ctx)
+        self.states: list = []
+        self.diagnostics: dict = {}
+        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos.DIAGNOSTICS)
+        self.theta_f: list = []  # (arrival index in states, ‖θ_f‖) from the controller's ~/state
+        self.node.create_subscription(Float64MultiArray, "/controller_node/state", self._on_internals,
+                                      qos.inbound(qos.STATE))
+        self.executor = events_executor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            t_ns, x = joint_state_to_x(msg, ["joint1", "joint2"])
+        except Rejected:
+            return
+        self.states.append((t_ns, x))
+
+    def _on_internals(self, msg: Float64MultiArray) -> None:
+        self.theta_f.append((len(self.states), LabelledArray.parse(msg)["theta_f_norm"]))
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            self.diagnostics[s.name.split(":")[0]] = {kv.key: kv.value for kv in s.values}
+
+    def spin_until(self, done, wall_limit: float) -> bool:
+        deadline = time.monotonic() + wall_limit
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+        return done()
+
+    def wait_matched(self) -> None:
+        assert self.spin_until(lambda: self.sub.get_publisher_count() >= 1, 30.0), "plant_node never appeared"
+        self.spin_until(lambda: False, 0.5)
+
+    def latest(self) -> int:
+        return self.states[-1][0] if self.states else -1
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+@pytest.fixture
+def timeline(domain):
+    t = Timeline(int(domain["ROS_DOMAIN_ID"]))
+    yield t
+    t.close()
+
+
+def error(states) -> np.ndarray:
+    """|sin t - q| per joint for (t_ns, x) states (the paper's reference)."""
+    t = np.array([s[0] for s in states]) * 1e-9
+    q = np.array([s[1][0::2] for s in states])
+    return np.abs(np.sin(t)[:, None] - q)
+
+
+def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, processes, timeline, capsys):
+    """The plant is killed at t >= 1 s and started again: its /clock starts over at 0. The
+    controller and the reference node follow the new time, the loop closes again, and the
+    controller keeps what it learned (its ‖θ_f‖ carries on instead of starting from 0)."""
+    processes.start(domain, "plant_node")
+    timeline.wait_matched()
+    processes.start(domain, "reference_node", *SIM)
+    processes.start(domain, "controller_node", *SIM)
+    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000, 60.0), processes.output("plant_node")
+    first = list(timeline.states)
+    assert processes.stop_one("plant_node", signal.SIGKILL) == -signal.SIGKILL
+    processes.start(domain, "plant_node", scenario="paper_b")
+    restarted = lambda: [s for s in timeline.states[len(first):]]
+    assert timeline.spin_until(lambda: len(restarted()) > 0 and restarted()[-1][0] >= 1_000_000_000, 60.0), \
+        processes.output("controller_node") + processes.output("reference_node")
+    second = restarted()
+    assert second[0][0] < first[-1][0]  # time went back
+    ticks = sorted({t for t, _ in second})
+    assert ticks[0] == 0 and ticks[-1] >= 1_000_000_000 and len(ticks) >= 1000  # a full new run, no gap
+    assert timeline.spin_until(lambda: int(timeline.diagnostics.get("/controller_node", {})
+                                            .get("time jumps back", 0)) >= 1, 5.0)
+    window = lambda states: [s for s in states if 200_000_000 <= s[0] <= 1_000_000_000]
+    e1, e2 = error(window(first)).max(), error(window(second)).max()
+    assert np.all(np.isfinite(error(second)))
+    before = [v for i, v in timeline.theta_f if i <= len(first)]
+    after = [v for i, v in timeline.theta_f if i > len(first)]
+    assert before and after and before[-1] > 0.1
+    assert after[0] > 0.5 * before[-1]  # not the initial θ_f = 0: the learned parameters were kept
+    assert e2 < 1.2 * e1  # and the second transient is no worse than the first
+    codes = processes.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    with capsys.disabled():
+        print(f"\n  plant restart: max |e| over 0.2-1 s {e1:.4f} rad before, {e2:.4f} rad after "
+              f"(‖θ_f‖ {before[-1]:.3f} before, {after[0]:.3f} at the first update after)")
+
+
+def test_controller_restart_the_plant_waits_and_the_loop_resumes(domain, processes, timeline, capsys):
+    """The controller is killed at t >= 1 s: the plant waits (lockstep, nothing applied in
+    between) and says so; a new controller process picks the loop up at the plant's time."""
+    processes.start(domain, "plant_node")
+    timeline.wait_matched()
+    processes.start(domain, "reference_node", *SIM)
+    processes.start(domain, "controller_node", *SIM)
+    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000, 60.0)
+    assert processes.stop_one("controller_node", signal.SIGKILL) == -signal.SIGKILL
+    timeline.spin_until(lambda: False, 2.0)
+    stopped_at = timeline.latest()
+    timeline.spin_until(lambda: False, 1.5)
+    assert timeline.latest() == stopped_at  # lockstep: the plant does not run on without commands
+    assert "no command for" in processes.output("plant_node")  # and it says why it waits
+    processes.procs.pop("controller_node")
+    processes.start(domain, "controller_node", *SIM)
+    assert timeline.spin_until(lambda: timeline.latest() >= stopped_at + 1_000_000_000, 60.0), \
+        processes.output("controller_node")
+    after = [s for s in timeline.states if s[0] > stopped_at]
+    ticks = sorted({t for t, _ in after})
+    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no tick skipped
+    e = error(after)
+    assert np.all(np.isfinite(e)) and e[-200:].max() < 0.05  # a fresh controller learns again
+    codes = processes.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    with capsys.disabled():
+        print(f"\n  controller restart at t = {stopped_at / 1e9:.3f} s: resumed, max |e| over the last 0.2 s "
+              f"{e[-200:].max():.4f} rad")
