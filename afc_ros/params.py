@@ -165,7 +165,10 @@ PLANT: Tuple[ParamSpec, ...] = (
     ParamSpec("real_time_factor", DOUBLE, 1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
               low=0.0, high=1000.0, read_only=False),
     ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected"),
-    _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns [s]", high=3600.0),
+    _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns (lockstep: it "
+              "waits) or applies on_command_timeout (realtime) [s]", high=3600.0),
+    ParamSpec("on_command_timeout", STRING, "zero", "realtime: the torque once commands stopped for command_timeout: "
+              "zero (safe) or hold the last command", choices=("zero", "hold")),
     *_arm_specs("arm", "plant"),
     _pair("initial_positions", (0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, 0.25, 0])",
           low=-100.0, high=100.0),
@@ -204,6 +207,8 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     _pair("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
     _pair("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
           low=0.0, high=1e4, low_open=True),
+    ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
+              "controller commands zero torque until states return; 0 = never [s]", low=0.0, high=3600.0),
     _pair("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
           "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),

@@ -29,6 +29,9 @@ from .common import OK, WARN, Health, MatchGate, on_time_jump_back, run_node, st
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
+STALE_CHECK_S = 0.01  # wall seconds between realtime checks for states that stopped
+
+
 class ControllerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
@@ -46,6 +49,9 @@ class ControllerNode(Node):
         self._plant_matched = False
         self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
+        self.stale_episodes = 0  # realtime: times the states stopped for state_timeout
+        self._last_state_wall: Optional[float] = None
+        self._safe = False  # commanding zero torque because the states stopped
         self.update_s = 0.0
         self._state_layout: Optional[LabelledArray] = None
         self._rate_mark = (time.monotonic(), 0, None)
@@ -63,6 +69,9 @@ class ControllerNode(Node):
         self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
         if not self.lockstep:
             self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
+            if p["state_timeout"] > 0.0:
+                # wall clock: with the plant gone, /clock (and so sim time) stops too
+                self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
@@ -83,8 +92,25 @@ class ControllerNode(Node):
             self.health.reject("joint_states", "stamp going backwards")
             return
         self.pending = (t_ns, x)
+        self._last_state_wall = time.monotonic()
+        if self._safe:
+            self._safe = False
+            self.get_logger().info("joint_states are back: control resumes")
         if self.lockstep:
             self._try_update()
+
+    def _check_stale(self) -> None:
+        """realtime: no new state for state_timeout (wall) -> command zero torque, every check,
+        until a state comes; the plant would otherwise hold the last torque on an arm nobody
+        watches.  (In lockstep the plant waits instead, and a command would advance it.)"""
+        if self._last_state_wall is None or time.monotonic() - self._last_state_wall <= self.params["state_timeout"]:
+            return
+        if not self._safe:
+            self._safe = True
+            self.stale_episodes += 1
+            self.get_logger().warning(f"no joint_states for {self.params['state_timeout']:g} s: commanding zero "
+                                      "torque until they return")
+        self._send(effort_to_command((0.0,) * len(self.joints)))
 
     def _on_time_jump_back(self, delta_ns: int) -> None:
         """/clock went back (plant restart, bag loop): the loop starts over at the new time.
@@ -168,7 +194,9 @@ class ControllerNode(Node):
         sim_rate = ((self.ticks - mark_ticks) / (t - mark_t)) if (t is not None and mark_t is not None and t > mark_t) else 0.0
         self._rate_mark = (now, self.ticks, t)
         stalled = self._last_update_wall is not None and now - self._last_update_wall > 1.0
-        if self.ticks == 0 or stalled:
+        if self._safe:
+            level, message = WARN, f"no joint_states for {self.params['state_timeout']:g} s: commanding zero torque"
+        elif self.ticks == 0 or stalled:
             end = self.references.end_ns()
             waiting = (f"no reference sample for t = {ns_to_seconds(self.pending[0]):.3f} s (references reach "
                        f"{'nothing' if end is None else f'{ns_to_seconds(end):.3f} s'}; is reference_node running, "
@@ -182,7 +210,7 @@ class ControllerNode(Node):
             "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
             "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
-            "time jumps back": self.time_jumps,
+            "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
         })
 
 

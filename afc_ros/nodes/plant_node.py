@@ -55,6 +55,7 @@ class PlantNode(Node):
         self.fresh = False
         self.held = 0
         self.saturated = 0  # steps whose command exceeded effort_limit (the torque was clamped)
+        self.timeout_steps = 0  # realtime steps at zero torque because commands had stopped
         self.unexpected = 0
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
@@ -98,10 +99,11 @@ class PlantNode(Node):
                 self._start()
             return
         if not self.lockstep:
-            if time.monotonic() - self._last_command_wall > self.params["command_timeout"]:
+            if self._commands_timed_out():
+                zero = self.params["on_command_timeout"] == "zero" or self.command is None
                 self.get_logger().warning("realtime: no command received for the last "
-                                          f"{self.params['command_timeout']:g} s; holding "
-                                          + ("zero torque" if self.command is None else "the last command"),
+                                          f"{self.params['command_timeout']:g} s; applying "
+                                          + ("zero torque" if zero else "the last command"),
                                           throttle_duration_sec=5.0)
             return
         waited = time.monotonic() - self._last_progress
@@ -161,7 +163,15 @@ class PlantNode(Node):
         if not self.fresh:
             self.held += 1
         self.fresh = False
-        self._advance(self.command or (0.0,) * len(self.joints))
+        zero = (0.0,) * len(self.joints)
+        if self._commands_timed_out() and self.params["on_command_timeout"] == "zero":
+            self.timeout_steps += 1
+            self._advance(zero)  # the controller is gone or silent: the actuators let go
+        else:
+            self._advance(self.command or zero)
+
+    def _commands_timed_out(self) -> bool:
+        return time.monotonic() - self._last_command_wall > self.params["command_timeout"]
 
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
@@ -172,13 +182,17 @@ class PlantNode(Node):
     def _diagnostics(self) -> None:
         t = ns_to_seconds(self.k * self.step_ns)
         waiting = self.lockstep and self.started and time.monotonic() - self._last_progress > self.params["command_timeout"]
+        silent = not self.lockstep and self.started and self._commands_timed_out()
         message = ("waiting for a controller" if not self.started else
-                   "waiting for a command" if waiting else "running")
-        self.health.publish(WARN if (waiting or not self.started) else OK, message, {
+                   "waiting for a command" if waiting else
+                   f"no command for {self.params['command_timeout']:g} s: "
+                   + ("zero torque" if self.params["on_command_timeout"] == "zero" else "holding the last command")
+                   if silent else "running")
+        self.health.publish(WARN if (waiting or silent or not self.started) else OK, message, {
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
             "held commands": self.held, "late steps (overruns)": self.late_steps,
             "commands before start": self.unexpected, "states re-sent": self.resent,
-            "saturated steps": self.saturated,
+            "saturated steps": self.saturated, "command timeout steps": self.timeout_steps,
         })
 
 

@@ -1,0 +1,131 @@
+"""Safe outputs when an input stops, with real nodes on real DDS (one process).
+
+* plant_node in real time whose commands stop: zero torque after command_timeout (or the
+  last command, with on_command_timeout: hold), flagged on /diagnostics;
+* controller_node in real time whose joint states stop: zero-torque commands after
+  state_timeout, flagged; control resumes when states return.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from afc_ros.nodes import qos
+from afc_ros.nodes.common import events_executor
+from afc_ros.nodes.controller_node import ControllerNode
+from afc_ros.nodes.plant_node import PlantNode
+from afc_ros.nodes.reference_node import ReferenceNode
+
+from conftest import SCENARIOS
+
+
+class Harness:
+    """Nodes under test plus a probe node, spun by one EventsExecutor."""
+
+    def __init__(self) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, args=["--ros-args", "--params-file", str(SCENARIOS / "paper_b.yaml")])
+        self.probe = rclpy.create_node("probe", context=self.ctx)
+        self.executor = events_executor(context=self.ctx)
+        self.executor.add_node(self.probe)
+        self.nodes = []
+        self.diagnostics: dict = {}
+        self.probe.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos.DIAGNOSTICS)
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            self.diagnostics[s.name.split(":")[0]] = (s.message, {kv.key: kv.value for kv in s.values})
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin(self, seconds: float, each=None) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if each:
+                each()
+            self.executor.spin_once(timeout_sec=0.001)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for n in [*self.nodes, self.probe]:
+            n.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+@pytest.fixture
+def harness():
+    h = Harness()
+    yield h
+    h.close()
+
+
+@pytest.mark.parametrize("policy", ["zero", "hold"])
+def test_plant_without_commands_lets_go_or_holds_as_configured(harness, policy):
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("mode", value="realtime"), Parameter("wait_for_controller", value=False),
+        Parameter("command_timeout", value=0.2), Parameter("on_command_timeout", value=policy)]))
+    efforts = []
+    harness.probe.create_subscription(JointState, "/joint_states", lambda m: efforts.append(tuple(m.effort)),
+                                      qos.inbound(qos.STATE))
+    pub = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
+    last = [0.0]
+
+    def command() -> None:
+        if time.monotonic() - last[0] > 0.005:
+            pub.publish(Float64MultiArray(data=[5.0, -3.0]))
+            last[0] = time.monotonic()
+
+    harness.spin(0.6, command)  # a controller commanding 5 / -3 N m
+    assert (5.0, -3.0) in efforts[-50:]
+    efforts.clear()
+    harness.spin(1.6)  # ... then silent: past command_timeout and one diagnostics report
+    late = efforts[len(efforts) // 2:]
+    assert late and all(e == ((0.0, 0.0) if policy == "zero" else (5.0, -3.0)) for e in late)
+    message, values = harness.diagnostics["/plant_node"]
+    assert "no command for 0.2 s" in message
+    assert (int(values["command timeout steps"]) > 0) == (policy == "zero")
+    assert plant.started
+
+
+def test_controller_without_states_commands_zero_then_resumes(harness):
+    sim = Parameter("use_sim_time", value=False)
+    harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
+    controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[
+        sim, Parameter("mode", value="realtime"), Parameter("state_timeout", value=0.1)]))
+    commands = []
+    harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
+                                      lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
+    # a plant stand-in: the plant's own subscription, so the controller's command gate opens
+    harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands", lambda m: None, qos.COMMAND)
+    pub = harness.probe.create_publisher(JointState, "/joint_states", qos.STATE)
+    last = [0.0]
+
+    def state() -> None:
+        if time.monotonic() - last[0] > 0.002:
+            msg = JointState(name=["joint1", "joint2"], position=[0.4, 0.2], velocity=[0.0, 0.0])
+            msg.header.stamp = controller.get_clock().now().to_msg()
+            pub.publish(msg)
+            last[0] = time.monotonic()
+
+    harness.spin(0.8, state)
+    assert controller.ticks > 100 and commands and any(c != (0.0, 0.0) for c in commands[-20:])
+    updates = controller.ticks
+    commands.clear()
+    harness.spin(1.2)  # the states stop
+    assert controller.ticks == updates  # no update without a state: nothing learned from nothing
+    assert commands and all(c == (0.0, 0.0) for c in commands[len(commands) // 2:])
+    message, values = harness.diagnostics["/controller_node"]
+    assert "commanding zero torque" in message and int(values["state timeouts (zero torque)"]) == 1
+    commands.clear()
+    harness.spin(0.5, state)  # states are back
+    assert controller.ticks > updates and any(c != (0.0, 0.0) for c in commands[-20:])
