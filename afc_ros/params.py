@@ -226,6 +226,10 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("afc.g0", DOUBLE, _AFC.g0, "Ĝ(x, 0) = g0 I (fix 1; paper: 0)", low=0.0, high=1e3),
     _positive("afc.g_min", _AFC.g_min, "Projection bound sym(Ĝ) ≥ g_min I (fix 3)", high=1e3),
     ParamSpec("afc.projection", BOOL, _AFC.projection, "Project Ĝ's rule consequents (fix 3; paper: no)"),
+    ParamSpec("afc.theta_f_max", DOUBLE, _AFC.theta_f_max, "Bound on ‖θ_f‖ (projection onto the ball, fix 6); "
+              "0 = none (paper)", low=0.0, high=1e9),
+    ParamSpec("afc.theta_g_max", DOUBLE, _AFC.theta_g_max, "Bound on ‖θ_g‖ (projection onto the ball, fix 6); "
+              "0 = none (paper)", low=0.0, high=1e9),
     ParamSpec("afc.robust", BOOL, _AFC.robust, "Add the robust term u_r, [C11] (case a: off, case b: on)"),
     ParamSpec("fuzzy.centers", DOUBLE_ARRAY, (-1.25, 0.0, 1.25), "Gaussian membership centres, every input (eq. 55)",
               low=-1e3, high=1e3),

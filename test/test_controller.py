@@ -279,3 +279,22 @@ def test_saturation_passes_non_finite_effort_through_for_the_divergence_check():
     assert saturate((1.0, 2.0), (10.0, 10.0)) == ((1.0, 2.0), False)
     u, clamped = saturate((float("nan"), 1.0), (10.0, 10.0))
     assert np.isnan(u[0]) and not clamped  # never turned into a valid-looking torque
+
+
+def test_norm_bounds_hold_under_persistent_excitation():
+    """fix 6: ‖θ_f‖ and ‖θ_g‖ stay in their balls whatever the errors; without the bound the
+    same excitation leaves them."""
+    def run(**bounds):
+        c = paper_controller(**bounds)
+        rng = np.random.default_rng(11)
+        norms = []
+        for k in range(400):
+            c.update(k * DT, rng.normal(0.0, 1.0, 4), random_ref(rng))
+            norms.append(c.parameter_norms())
+        return np.array(norms)
+
+    bounded = run(theta_f_max=0.05, theta_g_max=12.8)
+    assert bounded[:, 0].max() <= 0.05 * (1 + 1e-12)
+    assert bounded[:, 1].max() <= 12.8 * 1.01  # the g_min clip after the ball may add a little
+    free = run(theta_f_max=0.0, theta_g_max=0.0)
+    assert free[:, 0].max() > 0.05 and free[:, 1].max() > 12.8

@@ -48,6 +48,8 @@ class AfcParams:
     g0: float = 1.0  # fix 1 (paper: 0)
     g_min: float = 0.05  # fix 3
     projection: bool = True  # fix 3 (paper: none)
+    theta_f_max: float = 100.0  # fix 6: ‖θ_f‖ ≤ bound, 0 = none (paper: none); ~0.4 on the paper's runs
+    theta_g_max: float = 1000.0  # fix 6: ‖θ_g‖ ≤ bound, 0 = none (paper: none); ~12.5 on the paper's runs
     robust: bool = True  # [C11]: case (a) off, case (b) on
 
     @property
@@ -66,7 +68,16 @@ class AfcParams:
 
 
 #: The seed's parameters as printed (THEORY §6): shows why the fixes exist.
-PAPER_LITERAL = dict(eps0=0.1, delta0=0.0, delta_floor=False, g0=0.0, projection=False)
+PAPER_LITERAL = dict(eps0=0.1, delta0=0.0, delta_floor=False, g0=0.0, projection=False, theta_f_max=0.0,
+                     theta_g_max=0.0)
+
+
+def _bound_norm(block: np.ndarray, limit: float) -> None:
+    """Scale ``block`` (in place) back to Frobenius norm ``limit`` if it is larger; 0 = no bound."""
+    if limit > 0.0:
+        norm = math.sqrt(float(np.vdot(block, block)))
+        if norm > limit:
+            block *= limit / norm
 
 
 @dataclass
@@ -213,12 +224,17 @@ class AdaptiveFuzzyController:
 
     def _adapt(self, kappa: Sequence[float], u_c: Sequence[float], xi: np.ndarray, gain: float,
                delta: float) -> None:
-        """One forward-Euler step of [C12]-[C14] over dt, then the δ floor and the projection."""
+        """One forward-Euler step of [C12]-[C14] over dt, then the norm bounds (fix 6), the δ
+        floor and the projection (fixes 2, 3)."""
         p, m = self.params, self.n_joints
         # [C12], [C13]: θ_fi' = −η_f ξ κ_i,  θ_gij' = −η_g ξ κ_i u_cj.
         step_f, step_g = -self.dt * p.eta_f, -self.dt * p.eta_g
         coeff = [step_f * k for k in kappa] + [step_g * k * uc for k in kappa for uc in u_c]
         self.state.theta += np.multiply.outer(coeff, xi)
+        # fix 6: projection onto norm balls (a parameter update that leaves the ball is scaled
+        # back to its surface): bounded θ whatever the excitation, invisible inside the ball.
+        _bound_norm(self.state.theta[:m], p.theta_f_max)
+        _bound_norm(self.state.theta[m:], p.theta_g_max)
         if gain != 0.0:
             # [C14] δ' = −η0 Φ / (σ0‖κ‖² + δ), frozen at the floor δ_min (fix 2).
             delta_next = delta - self.dt * p.eta_delta * gain
