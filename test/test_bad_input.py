@@ -49,9 +49,14 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     np.testing.assert_array_equal(result.x, offline.x)  # not one sample changed
     np.testing.assert_array_equal(result.u, offline.u)
     assert np.all(np.isfinite(result.u))
-    # the well-formed states from the past are in the bag too; the analysis keeps the first
-    # state of each stamp (the plant's) and counts the others
-    assert analysed.conflicts == sent["backwards"]
+    # the well-formed states from the past are in the bag too (as many as DDS delivered: the
+    # injector's bursts may overrun its own history); the analysis keeps the first state of
+    # each stamp (the plant's) and counts the others
+    recorded_backwards = sum(1 for m in reader.iter_decoded(tmp_path / "attacked", topics=["/joint_states"])
+                             if m.msg.header.stamp.sec == 0 and m.msg.header.stamp.nanosec == 0
+                             and list(m.msg.position) == [9.0, 9.0])
+    assert 0 < recorded_backwards <= sent["backwards"]
+    assert analysed.conflicts == recorded_backwards
 
     diag = latest_diagnostics(tmp_path / "attacked")
     controller = next(v for k, v in diag.items() if k.startswith("/controller_node"))
