@@ -207,6 +207,13 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     _pair("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
     _pair("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
           low=0.0, high=1e4, low_open=True),
+    ParamSpec("trip.max_error", DOUBLE, 0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops "
+              "commanding the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
+              low=0.0, high=1e3, read_only=False),
+    ParamSpec("trip.max_kappa", DOUBLE, 0.0, "Divergence trip on the filtered error ‖κ‖ [C2]; 0 = off [rad/s]",
+              low=0.0, high=1e6, read_only=False),
+    ParamSpec("trip.action", STRING, "zero", "What a tripped controller commands: zero torque or hold the last one",
+              choices=("zero", "hold")),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque until states return; 0 = never [s]", low=0.0, high=3600.0),
     _pair("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "

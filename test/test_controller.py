@@ -273,7 +273,7 @@ def test_saturation_bounds_the_effort_and_freezes_adaptation():
 
 
 def test_saturation_passes_non_finite_effort_through_for_the_divergence_check():
-    from afc_ros.core.tracking import saturate
+    from afc_ros.core.safety import saturate
 
     assert saturate((1e9, -1e9, 3.0), (10.0, 10.0, 0.0)) == ((10.0, -10.0, 3.0), True)
     assert saturate((1.0, 2.0), (10.0, 10.0)) == ((1.0, 2.0), False)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -129,3 +130,36 @@ def test_controller_without_states_commands_zero_then_resumes(harness):
     commands.clear()
     harness.spin(0.5, state)  # states are back
     assert controller.ticks > updates and any(c != (0.0, 0.0) for c in commands[-20:])
+
+
+def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
+    """trip.max_error 0.3 rad against the initial error of 0.5 rad: the controller trips on
+    the first state, answers every state with zero torque (lockstep goes on), learns nothing,
+    reports ERROR; after trip.max_error is raised and ~/reset_trip called, control resumes."""
+    from std_srvs.srv import Trigger
+
+    sim = Parameter("use_sim_time", value=True)
+    harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
+    controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[
+        sim, Parameter("trip.max_error", value=0.3)]))
+    plant = harness.add(PlantNode(context=harness.ctx))
+    efforts = []
+    harness.probe.create_subscription(JointState, "/joint_states", lambda m: efforts.append(tuple(m.effort)),
+                                      qos.inbound(qos.STATE))
+    theta0 = controller.law.state.theta.copy()
+    harness.spin(1.5)
+    assert controller.tripped and "|e| = 0.5 rad > trip.max_error 0.3 rad" in controller.tripped
+    assert plant.k > 100 and set(efforts[1:]) == {(0.0, 0.0)}  # the loop runs, on zero torque
+    assert np.array_equal(controller.law.state.theta, theta0) and controller.ticks == 0
+    message, values = harness.diagnostics["/controller_node"]
+    assert message.startswith("tripped at t = 0.000 s") and values["trips"] == "1"
+
+    assert controller.set_parameters([Parameter("trip.max_error", value=100.0)])[0].successful
+    client = harness.probe.create_client(Trigger, "/controller_node/reset_trip")
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    harness.spin(1.0)
+    assert future.done() and future.result().success and "trip reset" in future.result().message
+    assert controller.tripped is None and controller.ticks > 100
+    assert any(e != (0.0, 0.0) for e in efforts[-50:])  # commanding again
+    assert not np.array_equal(controller.law.state.theta, theta0)  # and learning

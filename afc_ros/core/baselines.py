@@ -14,7 +14,8 @@ import numpy as np
 
 from .arm import TwoLinkArm
 from .reference import ReferenceSample
-from .tracking import ControlOutput, saturate, tracking_errors
+from .safety import saturate
+from .tracking import ControlOutput, tracking_errors
 
 
 class ComputedTorqueController:

@@ -21,7 +21,8 @@ import numpy as np
 from .fuzzy import FuzzyBasis
 from .linalg import min_singular_value, project_sym_part, spd_solve
 from .reference import ReferenceSample
-from .tracking import ControlOutput, saturate, tracking_errors
+from .safety import saturate
+from .tracking import ControlOutput, tracking_errors
 
 _FORMAT_VERSION = 1
 

@@ -12,7 +12,7 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 
 from .arm import ArmParams, TorqueDisturbance, TwoLinkArm
-from .tracking import saturate
+from .safety import saturate
 
 
 @dataclass(frozen=True)

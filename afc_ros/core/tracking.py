@@ -7,8 +7,7 @@ tuples of floats (see afc_ros.core.reference for why).
 
 from __future__ import annotations
 
-import math
-from typing import Dict, NamedTuple, Optional, Protocol, Sequence, Tuple, Union
+from typing import Dict, NamedTuple, Protocol, Sequence, Union
 
 from .reference import ReferenceSample, Vector
 
@@ -49,14 +48,3 @@ def tracking_errors(x: Sequence[float], ref: ReferenceSample, lam: Sequence[floa
     chi = tuple(a + l * d for a, l, d in zip(ref.ddq, lam, de))
     return TrackingErrors(e, de, kappa, chi)
 
-
-def saturate(u: Sequence[float], limit: Optional[Sequence[float]]) -> Tuple[Vector, bool]:
-    """Clamp each joint's effort to [-limit_j, limit_j] (limit_j = 0: unlimited); and whether
-    any joint was clamped.  A non-finite effort is left as it is: clamping NaN would hide a
-    fault that the divergence check must see.  Not in the paper: doc/decisions.md,
-    "Effort saturation"."""
-    u = tuple(u)
-    if limit is None:
-        return u, False
-    out = tuple(max(-lim, min(lim, v)) if lim > 0.0 and math.isfinite(v) else v for v, lim in zip(u, limit))
-    return out, out != u

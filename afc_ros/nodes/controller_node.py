@@ -18,14 +18,16 @@ from typing import Optional, Sequence, Tuple
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.reference import ReferenceBuffer
+from ..core.safety import trip_reason
 from ..core.timing import ns_to_seconds
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import OK, WARN, Health, MatchGate, on_time_jump_back, run_node, steady_clock
+from .common import ERROR, OK, WARN, Health, MatchGate, on_time_jump_back, run_node, steady_clock
 from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
@@ -50,6 +52,9 @@ class ControllerNode(Node):
         self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
         self.stale_episodes = 0  # realtime: times the states stopped for state_timeout
+        self.trips = 0
+        self.tripped: Optional[str] = None  # why the controller stopped commanding the arm
+        self._last_effort = (0.0,) * len(self.joints)
         self._last_state_wall: Optional[float] = None
         self._safe = False  # commanding zero torque because the states stopped
         self.update_s = 0.0
@@ -62,6 +67,7 @@ class ControllerNode(Node):
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
         self.health = Health(self, "control loop")
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
+        self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._gate = MatchGate(self, self.cmd_pub)
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
@@ -98,6 +104,24 @@ class ControllerNode(Node):
             self.get_logger().info("joint_states are back: control resumes")
         if self.lockstep:
             self._try_update()
+
+    def _trip(self, t_ns: int, reason: str) -> None:
+        self.tripped = f"t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+        self.trips += 1
+        self.get_logger().error(f"divergence trip at {self.tripped}; commanding "
+                                + ("zero torque" if self.params["trip.action"] == "zero" else "the last torque")
+                                + f", parameters kept; call {self.get_fully_qualified_name()}/reset_trip to resume")
+
+    def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Resume control after a trip; the check runs again on the next state."""
+        response.success = True
+        if self.tripped is None:
+            response.message = "not tripped"
+        else:
+            response.message = f"trip reset (was {self.tripped})"
+            self.get_logger().warning(response.message)
+            self.tripped = None
+        return response
 
     def _check_stale(self) -> None:
         """realtime: no new state for state_timeout (wall) -> command zero torque, every check,
@@ -150,6 +174,16 @@ class ControllerNode(Node):
             return
         self.pending = None
         self.last_ns = t_ns
+        p = self.params
+        if self.tripped is None:
+            reason = trip_reason(x, ref, p["lambda_gains"], p["trip.max_error"], p["trip.max_kappa"])
+            if reason is not None:
+                self._trip(t_ns, reason)
+        if self.tripped is not None:
+            # safe state: answer the state (lockstep goes on) without updating the law
+            self._send(effort_to_command((0.0,) * len(self.joints) if p["trip.action"] == "zero"
+                                         else self._last_effort))
+            return
         start = time.perf_counter()
         out = self.law.update(ns_to_seconds(t_ns), x, ref)
         elapsed = time.perf_counter() - start
@@ -158,6 +192,7 @@ class ControllerNode(Node):
         self._last_update_wall = time.monotonic()
         self.ticks += 1
         self.saturated += bool(out.internals.get("saturated"))
+        self._last_effort = out.effort
         self._send(effort_to_command(out.effort))
         flat = LabelledArray.flatten(t_ns, out.internals)
         if self._state_layout is None:
@@ -181,7 +216,10 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
-        """The adaptation gains afc.eta_* (the only runtime parameters) of the adaptive law."""
+        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law, and the trip
+        bounds trip.* (read from the table at every check, nothing to rebuild)."""
+        if not any(name.startswith("afc.") for name in changed):
+            return
         if self.kind != "afc":
             raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
         self.law.params = afc_params(values)
@@ -194,7 +232,9 @@ class ControllerNode(Node):
         sim_rate = ((self.ticks - mark_ticks) / (t - mark_t)) if (t is not None and mark_t is not None and t > mark_t) else 0.0
         self._rate_mark = (now, self.ticks, t)
         stalled = self._last_update_wall is not None and now - self._last_update_wall > 1.0
-        if self._safe:
+        if self.tripped is not None:
+            level, message = ERROR, f"tripped at {self.tripped}; call ~/reset_trip"
+        elif self._safe:
             level, message = WARN, f"no joint_states for {self.params['state_timeout']:g} s: commanding zero torque"
         elif self.ticks == 0 or stalled:
             end = self.references.end_ns()
@@ -211,6 +251,7 @@ class ControllerNode(Node):
             "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
             "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
+            "trips": self.trips,
         })
 
 
