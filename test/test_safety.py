@@ -120,9 +120,10 @@ def test_controller_without_states_commands_zero_then_resumes(harness):
 
     harness.spin(0.8, state)
     assert controller.ticks > 100 and commands and any(c != (0.0, 0.0) for c in commands[-20:])
+    harness.spin(0.05)  # the states stop; let the last ones in flight arrive
     updates = controller.ticks
     commands.clear()
-    harness.spin(1.2)  # the states stop
+    harness.spin(1.2)
     assert controller.ticks == updates  # no update without a state: nothing learned from nothing
     assert commands and all(c == (0.0, 0.0) for c in commands[len(commands) // 2:])
     message, values = harness.diagnostics["/controller_node"]
