@@ -1,0 +1,43 @@
+"""Real time under CPU load: two busy processes share the machine with the pipeline.
+
+The in-process real-time pipeline (recorded) runs case (b) for 4 s while two other processes
+spin at 100 % (this machine has 2 cores). The loop must keep running, count what it could not
+do on time (plant: late steps and held commands; controller: overruns and stale ticks), and
+track gracefully: no divergence, bounded errors.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+
+from afc_ros.bag import reader
+from afc_ros.run import run_pipeline
+
+BUSY = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end:\n    pass\n"
+
+
+def test_realtime_under_cpu_load_degrades_gracefully(paper, tmp_path, capsys):
+    hogs = [subprocess.Popen([sys.executable, "-c", BUSY]) for _ in range(2)]
+    try:
+        result, _ = run_pipeline(paper["b"], 4.0, tmp_path / "loaded", mode="realtime", real_time_factor=1.0)
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait(timeout=10)
+    assert not result.diverged, result.message
+    assert len(result.t) > 0.9 * 4000  # nearly every tick still has its state, next state and reference
+    e = np.abs(result.qd - result.q)[result.t >= 2.0]
+    assert np.all(np.isfinite(result.u)) and e.max() < 0.1
+    counters = {}
+    for m in reader.iter_decoded(tmp_path / "loaded", topics=["/diagnostics"]):
+        for status in m.msg.status:
+            counters.update({f"{status.name.split(':')[0]} {kv.key}": kv.value for kv in status.values})
+    late, held = int(counters["/plant_node late steps (overruns)"]), int(counters["/plant_node held commands"])
+    overruns, stale = int(counters["/controller_node overruns"]), int(counters["/controller_node stale ticks"])
+    assert late + held + overruns + stale > 0  # the load is visible, counted
+    with capsys.disabled():
+        print(f"\n  realtime under 2 busy processes, 4 s: max |e| after 2 s {e.max():.4f} rad; plant late steps {late}, "
+              f"held commands {held}; controller overruns {overruns}, stale ticks {stale}; wall {result.wall_time_s:.1f} s")
