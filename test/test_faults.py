@@ -6,7 +6,6 @@ from its own node and injects the fault with SIGKILL.
 
 from __future__ import annotations
 
-import math
 import signal
 import time
 
