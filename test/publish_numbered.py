@@ -1,10 +1,11 @@
 """Test helper process: publish N numbered messages per topic at a fixed rate, then exit.
 
-``python publish_numbered.py N RATE [DEPTH]``: on /joint_states (JointState, position [i]),
+``python publish_numbered.py N RATE [DEPTH [SUBSCRIBERS]]``: on /joint_states (JointState, position [i]),
 effort_controller/commands (Float64MultiArray [i]) and /clock (Clock i ms), in that order per
 tick, with the QoS this package's nodes offer (or that reliability and durability with a
-history of DEPTH, to provoke losses).  Starts only once every topic's publisher is
-matched (as the plant waits for its subscribers), so every message has a reader.
+history of DEPTH (0: as the nodes), to provoke losses).  Starts only once every topic's
+publisher has SUBSCRIBERS (default 1) matched readers (as the plant waits for its
+subscribers), so every message has every reader.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from afc_ros.nodes.messages import ns_to_stamp
 def main() -> int:
     n, rate = int(sys.argv[1]), float(sys.argv[2])
     profiles = [qos.STATE, qos.COMMAND, qos.CLOCK]
-    if len(sys.argv) > 3:
+    wanted = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    if len(sys.argv) > 3 and int(sys.argv[3]) > 0:
         profiles = [QoSProfile(depth=int(sys.argv[3]), reliability=p.reliability, durability=p.durability)
                     for p in profiles]
     rclpy.init()
@@ -34,7 +36,7 @@ def main() -> int:
             node.create_publisher(Float64MultiArray, "/effort_controller/commands", profiles[1]),
             node.create_publisher(Clock, "/clock", profiles[2])]
     deadline = time.monotonic() + 30.0
-    while any(p.get_subscription_count() < 1 for p in pubs):
+    while any(p.get_subscription_count() < wanted for p in pubs):
         if time.monotonic() > deadline:
             print("no subscriber matched", file=sys.stderr)
             return 1

@@ -45,8 +45,9 @@ def start_recorder(processes, env, bag: Path, *extra: str, name: str = "recorder
                            scenario=None, executable="recorder_node")
 
 
-def publish(env, n: int, rate: float = 1000.0, wait: bool = True, depth: int = 0) -> subprocess.Popen:
-    extra = [str(depth)] if depth else []
+def publish(env, n: int, rate: float = 1000.0, wait: bool = True, depth: int = 0,
+            subscribers: int = 1) -> subprocess.Popen:
+    extra = [str(depth), str(subscribers)]
     p = subprocess.Popen([sys.executable, str(HELPER), str(n), str(rate), *extra], env=env, stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True)
     if wait:
@@ -106,7 +107,7 @@ def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processe
     clean, killed = tmp_path / "terminated", tmp_path / "killed"
     start_recorder(processes, env, clean, name="terminated")
     start_recorder(processes, env, killed, "-p", "flush_interval:=0.5", name="killed")
-    publisher = publish(env, 4000, wait=False)
+    publisher = publish(env, 4000, wait=False, subscribers=2)  # both recorders from the first message
     time.sleep(3.5)  # about 2.5 s of messages written, the publisher still running
     assert processes.stop_one("killed", signal.SIGKILL) == -signal.SIGKILL
     out, _ = publisher.communicate(timeout=60)
