@@ -40,11 +40,22 @@ os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
 
+from afc_ros.bag import reader as bag_reader
 from afc_ros.scenario import Scenario, load_scenario
 from afc_ros.sim import run_offline
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "config" / "scenarios"
+
+
+def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:
+    """Per node (``/controller_node``, ...), the latest value of every key its /diagnostics
+    reports carried in the bag."""
+    out: dict[str, dict[str, str]] = {}
+    for m in bag_reader.iter_decoded(bag, topics=["/diagnostics"]):
+        for status in m.msg.status:
+            out.setdefault(status.name.split(":")[0], {}).update({kv.key: kv.value for kv in status.values})
+    return out
 
 
 @pytest.fixture(scope="session")
@@ -161,3 +172,25 @@ def processes(tmp_path):
     assert all(p.poll() is not None for p in procs.procs.values())  # nothing left behind
 
 
+
+
+class RosProbe:
+    """A test's own node on a given DDS domain, in its own context and EventsExecutor (the
+    node under test runs in other processes); subclasses add their subscriptions."""
+
+    def __init__(self, domain_id: int, name: str) -> None:
+        import rclpy
+
+        from afc_ros.nodes.common import events_executor
+
+        self._rclpy = rclpy
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.executor = events_executor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.ctx)

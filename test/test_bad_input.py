@@ -20,16 +20,9 @@ import numpy as np
 from afc_ros.bag import reader
 from afc_ros.run import run_pipeline
 
+from conftest import bag_diagnostics
+
 HELPER = Path(__file__).with_name("inject_bad_input.py")
-
-
-def latest_diagnostics(bag: Path) -> dict:
-    """Per node (status name), the values of its last /diagnostics report in the bag."""
-    out = {}
-    for m in reader.iter_decoded(bag, topics=["/diagnostics"]):
-        for status in m.msg.status:
-            out[status.name] = {kv.key: kv.value for kv in status.values}
-    return out
 
 
 def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_runs, tmp_path, capsys):
@@ -58,9 +51,8 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     assert 0 < recorded_backwards <= sent["backwards"]
     assert analysed.conflicts == recorded_backwards
 
-    diag = latest_diagnostics(tmp_path / "attacked")
-    controller = next(v for k, v in diag.items() if k.startswith("/controller_node"))
-    plant = next(v for k, v in diag.items() if k.startswith("/plant_node"))
+    diag = bag_diagnostics(tmp_path / "attacked")
+    controller, plant = diag["/controller_node"], diag["/plant_node"]
     for reason in ("non-finite state", "array lengths differ from the names", "missing velocity",
                    "unknown joint names", "wrong number of joints", "oversized message", "stamp going backwards"):
         assert int(controller.get(f"rejected joint_states: {reason}", 0)) > 0, reason

@@ -11,25 +11,23 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.messages import LabelledArray, Rejected, joint_state_to_x
+
+from conftest import RosProbe
 
 SIM = ("-p", "use_sim_time:=true")
 
 
-class Timeline:
+class Timeline(RosProbe):
     """Every state in arrival order (a restart repeats stamps), and the latest diagnostics."""
 
     def __init__(self, domain_id: int) -> None:
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = rclpy.create_node("fault_watcher", context=self.ctx)
+        super().__init__(domain_id, "fault_watcher")
         self.states: list = []
         self.diagnostics: dict = {}
         self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
@@ -37,8 +35,6 @@ class Timeline:
         self.theta_f: list = []  # (arrival index in states, ‖θ_f‖) from the controller's ~/state
         self.node.create_subscription(Float64MultiArray, "/controller_node/state", self._on_internals,
                                       qos.inbound(qos.STATE))
-        self.executor = events_executor(context=self.ctx)
-        self.executor.add_node(self.node)
 
     def _on_state(self, msg: JointState) -> None:
         try:
@@ -66,11 +62,6 @@ class Timeline:
 
     def latest(self) -> int:
         return self.states[-1][0] if self.states else -1
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.ctx)
 
 
 @pytest.fixture

@@ -13,8 +13,9 @@ import sys
 
 import numpy as np
 
-from afc_ros.bag import reader
 from afc_ros.run import run_pipeline
+
+from conftest import bag_diagnostics
 
 BUSY = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end:\n    pass\n"
 
@@ -31,12 +32,10 @@ def test_realtime_under_cpu_load_degrades_gracefully(paper, tmp_path, capsys):
     assert len(result.t) > 0.9 * 4000  # nearly every tick still has its state, next state and reference
     e = np.abs(result.qd - result.q)[result.t >= 2.0]
     assert np.all(np.isfinite(result.u)) and e.max() < 0.1
-    counters = {}
-    for m in reader.iter_decoded(tmp_path / "loaded", topics=["/diagnostics"]):
-        for status in m.msg.status:
-            counters.update({f"{status.name.split(':')[0]} {kv.key}": kv.value for kv in status.values})
-    late, held = int(counters["/plant_node late steps (overruns)"]), int(counters["/plant_node held commands"])
-    overruns, stale = int(counters["/controller_node overruns"]), int(counters["/controller_node stale ticks"])
+    diag = bag_diagnostics(tmp_path / "loaded")
+    plant, controller = diag["/plant_node"], diag["/controller_node"]
+    late, held = int(plant["late steps (overruns)"]), int(plant["held commands"])
+    overruns, stale = int(controller["overruns"]), int(controller["stale ticks"])
     assert late + held + overruns + stale > 0  # the load is visible, counted
     with capsys.disabled():
         print(f"\n  realtime under 2 busy processes, 4 s: max |e| after 2 s {e.max():.4f} rad; plant late steps {late}, "

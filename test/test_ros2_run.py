@@ -12,31 +12,27 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.messages import Rejected, joint_state_to_x
+
+from conftest import RosProbe
 
 
 EXECUTABLES = ("plant_node", "controller_node", "reference_node")
 
 
-class Watcher:
+class Watcher(RosProbe):
     """A separate node collecting /joint_states and /diagnostics; created before the nodes start,
     so the plant (which waits until every state subscriber is matched) includes it from tick 0."""
 
     def __init__(self, domain_id: int) -> None:
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = rclpy.create_node("test_watcher", context=self.ctx)
+        super().__init__(domain_id, "test_watcher")
         self.states, self.diagnostics, self.rejected = {}, [], 0
         self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.STATE)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, qos.DIAGNOSTICS)
-        self.executor = events_executor(context=self.ctx)
-        self.executor.add_node(self.node)
 
     def _on_state(self, msg: JointState) -> None:
         try:
@@ -70,11 +66,6 @@ class Watcher:
             if values or time.monotonic() > deadline:
                 return values
             self.executor.spin_once(timeout_sec=0.1)
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.ctx)
 
 
 @pytest.fixture

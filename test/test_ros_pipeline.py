@@ -10,7 +10,7 @@ from afc_ros.core.metrics import tracking_metrics
 from afc_ros.run import run_pipeline
 from afc_ros.scenario import load_scenario
 
-from conftest import SCENARIOS
+from conftest import SCENARIOS, bag_diagnostics
 
 
 def run(scenario, duration, bag, **kwargs):
@@ -91,7 +91,6 @@ def test_effort_limits_in_lockstep_match_offline_and_are_counted(tmp_path):
     """Controller limit 200 N m, actuators 150 N m: the ROS loop still equals the offline loop
     sample for sample, and both nodes count their clamped ticks on /diagnostics."""
     from afc_ros.analyze import BagRun
-    from afc_ros.bag import reader
     from afc_ros.sim import run_offline
 
     text = (SCENARIOS / "paper_b.yaml").read_text()
@@ -108,10 +107,7 @@ def test_effort_limits_in_lockstep_match_offline_and_are_counted(tmp_path):
     np.testing.assert_array_equal(r.u, offline.u)
     assert np.abs(r.u).max() == 150.0
     np.testing.assert_array_equal(r.internals["saturated"], offline.internals["saturated"])
-    counters = {}
-    for m in reader.iter_decoded(tmp_path / "bag", topics=["/diagnostics"]):
-        for status in m.msg.status:
-            counters.update({f"{status.name.split(':')[0]} {kv.key}": kv.value for kv in status.values})
-    assert int(counters["/controller_node saturated ticks"]) > 0
-    assert int(counters["/plant_node saturated steps"]) > 0
+    diag = bag_diagnostics(tmp_path / "bag")
+    assert int(diag["/controller_node"]["saturated ticks"]) > 0
+    assert int(diag["/plant_node"]["saturated steps"]) > 0
     assert BagRun(tmp_path / "bag").conflicts == 0

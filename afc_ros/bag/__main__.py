@@ -37,9 +37,10 @@ def _size(n: int) -> str:
 
 def info(bag: Path) -> str:
     """What ``ros2 bag info`` prints for the bag (plus its custom data)."""
-    topics = reader.topics(bag)
+    recorded = reader.summary(bag)
+    topics = recorded.topics
     path = reader.mcap_file(bag)
-    start, end = reader.time_span(bag)
+    start, end = recorded.start_ns or 0, recorded.end_ns or 0
     meta = (reader.read_metadata(bag) if Path(bag).is_dir() else None) or {}
     lines = [
         f"Files:             {path.name}",

@@ -83,23 +83,18 @@ def custom_data(bag: Path) -> Dict[str, str]:
     return {}
 
 
-def topics(bag: Path) -> Dict[str, TopicInfo]:
-    """Recorded topics (type, offered QoS, type hash, message count), from the file's summary."""
-    path = mcap_file(bag)
-    if not _is_complete(path):
+def summary(bag: Path) -> BagSummary:
+    """Topics (type, offered QoS, type hash, count) and time span, from the file's summary."""
+    found = _read_summary(mcap_file(bag))
+    if found is None:
         raise BagError(f"{bag}: the MCAP file has no summary (recorder killed? "
                        f"python -m afc_ros.bag recover {bag})")
-    return _summary_of_complete(path)[0].topics
+    return found[0]
 
 
-def time_span(bag: Path) -> tuple:
-    """(first, last) log time in ns, from the file's statistics."""
-    with open(mcap_file(bag), "rb") as f:
-        summary = make_reader(f).get_summary()
-    stats = summary.statistics if summary else None
-    if stats is None or not stats.message_count:
-        return 0, 0
-    return stats.message_start_time, stats.message_end_time
+def topics(bag: Path) -> Dict[str, TopicInfo]:
+    """Recorded topics (type, offered QoS, type hash, message count)."""
+    return summary(bag).topics
 
 
 def iter_raw(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:
@@ -130,14 +125,6 @@ class Recovery:
     original: Optional[Path]  # where the unfinished file was kept
 
 
-def _is_complete(path: Path) -> bool:
-    try:
-        with open(path, "rb") as f:
-            return make_reader(f).get_summary() is not None
-    except (McapError, struct.error, ValueError, EOFError):
-        return False
-
-
 def recover(bag: Path) -> Recovery:
     """Make a bag whose recorder was killed readable again (``ros2 bag reindex``'s job).
 
@@ -150,18 +137,19 @@ def recover(bag: Path) -> Recovery:
     if not bag.is_dir():
         raise BagError(f"{bag}: recover works on a bag directory")
     path = mcap_file(bag)
-    if _is_complete(path):
-        summary, extra = _summary_of_complete(path)
+    found = _read_summary(path)
+    if found is not None:
+        complete, extra = found
         if read_metadata(bag) is None:
-            (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(summary, path.name, extra)))
-        return Recovery(bag, True, summary.message_count,
-                        {t.name: t.message_count for t in summary.topics.values()}, "", None)
+            (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(complete, path.name, extra)))
+        return Recovery(bag, True, complete.message_count,
+                        {t.name: t.message_count for t in complete.topics.values()}, "", None)
     original = path.with_name(path.name + ".unfinished")
     os.replace(path, original)
-    summary, extra, stopped = _rewrite(original, path)
-    (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(summary, path.name, extra)))
-    return Recovery(bag, False, summary.message_count,
-                    {t.name: t.message_count for t in summary.topics.values()}, stopped, original)
+    rebuilt, extra, stopped = _rewrite(original, path)
+    (bag / "metadata.yaml").write_text(dump_yaml(metadata_document(rebuilt, path.name, extra)))
+    return Recovery(bag, False, rebuilt.message_count,
+                    {t.name: t.message_count for t in rebuilt.topics.values()}, stopped, original)
 
 
 def _topic_info(channel: Channel, schema_name: str) -> TopicInfo:
@@ -169,14 +157,20 @@ def _topic_info(channel: Channel, schema_name: str) -> TopicInfo:
     return TopicInfo(channel.topic, schema_name, qos, channel.metadata.get("topic_type_hash", ""))
 
 
-def _summary_of_complete(path: Path):
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        s = reader.get_summary()
-        extra = {}
-        for record in reader.iter_metadata():
-            if record.name == CUSTOM_DATA_RECORD:
-                extra = dict(record.metadata)
+def _read_summary(path: Path):
+    """(BagSummary, custom data) of a finalised file; None if it has no summary (unfinished)."""
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            s = reader.get_summary()
+            if s is None:
+                return None
+            extra = {}
+            for record in reader.iter_metadata():
+                if record.name == CUSTOM_DATA_RECORD:
+                    extra = dict(record.metadata)
+    except (McapError, struct.error, ValueError, EOFError):
+        return None
     summary = BagSummary()
     for cid, channel in s.channels.items():
         info = _topic_info(channel, s.schemas[channel.schema_id].name)

@@ -175,7 +175,7 @@ class ControllerNode(Node):
         self.pending = None
         self.last_ns = t_ns
         p = self.params
-        if self.tripped is None:
+        if self.tripped is None and (p["trip.max_error"] > 0.0 or p["trip.max_kappa"] > 0.0):  # off: no cost
             reason = trip_reason(x, ref, p["lambda_gains"], p["trip.max_error"], p["trip.max_kappa"])
             if reason is not None:
                 self._trip(t_ns, reason)
