@@ -96,7 +96,10 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     second = restarted()
     assert second[0][0] < first[-1][0]  # time went back
     ticks = sorted({t for t, _ in second})
-    assert ticks[0] == 0 and ticks[-1] >= 1_000_000_000 and len(ticks) >= 1000  # a full new run, no gap
+    # a new run from (near) 0 without a gap; the watcher may match the new plant a little after
+    # its first states (discovery of a new process), so the first ones seen can be late
+    assert ticks[0] < 300_000_000 and ticks[-1] >= 1_000_000_000
+    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))
     assert timeline.spin_until(lambda: int(timeline.diagnostics.get("/controller_node", {})
                                             .get("time jumps back", 0)) >= 1, 5.0)
     window = lambda states: [s for s in states if 200_000_000 <= s[0] <= 1_000_000_000]
