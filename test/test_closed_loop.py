@@ -10,11 +10,18 @@ when the law is wrong rather than when it is merely noisy:
 
 from __future__ import annotations
 
+import json
+import math
+
 import numpy as np
 import pytest
 
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.scenario import PAPER_LITERAL_OVERRIDES, load_scenario
+from afc_ros.core.plant import SimulationDiverged
+from afc_ros.core.simulate import simulate
+from afc_ros.core.tracking import ControlOutput
+from afc_ros.report import run_metrics
+from afc_ros.scenario import PAPER_LITERAL_OVERRIDES, build_plant, build_reference, initial_state, load_scenario
 from afc_ros.sim import run_offline
 
 from conftest import SCENARIOS
@@ -92,10 +99,6 @@ def test_adaptive_law_copes_with_friction_noise_and_a_payload_change():
 
 def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
     """A controller that emits NaN at tick 50: the run stops there, samples and metrics stay finite."""
-    from afc_ros.core.simulate import simulate
-    from afc_ros.core.tracking import ControlOutput
-    from afc_ros.report import run_metrics
-    from afc_ros.scenario import build_plant, build_reference, initial_state
 
     class Broken:
         n_joints, ticks = 2, 0
@@ -113,8 +116,6 @@ def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
     assert np.all(np.isfinite(r.u))
     doc = run_metrics(r, controller="broken", scenario="x", duration=1.0, joint_names=("a", "b"))
     assert all(v is not None for v in doc["rms_error"]) and doc["delta"] is None
-    import json
-
     json.dumps(doc, allow_nan=False)
 
 
@@ -139,3 +140,27 @@ def test_plant_limit_holds_whatever_the_controller_commands():
     r = run_offline(limited("b", 400.0, 150.0), "afc", 5.0)
     assert np.abs(r.u).max() <= 150.0  # the recorded effort is what the plant applied
     assert not r.diverged
+
+
+def test_an_overflowing_integration_is_reported_never_returned(paper):
+    """A finite but absurd torque overflows RK4: Plant.step raises SimulationDiverged (naming
+    the time and the torque) instead of returning inf/NaN, and simulate() reports it."""
+    s = paper["a"]
+    plant = build_plant(s.plant)
+    x0 = initial_state(s.plant)
+    with pytest.raises(SimulationDiverged, match=r"t = 0\.250 s under torque \[1e\+300, 0\] N m"):
+        plant.step(0.25, x0, (1e300, 0.0))
+    assert np.all(np.isfinite(plant.step(0.25, x0, (1e3, 0.0))))  # a large torque is no fault
+
+    class Absurd:
+        n_joints = 2
+
+        def update(self, t, x, ref):
+            return ControlOutput((1e300 if t >= 0.1 else 0.0, 0.0), {})
+
+        def reset(self):
+            pass
+
+    r = simulate(plant, Absurd(), build_reference(s.reference), x0, 1.0, 1e-3, effort_bound=math.inf)
+    assert r.diverged and r.message.startswith("diverged: integration failed at t = 0.100 s")
+    assert len(r.t) == 101 and np.all(np.isfinite(r.x))

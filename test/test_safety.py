@@ -164,3 +164,32 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     assert controller.tripped is None and controller.ticks > 100
     assert any(e != (0.0, 0.0) for e in efforts[-50:])  # commanding again
     assert not np.array_equal(controller.law.state.theta, theta0)  # and learning
+
+
+def test_plant_stops_at_its_last_finite_state_when_the_simulation_diverges(harness):
+    """A finite but absurd torque (1e300 N m, no effort_limit) overflows the integration: the
+    plant stops its clock and states at the last finite state, reports ERROR, ignores later
+    commands, and keeps running its node (no traceback, never a non-finite JointState)."""
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("wait_for_controller", value=False)]))
+    states = []
+    harness.probe.create_subscription(JointState, "/joint_states", states.append, qos.inbound(qos.STATE))
+    pub = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
+    harness.spin(0.5)
+    assert plant.started and len(states) >= 1
+    for _ in range(20):  # lockstep: each command advances one step
+        pub.publish(Float64MultiArray(data=[1.0, -1.0]))
+        harness.spin(0.02)
+    assert plant.k == 20 and plant.diverged is None
+    pub.publish(Float64MultiArray(data=[1e300, 1e300]))
+    harness.spin(0.2)
+    assert plant.diverged and "under torque [1e+300, 1e+300] N m" in plant.diverged
+    assert plant.k == 20  # the step that diverged never happened
+    for _ in range(5):
+        pub.publish(Float64MultiArray(data=[1.0, -1.0]))
+    harness.spin(1.3)  # later commands are ignored; a diagnostics report comes
+    assert plant.k == 20 and plant.unexpected == 5
+    assert all(np.all(np.isfinite(list(m.position) + list(m.velocity))) for m in states)
+    assert max(m.header.stamp.nanosec for m in states) == 20_000_000  # t = 0.020 s was the last state
+    message, values = harness.diagnostics["/plant_node"]
+    assert message.startswith("simulation diverged") and values["commands before start or after divergence"] == "5"

@@ -15,6 +15,11 @@ from .arm import ArmParams, TorqueDisturbance, TwoLinkArm
 from .safety import saturate
 
 
+class SimulationDiverged(ArithmeticError):
+    """The integration left the finite numbers (an unbounded torque, or a law gone unstable):
+    the simulated arm has no state any more, and nothing downstream may be fed one."""
+
+
 @dataclass(frozen=True)
 class PayloadChange:
     """At ``time`` the mass and inertia of link 2 (with its load) become ``mass``, ``inertia``.
@@ -64,6 +69,18 @@ class Plant:
 
     def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
         """State at ``t + step_size`` from state ``x`` at ``t`` under the constant torque the
-        actuators make of ``u`` (``actuate``)."""
+        actuators make of ``u`` (``actuate``).  Raises SimulationDiverged rather than return
+        a state that is not finite."""
         applied, _ = self.actuate(u)
-        return self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)
+        try:
+            x_next = self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)
+        except (ValueError, OverflowError) as exc:  # math.sin(inf), float overflow
+            raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(applied)} N m: "
+                                     f"{exc}") from None
+        if not np.all(np.isfinite(x_next)):
+            raise SimulationDiverged(f"state not finite after t = {t:.3f} s under torque {_fmt(applied)} N m")
+        return x_next
+
+
+def _fmt(values: Sequence[float]) -> str:
+    return "[" + ", ".join(f"{v:.3g}" for v in values) + "]"

@@ -16,7 +16,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .plant import Plant
+from .plant import Plant, SimulationDiverged
 from .reference import SinusoidReference
 from .timing import ns_to_seconds, seconds_to_ns
 from .tracking import Controller
@@ -102,7 +102,11 @@ def simulate(
                 diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
                 n = k + 1 if finite else k  # a non-finite sample is reported, never recorded
                 break
-            x = plant.step(t, x, out.effort)
+            try:
+                x = plant.step(t, x, out.effort)
+            except SimulationDiverged as exc:
+                diverged, message, n = True, f"diverged: {exc}", k + 1
+                break
     wall = time.perf_counter() - start
     return SimResult(
         t=ts[:n],

@@ -27,9 +27,10 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import PLANT
+from ..core.plant import SimulationDiverged
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import OK, WARN, Health, MatchGate, run_node, steady_clock
+from .common import ERROR, OK, WARN, Health, MatchGate, run_node, steady_clock
 from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
 from .ros_params import NodeParameters
 
@@ -62,6 +63,7 @@ class PlantNode(Node):
         self._last_command_wall = 0.0
         self.resent = 0
         self._step_timer = None
+        self.diverged: Optional[str] = None  # why the simulation stopped for good
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
@@ -94,6 +96,8 @@ class PlantNode(Node):
             self._start_step_timer(self.params["real_time_factor"])
 
     def _poll(self) -> None:
+        if self.diverged is not None:
+            return
         if not self.started:
             if self._ready():
                 self._start()
@@ -124,7 +128,7 @@ class PlantNode(Node):
         except Rejected as exc:
             self.health.reject("command", str(exc))
             return
-        if not self.started:
+        if not self.started or self.diverged is not None:
             self.unexpected += 1
             return
         if self.lockstep:
@@ -137,10 +141,24 @@ class PlantNode(Node):
         """One plant step from t_k under u, then publish tick k+1."""
         self.applied, clamped = self.plant.actuate(u)
         self.saturated += clamped
-        self.x = self.plant.step(ns_to_seconds(self.k * self.step_ns), self.x, u)
+        try:
+            self.x = self.plant.step(ns_to_seconds(self.k * self.step_ns), self.x, u)
+        except SimulationDiverged as exc:
+            self._stop_diverged(str(exc))
+            return
         self.k += 1
         self._last_progress = time.monotonic()
         self._publish()
+
+    def _stop_diverged(self, reason: str) -> None:
+        """The simulated arm has no finite state any more: stop the clock and the states for
+        good (the last published state stays the last one), and say so, instead of a traceback
+        or a NaN state.  The controller sees its states stop (state_timeout) and goes safe."""
+        self.diverged = reason
+        if self._step_timer is not None:
+            self._step_timer.cancel()
+        self.get_logger().error(f"simulation diverged, stopped at the last finite state: {reason}; "
+                                "restart plant_node (an effort_limit prevents this)")
 
     def _publish(self) -> None:
         self._last_publish = time.monotonic()
@@ -155,6 +173,8 @@ class PlantNode(Node):
         self._step_timer = self.create_timer(period, self._realtime_step, clock=self.steady)
 
     def _realtime_step(self) -> None:
+        if self.diverged is not None:
+            return
         now = time.monotonic()
         rtf = self.params["real_time_factor"]
         if self._last_step_wall is not None and rtf > 0.0 and now - self._last_step_wall > 2.0 * self.params["step_size"] / rtf:
@@ -183,15 +203,17 @@ class PlantNode(Node):
         t = ns_to_seconds(self.k * self.step_ns)
         waiting = self.lockstep and self.started and time.monotonic() - self._last_progress > self.params["command_timeout"]
         silent = not self.lockstep and self.started and self._commands_timed_out()
-        message = ("waiting for a controller" if not self.started else
+        message = (f"simulation diverged: {self.diverged}" if self.diverged is not None else
+                   "waiting for a controller" if not self.started else
                    "waiting for a command" if waiting else
                    f"no command for {self.params['command_timeout']:g} s: "
                    + ("zero torque" if self.params["on_command_timeout"] == "zero" else "holding the last command")
                    if silent else "running")
-        self.health.publish(WARN if (waiting or silent or not self.started) else OK, message, {
+        level = ERROR if self.diverged is not None else WARN if (waiting or silent or not self.started) else OK
+        self.health.publish(level, message, {
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
             "held commands": self.held, "late steps (overruns)": self.late_steps,
-            "commands before start": self.unexpected, "states re-sent": self.resent,
+            "commands before start or after divergence": self.unexpected, "states re-sent": self.resent,
             "saturated steps": self.saturated, "command timeout steps": self.timeout_steps,
         })
 
