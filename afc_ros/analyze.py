@@ -13,6 +13,10 @@ Samples, per control tick k (t_k = k * step):
   [t_k, t_k+1) (the command topic carries no stamp, so this is the exact pairing);
 * internals: the controller's ``controller_node/state`` entries stamped t_k.
 A run that diverged is cut where the offline rule (``core.simulate.divergence``) cuts it.
+Every ERROR a node reported on /diagnostics is listed in ``errors_reported`` (a controller
+trip, a plant whose simulation diverged, a recorder that lost messages); one from the loop
+itself (controller or plant) also flags the run as diverged, samples kept.  ``metrics.json``
+carries every node's last /diagnostics report (``final_diagnostics``).
 
 Exit status: 0 every bag analysed and tracked, 1 a run diverged, 2 a bag could not be read.
 """
@@ -35,6 +39,9 @@ from .report import run_metrics, write_runs
 STATE_TYPE = "sensor_msgs/msg/JointState"
 REFERENCE_TYPE = "trajectory_msgs/msg/JointTrajectory"
 ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
+DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
+LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+LOOP_STATUSES = (": control loop", ": plant")  # the status names of controller_node and plant_node
 
 
 def _stamp(t: Any) -> int:
@@ -63,17 +70,22 @@ class BagRun:
         self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
         self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
         self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
+        self.diagnostics_topic = _pick(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag, required=False)
         self.joints: List[str] = [j for j in self.facts.get("joint_names", "").split(",") if j]
         self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
         self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
         self.internals: Dict[int, Dict[str, float]] = {}
         self.conflicts = 0  # states whose stamp an earlier, different state had
-        wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic) if t]
+        self.health: Dict[str, Dict[str, str]] = {}  # status name -> its last level, message, values
+        self.errors: List[Tuple[str, str]] = []  # (status name, message) each time a status entered ERROR
+        wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic, self.diagnostics_topic) if t]
         for m in reader.iter_decoded(self.bag, topics=wanted):
             if m.topic == self.state_topic:
                 self._state(m.msg)
             elif m.topic == self.reference_topic:
                 self._reference(m.msg)
+            elif m.topic == self.diagnostics_topic:
+                self._diagnostics(m.msg)
             else:
                 self._internal(m.msg)
         if not self.states:
@@ -118,6 +130,15 @@ class BagRun:
             values = dict(zip(names, msg.data))
             self.internals[seconds_to_ns(values.pop("t"))] = values
 
+    def _diagnostics(self, msg: Any) -> None:
+        for status in msg.status:
+            level = status.level if isinstance(status.level, int) else int.from_bytes(status.level, "little")
+            name = LEVELS.get(level, str(level))
+            if name == "ERROR" and (status.name not in self.health or self.health[status.name]["level"] != "ERROR"):
+                self.errors.append((status.name, status.message))
+            self.health[status.name] = {"level": name, "message": status.message,
+                                        **{kv.key: kv.value for kv in status.values}}
+
     def step_ns(self) -> int:
         """The control period: from the recorder's facts, else the most common stamp spacing."""
         if "step_size" in self.facts:
@@ -149,6 +170,9 @@ class BagRun:
                 keep = i + 1 if finite else i
                 break
         ticks = ticks[:keep]
+        loop_errors = [f"{name}: {text}" for name, text in self.errors if name.endswith(LOOP_STATUSES)]
+        if loop_errors and not diverged:  # the nodes saw what the samples may not show (yet)
+            diverged, message = True, "ERROR on /diagnostics: " + "; ".join(loop_errors)
         return SimResult(t=np.array([k * step / NS_PER_S for k in ticks]), x=x[:keep], qd=qd[:keep], dqd=dqd[:keep],
                          u=u[:keep], internals=self._internal_series([k * step for k in ticks]),
                          diverged=diverged, message=message, wall_time_s=wall_time_s)
@@ -174,6 +198,8 @@ class BagRun:
         doc["mode"] = self.facts.get("mode", "unknown")
         doc["bag"] = str(self.bag)
         doc["conflicting_states"] = self.conflicts
+        doc["errors_reported"] = [f"{name}: {text}" for name, text in self.errors]
+        doc["final_diagnostics"] = self.health
         return doc
 
 
@@ -206,7 +232,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (reader.BagError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    return 1 if any(r.diverged for _, r, _ in runs) else 0
+    return 1 if any(r.diverged or d["errors_reported"] for _, r, d in runs) else 0
 
 
 if __name__ == "__main__":

@@ -104,5 +104,6 @@ def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
         speed = d["simulated_time"] / d["wall_time_s"] if d["wall_time_s"] > 0 else float("nan")
         lines.append(f"  {d['controller']}: {state}; wall {d['wall_time_s']:.2f} s ({speed:.1f}x real time)"
                      + (f"; final {finals}" if finals else ""))
+        lines += [f"    ERROR reported: {e}" for e in d.get("errors_reported", ()) if e not in d["message"]]
     return "\n".join(lines)
 

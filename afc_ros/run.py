@@ -122,9 +122,10 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     kind = controller or scenario.controller["controller_type"]
     facts = {"scenario": scenario.name, "controller": kind, "mode": mode, "duration": repr(duration),
              "step_size": repr(scenario.plant["step_size"]), "joint_names": ",".join(scenario.plant["joint_names"]),
-             "scenario_file": str(scenario.source)}
+             "scenario_file": str(scenario.source), "params_files": ",".join(scenario.params_files)}
     context = rclpy.Context()
-    rclpy.init(args=["--ros-args", "--params-file", scenario.source, *ros_args], context=context)
+    files = [arg for f in scenario.params_files for arg in ("--params-file", f)]
+    rclpy.init(args=["--ros-args", *files, *ros_args], context=context)
     sim_time = Parameter("use_sim_time", value=True)
     common = dict(context=context)
     nodes, executor, recorder = [], None, None
@@ -179,7 +180,10 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m afc_ros.run", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario", type=Path, help="scenario file (config/scenarios/*.yaml)")
     p.add_argument("--out", type=Path, required=True, help="run directory for metrics.json and figures")
-    p.add_argument("--mode", choices=MODES, default="lockstep", help="time mode of plant and controller")
+    p.add_argument("--params-file", action="append", default=[], metavar="FILE", dest="layers",
+                   help="a parameter file read over the scenario, as a second --params-file in ROS "
+                        "(e.g. config/realtime.yaml); repeatable, later files win")
+    p.add_argument("--mode", choices=MODES, help="time mode of plant and controller (default: the files' plant mode)")
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
     p.add_argument("--real-time-factor", type=float, default=1.0, help="realtime mode: sim s per wall s (0 = max)")
     p.add_argument("--controller", nargs="+", choices=CONTROLLERS + ("all",),
@@ -195,7 +199,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     runs = []
     try:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario, layers=args.layers)
+        mode = args.mode or scenario.plant["mode"]
         joints = scenario.plant["joint_names"]
         kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
         for kind in kinds:
@@ -203,9 +208,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             bag = run_dir / f"{scenario.name}_{kind}"
             if bag.exists():
                 raise ValueError(f"{bag} exists already: choose another --out")
-            print(f"{scenario.name} / {kind}: ROS pipeline, {args.mode}, {args.duration:g} s -> {bag}",
+            print(f"{scenario.name} / {kind}: ROS pipeline, {mode}, {args.duration:g} s -> {bag}",
                   file=sys.stderr)
-            result, analysed = run_pipeline(scenario, args.duration, bag, args.mode, args.real_time_factor, kind,
+            result, analysed = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind,
                                             progress=True)
             runs.append((kind, result, analysed.metrics(result)))
     except (ParameterError, ValueError) as exc:
@@ -215,8 +220,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("interrupted: the runs finished so far are written", file=sys.stderr)
         if not runs:
             return 130
-    write_runs(args.out, scenario.name, joints, runs, f" (ROS, {args.mode})")
-    return 1 if any(r.diverged for _, r, _ in runs) else 0
+    write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})")
+    return 1 if any(r.diverged or d["errors_reported"] for _, r, d in runs) else 0
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
@@ -118,27 +118,41 @@ class Scenario:
     plant: Dict[str, Any] = field(default_factory=dict)
     controller: Dict[str, Any] = field(default_factory=dict)
     reference: Dict[str, Any] = field(default_factory=dict)
+    layers: Tuple[str, ...] = ()  # parameter files read over ``source``, in order
+
+    @property
+    def params_files(self) -> Tuple[str, ...]:
+        """The files in the order a node reads them (``--params-file`` each)."""
+        return (self.source, *self.layers)
 
     @property
     def control_period(self) -> float:
         return 1.0 / self.controller["control_rate"]
 
 
-def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str, Any]]] = None) -> Scenario:
-    """Read and validate a scenario file; ``overrides[node][key]`` replace file values."""
+def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str, Any]]] = None,
+                  layers: Sequence[str | Path] = ()) -> Scenario:
+    """Read and validate a scenario file, then each of ``layers`` over it (later files win, as
+    several ``--params-file`` do in ROS), then ``overrides[node][key]``.  An error names the
+    file that holds the bad value."""
     path = Path(path)
-    doc = read_params_file(path)
+    files = [path, *(Path(p) for p in layers)]
+    docs = [(f, read_params_file(f)) for f in files]
     sections = {}
     for node in NODES:
-        values = node_parameters(doc, node, str(path))
+        values: Dict[str, Any] = {}
+        for f, doc in docs:
+            own = node_parameters(doc, node, str(f))
+            validate(node, own, str(f))  # each file's values against the rules, naming that file
+            values.update(own)
         values.update((overrides or {}).get(node, {}))
-        sections[node] = validate(node, values, str(path))
+        sections[node] = validate(node, values, " + ".join(str(f) for f in files))
     try:
         afc_params(sections["controller_node"])  # rules that span several parameters
     except ParameterError as exc:
-        raise ParameterError(f"{path}: {exc}") from None
+        raise ParameterError(f"{' + '.join(str(f) for f in files)}: {exc}") from None
     return Scenario(path.stem, str(path), sections["plant_node"], sections["controller_node"],
-                    sections["reference_node"])
+                    sections["reference_node"], tuple(str(f) for f in files[1:]))
 
 
 # ---------------------------------------------------------------------- builders

@@ -60,6 +60,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="control law(s) to run (default: the file's controller_type; 'all' = afc pd ct)")
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
     p.add_argument("--out", type=Path, help="run directory for metrics.json and figures")
+    p.add_argument("--params-file", action="append", default=[], metavar="FILE", dest="layers",
+                   help="a parameter file read over the scenario (e.g. config/realtime.yaml's limits); repeatable")
     p.add_argument("--paper-literal", action="store_true",
                    help="the seed's parameters as printed: δ(0)=0, θ_g(0)=0, ε0=0.1, no projection, no δ floor")
     return p
@@ -72,7 +74,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
     overrides = {"controller_node": dict(PAPER_LITERAL_OVERRIDES)} if args.paper_literal else None
     try:
-        scenario = load_scenario(args.scenario, overrides)
+        scenario = load_scenario(args.scenario, overrides, args.layers)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

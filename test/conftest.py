@@ -45,7 +45,8 @@ from afc_ros.scenario import Scenario, load_scenario
 from afc_ros.sim import run_offline
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIOS = REPO / "config" / "scenarios"
+CONFIG = REPO / "config"
+SCENARIOS = CONFIG / "scenarios"
 
 
 def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:

@@ -21,10 +21,11 @@ from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.simulate import simulate
 from afc_ros.core.tracking import ControlOutput
 from afc_ros.report import run_metrics
-from afc_ros.scenario import PAPER_LITERAL_OVERRIDES, build_plant, build_reference, initial_state, load_scenario
+from afc_ros.scenario import (PAPER_LITERAL_OVERRIDES, build_controller, build_plant, build_reference, initial_state,
+                              load_scenario)
 from afc_ros.sim import run_offline
 
-from conftest import SCENARIOS
+from conftest import CONFIG, SCENARIOS
 
 
 def metrics(r):
@@ -164,3 +165,43 @@ def test_an_overflowing_integration_is_reported_never_returned(paper):
     r = simulate(plant, Absurd(), build_reference(s.reference), x0, 1.0, 1e-3, effort_bound=math.inf)
     assert r.diverged and r.message.startswith("diverged: integration failed at t = 0.100 s")
     assert len(r.t) == 101 and np.all(np.isfinite(r.x))
+
+
+class Delayed:
+    """A law whose torque reaches the arm ``periods`` control periods late (a loop across
+    processes: transport, scheduling, the plant's next step)."""
+
+    def __init__(self, law, periods: int) -> None:
+        self.law, self.n_joints = law, law.n_joints
+        self.queue = [ControlOutput((0.0,) * law.n_joints, {})] * periods
+
+    def update(self, t, x, ref):
+        self.queue.append(self.law.update(t, x, ref))
+        return self.queue.pop(0)
+
+    def reset(self):
+        self.law.reset()
+
+
+def delayed_run(scenario, periods: int, duration: float = 6.0):
+    return simulate(build_plant(scenario.plant), Delayed(build_controller(scenario.controller), periods),
+                    build_reference(scenario.reference), initial_state(scenario.plant), duration,
+                    scenario.control_period)
+
+
+def test_loop_delay_margin_without_and_with_the_realtime_limits(paper):
+    """Why config/realtime.yaml limits the torque: unlimited, the paper's law (case b, 1 kHz)
+    tracks with one period of loop delay and diverges with two; with the file's 200 N m per
+    joint it still tracks through ten periods (10 ms), degraded, not lost."""
+    free = paper["b"]
+    one = delayed_run(free, 1)
+    assert not one.diverged and np.abs(one.q - one.qd)[one.t >= 3.0].max() < 0.01
+    two = delayed_run(free, 2)
+    assert two.diverged and two.t[-1] < 3.0, two.message
+    realtime = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
+    assert realtime.controller["effort_limit"] == (200.0, 200.0) == realtime.plant["effort_limit"]
+    for periods, bound in ((2, 0.02), (10, 0.1)):
+        r = delayed_run(realtime, periods)
+        e = np.abs(r.q - r.qd)[r.t >= 3.0].max()
+        print(f"\n  loop delay {periods} ms, 200 N m: max |e| after 3 s {e:.4f} rad")
+        assert not r.diverged and e < bound, (periods, e)

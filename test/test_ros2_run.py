@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from afc_ros.nodes import qos
 from afc_ros.nodes.messages import Rejected, joint_state_to_x
 
-from conftest import RosProbe
+from conftest import CONFIG, RosProbe
 
 
 EXECUTABLES = ("plant_node", "controller_node", "reference_node")
@@ -97,34 +97,38 @@ def test_three_processes_in_lockstep_reproduce_the_offline_run(domain, processes
 
 
 def test_three_processes_in_real_time(domain, processes, watcher):
-    """Paced by the wall clock, unsynchronised: the nodes keep pace, count held commands on
-    /diagnostics and stop cleanly.  Tracking is asserted in one process (test_ros_pipeline).
-    Across three processes it is measured and printed, not asserted: in about one run in
-    five here the controller sends almost no commands (e.g. 2596 held of 2856 steps) and the
-    arm runs open loop (1.32 rad).  The likely cause is the one behind the reference node's
-    missed sim-time timer (reference_node.CATCH_UP_S): the controller's real-time tick is an
-    rclpy timer on sim time.  The reliability issue (real time under load) owns that defect."""
+    """Paced by the wall clock, unsynchronised, with config/realtime.yaml over the scenario (as
+    a second --params-file): the plant's clock starts with the first command, the nodes keep
+    pace, held commands are counted on /diagnostics, the arm tracks, everything stops cleanly.
+
+    Without the file's limits this run diverged in about half the starts here: the paper's
+    law, unlimited, tolerates one period of loop delay and no more (test_closed_loop), and
+    three Python processes on two cores hold 30-40 % of the plant's steps.  Measured with
+    them, 12 of 12 runs: max |e| after 1.5 s 0.008-0.012 rad."""
     installed = domain
-    realtime = ("-p", "mode:=realtime")
+    realtime = ("--params-file", str(CONFIG / "realtime.yaml"))
     processes.start(installed, "plant_node", *realtime)
     watcher.matched()
-    processes.start(installed, "reference_node", "-p", "use_sim_time:=true")
-    processes.start(installed, "controller_node", "-p", "use_sim_time:=true", *realtime)
+    processes.start(installed, "reference_node", *realtime)
+    processes.start(installed, "controller_node", *realtime)
     start = time.monotonic()
     watcher.until(3.0, wall_limit=30.0)
     wall = time.monotonic() - start
     ticks = sorted(watcher.states)
-    assert ticks and ticks[-1] >= 3_000_000_000
+    assert ticks and ticks[-1] >= 3_000_000_000, processes.output("plant_node") + processes.output("controller_node")
     assert ticks[0] == 0 and len(ticks) > 0.99 * (ticks[-1] // 1_000_000)  # watched from the first state
-    assert 2.5 < wall < 15.0  # paced by the wall clock, not faster, not stalled
+    assert 2.5 < wall < 15.0  # paced by the wall clock (DDS discovery may take 3 s of it), not stalled
     held = [int(v) for v in watcher.plant_diagnostics("held commands")]
     steps = [int(v) for v in watcher.plant_diagnostics("steps")]
+    trips = [kv.value for d in watcher.diagnostics for s in d.status if "controller" in s.name
+             for kv in s.values if kv.key == "trips"]
     codes = processes.stop()
     assert codes == {name: 0 for name in EXECUTABLES}, codes
     assert held and steps and 0 <= held[-1] <= steps[-1]  # reported
+    assert trips and trips[-1] == "0"
     t = np.array(ticks) * 1e-9
     q = np.array([watcher.states[k][0::2] for k in ticks])
     e = np.abs(np.sin(t)[:, None] - q)[t >= 1.5]
-    assert np.all(np.isfinite(e))
     print(f"\n  multi-process realtime 3 s: max |e| after 1.5 s {e.max():.4f} rad, "
           f"held commands {held[-1]} of {steps[-1]} steps, wall {wall:.1f} s")
+    assert e.max() < 0.05  # lockstep: 0.0055; diverging or falling runs: 1-70 rad

@@ -9,7 +9,7 @@ import pytest
 from afc_ros.params import SCHEMAS, ParameterError, validate
 from afc_ros.scenario import build_controller, build_plant, load_scenario
 
-from conftest import SCENARIOS
+from conftest import CONFIG, SCENARIOS
 
 
 def write(tmp_path, text: str):
@@ -106,3 +106,18 @@ def test_parameter_reference_is_up_to_date():
     from conftest import REPO
 
     assert (REPO / "doc" / "parameters.md").read_text() == markdown()
+
+
+def test_a_second_file_overrides_the_scenario_and_its_errors_name_it(tmp_path):
+    """load_scenario(path, layers=...) reads files in order, later files win, as several
+    --params-file do in ROS; a bad value names the file that holds it."""
+    s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
+    assert s.plant["mode"] == s.controller["mode"] == "realtime"
+    assert s.plant["effort_limit"] == (200.0, 200.0) and s.controller["trip.max_error"] == 1.0
+    assert s.controller["afc.robust"] is True  # untouched values stay the scenario's
+    assert s.params_files == (str(SCENARIOS / "paper_b.yaml"), str(CONFIG / "realtime.yaml"))
+    bad = tmp_path / "limits.yaml"
+    bad.write_text("plant_node:\n  ros__parameters:\n    effort_limit: [200, 200]\n")
+    with pytest.raises(ParameterError, match=r"limits\.yaml: plant_node\.effort_limit: must be a double_array") as info:
+        load_scenario(SCENARIOS / "paper_b.yaml", layers=[bad])
+    assert "paper_b.yaml" not in str(info.value)

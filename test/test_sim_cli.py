@@ -96,3 +96,22 @@ def test_ros_run_tool_writes_the_same_metrics_as_the_simulation(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "afc_ros.analyze", str(tmp_path / "nope"), "--out", str(again)],
                          cwd=REPO, capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "no such bag" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_ros_run_tool_reports_a_tripped_controller_as_a_failed_run(tmp_path):
+    """A second --params-file sets trip.max_error 0.3 rad against the initial error of 0.5 rad:
+    the controller trips at once and says so on /diagnostics.  The samples alone look like a
+    slowly falling arm; the run tool reads the report from the bag and fails the run."""
+    layer = tmp_path / "trip.yaml"
+    layer.write_text("controller_node:\n  ros__parameters:\n    trip: {max_error: 0.3}\n")
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "afc_ros.run", str(SCENARIOS / "paper_b.yaml"), "--params-file",
+                        str(layer), "--duration", "1.5", "--out", str(out)], cwd=REPO, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 1, p.stderr
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["diverged"] and "/controller_node: control loop: tripped at t = 0.000 s" in doc["message"]
+    assert doc["errors_reported"] == [doc["message"].removeprefix("ERROR on /diagnostics: ")]
+    assert doc["final_diagnostics"]["/controller_node: control loop"]["level"] == "ERROR"
+    assert doc["final_diagnostics"]["/plant_node: plant"]["level"] == "OK" and doc["samples"] == 1500
+    assert "tripped at t = 0.000 s" in p.stderr and "Traceback" not in p.stderr

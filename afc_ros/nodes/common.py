@@ -76,20 +76,21 @@ class MatchGate:
     """Has ``publisher`` matched every subscriber the graph knows of?  (Then the next sample
     reaches them all.)  A subscriber that can never match — incompatible QoS, a crashed
     process the graph still lists — must not block for ever: after ``grace_s`` with at least
-    one match, the gate opens with a warning naming the topic."""
+    one match, the gate opens with a warning naming the topic.  ``optional``: a topic nobody
+    needs to hear (no subscriber at all is fine, e.g. /clock without sim time)."""
 
-    def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0) -> None:
-        self._node, self._pub, self._grace = node, publisher, grace_s
+    def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0, optional: bool = False) -> None:
+        self._node, self._pub, self._grace, self._optional = node, publisher, grace_s, optional
         self._first_match: Optional[float] = None
 
     def open(self) -> bool:
         matched = self._pub.get_subscription_count()
-        if matched < 1:
+        known = self._node.count_subscribers(self._pub.topic_name)
+        if matched >= known and (matched >= 1 or self._optional):
+            return True
+        if matched < 1 and not self._optional:
             self._first_match = None
             return False
-        known = self._node.count_subscribers(self._pub.topic_name)
-        if matched >= known:
-            return True
         now = time.monotonic()
         self._first_match = self._first_match or now
         if now - self._first_match < self._grace:

@@ -5,8 +5,10 @@ stamp), which is what makes a lockstep run reproduce the offline simulation: DDS
 order messages across topics, so a state whose reference has not arrived yet waits for it.
 
 Lockstep: one update per new state sample, answered by one command.  Real-time: a timer at
-``control_rate`` updates with the newest state; a tick without a new state is counted as
-stale and publishes nothing (the plant holds the last command).
+``control_rate`` (wall clock) updates with the newest state; a tick without a new state is
+counted as stale and publishes nothing (the plant holds the last command).  The first update after a
+start or a time jump is made as soon as state and reference are there, not on a tick: the
+plant's clock (and so a sim-time tick) only starts with that first command.
 """
 
 from __future__ import annotations
@@ -74,7 +76,10 @@ class ControllerNode(Node):
         self._last_update_wall: Optional[float] = None
         self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
         if not self.lockstep:
-            self.create_timer(1.0 / p["control_rate"], self._on_tick)  # node clock: sim time if use_sim_time
+            # The steady clock, not sim time: a sim-time timer fires only as /clock messages come
+            # in, in bursts of catch-up ticks after a late one (hundreds of stale ticks per
+            # second across processes here), and rclpy 7.1's EventsExecutor can miss it for good.
+            self.create_timer(1.0 / p["control_rate"], self._on_tick, clock=self.steady)
             if p["state_timeout"] > 0.0:
                 # wall clock: with the plant gone, /clock (and so sim time) stops too
                 self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
@@ -102,7 +107,7 @@ class ControllerNode(Node):
         if self._safe:
             self._safe = False
             self.get_logger().info("joint_states are back: control resumes")
-        if self.lockstep:
+        if self.lockstep or self.last_ns is None:
             self._try_update()
 
     def _trip(self, t_ns: int, reason: str) -> None:
@@ -154,12 +159,12 @@ class ControllerNode(Node):
         if self.last_ns is not None:
             self.references.prune(self.last_ns)
         self.references.add(trajectory)
-        if self.lockstep:
+        if self.lockstep or self.last_ns is None:
             self._try_update()
 
     def _on_tick(self) -> None:
         if self.pending is None:
-            self.stale += 1
+            self.stale += self.last_ns is not None  # no new state since the last update
             return
         self._try_update()
 

@@ -11,7 +11,10 @@ never produces a second command).
 
 Real-time: a steady-clock timer advances one step every step_size / real_time_factor wall
 seconds with the latest command held (zero-order hold); a step without a new command counts
-as a held command.
+as a held command.  With wait_for_controller the clock starts with the controller's first
+command, answering the state at t = 0 (re-sent every 0.5 s until then): a controller that is
+up but has no reference yet (discovery can take seconds) would otherwise leave the arm to
+fall under gravity while the clock runs.
 """
 
 from __future__ import annotations
@@ -70,6 +73,7 @@ class PlantNode(Node):
         self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.inbound(qos.COMMAND))
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
+        self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
         self.late_steps = 0  # realtime: steps that started more than one period late
         self._last_step_wall: Optional[float] = None
         self.create_timer(_POLL_S, self._poll, clock=self.steady)
@@ -81,19 +85,25 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ start-up
     def _ready(self) -> bool:
-        """A controller publishes commands to us, and every subscriber of our states is matched."""
+        """A controller publishes commands to us, and every subscriber the graph knows of our
+        states and of /clock is matched (a sim-time node that misses the clock's start lags)."""
         if not self.params["wait_for_controller"]:
             return True
-        return self.cmd_sub.get_publisher_count() >= 1 and self._gate.open()
+        return self.cmd_sub.get_publisher_count() >= 1 and self._gate.open() and self._clock_gate.open()
 
     def _start(self) -> None:
         self.started = True
         self._last_progress = self._last_command_wall = time.monotonic()
-        self.get_logger().info("controller connected; clock running" if self.params["wait_for_controller"]
-                               else "clock running")
+        waits = self.params["wait_for_controller"]
+        self.get_logger().info(("controller connected; " if waits else "")
+                               + ("the clock starts with its first command" if waits and not self.lockstep
+                                  else "clock running"))
         self._publish()
-        if not self.lockstep:
+        if not self.lockstep and not waits:
             self._start_step_timer(self.params["real_time_factor"])
+
+    def _running_realtime(self) -> bool:
+        return not self.lockstep and self._step_timer is not None
 
     def _poll(self) -> None:
         if self.diverged is not None:
@@ -102,7 +112,7 @@ class PlantNode(Node):
             if self._ready():
                 self._start()
             return
-        if not self.lockstep:
+        if self._running_realtime():
             if self._commands_timed_out():
                 zero = self.params["on_command_timeout"] == "zero" or self.command is None
                 self.get_logger().warning("realtime: no command received for the last "
@@ -110,10 +120,11 @@ class PlantNode(Node):
                                           + ("zero torque" if zero else "the last command"),
                                           throttle_duration_sec=5.0)
             return
+        # lockstep, or real time before the first command: the state at t_k awaits its command
         waited = time.monotonic() - self._last_progress
         if waited > self.params["command_timeout"]:
             self.get_logger().warning(
-                f"lockstep: no command for t = {ns_to_seconds(self.k * self.step_ns):.3f} s "
+                f"no command for the state at t = {ns_to_seconds(self.k * self.step_ns):.3f} s "
                 f"after {waited:.1f} s; is the controller running?", throttle_duration_sec=5.0)
         if time.monotonic() - self._last_publish > _RESEND_S:
             # A controller that (re)started after this state went out never saw it.  A controller
@@ -133,9 +144,12 @@ class PlantNode(Node):
             return
         if self.lockstep:
             self._advance(u)
-        else:
-            self.command, self.fresh = u, True
-            self._last_command_wall = time.monotonic()
+            return
+        self.command, self.fresh = u, True
+        self._last_command_wall = time.monotonic()
+        if self._step_timer is None:
+            self.get_logger().info("first command: clock running")
+            self._start_step_timer(self.params["real_time_factor"])
 
     def _advance(self, u: Sequence[float]) -> None:
         """One plant step from t_k under u, then publish tick k+1."""
@@ -196,13 +210,14 @@ class PlantNode(Node):
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
         """real_time_factor (the only runtime parameter): re-pace a running real-time plant."""
-        if "real_time_factor" in changed and self.started and not self.lockstep:
+        if "real_time_factor" in changed and self._running_realtime():
             self._start_step_timer(values["real_time_factor"])
 
     def _diagnostics(self) -> None:
         t = ns_to_seconds(self.k * self.step_ns)
-        waiting = self.lockstep and self.started and time.monotonic() - self._last_progress > self.params["command_timeout"]
-        silent = not self.lockstep and self.started and self._commands_timed_out()
+        waiting = (self.started and not self._running_realtime()
+                   and time.monotonic() - self._last_progress > self.params["command_timeout"])
+        silent = self._running_realtime() and self._commands_timed_out()
         message = (f"simulation diverged: {self.diverged}" if self.diverged is not None else
                    "waiting for a controller" if not self.started else
                    "waiting for a command" if waiting else

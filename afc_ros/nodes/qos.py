@@ -9,12 +9,16 @@
 * ``REFERENCE``: reliable and transient-local ("latched"): a controller that starts after the
   reference node still receives the current horizon. Subscribers must ask for
   transient-local too (``ros2 topic pub --qos-durability transient_local`` to publish one).
+  Its history covers the whole horizon (``reference_history``): each point goes out once,
+  so a late joiner needs every message of the last horizon, not only the newest.
 * ``CLOCK``: reliable, depth 100 for the recorder; rclpy's own /clock subscription is
   best effort with depth 1, which a reliable publisher serves.
 * ``DIAGNOSTICS``: the diagnostic_aggregator default, reliable depth 10.
 """
 
 from __future__ import annotations
+
+import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -30,6 +34,14 @@ DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=
                          durability=DurabilityPolicy.VOLATILE)
 
 INBOUND_DEPTH = 1000
+
+
+def reference_history(horizon_s: float, publish_rate: float) -> QoSProfile:
+    """REFERENCE with a history deep enough that a late-joining subscriber receives the
+    messages of one whole horizon (one message per publish period), at least REFERENCE's."""
+    depth = max(REFERENCE.depth, min(INBOUND_DEPTH, math.ceil(horizon_s * publish_rate) + 2))
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=REFERENCE.reliability,
+                      durability=REFERENCE.durability)
 
 
 def inbound(offered: QoSProfile) -> QoSProfile:

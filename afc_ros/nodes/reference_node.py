@@ -42,7 +42,8 @@ class ReferenceNode(Node):
                                  f"two publish periods ({2.0 / p['publish_rate']:g} s), or the controller starves")
         self.published = 0
         self.next_index = 0  # first grid point not published yet
-        self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.REFERENCE)
+        self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.reference_history(
+            span, p["publish_rate"]))
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
         # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in

@@ -1,0 +1,30 @@
+# Real-time operation: the limits a loop paced by the wall clock needs, read over a scenario.
+#   ros2 run afc_ros plant_node --ros-args --params-file config/scenarios/paper_b.yaml --params-file config/realtime.yaml
+#   python -m afc_ros.run config/scenarios/paper_b.yaml --params-file config/realtime.yaml --out runs/rt
+# Why these values (doc/decisions.md, "Real time: the loop delay and the shipped limits"):
+# unlimited, the paper's law at 1 kHz tolerates one control period of loop delay and diverges
+# at two; with 200 N m per joint it tracks through 10 ms of delay (max |e| 0.056 rad).  The
+# paper's scenario files keep their unlimited torque so that lockstep runs stay the paper's.
+plant_node:
+  ros__parameters:
+    mode: realtime
+    effort_limit: [200.0, 200.0]   # what the actuators deliver [N m], whatever is commanded
+    command_timeout: 0.1           # no command for 0.1 s (wall): ...
+    on_command_timeout: zero       # ... the actuators let go
+
+controller_node:
+  ros__parameters:
+    mode: realtime
+    use_sim_time: true             # the plant's /clock
+    effort_limit: [200.0, 200.0]   # the law clamps and stops adapting while clamped
+    state_timeout: 0.1             # no joint state for 0.1 s (wall): zero torque until they return
+    trip:
+      max_error: 1.0               # |e| beyond 1 rad (the paper's transient peaks at 0.5): trip
+      action: zero
+
+reference_node:
+  ros__parameters:
+    use_sim_time: true
+    # 5 s ahead: a reference node that hears the plant's /clock late (DDS discovery took
+    # 2.2-3.3 s in 8 of 10 starts here) still covers the controller's states meanwhile
+    horizon_points: 5000
