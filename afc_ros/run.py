@@ -141,9 +141,10 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
         nodes.append(make_watcher(Node, scenario, watch, **common))
-        nodes.append(ReferenceNode(parameter_overrides=[sim_time], **common))
-        nodes.append(ControllerNode(parameter_overrides=ctrl_overrides, **common))
-        nodes.append(PlantNode(parameter_overrides=plant_overrides, **common))
+        loop = [ReferenceNode(parameter_overrides=[sim_time], **common),
+                ControllerNode(parameter_overrides=ctrl_overrides, **common),
+                PlantNode(parameter_overrides=plant_overrides, **common)]
+        nodes += loop
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
@@ -160,7 +161,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         wall = time.perf_counter() - start
         # Stop the loop where it is: the plant leaves the executor (it steps no more), every other
         # node keeps running while the recorder takes what is still in flight.
-        executor.remove_node(nodes[-1])
+        executor.remove_node(loop[-1])
+        for node in loop:  # their final counters into the bag
+            node.publish_diagnostics()
         recorder.drain(executor.spin_once)
         recorder.writer.custom_data["wall_time_s"] = repr(wall)
     finally:

@@ -193,3 +193,35 @@ def test_plant_stops_at_its_last_finite_state_when_the_simulation_diverges(harne
     assert max(m.header.stamp.nanosec for m in states) == 20_000_000  # t = 0.020 s was the last state
     message, values = harness.diagnostics["/plant_node"]
     assert message.startswith("simulation diverged") and values["commands before start or after divergence"] == "5"
+
+
+def test_controller_warns_when_the_plant_steps_at_another_period(harness):
+    """A plant stepping 2 ms (its own file) against control_rate 1 kHz: the law would adapt at
+    half speed.  Every state is counted as off the control period, and /diagnostics says why."""
+    sim = Parameter("use_sim_time", value=True)
+    harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
+    controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim]))
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[Parameter("step_size", value=0.002)]))
+    harness.spin(1.5)
+    assert plant.k > 100 and controller.off_period >= plant.k - 2
+    message, values = harness.diagnostics["/controller_node"]
+    assert message == "states 2 ms apart, control period 1 ms: plant step_size must be 1/control_rate"
+    assert int(values["states off the control period"]) > 100
+
+
+def test_plant_in_lockstep_warns_about_a_second_command_publisher(harness):
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("wait_for_controller", value=False)]))
+    first = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
+    second = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
+    harness.spin(1.3)
+    message, values = harness.diagnostics["/plant_node"]
+    assert plant.command_publishers == 2 and values["command publishers"] == "2"
+    assert message == "2 command publishers: lockstep needs exactly one"
+    harness.probe.destroy_publisher(second)
+    harness.spin(1.3)
+    message, values = harness.diagnostics["/plant_node"]
+    assert plant.command_publishers == 1 and "command publishers" not in message
+    first.publish(Float64MultiArray(data=[1.0, 1.0]))
+    harness.spin(0.1)
+    assert plant.k == 1  # one publisher: the loop steps as always

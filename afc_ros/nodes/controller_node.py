@@ -25,7 +25,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..core.reference import ReferenceBuffer
 from ..core.safety import trip_reason
-from ..core.timing import ns_to_seconds
+from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
@@ -53,6 +53,8 @@ class ControllerNode(Node):
         self._plant_matched = False
         self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
+        self.off_period = 0  # consecutive states not one control period apart (plant step != 1/control_rate)
+        self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self.stale_episodes = 0  # realtime: times the states stopped for state_timeout
         self.trips = 0
         self.tripped: Optional[str] = None  # why the controller stopped commanding the arm
@@ -73,6 +75,9 @@ class ControllerNode(Node):
         self._gate = MatchGate(self, self.cmd_pub)
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
+        self._period_ns = seconds_to_ns(self._period_s)
+        self._off_gap_s = 0.0
+        self._off_reported = 0  # off_period at the last diagnostics report
         self._last_update_wall: Optional[float] = None
         self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
         if not self.lockstep:
@@ -83,7 +88,7 @@ class ControllerNode(Node):
             if p["state_timeout"] > 0.0:
                 # wall clock: with the plant gone, /clock (and so sim time) stops too
                 self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
-        self.create_timer(1.0, self._diagnostics, clock=self.steady)
+        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
 
@@ -102,6 +107,7 @@ class ControllerNode(Node):
             # last_ns): a stale or foreign message, never a reason to command the arm.
             self.health.reject("joint_states", "stamp going backwards")
             return
+        self._check_period(t_ns)
         self.pending = (t_ns, x)
         self._last_state_wall = time.monotonic()
         if self._safe:
@@ -110,12 +116,27 @@ class ControllerNode(Node):
         if self.lockstep or self.last_ns is None:
             self._try_update()
 
+    def _check_period(self, t_ns: int) -> None:
+        """Consecutive states must be one control period apart: the law integrates over
+        1/control_rate, so a plant stepping at another step_size (another process, another
+        file) would make it adapt at the wrong speed.  Counted and warned, not refused."""
+        last, self._last_seen_ns = self._last_seen_ns, t_ns
+        if last is None or t_ns == last or t_ns - last == self._period_ns:
+            return
+        self.off_period += 1
+        self._off_gap_s = ns_to_seconds(t_ns - last)
+        self.get_logger().warning(
+            f"joint_states {self._off_gap_s * 1e3:g} ms apart, but control_rate {self.params['control_rate']:g} Hz "
+            f"expects {self._period_ns / 1e6:g} ms: give the plant step_size = 1/control_rate "
+            f"({self.off_period} so far)", throttle_duration_sec=5.0)
+
     def _trip(self, t_ns: int, reason: str) -> None:
         self.tripped = f"t = {ns_to_seconds(t_ns):.3f} s: {reason}"
         self.trips += 1
         self.get_logger().error(f"divergence trip at {self.tripped}; commanding "
                                 + ("zero torque" if self.params["trip.action"] == "zero" else "the last torque")
                                 + f", parameters kept; call {self.get_fully_qualified_name()}/reset_trip to resume")
+        self.publish_diagnostics()  # now, not at the next 1 s report: a short run may end before it
 
     def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         """Resume control after a trip; the check runs again on the next state."""
@@ -145,7 +166,7 @@ class ControllerNode(Node):
         """/clock went back (plant restart, bag loop): the loop starts over at the new time.
         The learned parameters are kept: it is the same arm (doc/decisions.md, "Time jumps")."""
         self.time_jumps += 1
-        self.last_ns, self.pending = None, None
+        self.last_ns, self.pending, self._last_seen_ns = None, None, None
         self.references.clear()
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
                                   "(learned parameters kept)")
@@ -229,7 +250,9 @@ class ControllerNode(Node):
             raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
         self.law.params = afc_params(values)
 
-    def _diagnostics(self) -> None:
+    def publish_diagnostics(self) -> None:
+        """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
+        from the run tool at the end of a run, so that a bag holds the final counters."""
         now = time.monotonic()
         mark_wall, mark_ticks, mark_t = self._rate_mark
         t = ns_to_seconds(self.last_ns) if self.last_ns is not None else None
@@ -247,8 +270,12 @@ class ControllerNode(Node):
                        f"{'nothing' if end is None else f'{ns_to_seconds(end):.3f} s'}; is reference_node running, "
                        "with the same use_sim_time?)") if self.pending else "waiting for joint_states"
             level, message = WARN, ("stalled: " if stalled else "") + waiting
+        elif self.off_period > self._off_reported:  # since the last report
+            level, message = WARN, (f"states {self._off_gap_s * 1e3:g} ms apart, control period "
+                                    f"{self._period_ns / 1e6:g} ms: plant step_size must be 1/control_rate")
         else:
             level, message = OK, "running"
+        self._off_reported = self.off_period
         self.health.publish(level, message, {
             "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
@@ -256,7 +283,7 @@ class ControllerNode(Node):
             "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
             "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
-            "trips": self.trips,
+            "trips": self.trips, "states off the control period": self.off_period,
         })
 
 

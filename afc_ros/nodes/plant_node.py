@@ -67,6 +67,7 @@ class PlantNode(Node):
         self.resent = 0
         self._step_timer = None
         self.diverged: Optional[str] = None  # why the simulation stopped for good
+        self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
@@ -77,7 +78,7 @@ class PlantNode(Node):
         self.late_steps = 0  # realtime: steps that started more than one period late
         self._last_step_wall: Optional[float] = None
         self.create_timer(_POLL_S, self._poll, clock=self.steady)
-        self.create_timer(1.0, self._diagnostics, clock=self.steady)
+        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(
             f"{p['mode']} mode, step {p['step_size'] * 1e3:g} ms x {p['substeps']} RK4 sub-steps; "
@@ -120,6 +121,8 @@ class PlantNode(Node):
                                           + ("zero torque" if zero else "the last command"),
                                           throttle_duration_sec=5.0)
             return
+        if self.lockstep:
+            self._check_single_controller()
         # lockstep, or real time before the first command: the state at t_k awaits its command
         waited = time.monotonic() - self._last_progress
         if waited > self.params["command_timeout"]:
@@ -131,6 +134,19 @@ class PlantNode(Node):
             # that did see it ignores the copy (it answers every stamp once), so this is safe.
             self.resent += 1
             self._publish()
+
+    def _check_single_controller(self) -> None:
+        """Lockstep is one state out, one command in: every command advances the plant a step,
+        so a second command publisher (a second controller, a teleop, a replayed bag) breaks
+        the protocol.  Warned and counted on /diagnostics; the plant does not pause, because a
+        killed controller stays in the DDS graph for its lease (about 20 s here) and pausing
+        would stall the restart it is waiting for."""
+        self.command_publishers = self.count_publishers(self.cmd_sub.topic_name)
+        if self.command_publishers > 1:
+            self.get_logger().warning(
+                f"lockstep: {self.command_publishers} publishers on {self.cmd_sub.topic_name} (a dead one stays "
+                "listed for about 20 s); each command advances the plant one step, so exactly one controller "
+                "may publish", throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------------ stepping
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -173,6 +189,7 @@ class PlantNode(Node):
             self._step_timer.cancel()
         self.get_logger().error(f"simulation diverged, stopped at the last finite state: {reason}; "
                                 "restart plant_node (an effort_limit prevents this)")
+        self.publish_diagnostics()  # now, not at the next 1 s report
 
     def _publish(self) -> None:
         self._last_publish = time.monotonic()
@@ -213,23 +230,28 @@ class PlantNode(Node):
         if "real_time_factor" in changed and self._running_realtime():
             self._start_step_timer(values["real_time_factor"])
 
-    def _diagnostics(self) -> None:
+    def publish_diagnostics(self) -> None:
+        """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
+        from the run tool at the end of a run, so that a bag holds the final counters."""
         t = ns_to_seconds(self.k * self.step_ns)
         waiting = (self.started and not self._running_realtime()
                    and time.monotonic() - self._last_progress > self.params["command_timeout"])
         silent = self._running_realtime() and self._commands_timed_out()
+        several = self.lockstep and self.command_publishers > 1
         message = (f"simulation diverged: {self.diverged}" if self.diverged is not None else
                    "waiting for a controller" if not self.started else
+                   f"{self.command_publishers} command publishers: lockstep needs exactly one" if several else
                    "waiting for a command" if waiting else
                    f"no command for {self.params['command_timeout']:g} s: "
                    + ("zero torque" if self.params["on_command_timeout"] == "zero" else "holding the last command")
                    if silent else "running")
-        level = ERROR if self.diverged is not None else WARN if (waiting or silent or not self.started) else OK
+        level = ERROR if self.diverged is not None else WARN if (waiting or silent or several or not self.started) else OK
         self.health.publish(level, message, {
             "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
             "held commands": self.held, "late steps (overruns)": self.late_steps,
             "commands before start or after divergence": self.unexpected, "states re-sent": self.resent,
             "saturated steps": self.saturated, "command timeout steps": self.timeout_steps,
+            "command publishers": self.command_publishers,
         })
 
 

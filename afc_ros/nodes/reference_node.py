@@ -50,7 +50,7 @@ class ReferenceNode(Node):
         # about 1 of 6 three-process lockstep runs: node time 0.53 s, last publish at 0.51 s, the
         # loop deadlocked). A wall-clock timer calls the same idempotent publish as a safety net.
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
-        self.create_timer(1.0, self._diagnostics, clock=self.steady)
+        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.params.on_change(self._apply_params)
         self._publish()
@@ -83,7 +83,9 @@ class ReferenceNode(Node):
         self.reference = build_reference(values)
         self.next_index = 0  # republish the horizon from now on with the new shape
 
-    def _diagnostics(self) -> None:
+    def publish_diagnostics(self) -> None:
+        """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
+        from the run tool at the end of a run, so that a bag holds the final counters."""
         self.health.publish(OK, "publishing", {"messages": self.published,
                                                "node time [s]": self.get_clock().now().nanoseconds * 1e-9})
 
