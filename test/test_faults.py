@@ -18,7 +18,7 @@ from std_msgs.msg import Float64MultiArray
 from afc_ros.nodes import qos
 from afc_ros.nodes.messages import LabelledArray, Rejected, joint_state_to_x
 
-from conftest import RosProbe
+from conftest import CONFIG, RosProbe
 
 SIM = ("-p", "use_sim_time:=true")
 
@@ -78,42 +78,58 @@ def error(states) -> np.ndarray:
     return np.abs(np.sin(t)[:, None] - q)
 
 
-def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, processes, timeline, capsys):
+@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, processes, timeline, capsys, mode):
     """The plant is killed at t >= 1 s and started again: its /clock starts over at 0. The
     controller and the reference node follow the new time, the loop closes again, and the
-    controller keeps what it learned (its ‖θ_f‖ carries on instead of starting from 0)."""
-    processes.start(domain, "plant_node")
+    controller keeps what it learned (its ‖θ_f‖ carries on instead of starting from 0).
+    In real time (config/realtime.yaml) the controller meanwhile commands zero torque (its
+    state timeout), and the new plant's clock starts with the first command."""
+    extra = ("--params-file", str(CONFIG / "realtime.yaml")) if mode == "realtime" else ()
+    processes.start(domain, "plant_node", *extra)
     timeline.wait_matched()
-    processes.start(domain, "reference_node", *SIM)
-    processes.start(domain, "controller_node", *SIM)
-    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000, 60.0), processes.output("plant_node")
+    processes.start(domain, "reference_node", *SIM, *extra)
+    processes.start(domain, "controller_node", *SIM, *extra)
+    # the first run goes on until the watcher also hears the controller's ~/state (DDS discovery
+    # of a new process took up to 3 s here)
+    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000 and timeline.theta_f, 60.0), \
+        processes.output("plant_node")
     first = list(timeline.states)
     assert processes.stop_one("plant_node", signal.SIGKILL) == -signal.SIGKILL
-    processes.start(domain, "plant_node", scenario="paper_b")
+    processes.start(domain, "plant_node", *extra)
     restarted = lambda: [s for s in timeline.states[len(first):]]
-    assert timeline.spin_until(lambda: len(restarted()) > 0 and restarted()[-1][0] >= 1_000_000_000, 60.0), \
+    assert timeline.spin_until(lambda: len(restarted()) > 0, 60.0), \
         processes.output("controller_node") + processes.output("reference_node")
+    # The watcher may match the new plant after its first states (discovery again), so the new
+    # run is checked from the first state seen, over 0.8 s, against the same window of the first.
+    seen = restarted()[0][0]
+    start, end = max(seen, 200_000_000), max(seen, 200_000_000) + 800_000_000
+    assert timeline.spin_until(lambda: restarted()[-1][0] >= end, 60.0), processes.output("controller_node")
     second = restarted()
-    assert second[0][0] < first[-1][0]  # time went back
     ticks = sorted({t for t, _ in second})
-    # a new run from (near) 0 without a gap; the watcher may match the new plant a little after
-    # its first states (discovery of a new process), so the first ones seen can be late
-    assert ticks[0] < 300_000_000 and ticks[-1] >= 1_000_000_000
-    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))
+    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no gap from there on
+    # time went back, and the controller followed it
     assert timeline.spin_until(lambda: int(timeline.diagnostics.get("/controller_node", {})
                                             .get("time jumps back", 0)) >= 1, 5.0)
-    window = lambda states: [s for s in states if 200_000_000 <= s[0] <= 1_000_000_000]
-    e1, e2 = error(window(first)).max(), error(window(second)).max()
+    window = lambda states: [s for s in states if start <= s[0] <= end]
+    first_window = window(first)
+    if len(first_window) < 100:  # the first run stopped before this window: compare with its 0.2-1 s
+        first_window = [s for s in first if 200_000_000 <= s[0] <= 1_000_000_000]
+    e1, e2 = error(first_window).max(), error(window(second)).max()
     assert np.all(np.isfinite(error(second)))
     before = [v for i, v in timeline.theta_f if i <= len(first)]
     after = [v for i, v in timeline.theta_f if i > len(first)]
-    assert before and after and before[-1] > 0.1
+    assert before and after and before[-1] > 0.1, processes.output("controller_node") + processes.output("plant_node")
     assert after[0] > 0.5 * before[-1]  # not the initial θ_f = 0: the learned parameters were kept
-    assert e2 < 1.2 * e1  # and the second transient is no worse than the first
+    # and the second transient is no worse than the first (real time: jitter, a looser bound)
+    assert e2 < (1.2 if mode == "lockstep" else 2.0) * e1, processes.output("controller_node") + processes.output("plant_node")
     codes = processes.stop()
     assert all(code == 0 for code in codes.values()), codes
+    if mode == "realtime":
+        assert int(timeline.diagnostics["/controller_node"]["state timeouts (zero torque)"]) >= 1
     with capsys.disabled():
-        print(f"\n  plant restart: max |e| over 0.2-1 s {e1:.4f} rad before, {e2:.4f} rad after "
+        print(f"\n  plant restart ({mode}): max |e| over {start / 1e9:.1f}-{end / 1e9:.1f} s {e1:.4f} rad before, "
+              f"{e2:.4f} rad after "
               f"(‖θ_f‖ {before[-1]:.3f} before, {after[0]:.3f} at the first update after)")
 
 

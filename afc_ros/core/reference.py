@@ -9,10 +9,9 @@ numpy's per-call overhead costs more than the arithmetic.
 from __future__ import annotations
 
 import bisect
-import collections
 import math
 from dataclasses import dataclass
-from typing import Deque, NamedTuple, Optional, Sequence, Tuple
+from typing import List, NamedTuple, Optional, Sequence, Tuple
 
 Vector = Tuple[float, ...]
 
@@ -89,36 +88,51 @@ class SampledTrajectory:
 
 
 class ReferenceBuffer:
-    """The trajectories received and still useful; the newest one covering t answers.
+    """The trajectories received and still useful, kept in order of their first time.
 
     A reference node publishes horizons ahead of time, so the sample for tick k is normally
     here before the state for tick k arrives, whatever the order in which the two topics are
     delivered.  Trajectories are dropped by time (:meth:`prune`), never by count: at a high
     publish rate one message may hold a single point, and evicting by count could discard
-    the sample of the current tick.  ``limit`` only bounds memory against a flood.
+    the sample of the current tick.  ``limit`` only bounds memory against a flood.  A 5 s
+    horizon published point by point holds about 500 trajectories, so lookups bisect on the
+    first times instead of scanning.
     """
 
     def __init__(self, limit: int = 10_000) -> None:
-        self._items: Deque[SampledTrajectory] = collections.deque(maxlen=limit)
+        self._limit = limit
+        self._items: List[SampledTrajectory] = []
+        self._starts: List[int] = []  # first time of each item, non-decreasing
 
     def add(self, trajectory: SampledTrajectory) -> None:
+        """Store ``trajectory``; stored ones that start after it are dropped.  A trajectory
+        that starts earlier than what is stored restarts the stream (the clock went back, or
+        the reference changed shape): horizons from the old future no longer apply.  The
+        controller relies on this, not on clearing at its own clock jump, because the
+        reference node may hear the jump first and its new horizon arrive before the
+        controller's jump callback runs."""
+        start = trajectory.times_ns[0]
+        keep = bisect.bisect_right(self._starts, start)
+        del self._items[keep:], self._starts[keep:]
         self._items.append(trajectory)
-
-    def clear(self) -> None:
-        self._items.clear()
+        self._starts.append(start)
+        if len(self._items) > self._limit:
+            del self._items[0], self._starts[0]
 
     def prune(self, before_ns: int) -> None:
         """Forget trajectories that end before ``before_ns`` (the controller is past them)."""
-        self._items = collections.deque((t for t in self._items if t.times_ns[-1] >= before_ns),
-                                        maxlen=self._items.maxlen)
+        kept = [(s, t) for s, t in zip(self._starts, self._items) if t.times_ns[-1] >= before_ns]
+        self._starts, self._items = [s for s, _ in kept], [t for _, t in kept]
 
     def end_ns(self) -> Optional[int]:
         """Latest time any stored trajectory reaches (for "waiting for a reference" messages)."""
         return max((t.times_ns[-1] for t in self._items), default=None)
 
     def sample(self, t_ns: int) -> Optional[ReferenceSample]:
-        for traj in reversed(self._items):
-            s = traj.sample(t_ns)
+        """The sample at ``t_ns`` from the latest-starting trajectory that covers it (of two
+        that overlap, the later one was received later: it answers)."""
+        for i in range(bisect.bisect_right(self._starts, t_ns) - 1, -1, -1):
+            s = self._items[i].sample(t_ns)
             if s is not None:
                 return s
         return None

@@ -150,16 +150,18 @@ class ControllerNode(Node):
         return response
 
     def _check_stale(self) -> None:
-        """realtime: no new state for state_timeout (wall) -> command zero torque, every check,
-        until a state comes; the plant would otherwise hold the last torque on an arm nobody
-        watches.  (In lockstep the plant waits instead, and a command would advance it.)"""
-        if self._last_state_wall is None or time.monotonic() - self._last_state_wall <= self.params["state_timeout"]:
+        """realtime: no new state for state_timeout (wall) -> command zero torque once, and
+        nothing more until a state comes; the plant would otherwise hold the last torque on an
+        arm nobody watches.  Once, not repeatedly: the plant holds it, and a restarted plant
+        must start its clock on an answer to its state, not on a stream of zeros.  (In
+        lockstep the plant waits instead, and a command would advance it.)"""
+        if self._safe or self._last_state_wall is None or \
+                time.monotonic() - self._last_state_wall <= self.params["state_timeout"]:
             return
-        if not self._safe:
-            self._safe = True
-            self.stale_episodes += 1
-            self.get_logger().warning(f"no joint_states for {self.params['state_timeout']:g} s: commanding zero "
-                                      "torque until they return")
+        self._safe = True
+        self.stale_episodes += 1
+        self.get_logger().warning(f"no joint_states for {self.params['state_timeout']:g} s: commanded zero "
+                                  "torque; control resumes with the next state")
         self._send(effort_to_command((0.0,) * len(self.joints)))
 
     def _on_time_jump_back(self, delta_ns: int) -> None:
@@ -167,7 +169,8 @@ class ControllerNode(Node):
         The learned parameters are kept: it is the same arm (doc/decisions.md, "Time jumps")."""
         self.time_jumps += 1
         self.last_ns, self.pending, self._last_seen_ns = None, None, None
-        self.references.clear()
+        # the references stay: the reference node's new horizon restarts them (ReferenceBuffer.add),
+        # and it may already be here, ahead of this callback
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
                                   "(learned parameters kept)")
 
