@@ -7,6 +7,8 @@ Prints, side by side:
   in one process, bare and as the run tool runs it (with the recorder), and as three processes;
 * where one in-process step goes: plant step and controller update (measured inside the
   nodes) against the messaging around them;
+* real time across three processes with config/realtime.yaml: the share of plant steps on a
+  held command, the controller's update time under that load, and the tracking error;
 and ratios to real time (1 kHz control) and to the round-trip floor.
 
 Usage: python benchmarks/bench_ros.py
@@ -14,6 +16,7 @@ Usage: python benchmarks/bench_ros.py
 
 from __future__ import annotations
 
+import math
 import os
 import random
 import subprocess
@@ -27,7 +30,9 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import rclpy  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from afc_ros.nodes import qos  # noqa: E402
@@ -39,6 +44,7 @@ from afc_ros.run import run_pipeline  # noqa: E402
 from afc_ros.scenario import load_scenario  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
+REALTIME = Path(__file__).resolve().parents[1] / "config" / "realtime.yaml"
 ECHO = """
 import signal, threading, rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -136,20 +142,28 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
     return out
 
 
-def three_processes(wall_s: float) -> float:
-    """µs per lockstep step with each node in its own process (measured from /clock)."""
-    env = dict(os.environ)
-    args = ["--ros-args", "--params-file", str(SCENARIO)]
-    procs = [subprocess.Popen([sys.executable, "-m", f"afc_ros.nodes.{name}", *args, *extra], env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-             for name, extra in (("reference_node", ["-p", "use_sim_time:=true"]),
-                                 ("controller_node", ["-p", "use_sim_time:=true"]), ("plant_node", []))]
+def _start_three(files: list[str]) -> list[subprocess.Popen]:
+    """reference, controller and plant as three processes, with ``files`` as --params-file."""
+    args = ["--ros-args", *(a for f in files for a in ("--params-file", f))]
+    return [subprocess.Popen([sys.executable, "-m", f"afc_ros.nodes.{name}", *args, *extra], env=dict(os.environ),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for name, extra in (("reference_node", ["-p", "use_sim_time:=true"]),
+                                ("controller_node", ["-p", "use_sim_time:=true"]), ("plant_node", []))]
+
+
+def _watch(procs: list[subprocess.Popen], wall_s: float, on_state=None):
+    """Spin a probe on /clock (and /diagnostics, /joint_states) for ``wall_s`` once the loop
+    has passed t = 0.2 s; returns (sim-time advance [s], wall [s], latest diagnostics per node)."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
-    node = rclpy.create_node("bench_clock", context=ctx)
-    last = [0]
+    node = rclpy.create_node("bench_probe", context=ctx)
+    last, diagnostics = [0], {}
     node.create_subscription(Clock, "/clock", lambda m: last.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec),
                              qos.CLOCK)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diagnostics.update(
+        {s.name.split(":")[0]: {kv.key: kv.value for kv in s.values} for s in m.status}), qos.DIAGNOSTICS)
+    if on_state is not None:
+        node.create_subscription(JointState, "/joint_states", on_state, qos.inbound(qos.STATE))
     ex = events_executor(context=ctx)
     ex.add_node(node)
     try:
@@ -159,8 +173,7 @@ def three_processes(wall_s: float) -> float:
         t0, start = last[0], time.perf_counter()
         while time.perf_counter() - start < wall_s:
             ex.spin_once(timeout_sec=0.1)
-        steps = (last[0] - t0) / 1e6
-        return (time.perf_counter() - start) / max(steps, 1) * 1e6
+        return (last[0] - t0) / 1e9, time.perf_counter() - start, diagnostics
     finally:
         ex.shutdown()
         rclpy.try_shutdown(context=ctx)
@@ -168,6 +181,31 @@ def three_processes(wall_s: float) -> float:
             p.terminate()
         for p in procs:
             p.wait(timeout=10)
+
+
+def three_processes(wall_s: float) -> float:
+    """µs per lockstep step with each node in its own process (measured from /clock)."""
+    sim_s, wall, _ = _watch(_start_three([str(SCENARIO)]), wall_s)
+    return wall / max(sim_s * 1e3, 1) * 1e6
+
+
+def three_processes_realtime(wall_s: float) -> dict:
+    """Real time across three processes with config/realtime.yaml: how much of the plant's
+    pace the controller keeps, and the tracking error it leaves."""
+    errors = []
+
+    def on_state(msg: JointState) -> None:
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if t >= 2.0:
+            errors.append(max(abs(math.sin(t) - q) for q in msg.position))
+
+    sim_s, wall, diag = _watch(_start_three([str(SCENARIO), str(REALTIME)]), wall_s, on_state)
+    plant, ctrl = diag.get("/plant_node", {}), diag.get("/controller_node", {})
+    steps = int(plant.get("steps", 0))
+    return {"rtf": sim_s / wall, "held": int(plant.get("held commands", 0)) / max(steps, 1),
+            "late": int(plant.get("late steps (overruns)", 0)), "steps": steps,
+            "update_us": float(ctrl.get("mean update [us]", "nan")), "trips": ctrl.get("trips", "?"),
+            "max_e": max(errors, default=float("nan"))}
 
 
 def main() -> None:
@@ -180,6 +218,7 @@ def main() -> None:
         recorded, _ = run_pipeline(scenario, 5.0, Path(tmp) / "bench")
     monitored = recorded.wall_time_s / len(recorded.t) * 1e6
     mp = three_processes(8.0)
+    rt = three_processes_realtime(8.0)
     period = 1000.0
     print("\nbare round trip (publish -> callback -> reply)")
     print(f"  one process     {rt_in:8.1f} µs")
@@ -192,6 +231,10 @@ def main() -> None:
     print(f"  + recorder and run watcher   {monitored:8.1f} µs   {period / monitored:5.2f}x real time")
     print(f"  3 processes                  {mp:8.1f} µs   {period / mp:5.2f}x real time   "
           f"{mp / rt_mp:4.1f}x the cross-process round trip")
+    print("\nreal time, 3 processes, config/realtime.yaml over paper case (b), 8 s")
+    print(f"  sim s per wall s {rt['rtf']:.2f}; held commands {100 * rt['held']:.0f} % of {rt['steps']} plant "
+          f"steps, {rt['late']} late steps; controller update {rt['update_us']:.0f} µs mean (alone: see "
+          f"bench_core); trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
 
 
 if __name__ == "__main__":
