@@ -18,7 +18,8 @@ trip, a plant whose simulation diverged, a recorder that lost messages); one fro
 itself (controller or plant) also flags the run as diverged, samples kept.  ``metrics.json``
 carries every node's last /diagnostics report (``final_diagnostics``).
 
-Exit status: 0 every bag analysed and tracked, 1 a run diverged, 2 a bag could not be read.
+Exit status: 0 every bag analysed and tracked, 1 a run diverged or a node reported ERROR,
+2 a bag could not be read.
 """
 
 from __future__ import annotations

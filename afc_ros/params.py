@@ -164,7 +164,9 @@ PLANT: Tuple[ParamSpec, ...] = (
     _mode("advance one step per received command (deterministic)"),
     ParamSpec("real_time_factor", DOUBLE, 1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
               low=0.0, high=1000.0, read_only=False),
-    ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected"),
+    ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected and "
+              "every known subscriber of the states and /clock is matched; in realtime, then start it with the "
+              "first command"),
     _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns (lockstep: it "
               "waits) or applies on_command_timeout (realtime) [s]", high=3600.0),
     ParamSpec("on_command_timeout", STRING, "zero", "realtime: the torque once commands stopped for command_timeout: "
@@ -215,7 +217,8 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("trip.action", STRING, "zero", "What a tripped controller commands: zero torque or hold the last one",
               choices=("zero", "hold")),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
-              "controller commands zero torque until states return; 0 = never [s]", low=0.0, high=3600.0),
+              "controller commands zero torque once (the plant holds it) and updates nothing until states "
+              "return; 0 = never [s]", low=0.0, high=3600.0),
     _pair("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
           "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),

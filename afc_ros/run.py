@@ -10,7 +10,8 @@ and ``DIR`` the overlaid figures and ``summary.json``.
 A small watcher follows /joint_states and /reference only to stop the run: at the end, when
 the loop diverges (``core.simulate.divergence``) or when no new state came for 10 s.
 
-Exit status: 0 tracked, 1 diverged or stalled (reported), 2 bad arguments or scenario.
+Exit status: 0 tracked, 1 diverged, stalled or a node reported ERROR (reported), 2 bad arguments
+or scenario.
 """
 
 from __future__ import annotations

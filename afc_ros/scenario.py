@@ -144,7 +144,7 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
         for f, doc in docs:
             own = node_parameters(doc, node, str(f))
             validate(node, own, str(f))  # each file's values against the rules, naming that file
-            values.update(own)
+            values.update(own)  # file by file, as rcl does: a later file's /** beats an earlier node section
         values.update((overrides or {}).get(node, {}))
         sections[node] = validate(node, values, " + ".join(str(f) for f in files))
     try:

@@ -35,18 +35,45 @@ def test_buffer_answers_from_the_horizon_covering_the_stamp_and_prunes_by_time()
     assert buf.sample(1_999 * MS) is None and buf.sample(2_000 * MS) is not None
 
 
-def test_an_earlier_start_restarts_the_stream_and_overlaps_go_to_the_later():
-    """A reference node that heard /clock go back republishes from the new time: what the
-    buffer held from the old future is dropped, whichever callback ran first.  An overlapping
-    horizon that starts later (a publisher of full horizons) answers where it covers."""
+def test_a_republished_reference_supersedes_the_later_horizons():
+    """The reference changed shape and was republished from now: from there on it answers,
+    not the chunks published earlier for the same future."""
     buf = ReferenceBuffer()
-    for k in range(100, 110):  # the old run, at 1.0-1.1 s
-        buf.add(horizon(10 * k, 10, value=5.0))
-    buf.add(horizon(0, 20))  # the clock went back to 0: a new horizon
-    assert buf.sample(0).q == (0.0, 0.0)
-    assert buf.sample(1_050 * MS) is None and buf.end_ns() == 19 * MS  # the old future is gone
-    buf.add(horizon(5, 20, value=1.0))  # overlaps [5, 19] ms, starts later
-    assert buf.sample(4 * MS).q == (0.004, 0.004) and buf.sample(5 * MS).q == (1.005, 1.005)
+    for k in range(10):
+        buf.add(horizon(10 * k, 10), now_ns=0)
+    buf.add(horizon(30, 20, value=1.0), now_ns=30 * MS)
+    assert buf.sample(29 * MS).q == (0.029, 0.029)
+    assert buf.sample(45 * MS).q == (1.045, 1.045) and buf.sample(60 * MS) is None
+
+
+def test_a_clock_jump_keeps_the_new_horizon_whichever_callback_runs_first():
+    """The plant restarted: /clock went from 1.1 s back to 0, the reference node republished
+    from 0.  If its horizon arrives before the controller's jump callback, it starts in the
+    controller's past and only joins; the callback then forgets the old future.  Arriving
+    after the callback, it supersedes.  Either way the new time is served by the new horizon."""
+    for horizon_first in (True, False):
+        buf = ReferenceBuffer()
+        for k in range(100, 111):  # the old run, 1.00-1.11 s
+            buf.add(horizon(10 * k, 10, value=5.0), now_ns=10 * k * MS)
+        if horizon_first:
+            buf.add(horizon(0, 20), now_ns=1_100 * MS)
+            assert buf.sample(1_050 * MS) is not None  # not yet told of the jump: nothing dropped
+            buf.forget_after(0 + (1_100 * MS - 0) // 2)  # the controller's jump callback
+        else:
+            buf.forget_after(550 * MS)
+            buf.add(horizon(0, 20), now_ns=None)
+        assert buf.sample(0).q == (0.0, 0.0) and buf.sample(19 * MS).q == (0.019, 0.019)
+        assert buf.sample(1_050 * MS) is None and buf.end_ns() == 19 * MS
+
+
+def test_a_restarted_reference_node_does_not_wipe_the_valid_horizon():
+    """A new reference node publishes from its time 0 before it hears /clock; at 10 s the
+    controller keeps the horizon its predecessor published."""
+    buf = ReferenceBuffer()
+    for k in range(1000, 1010):
+        buf.add(horizon(10 * k, 10), now_ns=10 * k * MS)
+    buf.add(horizon(0, 20, value=3.0), now_ns=10_050 * MS)
+    assert buf.sample(10_060 * MS).q == (10.06, 10.06)
 
 
 def test_buffer_memory_is_bounded_against_a_flood():

@@ -225,3 +225,23 @@ def test_plant_in_lockstep_warns_about_a_second_command_publisher(harness):
     first.publish(Float64MultiArray(data=[1.0, 1.0]))
     harness.spin(0.1)
     assert plant.k == 1  # one publisher: the loop steps as always
+
+
+def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
+    """Real time, the reference node not up yet: the controller has states but nothing to
+    track, commands nothing (not even its state-timeout zero), and the plant's clock does not
+    start; once the reference comes, the first command starts it and the arm is tracked."""
+    sim = Parameter("use_sim_time", value=True)
+    realtime = Parameter("mode", value="realtime")
+    controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim, realtime]))
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[realtime]))
+    commands = []
+    harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
+                                      lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
+    harness.spin(1.0)
+    assert plant.started and plant.k == 0 and plant.resent >= 1  # state 0 out (and re-sent), clock stopped
+    assert controller.ticks == 0 and controller.pending is not None and not commands
+    harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
+    harness.spin(1.0)
+    assert controller.ticks > 500 and plant.k > 500 and commands
+    assert controller.stale_episodes == 0

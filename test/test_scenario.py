@@ -121,3 +121,25 @@ def test_a_second_file_overrides_the_scenario_and_its_errors_name_it(tmp_path):
     with pytest.raises(ParameterError, match=r"limits\.yaml: plant_node\.effort_limit: must be a double_array") as info:
         load_scenario(SCENARIOS / "paper_b.yaml", layers=[bad])
     assert "paper_b.yaml" not in str(info.value)
+
+
+def test_layered_files_merge_file_by_file_as_rcl_does(tmp_path):
+    """As rcl reads two --params-file: a later file's /** value beats an earlier file's node
+    section (within one file the node's own section wins)."""
+    first = tmp_path / "first.yaml"
+    first.write_text("controller_node:\n  ros__parameters:\n    control_rate: 500.0\n")
+    second = tmp_path / "second.yaml"
+    second.write_text("/**:\n  ros__parameters:\n    control_rate: 250.0\n    joint_names: [a, b]\n")
+    s = load_scenario(first, layers=[second])
+    assert s.controller["control_rate"] == 250.0 and s.controller["joint_names"] == ("a", "b")
+    assert s.plant["joint_names"] == ("a", "b")
+    import rclpy  # and rcl itself agrees
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(first), "--params-file", str(second)])
+    try:
+        node = rclpy.create_node("controller_node", context=ctx)
+        assert node.declare_parameter("control_rate", 0.0).value == s.controller["control_rate"]
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

@@ -74,9 +74,11 @@ class Plant:
         applied, _ = self.actuate(u)
         try:
             x_next = self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)
-        except (ValueError, OverflowError) as exc:  # math.sin(inf), float overflow
+        except (ValueError, OverflowError) as exc:
+            if isinstance(exc, ValueError) and "math domain error" not in str(exc):
+                raise  # not the arithmetic (math.sin(inf)): a programming error, shown as such
             raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(applied)} N m: "
-                                     f"{exc}") from None
+                                     f"{exc}") from exc
         if not np.all(np.isfinite(x_next)):
             raise SimulationDiverged(f"state not finite after t = {t:.3f} s under torque {_fmt(applied)} N m")
         return x_next

@@ -95,8 +95,17 @@ class ReferenceBuffer:
     delivered.  Trajectories are dropped by time (:meth:`prune`), never by count: at a high
     publish rate one message may hold a single point, and evicting by count could discard
     the sample of the current tick.  ``limit`` only bounds memory against a flood.  A 5 s
-    horizon published point by point holds about 500 trajectories, so lookups bisect on the
-    first times instead of scanning.
+    horizon at 100 messages/s holds about 500 trajectories, so lookups bisect on the first
+    times instead of scanning.
+
+    Which trajectory answers, when several cover a time: the latest-starting one (of equal
+    starts, the later received).  A new trajectory that starts at or after ``now`` (the
+    caller's current time) supersedes the stored ones that start after it: the reference
+    changed shape and was republished from now.  One that starts before ``now`` only joins:
+    it is either the new horizon of a clock that went back, arriving before the caller's
+    jump callback (which then calls :meth:`forget_after`), or the first message of a
+    restarted reference node that has not heard /clock yet, which must not wipe the valid
+    horizon of its predecessor.
     """
 
     def __init__(self, limit: int = 10_000) -> None:
@@ -104,20 +113,20 @@ class ReferenceBuffer:
         self._items: List[SampledTrajectory] = []
         self._starts: List[int] = []  # first time of each item, non-decreasing
 
-    def add(self, trajectory: SampledTrajectory) -> None:
-        """Store ``trajectory``; stored ones that start after it are dropped.  A trajectory
-        that starts earlier than what is stored restarts the stream (the clock went back, or
-        the reference changed shape): horizons from the old future no longer apply.  The
-        controller relies on this, not on clearing at its own clock jump, because the
-        reference node may hear the jump first and its new horizon arrive before the
-        controller's jump callback runs."""
+    def add(self, trajectory: SampledTrajectory, now_ns: Optional[int] = None) -> None:
         start = trajectory.times_ns[0]
-        keep = bisect.bisect_right(self._starts, start)
-        del self._items[keep:], self._starts[keep:]
-        self._items.append(trajectory)
-        self._starts.append(start)
+        if now_ns is None or start >= now_ns:
+            self.forget_after(start)
+        i = bisect.bisect_right(self._starts, start)
+        self._items.insert(i, trajectory)
+        self._starts.insert(i, start)
         if len(self._items) > self._limit:
             del self._items[0], self._starts[0]
+
+    def forget_after(self, t_ns: int) -> None:
+        """Drop the trajectories that start after ``t_ns`` (after a jump back: the old future)."""
+        keep = bisect.bisect_right(self._starts, t_ns)
+        del self._items[keep:], self._starts[keep:]
 
     def prune(self, before_ns: int) -> None:
         """Forget trajectories that end before ``before_ns`` (the controller is past them)."""

@@ -77,7 +77,8 @@ class MatchGate:
     reaches them all.)  A subscriber that can never match — incompatible QoS, a crashed
     process the graph still lists — must not block for ever: after ``grace_s`` with at least
     one match, the gate opens with a warning naming the topic.  ``optional``: a topic nobody
-    needs to hear (no subscriber at all is fine, e.g. /clock without sim time)."""
+    needs to hear (no subscriber at all is fine, e.g. /clock without sim time); its grace
+    period starts when a subscriber is known, matched or not."""
 
     def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0, optional: bool = False) -> None:
         self._node, self._pub, self._grace, self._optional = node, publisher, grace_s, optional

@@ -53,7 +53,8 @@ class ControllerNode(Node):
         self._plant_matched = False
         self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
-        self.off_period = 0  # consecutive states not one control period apart (plant step != 1/control_rate)
+        self.off_period = 0  # lockstep: states not one control period after the previous one
+        self.skipped = 0  # realtime: control periods between two updates beyond the first
         self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self.stale_episodes = 0  # realtime: times the states stopped for state_timeout
         self.trips = 0
@@ -77,7 +78,7 @@ class ControllerNode(Node):
         self._period_s = 1.0 / p["control_rate"]
         self._period_ns = seconds_to_ns(self._period_s)
         self._off_gap_s = 0.0
-        self._off_reported = 0  # off_period at the last diagnostics report
+        self._off_reported = 0  # off_period at the last periodic report
         self._last_update_wall: Optional[float] = None
         self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
         if not self.lockstep:
@@ -88,7 +89,7 @@ class ControllerNode(Node):
             if p["state_timeout"] > 0.0:
                 # wall clock: with the plant gone, /clock (and so sim time) stops too
                 self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
-        self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
+        self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
 
@@ -107,7 +108,8 @@ class ControllerNode(Node):
             # last_ns): a stale or foreign message, never a reason to command the arm.
             self.health.reject("joint_states", "stamp going backwards")
             return
-        self._check_period(t_ns)
+        if self.lockstep:
+            self._check_period(t_ns)
         self.pending = (t_ns, x)
         self._last_state_wall = time.monotonic()
         if self._safe:
@@ -117,9 +119,11 @@ class ControllerNode(Node):
             self._try_update()
 
     def _check_period(self, t_ns: int) -> None:
-        """Consecutive states must be one control period apart: the law integrates over
-        1/control_rate, so a plant stepping at another step_size (another process, another
-        file) would make it adapt at the wrong speed.  Counted and warned, not refused."""
+        """Lockstep: consecutive states must be one control period apart, since each is
+        answered and the law integrates over 1/control_rate; a plant stepping at another
+        step_size (another process, another file) would make it adapt at the wrong speed.
+        Counted and warned, not refused.  (In real time the tick samples the newest state at
+        control_rate, whatever the plant's step; what it misses is counted as skipped.)"""
         last, self._last_seen_ns = self._last_seen_ns, t_ns
         if last is None or t_ns == last or t_ns - last == self._period_ns:
             return
@@ -155,8 +159,11 @@ class ControllerNode(Node):
         arm nobody watches.  Once, not repeatedly: the plant holds it, and a restarted plant
         must start its clock on an answer to its state, not on a stream of zeros.  (In
         lockstep the plant waits instead, and a command would advance it.)"""
-        if self._safe or self._last_state_wall is None or \
-                time.monotonic() - self._last_state_wall <= self.params["state_timeout"]:
+        if self._safe or self._last_state_wall is None or self.last_ns is None:
+            return  # before the first update nothing was commanded: a zero would only start the plant's clock
+        # the newest state, or the update it made (the first one can come long after its state: the reference was late)
+        fresh = max(self._last_state_wall, self._last_update_wall or 0.0)
+        if time.monotonic() - fresh <= self.params["state_timeout"]:
             return
         self._safe = True
         self.stale_episodes += 1
@@ -168,9 +175,13 @@ class ControllerNode(Node):
         """/clock went back (plant restart, bag loop): the loop starts over at the new time.
         The learned parameters are kept: it is the same arm (doc/decisions.md, "Time jumps")."""
         self.time_jumps += 1
+        old_ns = self.last_ns
         self.last_ns, self.pending, self._last_seen_ns = None, None, None
-        # the references stay: the reference node's new horizon restarts them (ReferenceBuffer.add),
-        # and it may already be here, ahead of this callback
+        if old_ns is not None:
+            # Drop the horizons of the old future, keep the new time's: the reference node may
+            # have heard the jump first, and its new horizon be here already (ReferenceBuffer).
+            now_ns = self.get_clock().now().nanoseconds
+            self.references.forget_after(now_ns + max(old_ns - now_ns, 0) // 2)
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
                                   "(learned parameters kept)")
 
@@ -180,9 +191,11 @@ class ControllerNode(Node):
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
-        if self.last_ns is not None:
+        if self.last_ns is not None and trajectory.times_ns[0] >= self.last_ns:
+            # not for one that starts in the past: it may be the new horizon of a clock jump whose
+            # callback has not run yet, and pruning by the old time would drop it
             self.references.prune(self.last_ns)
-        self.references.add(trajectory)
+        self.references.add(trajectory, self.last_ns)
         if self.lockstep or self.last_ns is None:
             self._try_update()
 
@@ -202,6 +215,8 @@ class ControllerNode(Node):
             self.reference_waits += 1  # a reference check that found no sample for the state yet
             return
         self.pending = None
+        if self.last_ns is not None and not self.lockstep:
+            self.skipped += max((t_ns - self.last_ns) // self._period_ns - 1, 0)
         self.last_ns = t_ns
         p = self.params
         if self.tripped is None and (p["trip.max_error"] > 0.0 or p["trip.max_kappa"] > 0.0):  # off: no cost
@@ -253,6 +268,13 @@ class ControllerNode(Node):
             raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
         self.law.params = afc_params(values)
 
+    def _periodic_diagnostics(self) -> None:
+        """The 1 Hz report; it alone moves the windows of the rates and of the off-period WARN,
+        so an extra report on demand does not shorten them."""
+        self.publish_diagnostics()
+        self._rate_mark = (time.monotonic(), self.ticks, ns_to_seconds(self.last_ns) if self.last_ns is not None else None)
+        self._off_reported = self.off_period
+
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
@@ -261,7 +283,6 @@ class ControllerNode(Node):
         t = ns_to_seconds(self.last_ns) if self.last_ns is not None else None
         wall_rate = (self.ticks - mark_ticks) / max(now - mark_wall, 1e-9)
         sim_rate = ((self.ticks - mark_ticks) / (t - mark_t)) if (t is not None and mark_t is not None and t > mark_t) else 0.0
-        self._rate_mark = (now, self.ticks, t)
         stalled = self._last_update_wall is not None and now - self._last_update_wall > 1.0
         if self.tripped is not None:
             level, message = ERROR, f"tripped at {self.tripped}; call ~/reset_trip"
@@ -278,7 +299,6 @@ class ControllerNode(Node):
                                     f"{self._period_ns / 1e6:g} ms: plant step_size must be 1/control_rate")
         else:
             level, message = OK, "running"
-        self._off_reported = self.off_period
         self.health.publish(level, message, {
             "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
@@ -287,6 +307,7 @@ class ControllerNode(Node):
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
             "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
             "trips": self.trips, "states off the control period": self.off_period,
+            "periods skipped between updates": self.skipped,
         })
 
 

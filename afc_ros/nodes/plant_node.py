@@ -183,7 +183,8 @@ class PlantNode(Node):
     def _stop_diverged(self, reason: str) -> None:
         """The simulated arm has no finite state any more: stop the clock and the states for
         good (the last published state stays the last one), and say so, instead of a traceback
-        or a NaN state.  The controller sees its states stop (state_timeout) and goes safe."""
+        or a NaN state.  A real-time controller sees its states stop (state_timeout) and goes
+        safe; a lockstep one waits, as for any plant that stops answering."""
         self.diverged = reason
         if self._step_timer is not None:
             self._step_timer.cancel()
@@ -198,6 +199,11 @@ class PlantNode(Node):
         self.state_pub.publish(x_to_joint_state(t_ns, self.joints, self.x, self.applied))
 
     def _start_step_timer(self, rtf: float) -> None:
+        if rtf > 1.0 or rtf == 0.0:
+            self.get_logger().warning(
+                f"real_time_factor {rtf:g}: faster than real time, a controller ticking at its control_rate "
+                "on the wall clock sees only part of the states (it counts the periods it skipped); "
+                "use lockstep to run faster than real time")
         if self._step_timer is not None:
             self.destroy_timer(self._step_timer)
         period = self.params["step_size"] / rtf if rtf > 0.0 else 0.0

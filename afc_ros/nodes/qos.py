@@ -38,7 +38,8 @@ INBOUND_DEPTH = 1000
 
 def reference_history(horizon_s: float, publish_rate: float) -> QoSProfile:
     """REFERENCE with a history deep enough that a late-joining subscriber receives the
-    messages of one whole horizon (one message per publish period), at least REFERENCE's."""
+    messages of one whole horizon (one message per publish period), at least REFERENCE's and
+    at most INBOUND_DEPTH (a subscriber keeps no more; reference_node warns beyond it)."""
     depth = max(REFERENCE.depth, min(INBOUND_DEPTH, math.ceil(horizon_s * publish_rate) + 2))
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=REFERENCE.reliability,
                       durability=REFERENCE.durability)

@@ -42,8 +42,12 @@ class ReferenceNode(Node):
                                  f"two publish periods ({2.0 / p['publish_rate']:g} s), or the controller starves")
         self.published = 0
         self.next_index = 0  # first grid point not published yet
-        self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, qos.reference_history(
-            span, p["publish_rate"]))
+        history = qos.reference_history(span, p["publish_rate"])
+        if history.depth < span * p["publish_rate"]:
+            self.get_logger().warning(f"a horizon of {span:g} s at {p['publish_rate']:g} Hz is more than the "
+                                      f"{history.depth} messages kept for late joiners: a controller that starts "
+                                      "late waits for the horizon to come round")
+        self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, history)
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
         # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in
