@@ -6,9 +6,9 @@ order messages across topics, so a state whose reference has not arrived yet wai
 
 Lockstep: one update per new state sample, answered by one command.  Real-time: a timer at
 ``control_rate`` (wall clock) updates with the newest state; a tick without a new state is
-counted as stale and publishes nothing (the plant holds the last command).  The first update after a
-start or a time jump is made as soon as state and reference are there, not on a tick: the
-plant's clock (and so a sim-time tick) only starts with that first command.
+counted as stale and publishes nothing (the plant holds the last command).  The first
+update after a start or a time jump is made as soon as state and reference are there: a
+waiting plant starts its clock with that first command.
 """
 
 from __future__ import annotations
