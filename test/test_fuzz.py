@@ -87,37 +87,46 @@ def random_state(rng: random.Random) -> JointState:
     return msg
 
 
-def test_random_joint_states_are_refused_or_finite():
-    rng = random.Random(7)
+def accepted_count(n: int, parse, check) -> int:
+    """Call ``parse()`` ``n`` times; a Rejected is a refusal, anything else must pass ``check``."""
     accepted = 0
-    for _ in range(5000):
+    for _ in range(n):
         try:
-            _, x = joint_state_to_x(random_state(rng), ["joint1", "joint2"])
+            out = parse()
         except Rejected:
             continue
         accepted += 1
+        check(out)
+    return accepted
+
+
+def test_random_joint_states_are_refused_or_finite():
+    rng = random.Random(7)
+
+    def check(parsed):
+        _, x = parsed
         assert len(x) == 4 and all(math.isfinite(v) for v in x)
-    assert 0 < accepted < 5000
+
+    assert 0 < accepted_count(5000, lambda: joint_state_to_x(random_state(rng), ["joint1", "joint2"]), check) < 5000
 
 
 def test_random_commands_are_refused_or_finite():
     rng = random.Random(8)
-    accepted = 0
-    for _ in range(5000):
+
+    def parse():
         data = [rng.choice((1.0, -1e300, math.nan, math.inf, 0.0)) for _ in range(rng.choice((0, 1, 2, 2, 3)))]
-        try:
-            u = command_to_effort(Float64MultiArray(data=data), 2)
-        except Rejected:
-            continue
-        accepted += 1
+        return command_to_effort(Float64MultiArray(data=data), 2)
+
+    def check(u):
         assert len(u) == 2 and all(math.isfinite(v) for v in u)
-    assert 0 < accepted < 5000
+
+    assert 0 < accepted_count(5000, parse, check) < 5000
 
 
 def test_random_references_are_refused_or_finite():
     rng = random.Random(9)
-    accepted = 0
-    for _ in range(2000):
+
+    def parse():
         msg = JointTrajectory(joint_names=rng.choice([["joint1", "joint2"], ["joint2", "joint1"], ["joint1"], ["x", "y"]]))
         msg.header.stamp = ns_to_stamp(rng.randrange(0, 10**12))
         for k in range(rng.choice((0, 1, 3))):
@@ -125,12 +134,11 @@ def test_random_references_are_refused_or_finite():
             p = JointTrajectoryPoint(positions=v(), velocities=v(), accelerations=v())
             p.time_from_start.nanosec = rng.choice((k, 0, 5)) * 1_000_000
             msg.points.append(p)
-        try:
-            traj = trajectory_to_sampled(msg, ["joint1", "joint2"])
-        except Rejected:
-            continue
-        accepted += 1
+        return trajectory_to_sampled(msg, ["joint1", "joint2"])
+
+    def check(traj):
         for t in traj.times_ns:
             s = traj.sample(t)
             assert all(math.isfinite(v) for v in (*s.q, *s.dq, *s.ddq))
-    assert 0 < accepted < 2000
+
+    assert 0 < accepted_count(2000, parse, check) < 2000
