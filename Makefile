@@ -21,6 +21,7 @@ $(STAMP): requirements/ros-jazzy.txt requirements/base.txt setup.py setup.cfg pa
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements/ros-jazzy.txt -r requirements/base.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	$(PY) -m afc_ros.core.kernels   # compile the numba kernels into their cache once, not at each node start
 	touch $@
 
 run: $(STAMP)

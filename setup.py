@@ -21,7 +21,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
+    install_requires=["setuptools", "numpy", "numba", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
                       "zstandard", "lz4"],
     extras_require={"test": ["pytest"]},
     zip_safe=True,

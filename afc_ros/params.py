@@ -179,6 +179,9 @@ PLANT: Tuple[ParamSpec, ...] = (
     _pair("effort_limit", (0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; "
           "0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     ParamSpec("substeps", INTEGER, 10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000),
+    ParamSpec("implementation", STRING, "compiled", "Numerics: compiled (numba kernels, loaded or compiled at "
+              "start-up) or reference (the readable numpy code; same results to ~1e-12, 10-20x slower)",
+              choices=("compiled", "reference")),
     ParamSpec("disturbance.torque.enabled", BOOL, False, "Add d(t) = bias + amplitude sin(omega t + phase) (case b)"),
     _pair("disturbance.torque.bias", (2.0, 1.0), "Constant part of d(t) [N m]", low=-1e4, high=1e4),
     _pair("disturbance.torque.amplitude", (5.0, 2.5), "Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4),
@@ -216,6 +219,12 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               low=0.0, high=1e6, read_only=False),
     ParamSpec("trip.action", STRING, "zero", "What a tripped controller commands: zero torque or hold the last one",
               choices=("zero", "hold")),
+    ParamSpec("implementation", STRING, "compiled", "Numerics: compiled (numba kernels, loaded or compiled at "
+              "start-up) or reference (the readable numpy code; same results to ~1e-12, 10-20x slower)",
+              choices=("compiled", "reference")),
+    ParamSpec("state_publish_rate", DOUBLE, 1000.0, "Rate of ~/state (the law's internals), on the states' "
+              "time; at or above control_rate every update, 0 = never.  Every update by default: the analysis "
+              "plots per-tick internals [Hz]", low=0.0, high=10000.0),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),

@@ -178,7 +178,10 @@ def build_plant(p: Mapping[str, Any]) -> Plant:
     if p["disturbance.payload.enabled"]:
         payload = PayloadChange(p["disturbance.payload.time"], p["disturbance.payload.mass"],
                                 p["disturbance.payload.inertia"])
-    return Plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload, p["effort_limit"])
+    plant = Plant
+    if p["implementation"] == "compiled":
+        from .core.compiled import CompiledPlant as plant
+    return plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload, p["effort_limit"])
 
 
 def initial_state(p: Mapping[str, Any]) -> np.ndarray:
@@ -200,15 +203,22 @@ def afc_params(p: Mapping[str, Any]) -> AfcParams:
 def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Controller:
     """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
     kind = kind or p["controller_type"]
+    compiled = p["implementation"] == "compiled"
+    if compiled:  # numba is imported only where the compiled implementation is used
+        from .core.compiled import (CompiledAdaptiveFuzzyController, CompiledComputedTorqueController,
+                                    CompiledPdController)
     if kind == "afc":
         n_inputs = 2 * len(p["lambda_gains"])
         basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
-        return AdaptiveFuzzyController(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
+        law = CompiledAdaptiveFuzzyController if compiled else AdaptiveFuzzyController
+        return law(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
     model = TwoLinkArm(arm_params(p, "model"))
     if kind == "ct":
-        return ComputedTorqueController(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
+        law = CompiledComputedTorqueController if compiled else ComputedTorqueController
+        return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     if kind == "pd":
-        return PdController(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
+        law = CompiledPdController if compiled else PdController
+        return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
 
 

@@ -49,6 +49,15 @@ CONFIG = REPO / "config"
 SCENARIOS = CONFIG / "scenarios"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def numba_cache():
+    """Compile (or load) the kernels once before any test: node processes started by the
+    tests then load them from the cache instead of each compiling for seconds."""
+    from afc_ros.core import kernels
+
+    return kernels.ready()
+
+
 def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:
     """Per node (``/controller_node``, ...), the latest value of every key its /diagnostics
     reports carried in the bag."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -163,7 +164,7 @@ def test_an_overflowing_integration_is_reported_never_returned(paper):
             pass
 
     r = simulate(plant, Absurd(), build_reference(s.reference), x0, 1.0, 1e-3, effort_bound=math.inf)
-    assert r.diverged and r.message.startswith("diverged: integration failed at t = 0.100 s")
+    assert r.diverged and re.match(r"diverged: .* t = 0\.100 s under torque \[1e\+300, 0\] N m", r.message)
     assert len(r.t) == 101 and np.all(np.isfinite(r.x))
 
 

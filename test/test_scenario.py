@@ -87,7 +87,10 @@ def test_builders_follow_the_parameters(paper):
     plant = build_plant(paper["b"].plant)
     assert plant.disturbance is not None and plant.substeps == 10 and plant.step_size == 1e-3
     assert build_plant(paper["a"].plant).disturbance is None
-    assert type(build_controller(paper["a"].controller, "ct")).__name__ == "ComputedTorqueController"
+    assert type(build_controller(paper["a"].controller, "ct")).__name__ == "CompiledComputedTorqueController"
+    reference = dict(paper["a"].controller, implementation="reference")
+    assert type(build_controller(reference, "ct")).__name__ == "ComputedTorqueController"
+    assert type(build_plant(dict(paper["a"].plant, implementation="reference"))).__name__ == "Plant"
     assert build_controller(paper["a"].controller).basis.n_rules == 81
 
 

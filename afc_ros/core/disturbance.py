@@ -80,6 +80,11 @@ class RandomTorqueNoise:
             block = self._rng.standard_normal((self._BLOCK, 2)) * np.asarray(self.std)
             self._samples = np.vstack((self._samples, block))
 
+    def samples_until(self, t: float) -> np.ndarray:
+        """The samples (rows of 2) drawn so far, at least up to the one after time ``t``."""
+        self._ensure(int(max(t, 0.0) / self.sample_period))
+        return self._samples
+
     def __call__(self, t: float, q: Pair, dq: Pair) -> Pair:
         s = max(t, 0.0) / self.sample_period
         k = int(s)

@@ -80,8 +80,13 @@ class Plant:
             raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(applied)} N m: "
                                      f"{exc}") from exc
         if not np.all(np.isfinite(x_next)):
-            raise SimulationDiverged(f"state not finite after t = {t:.3f} s under torque {_fmt(applied)} N m")
+            raise not_finite(t, applied)
         return x_next
+
+
+def not_finite(t: float, applied: Sequence[float]) -> SimulationDiverged:
+    """The error for a period that ended in a non-finite state."""
+    return SimulationDiverged(f"state not finite after t = {t:.3f} s under torque {_fmt(applied)} N m")
 
 
 def _fmt(values: Sequence[float]) -> str:

@@ -1,0 +1,192 @@
+"""The compiled implementation: the reference classes with their per-tick work done by the
+numba kernels of afc_ros.core.kernels.
+
+Each class is a subclass of its reference (same constructor, same parameters and learned
+state, same save/load), overriding only the per-tick method, so everything else is shared
+and the two can be compared tick by tick (test/test_compiled.py).  ``update(..., record=
+False)`` leaves out the analysis-only internals (norms, σ_min): a node computes them only
+for the ticks whose internals it publishes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from . import kernels
+from .arm import TwoLinkArm
+from .baselines import ComputedTorqueController, PdController
+from .controller import AdaptiveFuzzyController, AfcParams
+from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
+from .fuzzy import FuzzyBasis
+from .kernels import afc as afc_kernel
+from .kernels import arm as arm_kernel
+from .kernels import baselines as baseline_kernels
+from .plant import Plant, not_finite
+from .reference import ReferenceSample
+from .tracking import ControlOutput
+
+IMPLEMENTATIONS = ("compiled", "reference")
+
+
+def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
+    return np.zeros(m) if effort_limit is None else np.array(effort_limit, dtype=np.float64)
+
+
+def _pack(inp: np.ndarray, x: Sequence[float], ref: ReferenceSample) -> None:
+    """inp = [x, q_d, q_d', q_d''] (the kernels' input layout)."""
+    m = len(ref.q)
+    inp[: 2 * m] = x
+    inp[2 * m : 3 * m] = ref.q
+    inp[3 * m : 4 * m] = ref.dq
+    inp[4 * m :] = ref.ddq
+
+
+def afc_config(params: AfcParams, dt: float, limit: np.ndarray, internals: bool) -> np.ndarray:
+    """The afc kernel's ``cfg`` array (layout in afc_ros.core.kernels.afc)."""
+    k = afc_kernel
+    scalars = np.zeros(k.N_SCALARS)
+    scalars[[k.C_EPS0, k.C_ETA_F, k.C_ETA_G, k.C_ETA_DELTA, k.C_SIGMA0, k.C_DELTA_MIN, k.C_DELTA_FLOOR, k.C_G_MIN,
+             k.C_PROJECTION, k.C_THETA_F_MAX, k.C_THETA_G_MAX, k.C_ROBUST, k.C_DT, k.C_INTERNALS]] = (
+        params.eps0, params.eta_f, params.eta_g, params.eta_delta, params.sigma0, params.delta_min,
+        params.delta_floor, params.g_min, params.projection, params.theta_f_max, params.theta_g_max, params.robust,
+        dt, internals)
+    return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit))
+
+
+class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
+    """AdaptiveFuzzyController whose update runs in one kernel call (afc_kernel.afc_update)."""
+
+    def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float,
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        kernels.ready()
+        m = params.n_joints
+        self._limit = _limits(effort_limit, m)
+        self._centers = np.concatenate(basis.centers)
+        self._inv_widths = 1.0 / np.concatenate(basis.widths)
+        self._sizes = np.array([c.size for c in basis.centers], dtype=np.int64)
+        self._inp = np.empty(5 * m)
+        self._xi = np.empty(basis.n_rules)
+        self._out = np.zeros(afc_kernel.out_size(m))
+        self._delta = np.zeros(1)
+        super().__init__(params, basis, dt, effort_limit)
+
+    @AdaptiveFuzzyController.params.setter
+    def params(self, params: AfcParams) -> None:
+        AdaptiveFuzzyController.params.fset(self, params)
+        self._cfg = {record: afc_config(params, self.dt, self._limit, record) for record in (False, True)}
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        m, out = self.n_joints, self._out
+        _pack(self._inp, x, ref)
+        self._delta[0] = self.state.delta
+        afc_kernel.afc_update(self._inp, self._cfg[record], self._centers, self._inv_widths, self._sizes,
+                              self.state.theta, self._delta, self._xi, out)
+        self.state.delta = float(self._delta[0])
+        values = out.tolist()
+        u, saturated = tuple(values[:m]), values[5 * m + 5]
+        if not record:
+            return ControlOutput(u, {"saturated": saturated})
+        o = 5 * m
+        return ControlOutput(u, {
+            "kappa": tuple(values[m:2 * m]), "u_c": tuple(values[2 * m:3 * m]), "u_0": tuple(values[3 * m:4 * m]),
+            "u_r": tuple(values[4 * m:o]), "delta": values[o], "phi": values[o + 1],
+            "theta_f_norm": values[o + 2], "theta_g_norm": values[o + 3], "min_sigma_g_hat": values[o + 4],
+            "saturated": saturated,
+        })
+
+
+def _baseline_output(out: np.ndarray) -> ControlOutput:
+    values = out.tolist()
+    return ControlOutput(tuple(values[:2]), {"kappa": tuple(values[2:4]), "saturated": values[4]})
+
+
+class CompiledPdController(PdController):
+    """PdController in one kernel call (baseline_kernels.pd_update)."""
+
+    def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        kernels.ready()
+        super().__init__(model, lam, k0, effort_limit)
+        self._kp, self._kd = np.ascontiguousarray(self.kp), np.ascontiguousarray(self.kd)
+        self._limit = _limits(effort_limit, 2)
+        self._inp, self._out = np.empty(10), np.zeros(5)
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        _pack(self._inp, x, ref)
+        baseline_kernels.pd_update(self._inp, self._kp, self._kd, self._lam, self._limit, self._out)
+        return _baseline_output(self._out)
+
+
+class CompiledComputedTorqueController(ComputedTorqueController):
+    """ComputedTorqueController in one kernel call (baseline_kernels.ct_update)."""
+
+    def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        kernels.ready()
+        super().__init__(model, lam, k0, effort_limit)
+        self._a = np.array((model.a1, model.a2, model.a3, model.a4))
+        self._limit = _limits(effort_limit, 2)
+        self._inp, self._out = np.empty(10), np.zeros(5)
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        _pack(self._inp, x, ref)
+        baseline_kernels.ct_update(self._inp, self._a, self._lam, self._k0, self._limit, self._out)
+        return _baseline_output(self._out)
+
+
+def plant_config(plant: Plant) -> np.ndarray:
+    """The plant kernel's ``cfg`` (layout in afc_ros.core.kernels.arm) for ``plant``'s arm,
+    payload and disturbance models; TypeError for a disturbance the kernel does not know.
+    The kernel sums torque, friction and noise in that order, build_plant's order."""
+    k = arm_kernel
+    cfg = np.zeros(k.P_SIZE)
+    arms = (plant.nominal_arm, plant.loaded_arm or plant.nominal_arm)
+    for offset, arm in zip((k.P_A, k.P_A_LOADED), arms):
+        cfg[offset:offset + 4] = arm.a1, arm.a2, arm.a3, arm.a4
+    cfg[k.P_PAYLOAD_TIME] = plant.payload.time if plant.payload is not None else math.inf
+    cfg[k.P_DT], cfg[k.P_SUBSTEPS] = plant.step_size, plant.substeps
+    d = plant.disturbance
+    parts = () if d is None else d.parts if isinstance(d, SumOfDisturbances) else (d,)
+    kinds = [type(part) for part in parts]
+    if len(set(kinds)) != len(kinds):
+        raise TypeError("the compiled plant takes at most one disturbance model of each kind")
+    for part in parts:
+        if isinstance(part, SinusoidalTorque):
+            cfg[k.P_TORQUE] = 1.0
+            cfg[k.P_BIAS:k.P_BIAS + 2], cfg[k.P_AMPLITUDE:k.P_AMPLITUDE + 2] = part.bias, part.amplitude
+            cfg[k.P_OMEGA], cfg[k.P_PHASE] = part.omega, part.phase
+        elif isinstance(part, Friction):
+            cfg[k.P_FRICTION] = 1.0
+            cfg[k.P_VISCOUS:k.P_VISCOUS + 2], cfg[k.P_COULOMB:k.P_COULOMB + 2] = part.viscous, part.coulomb
+            cfg[k.P_SMOOTHING] = part.smoothing
+        elif isinstance(part, RandomTorqueNoise):
+            cfg[k.P_NOISE], cfg[k.P_NOISE_PERIOD] = 1.0, part.sample_period
+        else:
+            raise TypeError(f"the compiled plant has no kernel for the disturbance {type(part).__name__}")
+    return cfg
+
+
+class CompiledPlant(Plant):
+    """Plant whose period runs in one kernel call (arm_kernel.plant_period)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kernels.ready()
+        super().__init__(*args, **kwargs)
+        self._cfg = plant_config(self)
+        d = self.disturbance
+        parts = () if d is None else d.parts if isinstance(d, SumOfDisturbances) else (d,)
+        self._noise = next((p for p in parts if isinstance(p, RandomTorqueNoise)), None)
+        self._no_noise = np.zeros((2, 2))
+
+    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+        applied, _ = self.actuate(u)
+        noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)  # a stage time may round past t + dt
+        x_next = np.array(x, dtype=np.float64)
+        arm_kernel.plant_period(float(t), x_next, np.array(applied, dtype=np.float64), self._cfg, noise)
+        if not (math.isfinite(x_next[0]) and math.isfinite(x_next[1]) and math.isfinite(x_next[2])
+                and math.isfinite(x_next[3])):
+            raise not_finite(t, applied)
+        return x_next

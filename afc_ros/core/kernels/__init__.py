@@ -1,0 +1,80 @@
+"""Compiled (numba) kernels of everything the 1 kHz loop runs: the fuzzy basis and the whole
+adaptive update, the PD and computed-torque laws, and one plant period.
+
+The readable numpy/Python classes of afc_ros.core stay the reference implementation (they
+document the equations); afc_ros.core.compiled wraps these kernels behind the same
+interfaces and test/test_compiled.py holds the two together over whole runs.
+
+Kernels compile lazily, once, in :func:`ready`: the first call of a process compiles them or
+loads them from numba's cache (next to these files, else ``NUMBA_CACHE_DIR`` or
+``~/.cache/numba``; with no writable place they compile in memory at every start).  After
+``ready`` no kernel compiles again: a call with other argument types raises TypeError
+instead of compiling inside the loop.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, List, Optional
+
+import numba
+
+_KERNELS: List[numba.core.registry.CPUDispatcher] = []
+_CACHED = True  # False when no cache location is writable
+
+
+def helper(fn: Callable) -> Callable:
+    """``numba.njit`` with the on-disk cache where one can be written (called from kernels only)."""
+    global _CACHED
+    try:
+        return numba.njit(cache=True, error_model="numpy")(fn)
+    except RuntimeError:  # "cannot cache function ...: no locator available" (read-only install)
+        _CACHED = False
+        return numba.njit(cache=False, error_model="numpy")(fn)
+
+
+def kernel(fn: Callable) -> Callable:
+    """A :func:`helper` that Python calls: registered, so that ready() prepares it."""
+    compiled = helper(fn)
+    _KERNELS.append(compiled)
+    return compiled
+
+
+@dataclass(frozen=True)
+class Readiness:
+    """What :func:`ready` did: seconds spent, and how many kernels came from the cache."""
+
+    seconds: float
+    loaded: int
+    compiled: int
+    cached: bool
+
+    def describe(self) -> str:
+        how = (f"{self.loaded} loaded from the cache" if not self.compiled else
+               f"{self.compiled} compiled" + (" and cached" if self.cached else " (no writable cache: "
+                                               "set NUMBA_CACHE_DIR)") + (f", {self.loaded} loaded" if self.loaded else ""))
+        return f"numerical kernels ready in {self.seconds:.2f} s ({how})"
+
+
+_lock = threading.Lock()
+_readiness: Optional[Readiness] = None
+
+
+def ready() -> Readiness:
+    """Compile or load every kernel (once per process) by running each on a small case of
+    the exact argument types the loop uses, then forbid further compilation."""
+    global _readiness
+    with _lock:
+        if _readiness is None:
+            from . import warmup
+
+            start = time.perf_counter()
+            warmup.run_all()
+            loaded = sum(sum(k.stats.cache_hits.values()) for k in _KERNELS)
+            compiled = sum(sum(k.stats.cache_misses.values()) for k in _KERNELS)
+            for k in _KERNELS:
+                k.disable_compile()
+            _readiness = Readiness(time.perf_counter() - start, loaded, compiled, _CACHED)
+        return _readiness

@@ -1,0 +1,65 @@
+"""Compiled baselines of THEORY §2, as afc_ros.core.baselines (the reference implementation).
+
+``inp`` is ``[x (4), q_d (2), q_d' (2), q_d'' (2)]`` as for the adaptive law; ``out`` gets
+``[u (2), κ (2), saturated]``; ``limit`` is the per-joint effort limit (0 = unlimited).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import helper, kernel
+
+
+@helper
+def errors(inp: np.ndarray, lam: np.ndarray, e: np.ndarray, de: np.ndarray, out: np.ndarray) -> None:
+    """e [C1], e' and κ [C2] (into out[2:4])."""
+    for i in range(2):
+        e[i] = inp[4 + i] - inp[2 * i]
+        de[i] = inp[6 + i] - inp[2 * i + 1]
+        out[2 + i] = de[i] + lam[i] * e[i]
+
+
+@helper
+def saturate(out: np.ndarray, limit: np.ndarray) -> None:
+    """safety.saturate on out[0:2], the flag into out[4]."""
+    saturated = False
+    for i in range(2):
+        u = out[i]
+        if limit[i] > 0.0 and math.isfinite(u):
+            clamped = max(-limit[i], min(limit[i], u))
+            saturated = saturated or clamped != u
+            out[i] = clamped
+    out[4] = 1.0 if saturated else 0.0
+
+
+@kernel
+def pd_update(inp: np.ndarray, kp: np.ndarray, kd: np.ndarray, lam: np.ndarray, limit: np.ndarray,
+              out: np.ndarray) -> None:
+    """u = Kp e + Kd e' (PdController)."""
+    e, de = np.empty(2), np.empty(2)
+    errors(inp, lam, e, de, out)
+    for i in range(2):
+        out[i] = (kp[i, 0] * e[0] + kp[i, 1] * e[1]) + (kd[i, 0] * de[0] + kd[i, 1] * de[1])
+    saturate(out, limit)
+
+
+@kernel
+def ct_update(inp: np.ndarray, a: np.ndarray, lam: np.ndarray, k0: np.ndarray, limit: np.ndarray,
+              out: np.ndarray) -> None:
+    """[C5] u = M(q) (q_d'' + (Λ+K0) e' + K0 Λ e) + C(q, q') q' with the model's [P2] a1..a4."""
+    e, de = np.empty(2), np.empty(2)
+    errors(inp, lam, e, de, out)
+    v = np.empty(2)
+    for i in range(2):
+        v[i] = (inp[8 + i] + (lam[i] + k0[i]) * de[i]) + k0[i] * lam[i] * e[i]
+    q2, dq1, dq2 = inp[2], inp[1], inp[3]
+    c, s = math.cos(q2), math.sin(q2)
+    m12 = a[1] + a[2] * c + a[3] * s  # [P3]
+    m11 = a[0] + 2.0 * (a[2] * c + a[3] * s)
+    h = a[2] * s - a[3] * c  # [P4]
+    out[0] = (m11 * v[0] + m12 * v[1]) + (-h * dq2 * dq1 + -h * (dq1 + dq2) * dq2)
+    out[1] = (m12 * v[0] + a[1] * v[1]) + (h * dq1 * dq1 + 0.0 * dq2)
+    saturate(out, limit)

@@ -1,0 +1,136 @@
+"""The compiled kernels against the reference implementation (the readable numpy code).
+
+Whole closed-loop runs of the paper's scenarios, each implementation driving its own plant:
+q, u, θ and δ agree at every tick to 1e-9 of their range over the run (rounding differences
+only: libm's and numpy's exp may differ by an ulp, sums run in another order).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from afc_ros.core import kernels
+from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
+from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
+from afc_ros.core.fuzzy import FuzzyBasis
+from afc_ros.core.kernels import afc as afc_kernel
+from afc_ros.core.plant import SimulationDiverged
+from afc_ros.core.reference import ReferenceSample
+from afc_ros.scenario import build_controller, build_plant, build_reference, initial_state, load_scenario
+
+from conftest import SCENARIOS
+
+TOL = 1e-9  # of the range over the run
+
+
+def _pair(scenario, kind: str):
+    loops = {}
+    for impl in ("reference", "compiled"):
+        controller = dict(scenario.controller, implementation=impl)
+        plant = dict(scenario.plant, implementation=impl)
+        loops[impl] = (build_plant(plant), build_controller(controller, kind), initial_state(plant))
+    return loops
+
+
+@pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])
+def test_whole_run_equals_the_reference_at_every_tick(name):
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    reference = build_reference(scenario.reference)
+    loops = _pair(scenario, "afc")
+    assert isinstance(loops["compiled"][0], CompiledPlant)
+    assert isinstance(loops["compiled"][1], CompiledAdaptiveFuzzyController)
+    dt = scenario.control_period
+    n = int(round(20.0 / dt))
+    trace = {impl: {"q": np.empty((n, 2)), "u": np.empty((n, 2)), "delta": np.empty(n)} for impl in loops}
+    theta_gap = np.empty(n)
+    x = {impl: loop[2] for impl, loop in loops.items()}
+    for k in range(n):
+        t = k * dt
+        ref = reference.sample(t)
+        for impl, (plant, law, _) in loops.items():
+            out = law.update(t, x[impl], ref)
+            trace[impl]["q"][k] = x[impl][0::2]
+            trace[impl]["u"][k] = out.effort
+            trace[impl]["delta"][k] = law.state.delta
+            x[impl] = plant.step(t, x[impl], out.effort)
+        theta_gap[k] = np.abs(loops["reference"][1].state.theta - loops["compiled"][1].state.theta).max()
+        if k % 1000 == 0:  # θ's range so far, checked as the run goes
+            theta_range = np.ptp(loops["reference"][1].state.theta)
+            assert theta_gap[: k + 1].max() <= TOL * max(theta_range, 1.0), (name, t)
+    for key in ("q", "u", "delta"):
+        ref_trace, fast = trace["reference"][key], trace["compiled"][key]
+        span = max(float(np.ptp(ref_trace)), 1e-12)
+        gap = float(np.abs(ref_trace - fast).max())
+        assert gap <= TOL * span, (name, key, gap, span)
+    assert theta_gap.max() <= TOL * np.ptp(loops["reference"][1].state.theta)
+    assert np.ptp(trace["reference"]["q"]) > 1.0  # a real run, not two arms at rest
+
+
+@pytest.mark.parametrize("kind", ["pd", "ct"])
+def test_baselines_equal_the_reference(paper, kind):
+    scenario = paper["b"]
+    reference = build_reference(scenario.reference)
+    loops = _pair(scenario, kind)
+    x = {impl: loop[2] for impl, loop in loops.items()}
+    for k in range(3000):
+        t = k * 1e-3
+        ref = reference.sample(t)
+        u = {}
+        for impl, (plant, law, _) in loops.items():
+            out = law.update(t, x[impl], ref)
+            u[impl] = np.array(out.effort)
+            x[impl] = plant.step(t, x[impl], out.effort)
+        np.testing.assert_allclose(u["compiled"], u["reference"], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(x["compiled"], x["reference"], rtol=1e-12, atol=1e-12)
+
+
+def _three_joint_pair(rules_per_input: int = 3):
+    basis = FuzzyBasis.uniform(6, np.linspace(-1.25, 1.25, rules_per_input), 0.5)
+    params = AfcParams(lam=(30.0,) * 3, k0=(5.0,) * 3, xi_f_bar=(0.2,) * 3, xi_g_bar=(0.2,) * 9, g_min=0.5)
+    return (AdaptiveFuzzyController(params, basis, 1e-3, (0.0, 0.0, 0.0)),
+            CompiledAdaptiveFuzzyController(params, basis, 1e-3, (0.0, 0.0, 0.0)))
+
+
+def test_three_joints_729_rules_with_the_general_projection():
+    """m = 3 takes the kernel's general paths (Cholesky solve, eigenvalue clip per rule)."""
+    slow, fast = _three_joint_pair()
+    assert fast.basis.n_rules == 729
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x = rng.uniform(-2.0, 2.0, 6)
+        ref = ReferenceSample(*(tuple(rng.uniform(-3.0, 3.0, 3)) for _ in range(3)))
+        a, b = slow.update(0.0, x, ref), fast.update(0.0, x, ref)
+        np.testing.assert_allclose(b.effort, a.effort, rtol=1e-9, atol=1e-9)
+        for name in ("kappa", "u_c", "u_0", "u_r", "phi", "theta_f_norm", "theta_g_norm", "min_sigma_g_hat"):
+            np.testing.assert_allclose(b.internals[name], a.internals[name], rtol=1e-9, atol=1e-9, err_msg=name)
+    np.testing.assert_allclose(fast.state.theta, slow.state.theta, rtol=0.0, atol=1e-9)
+    assert fast.state.delta == pytest.approx(slow.state.delta, rel=1e-12)
+    sym_min = min(np.linalg.eigvalsh(0.5 * (g + g.T)).min() for g in fast.state.theta[3:].reshape(3, 3, -1).transpose(2, 0, 1))
+    assert sym_min >= 0.5 - 1e-9  # fix 3 held on every rule
+
+
+def test_record_false_leaves_out_the_analysis_internals_only(paper):
+    law = build_controller(paper["b"].controller)
+    twin = build_controller(paper["b"].controller)
+    x = initial_state(paper["b"].plant)
+    ref = ReferenceSample((0.1, 0.2), (1.0, 0.5), (0.0, -0.3))
+    full, lean = law.update(0.0, x, ref), twin.update(0.0, x, ref, record=False)
+    assert lean.effort == full.effort and set(lean.internals) == {"saturated"}
+    np.testing.assert_array_equal(law.state.theta, twin.state.theta)
+
+
+def test_no_compilation_after_ready():
+    """Arguments of another type raise instead of compiling inside the loop."""
+    assert kernels.ready().compiled + kernels.ready().loaded >= 4
+    with pytest.raises(TypeError):
+        afc_kernel.afc_update(np.zeros(10, dtype=np.float32), *([np.zeros(1)] * 8))
+
+
+def test_the_compiled_plant_reports_divergence(paper):
+    plant = build_plant(paper["a"].plant)
+    with pytest.raises(SimulationDiverged, match=r"t = 0\.250 s"):
+        plant.step(0.25, initial_state(paper["a"].plant), (1e300, 0.0))
+    assert all(math.isfinite(v) for v in plant.step(0.25, initial_state(paper["a"].plant), (1e3, 0.0)))
