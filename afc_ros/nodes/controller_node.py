@@ -4,11 +4,17 @@ Each update uses the state sample and the reference sample of the same instant (
 stamp), which is what makes a lockstep run reproduce the offline simulation: DDS does not
 order messages across topics, so a state whose reference has not arrived yet waits for it.
 
-Lockstep: one update per new state sample, answered by one command.  Real-time: a timer at
-``control_rate`` (wall clock) updates with the newest state; a tick without a new state is
-counted as stale and publishes nothing (the plant holds the last command).  The first
-update after a start or a time jump is made as soon as state and reference are there: a
-waiting plant starts its clock with that first command.
+Lockstep: one update per new state sample, answered by one command.  Real-time: an update
+as soon as a state arrives that is at least one control period (on the states' stamps)
+after the state of the previous update, so the law runs at ``control_rate`` of the plant's
+time, one loop delay after the measurement; states in between are not answered (counted as
+skipped periods when a whole period is missed).  A steady-clock watchdog commands zero
+torque once when the states stop (``state_timeout``).  The first update after a start or a
+time jump is made as soon as state and reference are there: a waiting plant starts its
+clock with that first command.
+
+~/state (the law's internals) goes out at ``state_publish_rate`` on the states' time; the
+analysis-only internals are computed only for the updates that publish them.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
 from .common import ERROR, OK, WARN, Health, MatchGate, on_time_jump_back, run_node, steady_clock
-from .messages import LabelledArray, Rejected, effort_to_command, joint_state_to_x, trajectory_to_sampled
+from .messages import CommandOut, LabelledArrayOut, Rejected, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
 STALE_CHECK_S = 0.01  # wall seconds between realtime checks for states that stopped
@@ -49,9 +55,9 @@ class ControllerNode(Node):
         self.references = ReferenceBuffer()
         self.pending: Optional[Tuple[int, tuple]] = None  # newest state not yet used
         self.last_ns: Optional[int] = None  # stamp of the state used last
-        self.unsent: Optional[Float64MultiArray] = None  # first command awaiting a matched plant
+        self.unsent: Optional[Tuple[float, ...]] = None  # first command awaiting a matched plant
         self._plant_matched = False
-        self.ticks = self.stale = self.reference_waits = self.duplicates = self.saturated = 0
+        self.ticks = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
         self.off_period = 0  # lockstep: states not one control period after the previous one
         self.skipped = 0  # realtime: control periods between two updates beyond the first
@@ -63,7 +69,11 @@ class ControllerNode(Node):
         self._last_state_wall: Optional[float] = None
         self._safe = False  # commanding zero torque because the states stopped
         self.update_s = 0.0
-        self._state_layout: Optional[LabelledArray] = None
+        self._state_out = LabelledArrayOut()
+        self._command_out = CommandOut()
+        rate = p["state_publish_rate"]
+        self._state_every_ns = seconds_to_ns(1.0 / rate) if rate > 0.0 else None  # None: never
+        self._state_due_ns: Optional[int] = None  # stamp from which the next ~/state goes out
         self._rate_mark = (time.monotonic(), 0, None)
 
         self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
@@ -81,14 +91,9 @@ class ControllerNode(Node):
         self._off_reported = 0  # off_period at the last periodic report
         self._last_update_wall: Optional[float] = None
         self._flush_timer = self.create_timer(0.005, self._flush_unsent, clock=self.steady)
-        if not self.lockstep:
-            # The steady clock, not sim time: a sim-time timer fires only as /clock messages come
-            # in, in bursts of catch-up ticks after a late one (hundreds of stale ticks per
-            # second across processes here), and rclpy 7.1's EventsExecutor can miss it for good.
-            self.create_timer(1.0 / p["control_rate"], self._on_tick, clock=self.steady)
-            if p["state_timeout"] > 0.0:
-                # wall clock: with the plant gone, /clock (and so sim time) stops too
-                self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
+        if not self.lockstep and p["state_timeout"] > 0.0:
+            # wall clock: with the plant gone, /clock (and so sim time) stops too
+            self.create_timer(STALE_CHECK_S, self._check_stale, clock=self.steady)
         self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
@@ -115,8 +120,8 @@ class ControllerNode(Node):
         if self._safe:
             self._safe = False
             self.get_logger().info("joint_states are back: control resumes")
-        if self.lockstep or self.last_ns is None:
-            self._try_update()
+        if self.lockstep or self.last_ns is None or t_ns - self.last_ns >= self._period_ns - self._period_ns // 100:
+            self._try_update()  # real time: one period (within 1 %) after the last update's state
 
     def _check_period(self, t_ns: int) -> None:
         """Lockstep: consecutive states must be one control period apart, since each is
@@ -169,14 +174,14 @@ class ControllerNode(Node):
         self.stale_episodes += 1
         self.get_logger().warning(f"no joint_states for {self.params['state_timeout']:g} s: commanded zero "
                                   "torque; control resumes with the next state")
-        self._send(effort_to_command((0.0,) * len(self.joints)))
+        self._send((0.0,) * len(self.joints))
 
     def _on_time_jump_back(self, delta_ns: int) -> None:
         """/clock went back (plant restart, bag loop): the loop starts over at the new time.
         The learned parameters are kept: it is the same arm (doc/decisions.md, "Time jumps")."""
         self.time_jumps += 1
         old_ns = self.last_ns
-        self.last_ns, self.pending, self._last_seen_ns = None, None, None
+        self.last_ns, self.pending, self._last_seen_ns, self._state_due_ns = None, None, None, None
         if old_ns is not None:
             # Drop the horizons of the old future, keep the new time's: the reference node may
             # have heard the jump first, and its new horizon be here already (ReferenceBuffer).
@@ -199,12 +204,6 @@ class ControllerNode(Node):
         if self.lockstep or self.last_ns is None:
             self._try_update()
 
-    def _on_tick(self) -> None:
-        if self.pending is None:
-            self.stale += self.last_ns is not None  # no new state since the last update
-            return
-        self._try_update()
-
     # ------------------------------------------------------------------ the law
     def _try_update(self) -> None:
         if self.pending is None:
@@ -225,11 +224,12 @@ class ControllerNode(Node):
                 self._trip(t_ns, reason)
         if self.tripped is not None:
             # safe state: answer the state (lockstep goes on) without updating the law
-            self._send(effort_to_command((0.0,) * len(self.joints) if p["trip.action"] == "zero"
-                                         else self._last_effort))
+            self._send((0.0,) * len(self.joints) if p["trip.action"] == "zero" else self._last_effort)
             return
+        publish = (self._state_every_ns is not None and (self._state_due_ns is None or t_ns >= self._state_due_ns)
+                   and self.state_pub.get_subscription_count() > 0)  # internals nobody reads are not computed
         start = time.perf_counter()
-        out = self.law.update(ns_to_seconds(t_ns), x, ref)
+        out = self.law.update(ns_to_seconds(t_ns), x, ref, record=publish)
         elapsed = time.perf_counter() - start
         self.update_s += elapsed
         self.overruns += elapsed > self._period_s
@@ -237,26 +237,26 @@ class ControllerNode(Node):
         self.ticks += 1
         self.saturated += bool(out.internals.get("saturated"))
         self._last_effort = out.effort
-        self._send(effort_to_command(out.effort))
-        flat = LabelledArray.flatten(t_ns, out.internals)
-        if self._state_layout is None:
-            self._state_layout = LabelledArray(list(flat))
-        self.state_pub.publish(self._state_layout.message(flat))
+        self._send(out.effort)
+        if publish:
+            self.state_pub.publish(self._state_out(t_ns, out.internals))
+            self._state_due_ns = t_ns + self._state_every_ns
 
-    def _send(self, msg: Float64MultiArray) -> None:
+    def _send(self, effort: Sequence[float]) -> None:
         """Publish a command; the first one waits until the plant's subscription is matched."""
-        if self._plant_matched or self._gate.open():
-            if self._flush_timer is not None:
-                self._flush_timer.cancel()  # matched once: the retry timer has done its job
+        if self._plant_matched:
+            self.cmd_pub.publish(self._command_out(effort))
+        elif self._gate.open():
+            self._flush_timer.cancel()  # matched once: the retry timer has done its job
             self._plant_matched = True
-            self.cmd_pub.publish(msg)
+            self.cmd_pub.publish(self._command_out(effort))
         else:
-            self.unsent = msg  # a lost first command would stall the lockstep loop for good
+            self.unsent = tuple(effort)  # a lost first command would stall the lockstep loop for good
 
     def _flush_unsent(self) -> None:
         if self.unsent is not None and self._gate.open():
-            msg, self.unsent = self.unsent, None
-            self._send(msg)
+            effort, self.unsent = self.unsent, None
+            self._send(effort)
 
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
@@ -303,7 +303,7 @@ class ControllerNode(Node):
             "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
             "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
-            "stale ticks": self.stale, "reference checks without a sample": self.reference_waits,
+            "reference checks without a sample": self.reference_waits,
             "duplicate states ignored": self.duplicates, "saturated ticks": self.saturated,
             "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
             "trips": self.trips, "states off the control period": self.off_period,

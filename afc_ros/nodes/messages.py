@@ -8,7 +8,8 @@ become a NaN torque.
 from __future__ import annotations
 
 import math
-from typing import Dict, List, Mapping, Sequence, Tuple
+from array import array
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import JointState
@@ -68,14 +69,25 @@ def joint_state_to_x(msg: JointState, joints: Sequence[str]) -> Tuple[int, Tuple
     return stamp_to_ns(msg.header.stamp), tuple(x)
 
 
+class JointStateOut:
+    """The plant's JointState, one message object refilled for every publish (rclpy serialises
+    it in publish(), so reuse is safe): only the stamp and the three arrays change."""
+
+    def __init__(self, joints: Sequence[str]) -> None:
+        self.msg = JointState(name=list(joints))
+
+    def __call__(self, t_ns: int, x: Sequence[float], effort: Sequence[float]) -> JointState:
+        msg, values = self.msg, [float(v) for v in x]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, NS_PER_S)
+        msg.position = array("d", values[0::2])
+        msg.velocity = array("d", values[1::2])
+        msg.effort = array("d", effort)
+        return msg
+
+
 def x_to_joint_state(t_ns: int, joints: Sequence[str], x: Sequence[float], effort: Sequence[float]) -> JointState:
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(t_ns)
-    msg.name = list(joints)
-    msg.position = [float(v) for v in x[0::2]]
-    msg.velocity = [float(v) for v in x[1::2]]
-    msg.effort = [float(v) for v in effort]
-    return msg
+    """A new JointState for state ``x`` at ``t_ns`` (JointStateOut reuses one)."""
+    return JointStateOut(joints)(t_ns, x, effort)
 
 
 def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...]:
@@ -90,6 +102,17 @@ def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...
 
 def effort_to_command(u: Sequence[float]) -> Float64MultiArray:
     return Float64MultiArray(data=[float(v) for v in u])
+
+
+class CommandOut:
+    """The controller's command, one Float64MultiArray refilled for every publish."""
+
+    def __init__(self) -> None:
+        self.msg = Float64MultiArray()
+
+    def __call__(self, u: Sequence[float]) -> Float64MultiArray:
+        self.msg.data = array("d", u)
+        return self.msg
 
 
 def trajectory_to_sampled(msg: JointTrajectory, joints: Sequence[str]) -> SampledTrajectory:
@@ -127,6 +150,28 @@ def sampled_to_trajectory(t0_ns: int, step_ns: int, joints: Sequence[str], sampl
         msg.points.append(JointTrajectoryPoint(positions=list(s.q), velocities=list(s.dq), accelerations=list(s.ddq),
                                                time_from_start=ns_to_duration(i * step_ns)))
     return msg
+
+
+class LabelledArrayOut:
+    """The controller's ~/state as a LabelledArray, one message refilled for every publish.
+    The labels come from the first internals given; later ones must have the same keys in
+    the same order (one control law produces them)."""
+
+    def __init__(self) -> None:
+        self.msg: Optional[Float64MultiArray] = None
+
+    def __call__(self, t_ns: int, values: Mapping[str, object]) -> Float64MultiArray:
+        if self.msg is None:
+            flat = LabelledArray.flatten(t_ns, values)
+            self.msg = LabelledArray(list(flat)).message(flat)
+        data = [t_ns / NS_PER_S]
+        for v in values.values():
+            if isinstance(v, tuple):
+                data.extend(v)
+            else:
+                data.append(v)
+        self.msg.data = array("d", data)
+        return self.msg
 
 
 class LabelledArray:

@@ -34,7 +34,7 @@ from ..core.plant import SimulationDiverged
 from ..scenario import build_plant, initial_state
 from . import qos
 from .common import ERROR, OK, WARN, Health, MatchGate, run_node, steady_clock
-from .messages import Rejected, command_to_effort, ns_to_stamp, x_to_joint_state
+from .messages import JointStateOut, Rejected, command_to_effort, ns_to_stamp
 from .ros_params import NodeParameters
 
 _POLL_S = 0.02
@@ -51,6 +51,7 @@ class PlantNode(Node):
         self.plant = build_plant(p.values)
         self.x = initial_state(p.values)
         self.step_ns = seconds_to_ns(p["step_size"])
+        self.clock_every = max(1, round(1.0 / (p["clock_publish_rate"] * p["step_size"])))  # steps per /clock
         self.k = 0  # tick index: the state published last is at t = k * step_ns
         self.applied = (0.0,) * len(self.joints)  # torque over the step that ended at t_k
         self.lockstep = p["mode"] == "lockstep"
@@ -70,6 +71,7 @@ class PlantNode(Node):
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
+        self._state_out = JointStateOut(self.joints)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
         self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.inbound(qos.COMMAND))
         self.health = Health(self, "plant")
@@ -133,7 +135,7 @@ class PlantNode(Node):
             # A controller that (re)started after this state went out never saw it.  A controller
             # that did see it ignores the copy (it answers every stamp once), so this is safe.
             self.resent += 1
-            self._publish()
+            self._publish(resend=True)
 
     def _check_single_controller(self) -> None:
         """Lockstep is one state out, one command in: every command advances the plant a step,
@@ -192,11 +194,13 @@ class PlantNode(Node):
                                 "restart plant_node (an effort_limit prevents this)")
         self.publish_diagnostics()  # now, not at the next 1 s report
 
-    def _publish(self) -> None:
+    def _publish(self, resend: bool = False) -> None:
+        """The state at t_k, after /clock = t_k on every clock_every-th step (and on a re-send)."""
         self._last_publish = time.monotonic()
         t_ns = self.k * self.step_ns
-        self.clock_pub.publish(Clock(clock=ns_to_stamp(t_ns)))
-        self.state_pub.publish(x_to_joint_state(t_ns, self.joints, self.x, self.applied))
+        if resend or self.k % self.clock_every == 0:
+            self.clock_pub.publish(Clock(clock=ns_to_stamp(t_ns)))
+        self.state_pub.publish(self._state_out(t_ns, self.x, self.applied))
 
     def _start_step_timer(self, rtf: float) -> None:
         if rtf > 1.0 or rtf == 0.0:
