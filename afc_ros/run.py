@@ -7,8 +7,10 @@ for ``--duration`` seconds of simulated time, closes the bag, and analyses it ex
 several controllers each run gets ``DIR/<controller>/`` (bag ``<scenario>_<controller>/``),
 and ``DIR`` the overlaid figures and ``summary.json``.
 
-A small watcher follows /joint_states and /reference only to stop the run: at the end, when
-the loop diverges (``core.simulate.divergence``) or when no new state came for 10 s.
+Between spins the tool reads the plant node's tick and state (the nodes are its own objects,
+so nothing is subscribed or deserialised for it) to stop the run: at the end, when the loop
+diverges (``core.simulate.divergence`` against the reference node's q_d) or when the plant
+made no step for 10 s.
 
 Exit status: 0 tracked, 1 diverged, stalled or a node reported ERROR (reported), 2 bad arguments
 or scenario.
@@ -21,7 +23,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Dict, Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 from .analyze import BagRun
 from .core.simulate import SimResult, check_lockstep_periods, divergence
@@ -37,7 +39,6 @@ STALL_S = 10.0  # wall seconds without a new state before a run is declared stal
 def _ros():
     """rclpy and the nodes, imported late so that --help and argument errors need no ROS."""
     import rclpy
-    from rclpy.node import Node
     from rclpy.parameter import Parameter
 
     from .nodes.common import events_executor as EventsExecutor
@@ -46,65 +47,34 @@ def _ros():
     from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
-    return rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
+    return rclpy, EventsExecutor, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
 
 
 class Watch:
-    """Progress of a run, from /joint_states and /reference: is it done, diverged, stalled?"""
+    """Progress of a run, read off the plant node between spins: done, diverged, stalled?"""
 
     def __init__(self, step_ns: int, n: int) -> None:
         self.step_ns, self.n = step_ns, n
         self.last_tick = -1
-        self.references: Dict[int, Tuple[float, ...]] = {}  # t_ns -> q_d, until its state came
         self.last_progress = time.monotonic()
         self.stop_reason: Optional[str] = None
 
     def done(self) -> bool:
         return self.stop_reason is not None or self.last_tick >= self.n
 
-    def state(self, t_ns: int, x: Sequence[float], effort: Sequence[float]) -> None:
-        k = t_ns // self.step_ns
+    def state(self, k: int, x: Sequence[float], effort: Sequence[float], qd: Sequence[float]) -> None:
+        """The plant's tick ``k`` with its state, the torque that led to it and q_d(t_k)."""
         if k > self.last_tick:
-            self.last_tick, self.last_progress = k, time.monotonic()  # a new tick, not a re-sent copy
-        qd = self.references.pop(t_ns, None)
-        if qd is not None and self.stop_reason is None:
+            self.last_tick, self.last_progress = k, time.monotonic()
+        if self.stop_reason is None:
             reason, _ = divergence(x, effort, qd)
             if reason:
-                self.stop_reason = f"diverged at t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+                self.stop_reason = f"diverged at t = {ns_to_seconds(k * self.step_ns):.3f} s: {reason}"
 
     def check_stall(self) -> None:
         if time.monotonic() - self.last_progress > STALL_S and self.stop_reason is None:
             last = max(self.last_tick, 0) * ns_to_seconds(self.step_ns)
             self.stop_reason = f"stalled at t = {last:.3f} s: no new state for {STALL_S:g} s"
-
-
-def make_watcher(node_cls, scenario: Scenario, watch: Watch, **kwargs):
-    from sensor_msgs.msg import JointState
-    from trajectory_msgs.msg import JointTrajectory
-
-    from .nodes import qos
-    from .nodes.messages import Rejected, joint_state_to_x, trajectory_to_sampled
-
-    joints = list(scenario.plant["joint_names"])
-    node = node_cls("run_watcher", **kwargs)
-
-    def on_state(msg: JointState) -> None:
-        try:
-            t_ns, x = joint_state_to_x(msg, joints)
-        except Rejected:
-            return  # the controller counts and reports malformed states
-        watch.state(t_ns, x, msg.effort)
-
-    def on_reference(msg: JointTrajectory) -> None:
-        try:
-            traj = trajectory_to_sampled(msg, joints)
-        except Rejected:
-            return
-        watch.references.update((t, traj.sample(t).q) for t in traj.times_ns)
-
-    node.create_subscription(JointState, qos.JOINT_STATES, on_state, qos.inbound(qos.STATE))
-    node.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, on_reference, qos.inbound(qos.REFERENCE))
-    return node
 
 
 def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lockstep",
@@ -115,7 +85,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    rclpy, EventsExecutor, Node, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
+    rclpy, EventsExecutor, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
@@ -141,10 +111,10 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         ctrl_overrides = [sim_time, Parameter("mode", value=mode)]
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
-        nodes.append(make_watcher(Node, scenario, watch, **common))
         loop = [ReferenceNode(parameter_overrides=[sim_time], **common),
                 ControllerNode(parameter_overrides=ctrl_overrides, **common),
                 PlantNode(parameter_overrides=plant_overrides, **common)]
+        reference, plant = loop[0], loop[-1]
         nodes += loop
         executor = EventsExecutor(context=context)
         for node in nodes:
@@ -154,6 +124,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         watch.last_progress = time.monotonic()
         while not watch.done():
             executor.spin_once(timeout_sec=0.1)
+            if plant.k != watch.last_tick:
+                watch.state(plant.k, plant.x, plant.applied,
+                            reference.reference.sample(ns_to_seconds(plant.k * step_ns)).q)
             watch.check_stall()
             if progress and time.perf_counter() - shown > 2.0:
                 shown = time.perf_counter()
@@ -162,7 +135,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         wall = time.perf_counter() - start
         # Stop the loop where it is: the plant leaves the executor (it steps no more), every other
         # node keeps running while the recorder takes what is still in flight.
-        executor.remove_node(loop[-1])
+        executor.remove_node(plant)
         for node in loop:  # their final counters into the bag
             node.publish_diagnostics()
         recorder.drain(executor.spin_once)
