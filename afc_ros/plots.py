@@ -100,7 +100,8 @@ def _internals(runs: Sequence[Run], path: Path, title: str) -> Path:
             y = np.linalg.norm(y, axis=1) if y.ndim == 2 else y
             if log:
                 y = np.where(y > 0, y, np.nan)
-            ax.plot(r.t, y, lw=0.9, label=run_label)
+            shown = np.isfinite(y)  # ~/state may come at a lower rate than the states (state_publish_rate)
+            ax.plot(r.t[shown], y[shown], lw=0.9, label=run_label)
         if log:
             ax.set_yscale("log")
         ax.set_ylabel(label)

@@ -178,9 +178,7 @@ def build_plant(p: Mapping[str, Any]) -> Plant:
     if p["disturbance.payload.enabled"]:
         payload = PayloadChange(p["disturbance.payload.time"], p["disturbance.payload.mass"],
                                 p["disturbance.payload.inertia"])
-    plant = Plant
-    if p["implementation"] == "compiled":
-        from .core.compiled import CompiledPlant as plant
+    plant = _compiled("CompiledPlant") if p["implementation"] == "compiled" else Plant
     return plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload, p["effort_limit"])
 
 
@@ -204,22 +202,29 @@ def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Contro
     """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
     kind = kind or p["controller_type"]
     compiled = p["implementation"] == "compiled"
-    if compiled:  # numba is imported only where the compiled implementation is used
-        from .core.compiled import (CompiledAdaptiveFuzzyController, CompiledComputedTorqueController,
-                                    CompiledPdController)
     if kind == "afc":
         n_inputs = 2 * len(p["lambda_gains"])
         basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
-        law = CompiledAdaptiveFuzzyController if compiled else AdaptiveFuzzyController
+        law = _compiled("CompiledAdaptiveFuzzyController") if compiled else AdaptiveFuzzyController
         return law(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
     model = TwoLinkArm(arm_params(p, "model"))
     if kind == "ct":
-        law = CompiledComputedTorqueController if compiled else ComputedTorqueController
+        law = _compiled("CompiledComputedTorqueController") if compiled else ComputedTorqueController
         return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     if kind == "pd":
-        law = CompiledPdController if compiled else PdController
+        law = _compiled("CompiledPdController") if compiled else PdController
         return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
     raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
+
+
+def _compiled(name: str) -> type:
+    """A class of core.compiled, imported only when asked for (it imports numba and prepares
+    the kernels); a missing numba is a configuration error naming the parameter."""
+    try:
+        from .core import compiled
+    except ImportError as exc:
+        raise ParameterError(f"implementation: compiled: {exc}") from None
+    return getattr(compiled, name)
 
 
 def build_reference(p: Mapping[str, Any]) -> SinusoidReference:

@@ -41,11 +41,15 @@ def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List
 DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
 
 
-def run_offline(scenario: Scenario, kind: str, duration: float) -> SimResult:
-    """One closed-loop run of ``scenario`` with control law ``kind``."""
+def run_offline(scenario: Scenario, kind: str, duration: float, implementation: Optional[str] = None) -> SimResult:
+    """One closed-loop run of ``scenario`` with control law ``kind``; ``implementation``
+    (compiled, reference) overrides the scenario's for plant and controller."""
+    plant, controller = scenario.plant, scenario.controller
+    if implementation is not None:
+        plant, controller = dict(plant, implementation=implementation), dict(controller, implementation=implementation)
     return simulate(
-        build_plant(scenario.plant),
-        build_controller(scenario.controller, kind),
+        build_plant(plant),
+        build_controller(controller, kind),
         build_reference(scenario.reference),
         initial_state(scenario.plant),
         duration,

@@ -1,10 +1,14 @@
-"""Speed of the numerical core, measured in one run on this machine (not a test).
+"""Speed of the numerical core, both implementations side by side in one run (not a test).
 
-Prints, for the paper's 81-rule, 2-joint controller:
-* the latency of one controller ``update`` inside a real closed loop (median, p99, max),
-  and as a fraction of the 1 ms control period;
-* the cost of its parts (fuzzy basis, projection) and of one plant period (10 RK4 sub-steps);
-* whole 20 s scenarios (20 000 ticks, 200 000 RK4 sub-steps) as multiples of real time.
+Prints, for the paper's 81-rule, 2-joint controller and each implementation (``reference``:
+the readable numpy code; ``compiled``: the numba kernels):
+* the latency of one controller ``update`` inside a real closed loop (median, p99, max) and
+  of one plant period (10 RK4 sub-steps, case-b disturbance), and their ratios;
+* whole 20 s scenarios offline (20 000 ticks) as multiples of real time;
+* the compiled update at 81, 243 and 729 rules (3 and 4 joints' grids) against the 1 ms period;
+* the targets of doc/decisions.md "Speed", met or not.
+
+Ratios are what to compare across machines (this kind of machine varies 4-5x in speed).
 
 Usage: python benchmarks/bench_core.py [--duration 20]
 """
@@ -18,21 +22,33 @@ from pathlib import Path
 
 import numpy as np
 
+from afc_ros.core import kernels
+from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
+from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
+from afc_ros.core.fuzzy import FuzzyBasis
+from afc_ros.core.reference import ReferenceSample
 from afc_ros.scenario import build_controller, build_plant, build_reference, initial_state, load_scenario
 from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
+IMPLEMENTATIONS = ("reference", "compiled")
 
 
-def percentiles(samples_ns: list[int]) -> str:
+def stats(samples_ns) -> dict:
     us = np.asarray(samples_ns) / 1e3
-    return f"median {np.median(us):7.1f} µs   p99 {np.percentile(us, 99):7.1f} µs   max {us.max():8.1f} µs"
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
 
 
-def timed_loop(scenario, duration: float) -> tuple[list[int], list[int]]:
+def fmt(s: dict) -> str:
+    return f"median {s['median']:7.1f} µs   p99 {s['p99']:7.1f} µs   max {s['max']:8.1f} µs"
+
+
+def timed_loop(scenario, implementation: str, duration: float) -> tuple[dict, dict]:
     """The closed loop of afc_ros.core.simulate with each update and plant period timed."""
-    plant, ctrl, ref = build_plant(scenario.plant), build_controller(scenario.controller), build_reference(scenario.reference)
-    x, dt = initial_state(scenario.plant), scenario.control_period
+    controller = dict(scenario.controller, implementation=implementation)
+    plant_params = dict(scenario.plant, implementation=implementation)
+    plant, ctrl, ref = build_plant(plant_params), build_controller(controller), build_reference(scenario.reference)
+    x, dt = initial_state(plant_params), scenario.control_period
     t_update, t_plant = [], []
     clock = time.perf_counter_ns
     for k in range(int(round(duration / dt))):
@@ -44,7 +60,27 @@ def timed_loop(scenario, duration: float) -> tuple[list[int], list[int]]:
         x = plant.step(t, x, u)
         t_update.append(b - a)
         t_plant.append(clock() - b)
-    return t_update, t_plant
+    return stats(t_update), stats(t_plant)
+
+
+def scaling(n_joints: int, sets: int, repeats: int = 3000) -> float:
+    """Median µs of one compiled update with ``sets`` memberships on each of 2·n_joints inputs,
+    tracking q_d = sin t on every joint with a small error (as in a run, where the projection
+    rarely has to clip a rule)."""
+    basis = FuzzyBasis.uniform(2 * n_joints, np.linspace(-1.25, 1.25, sets), 0.5)
+    m = n_joints
+    params = AfcParams(lam=(30.0,) * m, k0=(5.0,) * m, xi_f_bar=(0.2,) * m, xi_g_bar=(0.2,) * (m * m))
+    law = CompiledAdaptiveFuzzyController(params, basis, 1e-3)
+    rng = np.random.default_rng(0)
+    samples = []
+    for k in range(repeats):
+        t = k * 1e-3
+        ref = ReferenceSample((np.sin(t),) * m, (np.cos(t),) * m, (-np.sin(t),) * m)
+        x = np.repeat([np.sin(t), np.cos(t)], m).reshape(2, m).T.ravel() + rng.normal(0.0, 0.01, 2 * m)
+        t0 = time.perf_counter_ns()
+        law.update(t, x, ref, record=False)
+        samples.append(time.perf_counter_ns() - t0)
+    return float(np.median(samples)) / 1e3
 
 
 def main() -> None:
@@ -52,35 +88,53 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     args = ap.parse_args()
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.processor() or platform.machine()}")
+    ready = kernels.ready()
+    print(ready.describe())
     a, b = load_scenario(SCENARIOS / "paper_a.yaml"), load_scenario(SCENARIOS / "paper_b.yaml")
-
-    upd, plant = timed_loop(b, args.duration)
     period_us = b.control_period * 1e6
-    print(f"\ncontroller update (afc, 81 rules, in the case-b loop, {len(upd)} ticks)")
-    print(f"  {percentiles(upd)}")
-    print(f"  median = {np.median(upd) / 1e3 / period_us:.1%} of the {period_us:.0f} µs control period")
-    print(f"plant period (10 RK4 sub-steps, case-b disturbance)\n  {percentiles(plant)}")
 
-    ctrl = build_controller(b.controller)
-    x = initial_state(b.plant)
-    basis_ns, proj_ns = [], []
-    from afc_ros.core.linalg import project_sym_part
+    loops = {impl: timed_loop(b, impl, min(args.duration, 10.0)) for impl in IMPLEMENTATIONS}
+    print("\nper tick, afc (81 rules) in the case-b closed loop")
+    for impl in IMPLEMENTATIONS:
+        update, plant = loops[impl]
+        print(f"  {impl:9s} update {fmt(update)}")
+        print(f"  {'':9s} plant  {fmt(plant)}   (10 RK4 sub-steps)")
+    update_ratio = loops["reference"][0]["median"] / loops["compiled"][0]["median"]
+    plant_ratio = loops["reference"][1]["median"] / loops["compiled"][1]["median"]
+    print(f"  compiled: update {update_ratio:.1f}x, plant period {plant_ratio:.1f}x faster (medians); "
+          f"update = {loops['compiled'][0]['median'] / period_us:.1%} of the {period_us:.0f} µs period")
 
-    for _ in range(5000):
-        t0 = time.perf_counter_ns()
-        ctrl.basis(x)
-        t1 = time.perf_counter_ns()
-        project_sym_part(ctrl.state.theta[2:], 2, 0.05)
-        basis_ns.append(t1 - t0)
-        proj_ns.append(time.perf_counter_ns() - t1)
-    print(f"fuzzy basis ξ(x), 81 rules\n  {percentiles(basis_ns)}")
-    print(f"projection check, nothing to clip\n  {percentiles(proj_ns)}")
-
-    print(f"\nwhole scenarios, {args.duration:g} s simulated (x = faster than real time)")
+    print(f"\nwhole scenarios offline, {args.duration:g} s simulated (x = faster than real time)")
+    rtf = {}
     for scenario in (a, b):
         for kind in ("afc", "pd", "ct"):
-            r = run_offline(scenario, kind, args.duration)
-            print(f"  {scenario.name} {kind:>3}: wall {r.wall_time_s:6.2f} s   {args.duration / r.wall_time_s:6.1f}x real time")
+            row = []
+            for impl in IMPLEMENTATIONS:
+                if impl == "reference" and kind != "afc":
+                    continue
+                r = run_offline(scenario, kind, args.duration, implementation=impl)
+                rtf[(scenario.name, kind, impl)] = args.duration / r.wall_time_s
+                row.append(f"{impl} {r.wall_time_s:6.2f} s = {args.duration / r.wall_time_s:6.1f}x")
+            print(f"  {scenario.name} {kind:>3}:  " + "   ".join(row))
+
+    print("\ncompiled update against the rule base (median, record=False)")
+    table = [(2, 3, 81), (2, 4, 256), (2, 5, 625), (3, 3, 729)]
+    cost = {}
+    for m, sets, rules in table:
+        cost[rules] = scaling(m, sets)
+        print(f"  {m} joints x {sets} sets per input = {rules:4d} rules: {cost[rules]:7.1f} µs "
+              f"({cost[rules] / period_us:.1%} of the period)")
+
+    print("\ntargets (doc/decisions.md, Speed)")
+    checks = [
+        ("controller update >= 15x the reference", update_ratio >= 15.0, f"{update_ratio:.1f}x"),
+        ("plant period >= 15x the reference", plant_ratio >= 15.0, f"{plant_ratio:.1f}x"),
+        ("paper_b afc offline >= 20x real time", rtf[("paper_b", "afc", "compiled")] >= 20.0,
+         f"{rtf[('paper_b', 'afc', 'compiled')]:.1f}x"),
+        ("729 rules <= 100 µs per update", cost[729] <= 100.0, f"{cost[729]:.1f} µs"),
+    ]
+    for what, ok, value in checks:
+        print(f"  {'met    ' if ok else 'NOT met'}  {what}: {value}")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ controller_node:
     use_sim_time: true             # the plant's /clock
     effort_limit: [200.0, 200.0]   # the law clamps and stops adapting while clamped
     state_timeout: 0.1             # no joint state for 0.1 s (wall): zero torque until they return
+    state_publish_rate: 100.0      # ~/state (internals for analysis) at 100 Hz: headroom for the 1 kHz loop
     trip:
       max_error: 1.0               # |e| beyond 1 rad (the paper's transient peaks at 0.5): trip
       action: zero

@@ -37,11 +37,9 @@ def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
 
 def _pack(inp: np.ndarray, x: Sequence[float], ref: ReferenceSample) -> None:
     """inp = [x, q_d, q_d', q_d''] (the kernels' input layout)."""
-    m = len(ref.q)
-    inp[: 2 * m] = x
-    inp[2 * m : 3 * m] = ref.q
-    inp[3 * m : 4 * m] = ref.dq
-    inp[4 * m :] = ref.ddq
+    n = len(x)
+    inp[:n] = x
+    inp[n:] = ref.q + ref.dq + ref.ddq
 
 
 def afc_config(params: AfcParams, dt: float, limit: np.ndarray, internals: bool) -> np.ndarray:
@@ -148,6 +146,7 @@ def plant_config(plant: Plant) -> np.ndarray:
         cfg[offset:offset + 4] = arm.a1, arm.a2, arm.a3, arm.a4
     cfg[k.P_PAYLOAD_TIME] = plant.payload.time if plant.payload is not None else math.inf
     cfg[k.P_DT], cfg[k.P_SUBSTEPS] = plant.step_size, plant.substeps
+    cfg[k.P_LIMIT:k.P_LIMIT + 2] = plant.effort_limit or (0.0, 0.0)
     d = plant.disturbance
     parts = () if d is None else d.parts if isinstance(d, SumOfDisturbances) else (d,)
     kinds = [type(part) for part in parts]
@@ -182,11 +181,10 @@ class CompiledPlant(Plant):
         self._no_noise = np.zeros((2, 2))
 
     def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
-        applied, _ = self.actuate(u)
-        noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)  # a stage time may round past t + dt
-        x_next = np.array(x, dtype=np.float64)
-        arm_kernel.plant_period(float(t), x_next, np.array(applied, dtype=np.float64), self._cfg, noise)
-        if not (math.isfinite(x_next[0]) and math.isfinite(x_next[1]) and math.isfinite(x_next[2])
-                and math.isfinite(x_next[3])):
-            raise not_finite(t, applied)
+        # a stage time may round past t + dt: samples up to two periods ahead
+        noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
+        x_next = np.empty(4)
+        if not arm_kernel.plant_period(float(t), np.asarray(x, dtype=np.float64), np.array(u, dtype=np.float64),
+                                       self._cfg, noise, x_next):
+            raise not_finite(t, self.actuate(u)[0])
         return x_next

@@ -19,7 +19,11 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional
 
-import numba
+try:
+    import numba
+except ImportError as exc:  # pragma: no cover - depends on the installation
+    raise ImportError(f"the compiled implementation needs numba ({exc}): pip install numba, or set the "
+                      "parameter implementation to reference") from None
 
 _KERNELS: List[numba.core.registry.CPUDispatcher] = []
 _CACHED = True  # False when no cache location is writable

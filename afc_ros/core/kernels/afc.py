@@ -162,12 +162,12 @@ def project_general(theta: np.ndarray, m: int, g_min: float) -> None:
     """fix 3 for any m (linalg.project_sym_part): a rule whose sym(Θ_l) − g_min I has a
     Cholesky factor is already inside; the others get their eigenvalues clipped."""
     sym = np.empty((m, m))
+    low = np.zeros((m, m))
     for l in range(theta.shape[1]):
         for i in range(m):
             for j in range(m):
                 sym[i, j] = 0.5 * (theta[m + i * m + j, l] + theta[m + j * m + i, l])
         inside = True
-        low = np.zeros((m, m))
         for i in range(m):
             for j in range(i + 1):
                 s = sym[i, j] - (g_min if i == j else 0.0)

@@ -5,7 +5,7 @@ of operations.
 
 ``cfg`` layout (built by afc_ros.core.compiled): the ``P_*`` offsets below.  ``noise`` holds
 the noise samples (rows of 2) and must reach the sample after ``t + dt`` (the caller draws
-them ahead).  The state ``x`` is advanced in place.
+them ahead).
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ P_DT, P_SUBSTEPS = 9, 10
 P_TORQUE, P_BIAS, P_AMPLITUDE, P_OMEGA, P_PHASE = 11, 12, 14, 16, 17  # SinusoidalTorque
 P_FRICTION, P_VISCOUS, P_COULOMB, P_SMOOTHING = 18, 19, 21, 23  # Friction
 P_NOISE, P_NOISE_PERIOD = 24, 25  # RandomTorqueNoise
-P_SIZE = 26
+P_LIMIT = 26  # effort limit of the actuators, per joint (0 = unlimited)
+P_SIZE = 28
 
 
 @helper
@@ -61,10 +62,18 @@ def disturbance(cfg: np.ndarray, noise: np.ndarray, t: float, dq1: float, dq2: f
     return d1, d2
 
 
+@helper
+def actuate(u: float, limit: float) -> float:
+    """The torque the actuators apply (safety.saturate): clamped, a non-finite one left as it is."""
+    return max(-limit, min(limit, u)) if limit > 0.0 and math.isfinite(u) else u
+
+
 @kernel
-def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise: np.ndarray) -> None:
-    """x(t) -> x(t + dt) under the constant torque u (zero-order hold), disturbance at every
-    RK4 stage time; the payload's model from the first period starting at its time."""
+def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise: np.ndarray,
+                 x_next: np.ndarray) -> bool:
+    """x(t) -> x_next = x(t + dt) under the constant torque the actuators make of u (zero-order
+    hold), disturbance at every RK4 stage time; the payload's model from the first period
+    starting at its time.  Returns whether x_next is finite."""
     o = P_A_LOADED if t >= cfg[P_PAYLOAD_TIME] - 1e-12 else P_A
     a1, a2, a3, a4 = cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3]
     substeps = int(cfg[P_SUBSTEPS])
@@ -72,7 +81,7 @@ def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise:
     hh = 0.5 * h
     h6 = h / 6.0
     q1, dq1, q2, dq2 = x[0], x[1], x[2], x[3]
-    u1, u2 = u[0], u[1]
+    u1, u2 = actuate(u[0], cfg[P_LIMIT]), actuate(u[1], cfg[P_LIMIT + 1])
     for i in range(substeps):
         ts = t + i * h
         d1, d2 = disturbance(cfg, noise, ts, dq1, dq2)
@@ -90,4 +99,5 @@ def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise:
         q2 += h6 * (dq2 + 2.0 * (v2 + w2) + o2)
         dq1 += h6 * (k1a + 2.0 * (k2a + k3a) + k4a)
         dq2 += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
-    x[0], x[1], x[2], x[3] = q1, dq1, q2, dq2
+    x_next[0], x_next[1], x_next[2], x_next[3] = q1, dq1, q2, dq2
+    return math.isfinite(q1) and math.isfinite(dq1) and math.isfinite(q2) and math.isfinite(dq2)
