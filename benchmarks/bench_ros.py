@@ -7,18 +7,22 @@ Prints, side by side:
   in one process, bare and as the run tool runs it (with the recorder), and as three processes;
 * where one in-process step goes: plant step and controller update (measured inside the
   nodes) against the messaging around them;
-* real time across three processes with config/realtime.yaml: the share of plant steps on a
-  held command, the controller's update time under that load, and the tracking error;
+* real time in one process (the run tool, recorded) and across three processes started as
+  the README starts them, with config/realtime.yaml, several starts in a row, with and
+  without a third-party listener on the loop's topics: the share of plant steps on a held
+  command, trips, the controller's update time under that load, and the tracking error;
 and ratios to real time (1 kHz control) and to the round-trip floor.
 
-Usage: python benchmarks/bench_ros.py
+Usage: python benchmarks/bench_ros.py [--starts 5] [--rt-duration 20]
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import random
+import signal
 import subprocess
 import sys
 import tempfile
@@ -34,6 +38,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from afc_ros.nodes import qos  # noqa: E402
 from afc_ros.nodes.common import events_executor  # noqa: E402
@@ -143,27 +148,40 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
 
 
 def _start_three(files: list[str]) -> list[subprocess.Popen]:
-    """reference, controller and plant as three processes, with ``files`` as --params-file."""
+    """plant, controller and reference as the README starts them: three executables, each with
+    ``files`` as --params-file (config/realtime.yaml sets use_sim_time where it is needed)."""
     args = ["--ros-args", *(a for f in files for a in ("--params-file", f))]
-    return [subprocess.Popen([sys.executable, "-m", f"afc_ros.nodes.{name}", *args, *extra], env=dict(os.environ),
+    sim = [] if any(f.endswith("realtime.yaml") for f in files) else ["-p", "use_sim_time:=true"]
+    bin_dir = Path(sys.executable).parent
+    return [subprocess.Popen([str(bin_dir / name), *args, *extra], env=dict(os.environ),
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            for name, extra in (("reference_node", ["-p", "use_sim_time:=true"]),
-                                ("controller_node", ["-p", "use_sim_time:=true"]), ("plant_node", []))]
+            for name, extra in (("plant_node", []), ("reference_node", sim), ("controller_node", sim))]
 
 
-def _watch(procs: list[subprocess.Popen], wall_s: float, on_state=None):
-    """Spin a probe on /clock (and /diagnostics, /joint_states) for ``wall_s`` once the loop
-    has passed t = 0.2 s; returns (sim-time advance [s], wall [s], latest diagnostics per node)."""
+def _watch(procs: list[subprocess.Popen], sim_s: float, on_state=None, listen_reference: bool = False):
+    """Spin a probe on /clock and /diagnostics (and /joint_states, /reference if asked) until the
+    loop has run ``sim_s`` simulated seconds past t = 0.2 s; returns (sim-time advance [s],
+    wall [s], latest diagnostics per node, the plant's sim seconds per wall second from its
+    reports).  Gives up after 10x the simulated time."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bench_probe", context=ctx)
-    last, diagnostics = [0], {}
+    last, diagnostics, pace = [0], {}, []  # pace: (wall, the plant's sim time) at each plant report
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            diagnostics[status.name.split(":")[0]] = values
+            if status.name.startswith("/plant_node:") and "sim time [s]" in values:
+                pace.append((time.monotonic(), float(values["sim time [s]"])))
+
     node.create_subscription(Clock, "/clock", lambda m: last.__setitem__(0, m.clock.sec * 10**9 + m.clock.nanosec),
                              qos.CLOCK)
-    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diagnostics.update(
-        {s.name.split(":")[0]: {kv.key: kv.value for kv in s.values} for s in m.status}), qos.DIAGNOSTICS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, qos.DIAGNOSTICS)
     if on_state is not None:
         node.create_subscription(JointState, "/joint_states", on_state, qos.inbound(qos.STATE))
+    if listen_reference:
+        node.create_subscription(JointTrajectory, "/reference", lambda m: None, qos.inbound(qos.REFERENCE))
     ex = events_executor(context=ctx)
     ex.add_node(node)
     try:
@@ -171,27 +189,34 @@ def _watch(procs: list[subprocess.Popen], wall_s: float, on_state=None):
         while last[0] < 200_000_000 and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
         t0, start = last[0], time.perf_counter()
-        while time.perf_counter() - start < wall_s:
+        deadline = time.monotonic() + 10 * sim_s + 10
+        while last[0] - t0 < sim_s * 1e9 and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
-        return (last[0] - t0) / 1e9, time.perf_counter() - start, diagnostics
+        end = time.monotonic() + 1.5  # the final 1 Hz diagnostics
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.1)
+        running = [(w, t) for w, t in pace if t > 0.2]  # the plant's own clock against the wall, once started
+        rtf = ((running[-1][1] - running[0][1]) / (running[-1][0] - running[0][0])) if len(running) > 1 else math.nan
+        return (last[0] - t0) / 1e9, time.perf_counter() - start - 1.5, diagnostics, rtf
     finally:
         ex.shutdown()
         rclpy.try_shutdown(context=ctx)
         for p in procs:
-            p.terminate()
+            p.send_signal(signal.SIGINT)
         for p in procs:
-            p.wait(timeout=10)
+            p.wait(timeout=20)
 
 
-def three_processes(wall_s: float) -> float:
+def three_processes(sim_s: float) -> float:
     """µs per lockstep step with each node in its own process (measured from /clock)."""
-    sim_s, wall, _ = _watch(_start_three([str(SCENARIO)]), wall_s)
-    return wall / max(sim_s * 1e3, 1) * 1e6
+    _, _, _, rtf = _watch(_start_three([str(SCENARIO)]), sim_s)
+    return 1e3 / rtf
 
 
-def three_processes_realtime(wall_s: float) -> dict:
+def three_processes_realtime(sim_s: float, listen_all: bool) -> dict:
     """Real time across three processes with config/realtime.yaml: how much of the plant's
-    pace the controller keeps, and the tracking error it leaves."""
+    pace the controller keeps, and the tracking error it leaves.  ``listen_all``: the probe
+    also takes /reference (a third-party listener on every loop topic)."""
     errors = []
 
     def on_state(msg: JointState) -> None:
@@ -199,16 +224,32 @@ def three_processes_realtime(wall_s: float) -> dict:
         if t >= 2.0:
             errors.append(max(abs(math.sin(t) - q) for q in msg.position))
 
-    sim_s, wall, diag = _watch(_start_three([str(SCENARIO), str(REALTIME)]), wall_s, on_state)
+    _, _, diag, rtf = _watch(_start_three([str(SCENARIO), str(REALTIME)]), sim_s, on_state, listen_all)
     plant, ctrl = diag.get("/plant_node", {}), diag.get("/controller_node", {})
     steps = int(plant.get("steps", 0))
-    return {"rtf": sim_s / wall, "held": int(plant.get("held commands", 0)) / max(steps, 1),
+    return {"rtf": rtf, "held": int(plant.get("held commands", 0)) / max(steps, 1),
             "late": int(plant.get("late steps (overruns)", 0)), "steps": steps,
             "update_us": float(ctrl.get("mean update [us]", "nan")), "trips": ctrl.get("trips", "?"),
             "max_e": max(errors, default=float("nan"))}
 
 
+def realtime_in_process(sim_s: float) -> dict:
+    """python -m afc_ros.run --mode realtime: the recorded pipeline in one process."""
+    scenario = load_scenario(SCENARIO, layers=[str(REALTIME)])
+    with tempfile.TemporaryDirectory() as tmp:
+        result, analysed = run_pipeline(scenario, sim_s, Path(tmp) / "rt", mode="realtime")
+        plant = next((v for k, v in analysed.health.items() if k.startswith("/plant_node:")), {})
+    steps = int(plant.get("steps", 0))
+    e = abs(result.qd - result.q)[result.t >= 2.0]
+    return {"rtf": sim_s / result.wall_time_s, "held": int(plant.get("held commands", 0)) / max(steps, 1),
+            "max_e": float(e.max()) if e.size else float("nan")}
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--starts", type=int, default=5, help="real-time starts of the three processes (default 5)")
+    ap.add_argument("--rt-duration", type=float, default=20.0, help="simulated seconds per real-time start")
+    args = ap.parse_args()
     print(f"python {sys.version.split()[0]}, rclpy EventsExecutor, Fast DDS, ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
     rt_in = round_trip_us(3000, other_process=False)
     rt_mp = round_trip_us(1000, other_process=True)
@@ -218,23 +259,35 @@ def main() -> None:
         recorded, _ = run_pipeline(scenario, 5.0, Path(tmp) / "bench")
     monitored = recorded.wall_time_s / len(recorded.t) * 1e6
     mp = three_processes(8.0)
-    rt = three_processes_realtime(8.0)
     period = 1000.0
     print("\nbare round trip (publish -> callback -> reply)")
     print(f"  one process     {rt_in:8.1f} µs")
     print(f"  two processes   {rt_mp:8.1f} µs")
     print("\nlockstep step, paper case (b), afc")
     print(f"  3 nodes, one process         {step:8.1f} µs   {period / step:5.2f}x real time   "
-          f"{step / rt_in:4.1f}x the in-process round trip")
+          f"{step / rt_in:4.1f}x the in-process round trip (target <= 3)")
     print(f"    of which plant step {plant_us:.1f} µs, controller update {ctrl_us:.1f} µs, "
           f"messaging and callbacks {step - plant_us - ctrl_us:.1f} µs")
-    print(f"  + recorder and run watcher   {monitored:8.1f} µs   {period / monitored:5.2f}x real time")
+    print(f"  + recorder (the run tool)    {monitored:8.1f} µs   {period / monitored:5.2f}x real time   "
+          f"{monitored / rt_in:4.1f}x the in-process round trip (target <= 4)")
     print(f"  3 processes                  {mp:8.1f} µs   {period / mp:5.2f}x real time   "
           f"{mp / rt_mp:4.1f}x the cross-process round trip")
-    print("\nreal time, 3 processes, config/realtime.yaml over paper case (b), 8 s")
-    print(f"  sim s per wall s {rt['rtf']:.2f}; held commands {100 * rt['held']:.0f} % of {rt['steps']} plant "
-          f"steps, {rt['late']} late steps; controller update {rt['update_us']:.0f} µs mean (alone: see "
-          f"bench_core); trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
+
+    one = realtime_in_process(8.0)
+    print("\nreal time in one process (python -m afc_ros.run --mode realtime, recorded), 8 s")
+    print(f"  sim s per wall s {one['rtf']:.3f}; held commands {100 * one['held']:.1f} %; max |e| after 2 s "
+          f"{one['max_e']:.4f} rad")
+    print(f"\nreal time, 3 processes as the README starts them (config/realtime.yaml over paper case b), "
+          f"{args.rt_duration:g} s, {args.starts} starts each (targets: held <= 2 %, no trip, max |e| <= 0.02 rad)")
+    for listen_all, who in ((False, "probe on /joint_states, /clock, /diagnostics"),
+                            (True, "third-party listener on /joint_states, /reference, /clock, /diagnostics")):
+        print(f"  {who}")
+        for i in range(args.starts):
+            rt = three_processes_realtime(args.rt_duration, listen_all)
+            ok = rt["held"] <= 0.02 and rt["trips"] == "0" and rt["max_e"] <= 0.02
+            print(f"    start {i + 1}: {'met    ' if ok else 'NOT met'} sim s per wall s {rt['rtf']:.3f}; held "
+                  f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
+                  f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
 
 
 if __name__ == "__main__":
