@@ -23,6 +23,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- numba (the compiled per-tick kernels) comes from pip, requirements/base.txt: rosdistro's
+       python3-numba key has no Ubuntu noble entry; without it, set implementation:=reference -->
   <!-- MCAP bags: the mcap and mcap-ros2-support Python libraries (pip; requirements/base.txt) -->
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>

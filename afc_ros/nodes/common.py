@@ -30,6 +30,17 @@ def steady_clock() -> Clock:
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
+def log_numerics(node: Node, implementation: str) -> None:
+    """Say which numerics the node runs and, compiled, how long the kernels took to be ready
+    (compiled now, or loaded from numba's cache)."""
+    if implementation == "compiled":
+        from ..core import kernels
+
+        node.get_logger().info(kernels.ready().describe())
+    else:
+        node.get_logger().info("numerics: the reference implementation (numpy)")
+
+
 class Health:
     """Counters and a status line of one node, published on /diagnostics at about 1 Hz (wall)."""
 

@@ -35,7 +35,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import ERROR, OK, WARN, Health, MatchGate, on_time_jump_back, run_node, steady_clock
+from .common import ERROR, OK, WARN, Health, MatchGate, log_numerics, on_time_jump_back, run_node, steady_clock
 from .messages import CommandOut, LabelledArrayOut, Rejected, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
@@ -50,7 +50,8 @@ class ControllerNode(Node):
         p = self.params
         self.joints = list(p["joint_names"])
         self.kind = p["controller_type"]
-        self.law = build_controller(p.values)
+        self.law = build_controller(p.values)  # compiled: the kernels are ready before any message
+        log_numerics(self, p["implementation"])
         self.lockstep = p["mode"] == "lockstep"
         self.references = ReferenceBuffer()
         self.pending: Optional[Tuple[int, tuple]] = None  # newest state not yet used

@@ -33,7 +33,7 @@ from ..params import PLANT
 from ..core.plant import SimulationDiverged
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import ERROR, OK, WARN, Health, MatchGate, run_node, steady_clock
+from .common import ERROR, OK, WARN, Health, MatchGate, log_numerics, run_node, steady_clock
 from .messages import JointStateOut, Rejected, command_to_effort, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -48,7 +48,8 @@ class PlantNode(Node):
         self.params = NodeParameters(self, PLANT)
         p = self.params
         self.joints = list(p["joint_names"])
-        self.plant = build_plant(p.values)
+        self.plant = build_plant(p.values)  # compiled: the kernels are ready before any message
+        log_numerics(self, p["implementation"])
         self.x = initial_state(p.values)
         self.step_ns = seconds_to_ns(p["step_size"])
         self.clock_every = max(1, round(1.0 / (p["clock_publish_rate"] * p["step_size"])))  # steps per /clock
