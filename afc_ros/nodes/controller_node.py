@@ -79,7 +79,7 @@ class ControllerNode(Node):
 
         self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
         self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.inbound(qos.STATE))
+        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.per_tick(qos.STATE, self.lockstep))
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
         self.health = Health(self, "control loop")
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)

@@ -74,7 +74,8 @@ class PlantNode(Node):
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self._state_out = JointStateOut(self.joints)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
-        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command, qos.inbound(qos.COMMAND))
+        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command,
+                                                qos.per_tick(qos.COMMAND, self.lockstep))
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0

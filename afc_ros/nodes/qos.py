@@ -55,6 +55,21 @@ def inbound(offered: QoSProfile) -> QoSProfile:
                       durability=offered.durability)
 
 
+def latest(offered: QoSProfile, depth: int = 2) -> QoSProfile:
+    """A real-time node's subscription to a per-tick topic: the same reliability and
+    durability, and a short queue.  In real time only the newest state or command matters; a
+    deep queue would, once the node fell behind (CPU load), make it work through a backlog of
+    stale samples, each one late, and never catch up."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=offered.reliability,
+                      durability=offered.durability)
+
+
+def per_tick(offered: QoSProfile, lockstep: bool) -> QoSProfile:
+    """The subscription to a topic that carries one message per tick: every message in
+    lockstep (one lost state or command stalls the loop), the newest in real time."""
+    return inbound(offered) if lockstep else latest(offered)
+
+
 # Topic names, relative unless global by convention (so -r __ns:=/arm1 moves the arm's topics).
 JOINT_STATES = "joint_states"
 COMMANDS = "effort_controller/commands"
