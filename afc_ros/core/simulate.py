@@ -78,11 +78,7 @@ def simulate(
     n = int(round(duration / control_period))
     m = reference.n_joints
     ts = np.array([ns_to_seconds(k * period_ns) for k in range(n)])
-    xs = np.empty((n, 2 * m))
-    qds = np.empty((n, m))
-    dqds = np.empty((n, m))
-    us = np.empty((n, m))
-    rows = []  # each tick's internals, made arrays at the end (cheaper than n small writes per tick)
+    log = []  # per tick (x, reference sample, applied effort, internals); arrays at the end
     x = np.asarray(x0, dtype=float).copy()
     diverged, message = False, ""
     start = time.perf_counter()
@@ -92,8 +88,7 @@ def simulate(
             ref = reference.sample(t)
             out = controller.update(t, x, ref)
             applied, _ = plant.actuate(out.effort)  # what the plant reports, as plant_node does
-            xs[k], qds[k], dqds[k], us[k] = x, ref.q, ref.dq, applied
-            rows.append(out.internals)
+            log.append((x, ref, applied, out.internals))
             reason, finite = divergence(x, applied, ref.q, error_bound, effort_bound)
             if reason:
                 diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
@@ -105,14 +100,19 @@ def simulate(
                 diverged, message, n = True, f"diverged: {exc}", k + 1
                 break
     wall = time.perf_counter() - start
-    rows = rows[:n]
+    log = log[:n]
+
+    def column(i: int, width: int, pick=lambda v: v) -> np.ndarray:
+        return np.array([pick(row[i]) for row in log], dtype=float).reshape(len(log), width)
+
+    rows = [row[3] for row in log]
     internals = {name: np.array([row.get(name, np.nan) for row in rows], dtype=float) for name in (rows[0] if rows else ())}
     return SimResult(
         t=ts[:n],
-        x=xs[:n],
-        qd=qds[:n],
-        dqd=dqds[:n],
-        u=us[:n],
+        x=column(0, 2 * m),
+        qd=column(1, m, lambda r: r.q),
+        dqd=column(1, m, lambda r: r.dq),
+        u=column(2, m),
         internals=internals,
         diverged=diverged,
         message=message,
