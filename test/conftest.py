@@ -10,8 +10,9 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence, Union
 
 import pytest
 
@@ -47,6 +48,42 @@ from afc_ros.sim import run_offline
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config"
 SCENARIOS = CONFIG / "scenarios"
+
+# --- soak: only on request (make soak: pytest -m soak) ---
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "soak: long soak runs (minutes of wall time); left out of the default run, "
+                                       "selected with -m soak (make soak)")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Deselect the soak tests unless the -m expression names them (-m soak, -m "soak or ...")."""
+    if "soak" in (config.option.markexpr or ""):
+        return
+    soak = [item for item in items if item.get_closest_marker("soak") is not None]
+    if soak:
+        config.hook.pytest_deselected(items=soak)
+        items[:] = [item for item in items if item.get_closest_marker("soak") is None]
+
+
+# --- waiting on progress, not on the wall clock ---
+
+#: Wall seconds a test waits for progress (a count reached, an event seen) before failing.  A
+#: limit for a stalled or broken loop, far above what any machine needs: a test asserts what
+#: happens, never how fast, so it holds on a machine several times slower or under load.
+PROGRESS_TIMEOUT = 60.0
+
+
+def spin_until(spin_once: Callable[[], None], done: Callable[[], bool], what: Union[str, Callable[[], str]],
+               timeout: float = PROGRESS_TIMEOUT) -> None:
+    """Call ``spin_once()`` until ``done()`` holds; after ``timeout`` wall seconds fail the test
+    naming ``what`` did not happen (a callable is evaluated then: logs, counters)."""
+    deadline = time.monotonic() + timeout
+    while not done():
+        if time.monotonic() > deadline:
+            pytest.fail(f"not within {timeout:g} s (wall): {what() if callable(what) else what}")
+        spin_once()
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -106,6 +143,11 @@ def installed(tmp_path_factory):
     env = dict(os.environ)
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(filter(None, [str(prefix), env.get("AMENT_PREFIX_PATH")]))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(site), env.get("PYTHONPATH")]))
+    # the installed copy has its own numba cache: fill it once, as make venv does for the source
+    # tree, so that three node processes do not each compile the kernels at start-up
+    p = subprocess.run([sys.executable, "-m", "afc_ros.core.kernels"], env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0 and "ready" in p.stdout, p.stdout + p.stderr
     return env
 
 
@@ -199,6 +241,11 @@ class RosProbe:
         self.node = rclpy.create_node(name, context=self.ctx)
         self.executor = events_executor(context=self.ctx)
         self.executor.add_node(self.node)
+
+    def wait(self, done: Callable[[], bool], what: Union[str, Callable[[], str]],
+             timeout: float = PROGRESS_TIMEOUT) -> None:
+        """Spin until ``done()``; fail naming ``what`` after ``timeout`` wall seconds."""
+        spin_until(lambda: self.executor.spin_once(timeout_sec=0.05), done, what, timeout)
 
     def close(self) -> None:
         self.executor.shutdown()

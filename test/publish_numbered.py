@@ -5,7 +5,8 @@ effort_controller/commands (Float64MultiArray [i]) and /clock (Clock i ms), in t
 tick, with the QoS this package's nodes offer (or that reliability and durability with a
 history of DEPTH (0: as the nodes), to provoke losses).  Starts only once every topic's
 publisher has SUBSCRIBERS (default 1) matched readers (as the plant waits for its
-subscribers), so every message has every reader.
+subscribers), so every message has every reader.  Prints ``publishing`` when it starts and a
+summary line when done.
 """
 
 from __future__ import annotations
@@ -35,13 +36,14 @@ def main() -> int:
     pubs = [node.create_publisher(JointState, "/joint_states", profiles[0]),
             node.create_publisher(Float64MultiArray, "/effort_controller/commands", profiles[1]),
             node.create_publisher(Clock, "/clock", profiles[2])]
-    deadline = time.monotonic() + 30.0
+    deadline = time.monotonic() + 60.0  # a limit for discovery that never happens, not a pace
     while any(p.get_subscription_count() < wanted for p in pubs):
         if time.monotonic() > deadline:
             print("no subscriber matched", file=sys.stderr)
             return 1
         time.sleep(0.01)
     time.sleep(0.2)
+    print("publishing", flush=True)
     start = time.monotonic()
     for i in range(n):
         js = JointState(name=["joint1"], position=[float(i)], velocity=[0.0], effort=[0.0])

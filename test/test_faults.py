@@ -50,15 +50,15 @@ class Timeline(RosProbe):
         for s in msg.status:
             self.diagnostics[s.name.split(":")[0]] = {kv.key: kv.value for kv in s.values}
 
-    def spin_until(self, done, wall_limit: float) -> bool:
-        deadline = time.monotonic() + wall_limit
-        while not done() and time.monotonic() < deadline:
+    def spin_for(self, seconds: float) -> None:
+        """Spin a fixed wall time: a settling pause, or a window in which something must NOT happen."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
-        return done()
 
     def wait_matched(self) -> None:
-        assert self.spin_until(lambda: self.sub.get_publisher_count() >= 1, 30.0), "plant_node never appeared"
-        self.spin_until(lambda: False, 0.5)
+        self.wait(lambda: self.sub.get_publisher_count() >= 1, "plant_node appearing")
+        self.spin_for(0.5)
 
     def latest(self) -> int:
         return self.states[-1][0] if self.states else -1
@@ -92,25 +92,28 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     processes.start(domain, "controller_node", *SIM, *extra)
     # the first run goes on until the watcher also hears the controller's ~/state (DDS discovery
     # of a new process took up to 3 s here)
-    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000 and timeline.theta_f, 60.0), \
-        processes.output("plant_node")
+    timeline.wait(lambda: timeline.latest() >= 1_000_000_000 and timeline.theta_f,
+                  lambda: "the first run reaching t = 1 s with the controller's ~/state heard\n"
+                          + processes.output("plant_node"))
     first = list(timeline.states)
     assert processes.stop_one("plant_node", signal.SIGKILL) == -signal.SIGKILL
     processes.start(domain, "plant_node", *extra)
     restarted = lambda: [s for s in timeline.states[len(first):]]
-    assert timeline.spin_until(lambda: len(restarted()) > 0, 60.0), \
-        processes.output("controller_node") + processes.output("reference_node")
+    timeline.wait(lambda: len(restarted()) > 0,
+                  lambda: "a state of the restarted plant\n" + processes.output("controller_node")
+                          + processes.output("reference_node"))
     # The watcher may match the new plant after its first states (discovery again), so the new
     # run is checked from the first state seen, over 0.8 s, against the same window of the first.
     seen = restarted()[0][0]
     start, end = max(seen, 200_000_000), max(seen, 200_000_000) + 800_000_000
-    assert timeline.spin_until(lambda: restarted()[-1][0] >= end, 60.0), processes.output("controller_node")
+    timeline.wait(lambda: restarted()[-1][0] >= end,
+                  lambda: f"the restarted run reaching t = {end / 1e9:g} s\n" + processes.output("controller_node"))
     second = restarted()
     ticks = sorted({t for t, _ in second})
     assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no gap from there on
     # time went back, and the controller followed it
-    assert timeline.spin_until(lambda: int(timeline.diagnostics.get("/controller_node", {})
-                                            .get("time jumps back", 0)) >= 1, 5.0)
+    timeline.wait(lambda: int(timeline.diagnostics.get("/controller_node", {}).get("time jumps back", 0)) >= 1,
+                  "a controller report of the time jump back")
     window = lambda states: [s for s in states if start <= s[0] <= end]
     first_window = window(first)
     if len(first_window) < 100:  # the first run stopped before this window: compare with its 0.2-1 s
@@ -140,17 +143,28 @@ def test_controller_restart_the_plant_waits_and_the_loop_resumes(domain, process
     timeline.wait_matched()
     processes.start(domain, "reference_node", *SIM)
     processes.start(domain, "controller_node", *SIM)
-    assert timeline.spin_until(lambda: timeline.latest() >= 1_000_000_000, 60.0)
+    timeline.wait(lambda: timeline.latest() >= 1_000_000_000,
+                  lambda: "the loop reaching t = 1 s\n" + processes.output("plant_node"))
     assert processes.stop_one("controller_node", signal.SIGKILL) == -signal.SIGKILL
-    timeline.spin_until(lambda: False, 2.0)
+    # The last states in flight arrive; delivery to this watcher can stall for seconds after the
+    # kill (DDS recovering from the dead process), so wait for a copy of the state the plant
+    # waits at: it re-sends it every 0.5 s without a command, and states arrive in order.
+    timeline.spin_for(2.0)
+    seen = len(timeline.states)
+    resent = lambda: any(timeline.states[i][0] == timeline.states[i - 1][0]
+                         for i in range(max(seen, 1), len(timeline.states)))
+    timeline.wait(resent, lambda: "the plant re-sending the state it waits at\n" + processes.output("plant_node"))
     stopped_at = timeline.latest()
-    timeline.spin_until(lambda: False, 1.5)
+    timeline.spin_for(1.5)
     assert timeline.latest() == stopped_at  # lockstep: the plant does not run on without commands
-    assert "no command for" in processes.output("plant_node")  # and it says why it waits
+    # and it says why it waits (after command_timeout)
+    timeline.wait(lambda: "no command for" in processes.output("plant_node"),
+                  lambda: "the plant logging that it waits for a command\n" + processes.output("plant_node"))
+    assert timeline.latest() == stopped_at
     processes.procs.pop("controller_node")
     processes.start(domain, "controller_node", *SIM)
-    assert timeline.spin_until(lambda: timeline.latest() >= stopped_at + 1_000_000_000, 60.0), \
-        processes.output("controller_node")
+    timeline.wait(lambda: timeline.latest() >= stopped_at + 1_000_000_000,
+                  lambda: "the loop running 1 s on with the new controller\n" + processes.output("controller_node"))
     after = [s for s in timeline.states if s[0] > stopped_at]
     ticks = sorted({t for t, _ in after})
     assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no tick skipped

@@ -17,7 +17,7 @@ from afc_ros.nodes.plant_node import PlantNode
 from afc_ros.nodes.reference_node import ReferenceNode
 from afc_ros.params import ParameterError
 
-from conftest import REPO, SCENARIOS
+from conftest import PROGRESS_TIMEOUT, REPO, SCENARIOS
 
 
 @pytest.fixture
@@ -70,7 +70,7 @@ def set_remote(ctx, executor, target: str, params) -> list:
     executor.add_node(client_node)
     try:
         client = client_node.create_client(SetParameters, f"/{target}/set_parameters")
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + PROGRESS_TIMEOUT
         while not client.service_is_ready() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         future = client.call_async(SetParameters.Request(parameters=[p.to_parameter_msg() for p in params]))

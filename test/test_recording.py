@@ -6,6 +6,8 @@ resolves them; bags are checked with rosbags (Ternaris), a reader we did not wri
 
 from __future__ import annotations
 
+import selectors
+import shutil
 import signal
 import subprocess
 import sys
@@ -19,6 +21,9 @@ from rosbags.typesys import Stores, get_typestore
 
 from afc_ros.bag import reader
 from afc_ros.run import run_pipeline
+from afc_ros.scenario import load_scenario
+
+from conftest import PROGRESS_TIMEOUT, SCENARIOS
 
 HELPER = Path(__file__).with_name("publish_numbered.py")
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -56,6 +61,42 @@ def publish(env, n: int, rate: float = 1000.0, wait: bool = True, depth: int = 0
     return p
 
 
+def wait_until_publishing(p: subprocess.Popen, timeout: float = PROGRESS_TIMEOUT) -> None:
+    """Wait for the helper's ``publishing`` line: its subscribers are matched, the numbers go out."""
+    deadline = time.monotonic() + timeout
+    with selectors.DefaultSelector() as sel:
+        sel.register(p.stdout, selectors.EVENT_READ)
+        while time.monotonic() < deadline:
+            if sel.select(timeout=max(0.0, deadline - time.monotonic())):
+                line = p.stdout.readline()
+                if line.strip() == "publishing":
+                    return
+                if not line:  # the helper ended without publishing
+                    break
+    pytest.fail(f"the publisher did not start publishing within {timeout:g} s (exit status {p.poll()})")
+
+
+def wait_for_output(processes, name: str, text: str, timeout: float = PROGRESS_TIMEOUT) -> None:
+    """Wait until the log of process ``name`` says ``text``."""
+    deadline = time.monotonic() + timeout
+    while text not in processes.output(name):
+        if time.monotonic() > deadline or processes.procs[name].poll() is not None:
+            pytest.fail(f"{name} did not log {text!r} within {timeout:g} s:\n{processes.output(name)}")
+        time.sleep(0.05)
+
+
+def survivors(bag: Path, scratch: Path) -> dict:
+    """Messages per topic a recorder killed now would leave in ``bag``: what it has written to the
+    file so far (a copy, recovered; the file only grows, so this is a lower bound)."""
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    try:
+        shutil.copytree(bag, scratch)
+        return reader.recover(scratch).topics
+    except (OSError, reader.BagError, ValueError):  # not created yet, or no complete record yet
+        return {}
+
+
 def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, capsys):
     """10 000 messages on each of three topics at 1 kHz from another process: all in the bag, in order."""
     bag = tmp_path / "numbered"
@@ -84,7 +125,8 @@ def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_
     bag = tmp_path / "frozen"
     recorder = start_recorder(processes, domain, bag)
     publisher = publish(domain, 3000, wait=False, depth=1)
-    time.sleep(2.0)  # matched and recording
+    wait_until_publishing(publisher)  # matched: 3000 per topic at 1 kHz from now on
+    time.sleep(0.5)  # recording (a pause within the publishing, not a pace)
     recorder.send_signal(signal.SIGSTOP)
     time.sleep(1.0)
     recorder.send_signal(signal.SIGCONT)
@@ -108,7 +150,14 @@ def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processe
     start_recorder(processes, env, clean, name="terminated")
     start_recorder(processes, env, killed, "-p", "flush_interval:=0.5", name="killed")
     publisher = publish(env, 4000, wait=False, subscribers=2)  # both recorders from the first message
-    time.sleep(3.5)  # about 2.5 s of messages written, the publisher still running
+    # killed once its file holds 1000 messages per topic (1 s at 1 kHz; the publisher normally
+    # still running): waiting for what is written, not for a time
+    deadline = time.monotonic() + PROGRESS_TIMEOUT
+    written = {}
+    while min((written.get(t, 0) for t in NUMBERED)) < 1000:
+        assert time.monotonic() < deadline, f"the killed recorder's file never held 1000 messages per topic: {written}"
+        time.sleep(0.2)
+        written = survivors(killed, tmp_path / "scratch")
     assert processes.stop_one("killed", signal.SIGKILL) == -signal.SIGKILL
     out, _ = publisher.communicate(timeout=60)
     assert publisher.returncode == 0, out
@@ -138,13 +187,11 @@ def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes,
     listed = "[" + ", ".join(topics) + "]"
     replayed = tmp_path / "replayed"
     processes.start(domain, "recorder_node", "-p", f"output:={replayed}", "-p", f"topics:={listed}", scenario=None)
-    time.sleep(1.0)
-    start = time.monotonic()
+    wait_for_output(processes, "recorder_node", "recording")  # subscribed; the replay waits for the match
     play = processes.start(domain, "replay_node", "-p", "rate:=1.0", "-p", "wait_for_subscribers:=1", "-p", "delay:=0.2",
                            "-p", f"topics:={listed}",
                            scenario=None, argv=[str(original)])
-    assert play.wait(timeout=120) == 0, processes.output("replay_node")  # exits at the end of the bag
-    wall = time.monotonic() - start
+    assert play.wait(timeout=2 * PROGRESS_TIMEOUT) == 0, processes.output("replay_node")  # exits at the end of the bag
     assert processes.stop_one("recorder_node") == 0
     recorded = {t: [] for t in topics}
     played = {t: [] for t in topics}
@@ -158,14 +205,16 @@ def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes,
     for topic in topics:
         assert len(played[topic]) == len(recorded[topic]) > 0, topic
         assert played[topic] == recorded[topic], topic  # byte for byte, in order
-    span = (times[-1] - times[0]) / 1e9  # the bag spans 1 s of sim time; played at rate 1
-    assert 0.8 < span < 1.5, span
-    assert wall < 30.0
+    span = (times[-1] - times[0]) / 1e9  # the bag spans 1 s of sim time; played at rate 1: not faster
+    assert span > 0.8, span
 
 
-def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
+def test_replay_clock_offset_rate_filter_and_loop(tmp_path):
     """In one process: clock:=true publishes /clock from the recorded times (and replaces the
-    recorded /clock), start_offset skips the beginning, topics filters, loop jumps back."""
+    recorded /clock), start_offset skips the beginning, topics filters, loop jumps back.
+
+    The bag's plant publishes /clock every step (clock_publish_rate 1000 Hz, not the default
+    100 Hz): a recorded /clock played as well would outnumber the replay's 200 Hz one tenfold."""
     import rclpy
     from rclpy.parameter import Parameter
     from rosgraph_msgs.msg import Clock
@@ -179,7 +228,13 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
 
     keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     bag = tmp_path / "original"
-    run_pipeline(paper["a"], 1.0, bag)
+    text = (SCENARIOS / "paper_a.yaml").read_text().replace(
+        "plant_node:\n  ros__parameters:\n", "plant_node:\n  ros__parameters:\n    clock_publish_rate: 1000.0\n")
+    scenario = tmp_path / "clock_every_step.yaml"
+    scenario.write_text(text)
+    run_pipeline(load_scenario(scenario), 1.0, bag)
+    recorded_clocks = sum(1 for _ in reader.iter_raw(bag, topics=["/clock"]))
+    assert recorded_clocks >= 1000, recorded_clocks  # one per step
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     listener = rclpy.create_node("listener", context=ctx)
@@ -189,6 +244,7 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
     listener.create_subscription(JointState, "/joint_states",
                                  lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), keep_all)
     listener.create_subscription(Float64MultiArray, "/effort_controller/commands", other.append, keep_all)
+    started = time.monotonic()  # the playback thread starts with the node: no /clock before this
     replay = ReplayNode(bag, context=ctx, parameter_overrides=[
         Parameter("clock", value=True), Parameter("clock_rate", value=200.0), Parameter("rate", value=2.0),
         Parameter("start_offset", value=0.5), Parameter("topics", value=["/joint_*", "/clock"]),
@@ -197,15 +253,16 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
     executor.add_node(listener)
     executor.add_node(replay)
     try:
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + PROGRESS_TIMEOUT
         while replay.loops < 2 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
+        wall = time.monotonic() - started
     finally:
         executor.shutdown()
         replay.destroy_node()
         listener.destroy_node()
         rclpy.try_shutdown(context=ctx)
-    assert replay.loops >= 2
+    assert replay.loops >= 2, f"the replay did not loop twice within {PROGRESS_TIMEOUT:g} s: {replay.loops} loops"
     assert stamps and min(stamps) >= 500_000_000  # the first half second skipped
     jumps = [i for i in range(1, len(stamps)) if stamps[i] < stamps[i - 1]]
     assert len(jumps) >= 1 and stamps[jumps[0]] == 500_000_000  # the loop starts over at the offset
@@ -214,8 +271,11 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path, paper):
     assert len(first_pass) >= 500  # every state from 0.5 s to the end
     assert not other  # filtered out
     # /clock comes from the replay only (the recorded 1 kHz /clock is not played): each pass is
-    # 0.5 s of bag at rate 2, 0.25 s of wall time, about 50 clocks at 200 Hz (500 if recorded)
+    # 0.5 s of bag at rate 2, at least 0.25 s of wall time, about 50 clocks at 200 Hz (500 more
+    # if the recorded ones were played); the replay publishes at most clock_rate (twice that
+    # after falling behind) over the wall time it ran, however long a slow machine makes it
     clock_jumps = [i for i in range(1, len(clocks)) if clocks[i] < clocks[i - 1]]
     assert 1 <= len(clock_jumps) <= replay.loops + 1  # monotonic within a pass, one jump back per loop
-    assert 30 <= clock_jumps[0] <= 120, clock_jumps[0]
+    assert clock_jumps[0] >= 10, clock_jumps[0]  # the first pass had its /clock
+    assert len(clocks) <= 2 * 200.0 * wall + 10, (len(clocks), wall)
     assert all(500_000_000 <= c <= 1_001_000_000 for c in clocks)

@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from afc_ros.nodes import qos
 from afc_ros.nodes.messages import Rejected, joint_state_to_x
 
-from conftest import CONFIG, RosProbe
+from conftest import CONFIG, PROGRESS_TIMEOUT, RosProbe
 
 
 EXECUTABLES = ("plant_node", "controller_node", "reference_node")
@@ -31,7 +31,9 @@ class Watcher(RosProbe):
     def __init__(self, domain_id: int) -> None:
         super().__init__(domain_id, "test_watcher")
         self.states, self.diagnostics, self.rejected = {}, [], 0
-        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.STATE)
+        # the nodes' own deep inbound queue: a watcher descheduled for a moment (a loaded machine)
+        # catches up instead of losing states from its history
+        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, qos.DIAGNOSTICS)
 
     def _on_state(self, msg: JointState) -> None:
@@ -42,22 +44,21 @@ class Watcher(RosProbe):
             return
         self.states[t_ns] = x
 
-    def matched(self, wall_limit: float = 30.0) -> None:
+    def matched(self) -> None:
         """Wait until the plant's state publisher is matched (then it also counts us before starting)."""
-        deadline = time.monotonic() + wall_limit
-        while self.sub.get_publisher_count() < 1 and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-        assert self.sub.get_publisher_count() >= 1, "plant_node never appeared"
+        self.wait(lambda: self.sub.get_publisher_count() >= 1, "plant_node appearing")
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
 
-    def until(self, duration: float, wall_limit: float = 120.0) -> None:
-        deadline, end_ns = time.monotonic() + wall_limit, int(duration * 1e9)
-        while max(self.states, default=-1) < end_ns and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.1)
+    def until(self, duration: float, what, timeout: float = 2 * PROGRESS_TIMEOUT) -> None:
+        """Spin until a state at t >= ``duration`` (sim time) came; fail naming ``what`` (a callable:
+        the nodes' logs) after ``timeout`` wall seconds."""
+        end_ns = int(duration * 1e9)
+        self.wait(lambda: max(self.states, default=-1) >= end_ns,
+                  lambda: f"the loop reaching t = {duration:g} s ({len(self.states)} states)\n" + what(), timeout)
 
-    def plant_diagnostics(self, key: str, wall_limit: float = 5.0) -> list:
+    def plant_diagnostics(self, key: str, wall_limit: float = PROGRESS_TIMEOUT) -> list:
         """Values of ``key`` in the plant's /diagnostics so far, waiting for one report if needed."""
         deadline = time.monotonic() + wall_limit
         while True:
@@ -83,7 +84,7 @@ def test_three_processes_in_lockstep_reproduce_the_offline_run(domain, processes
     processes.start(installed, "controller_node", "-p", "use_sim_time:=true")
     time.sleep(1.0)
     processes.start(installed, "reference_node", "-p", "use_sim_time:=true")
-    watcher.until(3.0)
+    watcher.until(3.0, lambda: processes.output("plant_node"))
     states = watcher.states
     codes = processes.stop()
     offline = paper_runs("b", "afc")
@@ -112,12 +113,14 @@ def test_three_processes_in_real_time(domain, processes, watcher):
     processes.start(installed, "reference_node", *realtime)
     processes.start(installed, "controller_node", *realtime)
     start = time.monotonic()
-    watcher.until(3.0, wall_limit=30.0)
+    watcher.until(3.0, lambda: processes.output("plant_node") + processes.output("controller_node"))
     wall = time.monotonic() - start
     ticks = sorted(watcher.states)
     assert ticks and ticks[-1] >= 3_000_000_000, processes.output("plant_node") + processes.output("controller_node")
     assert ticks[0] == 0 and len(ticks) > 0.99 * (ticks[-1] // 1_000_000)  # watched from the first state
-    assert 2.5 < wall < 15.0  # paced by the wall clock (DDS discovery may take 3 s of it), not stalled
+    # paced by the wall clock: 3 s of the plant's time took at least about 3 s (a stalled loop
+    # fails the wait above, after the progress timeout)
+    assert wall >= 0.8 * 3.0, wall
     held = [int(v) for v in watcher.plant_diagnostics("held commands")]
     steps = [int(v) for v in watcher.plant_diagnostics("steps")]
     trips = [kv.value for d in watcher.diagnostics for s in d.status if "controller" in s.name

@@ -51,13 +51,14 @@ def test_lockstep_tracks(case_b_lockstep):
 
 
 def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys, tmp_path):
-    """Paced by the wall clock: the controller's timer and the plant are not synchronised."""
+    """Paced by the wall clock: the controller answers the states as they come, not synchronised with the plant."""
     r = run(paper["b"], 4.0, tmp_path / "rt", mode="realtime", real_time_factor=1.0)
     assert not r.diverged, r.message
     assert len(r.t) > 0.99 * 4000  # a state, the next one and a reference sample for nearly every tick
     e = np.abs(r.qd - r.q)[r.t >= 2.0]
     assert e.max() < 0.05  # tracking survives the up-to-one-tick delays of an unsynchronised loop
-    assert 3.5 < r.wall_time_s < 12.0  # paced by the wall clock (not faster), and not stalled
+    # paced by the wall clock: not faster (a stalled loop ends the run as diverged, checked above)
+    assert r.wall_time_s >= 0.8 * 4.0, r.wall_time_s
     missing = int(np.isnan(r.internals["delta"]).sum())
     with capsys.disabled():
         print(f"\n  realtime 4 s: {missing} of {len(r.t)} ticks without a controller update, "

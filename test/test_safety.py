@@ -4,6 +4,10 @@
   last command, with on_command_timeout: hold), flagged on /diagnostics;
 * controller_node in real time whose joint states stop: zero-torque commands after
   state_timeout, flagged; control resumes when states return.
+
+The tests wait on progress (``Harness.spin_until``: a count reached, a report seen), never
+for a fixed wall time followed by a count; fixed windows remain only where something must
+not happen.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from afc_ros.nodes.controller_node import ControllerNode
 from afc_ros.nodes.plant_node import PlantNode
 from afc_ros.nodes.reference_node import ReferenceNode
 
-from conftest import SCENARIOS
+from conftest import PROGRESS_TIMEOUT, SCENARIOS, spin_until
 
 
 class Harness:
@@ -49,12 +53,24 @@ class Harness:
         self.executor.add_node(node)
         return node
 
+    def _spin_once(self, each=None) -> None:
+        if each:
+            each()
+        self.executor.spin_once(timeout_sec=0.001)
+
     def spin(self, seconds: float, each=None) -> None:
+        """Spin for a fixed wall time: only for windows in which something must NOT happen."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            if each:
-                each()
-            self.executor.spin_once(timeout_sec=0.001)
+            self._spin_once(each)
+
+    def spin_until(self, done, what, each=None, timeout: float = PROGRESS_TIMEOUT) -> None:
+        """Spin (calling ``each`` before every spin) until ``done()``; fail naming ``what``."""
+        spin_until(lambda: self._spin_once(each), done, what, timeout)
+
+    def report(self, node: str):
+        """(message, values) of the latest /diagnostics status of ``node``, or ("", {})."""
+        return self.diagnostics.get(node, ("", {}))
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -86,10 +102,16 @@ def test_plant_without_commands_lets_go_or_holds_as_configured(harness, policy):
             pub.publish(Float64MultiArray(data=[5.0, -3.0]))
             last[0] = time.monotonic()
 
-    harness.spin(0.6, command)  # a controller commanding 5 / -3 N m
-    assert (5.0, -3.0) in efforts[-50:]
+    harness.spin_until(lambda: (5.0, -3.0) in efforts[-50:], "the plant applying the commanded 5 / -3 N m",
+                       each=command)  # a controller commanding 5 / -3 N m
+    harness.diagnostics.clear()
+    # ... then silent: past command_timeout, and a diagnostics report saying so (with zero: of
+    # a step already made at zero torque)
+    harness.spin_until(lambda: "no command for 0.2 s" in harness.report("/plant_node")[0]
+                       and (policy == "hold" or int(harness.report("/plant_node")[1]["command timeout steps"]) > 0),
+                       lambda: f"a plant report of the command timeout (last: {harness.report('/plant_node')})")
     efforts.clear()
-    harness.spin(1.6)  # ... then silent: past command_timeout and one diagnostics report
+    harness.spin_until(lambda: len(efforts) >= 100, "100 states after the command timeout")
     late = efforts[len(efforts) // 2:]
     assert late and all(e == ((0.0, 0.0) if policy == "zero" else (5.0, -3.0)) for e in late)
     message, values = harness.diagnostics["/plant_node"]
@@ -118,19 +140,27 @@ def test_controller_without_states_commands_zero_then_resumes(harness):
             pub.publish(msg)
             last[0] = time.monotonic()
 
-    harness.spin(0.8, state)
-    assert controller.ticks > 100 and commands and any(c != (0.0, 0.0) for c in commands[-20:])
-    harness.spin(0.05)  # the states stop; let the last ones in flight arrive
-    updates = controller.ticks
+    harness.spin_until(lambda: controller.ticks > 100 and any(c != (0.0, 0.0) for c in commands[-20:]),
+                       lambda: f"100 controller updates with commands (updates {controller.ticks}, "
+                               f"commands {len(commands)})", each=state)
     commands.clear()
+    # the states stop: after state_timeout (wall) the controller commands zero torque
+    zero = (0.0, 0.0)
+    harness.spin_until(lambda: controller.stale_episodes >= 1 and zero in commands,
+                       "a zero-torque command after the states stopped")
+    updates = controller.ticks
     harness.spin(1.2)
     assert controller.ticks == updates  # no update without a state: nothing learned from nothing
-    assert commands and all(c == (0.0, 0.0) for c in commands[len(commands) // 2:])
+    harness.spin_until(lambda: "commanding zero torque" in harness.report("/controller_node")[0],
+                       lambda: f"a controller report of the state timeout (last: {harness.report('/controller_node')})")
+    assert controller.ticks == updates
+    # zero torque from the timeout on (answers to states still in flight may come before it)
+    assert all(c == zero for c in commands[commands.index(zero):])
     message, values = harness.diagnostics["/controller_node"]
     assert "commanding zero torque" in message and int(values["state timeouts (zero torque)"]) == 1
     commands.clear()
-    harness.spin(0.5, state)  # states are back
-    assert controller.ticks > updates and any(c != (0.0, 0.0) for c in commands[-20:])
+    harness.spin_until(lambda: controller.ticks > updates and any(c != zero for c in commands[-20:]),
+                       "control resuming once the states are back", each=state)  # states are back
 
 
 def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
@@ -148,7 +178,9 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     harness.probe.create_subscription(JointState, "/joint_states", lambda m: efforts.append(tuple(m.effort)),
                                       qos.inbound(qos.STATE))
     theta0 = controller.law.state.theta.copy()
-    harness.spin(1.5)
+    harness.spin_until(lambda: plant.k > 100 and harness.report("/controller_node")[0].startswith("tripped"),
+                       lambda: f"100 plant steps and a controller report of the trip (steps {plant.k}, "
+                               f"last report {harness.report('/controller_node')[0]!r})")
     assert controller.tripped and "|e| = 0.5 rad > trip.max_error 0.3 rad" in controller.tripped
     assert plant.k > 100 and set(efforts[1:]) == {(0.0, 0.0)}  # the loop runs, on zero torque
     assert np.array_equal(controller.law.state.theta, theta0) and controller.ticks == 0
@@ -157,9 +189,11 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
 
     assert controller.set_parameters([Parameter("trip.max_error", value=100.0)])[0].successful
     client = harness.probe.create_client(Trigger, "/controller_node/reset_trip")
-    assert client.wait_for_service(timeout_sec=5.0)
+    assert client.wait_for_service(timeout_sec=PROGRESS_TIMEOUT)
     future = client.call_async(Trigger.Request())
-    harness.spin(1.0)
+    updates = lambda: f"the reset answered ({future.done()}) and 100 updates after it ({controller.ticks})"
+    harness.spin_until(lambda: future.done() and controller.ticks > 100
+                       and any(e != (0.0, 0.0) for e in efforts[-50:]), updates)
     assert future.done() and future.result().success and "trip reset" in future.result().message
     assert controller.tripped is None and controller.ticks > 100
     assert any(e != (0.0, 0.0) for e in efforts[-50:])  # commanding again
@@ -175,19 +209,24 @@ def test_plant_stops_at_its_last_finite_state_when_the_simulation_diverges(harne
     states = []
     harness.probe.create_subscription(JointState, "/joint_states", states.append, qos.inbound(qos.STATE))
     pub = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
-    harness.spin(0.5)
-    assert plant.started and len(states) >= 1
-    for _ in range(20):  # lockstep: each command advances one step
+    harness.spin_until(lambda: plant.started and len(states) >= 1 and pub.get_subscription_count() >= 1,
+                       "the plant started, its first state seen, our command publisher matched")
+    for i in range(20):  # lockstep: each command advances one step
         pub.publish(Float64MultiArray(data=[1.0, -1.0]))
-        harness.spin(0.02)
+        harness.spin_until(lambda: plant.k >= i + 1, f"plant step {i + 1}")
     assert plant.k == 20 and plant.diverged is None
     pub.publish(Float64MultiArray(data=[1e300, 1e300]))
-    harness.spin(0.2)
+    harness.spin_until(lambda: plant.diverged is not None, "the plant stopping on the diverged step")
     assert plant.diverged and "under torque [1e+300, 1e+300] N m" in plant.diverged
     assert plant.k == 20  # the step that diverged never happened
     for _ in range(5):
         pub.publish(Float64MultiArray(data=[1.0, -1.0]))
-    harness.spin(1.3)  # later commands are ignored; a diagnostics report comes
+    # later commands are ignored (counted); a diagnostics report with the count comes
+    ignored = lambda: harness.report("/plant_node")[1].get("commands before start or after divergence")
+    harness.spin_until(lambda: plant.unexpected >= 5 and ignored() == str(plant.unexpected)
+                       and any(m.header.stamp.nanosec == 20_000_000 for m in states),
+                       lambda: f"5 commands counted as ignored and reported (counted {plant.unexpected}, "
+                               f"reported {ignored()})")
     assert plant.k == 20 and plant.unexpected == 5
     assert all(np.all(np.isfinite(list(m.position) + list(m.velocity))) for m in states)
     assert max(m.header.stamp.nanosec for m in states) == 20_000_000  # t = 0.020 s was the last state
@@ -202,7 +241,9 @@ def test_controller_warns_when_the_plant_steps_at_another_period(harness):
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
     controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim]))
     plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[Parameter("step_size", value=0.002)]))
-    harness.spin(1.5)
+    off = lambda: int(harness.report("/controller_node")[1].get("states off the control period", 0))
+    harness.spin_until(lambda: plant.k > 100 and off() > 100,
+                       lambda: f"100 plant steps and a report of > 100 states off the period ({plant.k}, {off()})")
     assert plant.k > 100 and controller.off_period >= plant.k - 2
     message, values = harness.diagnostics["/controller_node"]
     assert message == "states 2 ms apart, control period 1 ms: plant step_size must be 1/control_rate"
@@ -214,15 +255,17 @@ def test_plant_in_lockstep_warns_about_a_second_command_publisher(harness):
         Parameter("wait_for_controller", value=False)]))
     first = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
     second = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
-    harness.spin(1.3)
+    publishers = lambda: harness.report("/plant_node")[1].get("command publishers")
+    harness.spin_until(lambda: publishers() == "2", lambda: f"a plant report of 2 command publishers ({publishers()})")
     message, values = harness.diagnostics["/plant_node"]
     assert plant.command_publishers == 2 and values["command publishers"] == "2"
     assert message == "2 command publishers: lockstep needs exactly one"
     harness.probe.destroy_publisher(second)
-    harness.spin(1.3)
+    harness.spin_until(lambda: publishers() == "1", lambda: f"a plant report of 1 command publisher ({publishers()})")
     message, values = harness.diagnostics["/plant_node"]
     assert plant.command_publishers == 1 and "command publishers" not in message
     first.publish(Float64MultiArray(data=[1.0, 1.0]))
+    harness.spin_until(lambda: plant.k >= 1, "a plant step on the command")
     harness.spin(0.1)
     assert plant.k == 1  # one publisher: the loop steps as always
 
@@ -238,10 +281,13 @@ def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
     commands = []
     harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
                                       lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
-    harness.spin(1.0)
+    harness.spin_until(lambda: plant.started and plant.resent >= 1 and controller.pending is not None,
+                       "the plant started, state 0 re-sent, the controller holding it")
+    harness.spin(0.5)  # nothing to track: no command may come
     assert plant.started and plant.k == 0 and plant.resent >= 1  # state 0 out (and re-sent), clock stopped
     assert controller.ticks == 0 and controller.pending is not None and not commands
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
-    harness.spin(1.0)
+    harness.spin_until(lambda: controller.ticks > 500 and plant.k > 500 and commands,
+                       lambda: f"500 updates and steps once the reference came ({controller.ticks}, {plant.k})")
     assert controller.ticks > 500 and plant.k > 500 and commands
     assert controller.stale_episodes == 0

@@ -4,6 +4,9 @@
 samples the process's resident memory while the loop runs, then checks the recording lost
 nothing, the errors and the learned parameters stayed bounded (trend per 100 s printed), and
 memory stayed flat.
+
+Minutes of wall time: marked ``soak``, left out of the default run (conftest), run with
+``pytest -m soak`` (``make soak``).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import threading
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from afc_ros.analyze import BagRun
 
@@ -31,6 +35,7 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
+@pytest.mark.soak
 def test_soak_600_s_bounded_flat_and_lossless(tmp_path, capsys):
     out = tmp_path / "soak"
     p = subprocess.Popen([sys.executable, "-m", "afc_ros.run", str(SCENARIOS / "paper_b.yaml"), "--controller", "afc",
