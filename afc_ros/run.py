@@ -41,13 +41,13 @@ def _ros():
     import rclpy
     from rclpy.parameter import Parameter
 
-    from .nodes.common import events_executor as EventsExecutor
+    from .nodes.common import events_executor as EventsExecutor, settle_heap
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
-    return rclpy, EventsExecutor, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
+    return rclpy, EventsExecutor, settle_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
 
 
 class Watch:
@@ -85,7 +85,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    rclpy, EventsExecutor, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
+    rclpy, EventsExecutor, settle_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
@@ -119,6 +119,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
+        settle_heap()
         start = time.perf_counter()
         shown = start
         watch.last_progress = time.monotonic()

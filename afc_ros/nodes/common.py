@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import gc
 import signal
 import sys
 import threading
@@ -113,6 +114,15 @@ class MatchGate:
         return True
 
 
+def settle_heap() -> None:
+    """Before the loop starts: collect, then move every object alive now (rclpy, numpy, numba,
+    the messages' classes) out of the cyclic collector's reach (gc.freeze).  A full collection
+    otherwise walks that whole heap every so often, a pause of milliseconds in a 1 ms loop; the
+    loop's own garbage is acyclic and goes by reference counting."""
+    gc.collect()
+    gc.freeze()
+
+
 def events_executor(context=None):
     """rclpy's EventsExecutor (about 6x faster than SingleThreadedExecutor for our loop).
 
@@ -149,6 +159,7 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()
         return 2
+    settle_heap()
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
