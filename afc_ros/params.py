@@ -177,8 +177,11 @@ PLANT: Tuple[ParamSpec, ...] = (
     _pair("initial_velocities", (0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0),
     _positive("step_size", 0.001, "Plant step: time advanced per step with the torque held [s]", high=0.1),
     ParamSpec("clock_publish_rate", DOUBLE, 100.0, "Rate of /clock on simulated time, at most one per step "
-              "[Hz]. The loop runs on the states' stamps; /clock only paces the sim-time nodes' timers and "
-              "logs, and every /clock message costs each sim-time node a callback", low=0.1, high=100000.0),
+              "[Hz]. The loop runs on the states' stamps; /clock paces the sim-time nodes' timers and stamps, "
+              "and every /clock message costs each sim-time node a callback. In lockstep keep 1/rate below the "
+              "reference horizon (reference_node: horizon_points x sample_period, 20 ms by default), or the "
+              "loop waits for the reference at every gap until the plant's 0.5 s re-send moves the clock",
+              low=1.0, high=100000.0),
     _pair("effort_limit", (0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; "
           "0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     ParamSpec("substeps", INTEGER, 10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000),

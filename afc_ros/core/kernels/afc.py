@@ -145,7 +145,7 @@ def project_2x2(theta: np.ndarray, g_min: float) -> None:
         b = 0.5 * (r12 + r21)
         hs = 0.5 * (r11 + r22)
         hd = 0.5 * (r11 - r22)
-        r = math.sqrt(hd * hd + b * b)  # not hypot: its overflow care costs a third of the update here
+        r = math.sqrt(hd * hd + b * b)  # not hypot: its overflow care cost a fifth of the kernel
         if hs - r < g_min:
             hi = max(hs + r, g_min)
             ns, nd = 0.5 * (g_min + hi), 0.5 * (hi - g_min)
