@@ -112,14 +112,19 @@ def test_three_joints_729_rules_with_the_general_projection():
     assert sym_min >= 0.5 - 1e-9  # fix 3 held on every rule
 
 
-def test_record_false_leaves_out_the_analysis_internals_only(paper):
-    law = build_controller(paper["b"].controller)
-    twin = build_controller(paper["b"].controller)
+@pytest.mark.parametrize("implementation", ["compiled", "reference"])
+@pytest.mark.parametrize("kind", ["afc", "pd", "ct"])
+def test_record_false_changes_nothing_but_the_internals(paper, implementation, kind):
+    params = dict(paper["b"].controller, implementation=implementation)
+    law, twin = build_controller(params, kind), build_controller(params, kind)
     x = initial_state(paper["b"].plant)
     ref = ReferenceSample((0.1, 0.2), (1.0, 0.5), (0.0, -0.3))
-    full, lean = law.update(0.0, x, ref), twin.update(0.0, x, ref, record=False)
-    assert lean.effort == full.effort and set(lean.internals) == {"saturated"}
-    np.testing.assert_array_equal(law.state.theta, twin.state.theta)
+    for k in range(5):
+        full, lean = law.update(k * 1e-3, x, ref), twin.update(k * 1e-3, x, ref, record=False)
+        assert lean.effort == full.effort and "saturated" in lean.internals
+    if kind == "afc":
+        assert set(lean.internals) == {"saturated"} and "theta_f_norm" in full.internals
+        np.testing.assert_array_equal(law.state.theta, twin.state.theta)
 
 
 def test_no_compilation_after_ready():

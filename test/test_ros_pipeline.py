@@ -112,3 +112,20 @@ def test_effort_limits_in_lockstep_match_offline_and_are_counted(tmp_path):
     assert int(diag["/controller_node"]["saturated ticks"]) > 0
     assert int(diag["/plant_node"]["saturated steps"]) > 0
     assert BagRun(tmp_path / "bag").conflicts == 0
+
+
+def test_the_reference_implementation_runs_the_same_loop_through_ros(paper_runs, tmp_path):
+    """implementation: reference for plant and controller (a second --params-file): the nodes
+    run the numpy code and reproduce the compiled offline run to rounding."""
+    layer = tmp_path / "reference.yaml"
+    layer.write_text("plant_node:\n  ros__parameters:\n    implementation: reference\n"
+                     "controller_node:\n  ros__parameters:\n    implementation: reference\n")
+    scenario = load_scenario(SCENARIOS / "paper_b.yaml", layers=[layer])
+    ros, offline = run(scenario, 2.0, tmp_path / "ref"), paper_runs("b", "afc")
+    assert not ros.diverged, ros.message
+    n = len(ros.t)
+    assert n == 2000
+    assert np.abs(ros.q - offline.q[:n]).max() <= 1e-9 and np.abs(ros.u - offline.u[:n]).max() <= 1e-9
+    assert np.abs(ros.internals["delta"] - offline.internals["delta"][:n]).max() <= 1e-9
+    diagnostics = bag_diagnostics(tmp_path / "ref")
+    assert diagnostics["/plant_node"]["numerics"] == diagnostics["/controller_node"]["numerics"] == "reference"

@@ -32,7 +32,7 @@ class ComputedTorqueController:
     def reset(self) -> None:
         """Stateless."""
 
-    def update(self, t: float, x: np.ndarray, ref: ReferenceSample) -> ControlOutput:
+    def update(self, t: float, x: np.ndarray, ref: ReferenceSample, record: bool = True) -> ControlOutput:
         e, de, kappa, _ = (np.asarray(v) for v in tracking_errors(x, ref, self._lam))
         q, dq = np.asarray(x[0::2], dtype=float), np.asarray(x[1::2], dtype=float)
         v = np.asarray(ref.ddq) + (self._lam + self._k0) * de + self._k0 * self._lam * e
@@ -57,7 +57,7 @@ class PdController:
     def reset(self) -> None:
         """Stateless."""
 
-    def update(self, t: float, x: np.ndarray, ref: ReferenceSample) -> ControlOutput:
+    def update(self, t: float, x: np.ndarray, ref: ReferenceSample, record: bool = True) -> ControlOutput:
         e, de, kappa, _ = tracking_errors(x, ref, self._lam)
         u = self.kp @ np.asarray(e) + self.kd @ np.asarray(de)
         u, saturated = saturate(u.tolist(), self.effort_limit)

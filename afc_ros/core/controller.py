@@ -177,8 +177,10 @@ class AdaptiveFuzzyController:
         return math.sqrt(float(f @ f)), math.sqrt(float(g @ g))
 
     # ------------------------------------------------------------------ the law
-    def update(self, t: float, x: Sequence[float], ref: ReferenceSample) -> ControlOutput:
-        """Effort u for this tick ([C6]-[C11]), then adapt θ, δ over one period ([C12]-[C14])."""
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        """Effort u for this tick ([C6]-[C11]), then adapt θ, δ over one period ([C12]-[C14]).
+        ``record``: return every internal; else only ``saturated`` (the norms and σ_min(Ĝ),
+        for analysis only, are then not computed)."""
         p = self.params
         m = self.n_joints
         x = tuple(float(v) for v in x)
@@ -204,11 +206,14 @@ class AdaptiveFuzzyController:
         gain = phi / den if (p.robust and phi != 0.0) else 0.0
         u_r = tuple(k * gain for k in kappa)
         u, saturated = saturate(tuple(a + r for a, r in zip(u_c, u_r)), self.effort_limit)  # [C11], clamped
-        theta_f_norm, theta_g_norm = self.parameter_norms()  # of the θ that produced u
+        if record:
+            theta_f_norm, theta_g_norm = self.parameter_norms()  # of the θ that produced u
 
         if not saturated:  # conditional integration: no adaptation on a torque the arm did not get
             self._adapt(kappa, u_c, xi, gain, delta)
 
+        if not record:
+            return ControlOutput(u, {"saturated": float(saturated)})
         internals = {
             "kappa": kappa,
             "u_c": u_c,

@@ -26,8 +26,10 @@ class Controller(Protocol):
 
     n_joints: int
 
-    def update(self, t: float, x: Sequence[float], ref: ReferenceSample) -> ControlOutput:
-        """Effort for this control tick; adaptive laws also advance their parameters."""
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        """Effort for this control tick; adaptive laws also advance their parameters.  With
+        ``record`` false the internals may hold only ``saturated``: what only analysis reads
+        need not be computed."""
 
     def reset(self) -> None:
         """Return to the initial (unlearned) state."""

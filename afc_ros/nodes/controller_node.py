@@ -301,7 +301,8 @@ class ControllerNode(Node):
         else:
             level, message = OK, "running"
         self.health.publish(level, message, {
-            "controller": self.kind, "mode": self.params["mode"], "updates": self.ticks,
+            "controller": self.kind, "mode": self.params["mode"], "numerics": self.params["implementation"],
+            "updates": self.ticks,
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
             "mean update [us]": 1e6 * self.update_s / max(self.ticks, 1), "overruns": self.overruns,
             "reference checks without a sample": self.reference_waits,

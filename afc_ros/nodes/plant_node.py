@@ -259,7 +259,7 @@ class PlantNode(Node):
                    if silent else "running")
         level = ERROR if self.diverged is not None else WARN if (waiting or silent or several or not self.started) else OK
         self.health.publish(level, message, {
-            "mode": self.params["mode"], "sim time [s]": t, "steps": self.k,
+            "mode": self.params["mode"], "numerics": self.params["implementation"], "sim time [s]": t, "steps": self.k,
             "held commands": self.held, "late steps (overruns)": self.late_steps,
             "commands before start or after divergence": self.unexpected, "states re-sent": self.resent,
             "saturated steps": self.saturated, "command timeout steps": self.timeout_steps,
