@@ -43,8 +43,10 @@ def fmt(s: dict) -> str:
     return f"median {s['median']:7.1f} µs   p99 {s['p99']:7.1f} µs   max {s['max']:8.1f} µs"
 
 
-def timed_loop(scenario, implementation: str, duration: float) -> tuple[dict, dict]:
-    """The closed loop of afc_ros.core.simulate with each update and plant period timed."""
+def timed_loop(scenario, implementation: str, duration: float, record: bool = True) -> tuple[dict, dict]:
+    """The closed loop of afc_ros.core.simulate with each update and plant period timed;
+    ``record`` as the update's (False: without the analysis-only internals, as a node's ticks
+    that publish no ~/state)."""
     controller = dict(scenario.controller, implementation=implementation)
     plant_params = dict(scenario.plant, implementation=implementation)
     plant, ctrl, ref = build_plant(plant_params), build_controller(controller), build_reference(scenario.reference)
@@ -55,7 +57,7 @@ def timed_loop(scenario, implementation: str, duration: float) -> tuple[dict, di
         t = k * dt
         r = ref.sample(t)
         a = clock()
-        u = ctrl.update(t, x, r).effort
+        u = ctrl.update(t, x, r, record=record).effort
         b = clock()
         x = plant.step(t, x, u)
         t_update.append(b - a)
@@ -103,6 +105,10 @@ def main() -> None:
     plant_ratio = loops["reference"][1]["median"] / loops["compiled"][1]["median"]
     print(f"  compiled: update {update_ratio:.1f}x, plant period {plant_ratio:.1f}x faster (medians); "
           f"update = {loops['compiled'][0]['median'] / period_us:.1%} of the {period_us:.0f} µs period")
+    lean = {impl: timed_loop(b, impl, min(args.duration, 10.0), record=False)[0] for impl in IMPLEMENTATIONS}
+    lean_ratio = lean["reference"]["median"] / lean["compiled"]["median"]
+    print(f"  without the analysis internals (record=False): reference {lean['reference']['median']:.1f} µs, "
+          f"compiled {lean['compiled']['median']:.1f} µs, {lean_ratio:.1f}x")
 
     print(f"\nwhole scenarios offline, {args.duration:g} s simulated (x = faster than real time)")
     rtf = {}
