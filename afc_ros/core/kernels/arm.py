@@ -69,11 +69,11 @@ def actuate(u: float, limit: float) -> float:
 
 
 @kernel
-def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise: np.ndarray,
+def plant_period(t: float, x: np.ndarray, u_1: float, u_2: float, cfg: np.ndarray, noise: np.ndarray,
                  x_next: np.ndarray) -> bool:
-    """x(t) -> x_next = x(t + dt) under the constant torque the actuators make of u (zero-order
-    hold), disturbance at every RK4 stage time; the payload's model from the first period
-    starting at its time.  Returns whether x_next is finite."""
+    """x(t) -> x_next = x(t + dt) under the constant torque the actuators make of (u_1, u_2)
+    (zero-order hold), disturbance at every RK4 stage time; the payload's model from the first
+    period starting at its time.  Returns whether x_next is finite."""
     o = P_A_LOADED if t >= cfg[P_PAYLOAD_TIME] - 1e-12 else P_A
     a1, a2, a3, a4 = cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3]
     substeps = int(cfg[P_SUBSTEPS])
@@ -81,7 +81,7 @@ def plant_period(t: float, x: np.ndarray, u: np.ndarray, cfg: np.ndarray, noise:
     hh = 0.5 * h
     h6 = h / 6.0
     q1, dq1, q2, dq2 = x[0], x[1], x[2], x[3]
-    u1, u2 = actuate(u[0], cfg[P_LIMIT]), actuate(u[1], cfg[P_LIMIT + 1])
+    u1, u2 = actuate(u_1, cfg[P_LIMIT]), actuate(u_2, cfg[P_LIMIT + 1])
     for i in range(substeps):
         ts = t + i * h
         d1, d2 = disturbance(cfg, noise, ts, dq1, dq2)

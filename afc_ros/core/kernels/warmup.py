@@ -23,4 +23,4 @@ def run_all() -> None:
     pcfg = np.zeros(arm.P_SIZE)
     pcfg[arm.P_A:arm.P_A + 2] = pcfg[arm.P_A_LOADED:arm.P_A_LOADED + 2] = 1.0
     pcfg[arm.P_DT], pcfg[arm.P_SUBSTEPS] = 1e-3, 1.0
-    arm.plant_period(0.0, np.zeros(4), np.zeros(2), pcfg, np.zeros((2, 2)), np.zeros(4))
+    arm.plant_period(0.0, np.zeros(4), 0.0, 0.0, pcfg, np.zeros((2, 2)), np.zeros(4))
