@@ -85,11 +85,6 @@ class JointStateOut:
         return msg
 
 
-def x_to_joint_state(t_ns: int, joints: Sequence[str], x: Sequence[float], effort: Sequence[float]) -> JointState:
-    """A new JointState for state ``x`` at ``t_ns`` (JointStateOut reuses one)."""
-    return JointStateOut(joints)(t_ns, x, effort)
-
-
 def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...]:
     """The effort of a command, or Rejected (the node keeps the last good one, as ros2_control)."""
     if len(msg.data) != n_joints:
@@ -98,10 +93,6 @@ def command_to_effort(msg: Float64MultiArray, n_joints: int) -> Tuple[float, ...
     if not _finite(u):
         raise Rejected("non-finite command")
     return u
-
-
-def effort_to_command(u: Sequence[float]) -> Float64MultiArray:
-    return Float64MultiArray(data=[float(v) for v in u])
 
 
 class CommandOut:

@@ -1,7 +1,8 @@
 """plant_node: integrates the two-link arm and publishes /joint_states and /clock.
 
-Lockstep (default): the plant publishes the state of tick k and /clock = t_k, then advances
-exactly one step when the command for tick k arrives, so a run is deterministic and equal
+Lockstep (default): the plant publishes the state of tick k (and /clock = t_k on every tick
+that clock_publish_rate asks for), then advances exactly one step when the command for tick k
+arrives, so a run is deterministic and equal
 to the offline simulation.  Commands carry no stamp (the ros2_control interface), so the
 protocol relies on strict alternation: one state out, one command in.  The plant starts
 once a command publisher exists and every subscriber of its states is matched; while it
