@@ -44,11 +44,14 @@ def run_metrics(
     per_joint = tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u)
     doc.update({k: [v if math.isfinite(v) else None for v in vs] for k, vs in per_joint.items()})
     saturated = result.internals.get("saturated")
+    # ~/state may come at a lower rate than the states (state_publish_rate): counts are over the
+    # ticks that carry internals (internals_ticks), finals are the last value published
+    doc["internals_ticks"] = int(np.isfinite(saturated).sum()) if saturated is not None else 0
     doc["saturated_ticks"] = int(np.nansum(saturated)) if saturated is not None else None  # effort_limit hits
     for name in FINAL_INTERNALS:
         series = result.internals.get(name)
-        value = float(series[-1]) if series is not None and len(series) else None
-        doc[name] = value if value is not None and math.isfinite(value) else None
+        finite = series[np.isfinite(series)] if series is not None and series.ndim == 1 else np.empty(0)
+        doc[name] = float(finite[-1]) if finite.size else None
     return doc
 
 

@@ -41,13 +41,14 @@ def _ros():
     import rclpy
     from rclpy.parameter import Parameter
 
-    from .nodes.common import events_executor as EventsExecutor, settle_heap
+    from .nodes.common import events_executor as EventsExecutor, release_heap, settle_heap
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
-    return rclpy, EventsExecutor, settle_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode
+    return rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, \
+        RecorderNode
 
 
 class Watch:
@@ -85,7 +86,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    rclpy, EventsExecutor, settle_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, RecorderNode = _ros()
+    (rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode,
+     RecorderNode) = _ros()
     step_ns = seconds_to_ns(scenario.plant["step_size"])
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
@@ -128,6 +130,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
             if plant.k != watch.last_tick:
                 watch.state(plant.k, plant.x, plant.applied,
                             reference.reference.sample(ns_to_seconds(plant.k * step_ns)).q)
+            if plant.diverged is not None and watch.stop_reason is None:
+                watch.stop_reason = f"diverged: {plant.diverged}"
             watch.check_stall()
             if progress and time.perf_counter() - shown > 2.0:
                 shown = time.perf_counter()
@@ -147,6 +151,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         for node in nodes:
             node.destroy_node()  # the recorder closes its bag
         rclpy.try_shutdown(context=context)
+        release_heap()  # the frozen nodes become collectable (a process may run several pipelines)
     analysed = BagRun(bag)
     result = analysed.result(wall)
     if watch.stop_reason and not result.diverged:  # stalled: the bag cannot tell

@@ -291,3 +291,21 @@ def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
                        lambda: f"500 updates and steps once the reference came ({controller.ticks}, {plant.k})")
     assert controller.ticks > 500 and plant.k > 500 and commands
     assert controller.stale_episodes == 0
+
+
+def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harness):
+    """A plant stepping 0.75 ms in real time, the law at 1 kHz: the controller answers the first
+    state at or past each 1 ms grid time, so updates plus counted skips cover every grid time
+    (answering one period after the previous update would make one update per 1.5 ms and
+    adapt a third too slowly, uncounted)."""
+    sim = Parameter("use_sim_time", value=True)
+    realtime = Parameter("mode", value="realtime")
+    harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
+    controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim, realtime]))
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[realtime,
+                                                                           Parameter("step_size", value=0.00075)]))
+    harness.spin_until(lambda: controller.last_ns is not None and controller.last_ns >= 1_500_000_000,
+                       lambda: f"1.5 s of states answered (controller at {controller.last_ns}, plant step {plant.k})")
+    grid_times = controller.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
+    assert controller.ticks + controller.skipped == grid_times
+    assert controller.ticks > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)

@@ -184,7 +184,7 @@ class CompiledPlant(Plant):
         # a stage time may round past t + dt: samples up to two periods ahead
         noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
         x_next = np.empty(4)
-        if not arm_kernel.plant_period(float(t), np.asarray(x, dtype=np.float64), float(u[0]), float(u[1]),
+        if not arm_kernel.plant_period(float(t), np.array(x, dtype=np.float64), float(u[0]), float(u[1]),
                                        self._cfg, noise, x_next):
             raise not_finite(t, self.actuate(u)[0])
         return x_next

@@ -156,7 +156,7 @@ class AdaptiveFuzzyController:
                     f"{path}: parameters for {int(f['n_joints'])} joints × {int(f['n_rules'])} rules, "
                     f"controller has {self.n_joints} × {self.basis.n_rules}"
                 )
-            theta, delta = np.array(f["theta"], dtype=float), float(f["delta"])
+            theta, delta = np.ascontiguousarray(f["theta"], dtype=float), float(f["delta"])
         if theta.shape != self.state.theta.shape:
             raise ValueError(f"{path}: θ has shape {theta.shape}, expected {self.state.theta.shape}")
         if not (np.all(np.isfinite(theta)) and np.isfinite(delta)):

@@ -123,6 +123,12 @@ def settle_heap() -> None:
     gc.freeze()
 
 
+def release_heap() -> None:
+    """Undo settle_heap once the loop is over: what it froze may be collected again."""
+    gc.unfreeze()
+    gc.collect()
+
+
 def events_executor(context=None):
     """rclpy's EventsExecutor (about 6x faster than SingleThreadedExecutor for our loop).
 

@@ -5,10 +5,11 @@ stamp), which is what makes a lockstep run reproduce the offline simulation: DDS
 order messages across topics, so a state whose reference has not arrived yet waits for it.
 
 Lockstep: one update per new state sample, answered by one command.  Real-time: an update
-as soon as a state arrives that is at least one control period (on the states' stamps)
-after the state of the previous update, so the law runs at ``control_rate`` of the plant's
-time, one loop delay after the measurement; states in between are not answered (counted as
-skipped periods when a whole period is missed).  A steady-clock watchdog commands zero
+as soon as a state arrives whose stamp is at or past the next time of the control grid
+(1/control_rate apart on the states' time, anchored at the first update), so the law runs at
+``control_rate`` of the plant's time on average whatever the plant's step, one loop delay
+after the measurement; states in between are not answered, grid times passed without an
+update are counted as skipped.  A steady-clock watchdog commands zero
 torque once when the states stop (``state_timeout``).  The first update after a start or a
 time jump is made as soon as state and reference are there: a waiting plant starts its
 clock with that first command.
@@ -61,7 +62,8 @@ class ControllerNode(Node):
         self.ticks = self.reference_waits = self.duplicates = self.saturated = 0
         self.time_jumps = 0
         self.off_period = 0  # lockstep: states not one control period after the previous one
-        self.skipped = 0  # realtime: control periods between two updates beyond the first
+        self.skipped = 0  # realtime: control-grid times passed without an update
+        self._grid_ns = self._grid_index = self._due_ns = 0  # realtime: see _advance_grid
         self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self.stale_episodes = 0  # realtime: times the states stopped for state_timeout
         self.trips = 0
@@ -121,15 +123,16 @@ class ControllerNode(Node):
         if self._safe:
             self._safe = False
             self.get_logger().info("joint_states are back: control resumes")
-        if self.lockstep or self.last_ns is None or t_ns - self.last_ns >= self._period_ns - self._period_ns // 100:
-            self._try_update()  # real time: one period (within 1 %) after the last update's state
+        if self.lockstep or self.last_ns is None or t_ns >= self._due_ns - self._period_ns // 100:
+            self._try_update()  # real time: the first state at (within 1 %) or past the next grid time
 
     def _check_period(self, t_ns: int) -> None:
         """Lockstep: consecutive states must be one control period apart, since each is
         answered and the law integrates over 1/control_rate; a plant stepping at another
         step_size (another process, another file) would make it adapt at the wrong speed.
-        Counted and warned, not refused.  (In real time the tick samples the newest state at
-        control_rate, whatever the plant's step; what it misses is counted as skipped.)"""
+        Counted and warned, not refused.  (In real time the controller answers the first state
+        at or past each control-grid time, whatever the plant's step; grid times without an
+        update are counted as skipped.)"""
         last, self._last_seen_ns = self._last_seen_ns, t_ns
         if last is None or t_ns == last or t_ns - last == self._period_ns:
             return
@@ -215,8 +218,8 @@ class ControllerNode(Node):
             self.reference_waits += 1  # a reference check that found no sample for the state yet
             return
         self.pending = None
-        if self.last_ns is not None and not self.lockstep:
-            self.skipped += max((t_ns - self.last_ns) // self._period_ns - 1, 0)
+        if not self.lockstep:
+            self._advance_grid(t_ns)
         self.last_ns = t_ns
         p = self.params
         if self.tripped is None and (p["trip.max_error"] > 0.0 or p["trip.max_kappa"] > 0.0):  # off: no cost
@@ -243,13 +246,27 @@ class ControllerNode(Node):
             self.state_pub.publish(self._state_out(t_ns, out.internals))
             self._state_due_ns = t_ns + self._state_every_ns
 
+    def _advance_grid(self, t_ns: int) -> None:
+        """Real time: the control grid (anchor + j / control_rate, anchored at the first update
+        after a start or a time jump) whose times the updates follow, so the law runs at
+        control_rate on average whatever the plant's step; ``_due_ns`` becomes the first grid
+        time after this update, and grid times passed without an update count as skipped."""
+        tol = self._period_ns // 100
+        if self.last_ns is None:
+            self._grid_ns, consumed = t_ns, 0
+        else:
+            consumed = (t_ns + tol - self._grid_ns) // self._period_ns
+            self.skipped += max(consumed - self._grid_index - 1, 0)
+        self._grid_index = consumed
+        self._due_ns = self._grid_ns + (consumed + 1) * self._period_ns
+
     def _send(self, effort: Sequence[float]) -> None:
         """Publish a command; the first one waits until the plant's subscription is matched."""
         if self._plant_matched:
             self.cmd_pub.publish(self._command_out(effort))
         elif self._gate.open():
             self._flush_timer.cancel()  # matched once: the retry timer has done its job
-            self._plant_matched = True
+            self._plant_matched, self.unsent = True, None  # a newer command supersedes a held one
             self.cmd_pub.publish(self._command_out(effort))
         else:
             self.unsent = tuple(effort)  # a lost first command would stall the lockstep loop for good

@@ -208,8 +208,8 @@ class PlantNode(Node):
     def _start_step_timer(self, rtf: float) -> None:
         if rtf > 1.0 or rtf == 0.0:
             self.get_logger().warning(
-                f"real_time_factor {rtf:g}: faster than real time, a controller ticking at its control_rate "
-                "on the wall clock sees only part of the states (it counts the periods it skipped); "
+                f"real_time_factor {rtf:g}: faster than real time, the controller has less wall time per "
+                "state; what it cannot answer in time is held here and skipped there (both counted); "
                 "use lockstep to run faster than real time")
         if self._step_timer is not None:
             self.destroy_timer(self._step_timer)

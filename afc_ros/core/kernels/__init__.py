@@ -6,7 +6,7 @@ document the equations); afc_ros.core.compiled wraps these kernels behind the sa
 interfaces and test/test_compiled.py holds the two together over whole runs.
 
 Kernels compile lazily, once, in :func:`ready`: the first call of a process compiles them or
-loads them from numba's cache (next to these files, else ``NUMBA_CACHE_DIR`` or
+loads them from numba's cache (``NUMBA_CACHE_DIR`` if set, else next to these files, else
 ``~/.cache/numba``; with no writable place they compile in memory at every start).  After
 ``ready`` no kernel compiles again: a call with other argument types raises TypeError
 instead of compiling inside the loop.
