@@ -96,43 +96,52 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         })
 
 
-def _baseline_output(out: np.ndarray) -> ControlOutput:
-    values = out.tolist()
-    return ControlOutput(tuple(values[:2]), {"kappa": tuple(values[2:4]), "saturated": values[4]})
+class _CompiledBaseline:
+    """What the compiled pd and ct share: the kernels' input and output buffers, the effort
+    limit, and one kernel call per update (layout in afc_ros.core.kernels.baselines)."""
+
+    def _buffers(self, effort_limit: Optional[Sequence[float]]) -> None:
+        kernels.ready()
+        self._limit = _limits(effort_limit, 2)
+        self._inp, self._out = np.empty(10), np.zeros(5)
+
+    def _run(self, kernel, x: Sequence[float], ref: ReferenceSample, *gains: np.ndarray) -> ControlOutput:
+        _pack(self._inp, x, ref)
+        kernel(self._inp, *gains, self._limit, self._out)
+        values = self._out.tolist()
+        return ControlOutput(tuple(values[:2]), {"kappa": tuple(values[2:4]), "saturated": values[4]})
 
 
-class CompiledPdController(PdController):
+class CompiledPdController(_CompiledBaseline, PdController):
     """PdController in one kernel call (baseline_kernels.pd_update)."""
 
     def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        kernels.ready()
+        self._buffers(effort_limit)
         super().__init__(model, lam, k0, effort_limit)
         self._kp, self._kd = np.ascontiguousarray(self.kp), np.ascontiguousarray(self.kd)
-        self._limit = _limits(effort_limit, 2)
-        self._inp, self._out = np.empty(10), np.zeros(5)
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        _pack(self._inp, x, ref)
-        baseline_kernels.pd_update(self._inp, self._kp, self._kd, self._lam, self._limit, self._out)
-        return _baseline_output(self._out)
+        return self._run(baseline_kernels.pd_update, x, ref, self._kp, self._kd, self._lam)
 
 
-class CompiledComputedTorqueController(ComputedTorqueController):
+class CompiledComputedTorqueController(_CompiledBaseline, ComputedTorqueController):
     """ComputedTorqueController in one kernel call (baseline_kernels.ct_update)."""
 
     def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        kernels.ready()
+        self._buffers(effort_limit)
         super().__init__(model, lam, k0, effort_limit)
         self._a = np.array((model.a1, model.a2, model.a3, model.a4))
-        self._limit = _limits(effort_limit, 2)
-        self._inp, self._out = np.empty(10), np.zeros(5)
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        _pack(self._inp, x, ref)
-        baseline_kernels.ct_update(self._inp, self._a, self._lam, self._k0, self._limit, self._out)
-        return _baseline_output(self._out)
+        return self._run(baseline_kernels.ct_update, x, ref, self._a, self._lam, self._k0)
+
+
+def _disturbance_parts(plant: Plant) -> tuple:
+    """The disturbance models the plant sums (none, one, or a SumOfDisturbances' parts)."""
+    d = plant.disturbance
+    return () if d is None else tuple(d.parts) if isinstance(d, SumOfDisturbances) else (d,)
 
 
 def plant_config(plant: Plant) -> np.ndarray:
@@ -147,8 +156,7 @@ def plant_config(plant: Plant) -> np.ndarray:
     cfg[k.P_PAYLOAD_TIME] = plant.payload.time if plant.payload is not None else math.inf
     cfg[k.P_DT], cfg[k.P_SUBSTEPS] = plant.step_size, plant.substeps
     cfg[k.P_LIMIT:k.P_LIMIT + 2] = plant.effort_limit or (0.0, 0.0)
-    d = plant.disturbance
-    parts = () if d is None else d.parts if isinstance(d, SumOfDisturbances) else (d,)
+    parts = _disturbance_parts(plant)
     kinds = [type(part) for part in parts]
     if len(set(kinds)) != len(kinds):
         raise TypeError("the compiled plant takes at most one disturbance model of each kind")
@@ -175,9 +183,7 @@ class CompiledPlant(Plant):
         kernels.ready()
         super().__init__(*args, **kwargs)
         self._cfg = plant_config(self)
-        d = self.disturbance
-        parts = () if d is None else d.parts if isinstance(d, SumOfDisturbances) else (d,)
-        self._noise = next((p for p in parts if isinstance(p, RandomTorqueNoise)), None)
+        self._noise = next((p for p in _disturbance_parts(self) if isinstance(p, RandomTorqueNoise)), None)
         self._no_noise = np.zeros((2, 2))
 
     def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:

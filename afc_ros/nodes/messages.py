@@ -155,13 +155,7 @@ class LabelledArrayOut:
         if self.msg is None:
             flat = LabelledArray.flatten(t_ns, values)
             self.msg = LabelledArray(list(flat)).message(flat)
-        data = [t_ns / NS_PER_S]
-        for v in values.values():
-            if isinstance(v, tuple):
-                data.extend(v)
-            else:
-                data.append(v)
-        self.msg.data = array("d", data)
+        self.msg.data = array("d", LabelledArray.entries(t_ns, values))
         return self.msg
 
 
@@ -176,14 +170,27 @@ class LabelledArray:
         self.label = ",".join(self.names)
 
     @staticmethod
-    def flatten(t_ns: int, values: Mapping[str, object]) -> Dict[str, float]:
-        out = {"t": t_ns / NS_PER_S}
+    def labels(values: Mapping[str, object]) -> List[str]:
+        """``t``, then each key, a vector's as ``key.0``, ``key.1``, … (the order of entries)."""
+        out = ["t"]
         for key, v in values.items():
-            if isinstance(v, (tuple, list)):
-                out.update({f"{key}.{i}": float(e) for i, e in enumerate(v)})
-            else:
-                out[key] = float(v)
+            out += [f"{key}.{i}" for i in range(len(v))] if isinstance(v, (tuple, list)) else [key]
         return out
+
+    @staticmethod
+    def entries(t_ns: int, values: Mapping[str, object]) -> List[float]:
+        """The stamp in seconds, then the values in the order of :meth:`labels`."""
+        out = [t_ns / NS_PER_S]
+        for v in values.values():
+            if isinstance(v, (tuple, list)):
+                out.extend(float(e) for e in v)
+            else:
+                out.append(float(v))
+        return out
+
+    @staticmethod
+    def flatten(t_ns: int, values: Mapping[str, object]) -> Dict[str, float]:
+        return dict(zip(LabelledArray.labels(values), LabelledArray.entries(t_ns, values)))
 
     def message(self, flat: Mapping[str, float]) -> Float64MultiArray:
         msg = Float64MultiArray(data=[flat[n] for n in self.names])
