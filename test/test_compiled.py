@@ -131,7 +131,7 @@ def test_no_compilation_after_ready():
     """Arguments of another type raise instead of compiling inside the loop."""
     assert kernels.ready().compiled + kernels.ready().loaded >= 4
     with pytest.raises(TypeError):
-        afc_kernel.afc_update(np.zeros(10, dtype=np.float32), *([np.zeros(1)] * 8))
+        afc_kernel.afc_update(np.zeros(10, dtype=np.float32), np.zeros(1), np.zeros((6, 1)), np.zeros(1))
 
 
 def test_the_compiled_plant_reports_divergence(paper):

@@ -36,14 +36,17 @@ def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
 
 
 def _pack(inp: np.ndarray, x: Sequence[float], ref: ReferenceSample) -> None:
-    """inp = [x, q_d, q_d', q_d''] (the kernels' input layout)."""
-    n = len(x)
-    inp[:n] = x
-    inp[n:] = ref.q + ref.dq + ref.ddq
+    """inp = [x, q_d, q_d', q_d''] (the kernels' input layout); x a node's tuple or a plant's array."""
+    if isinstance(x, np.ndarray):
+        n = x.size
+        inp[:n] = x
+        inp[n:] = ref.q + ref.dq + ref.ddq
+    else:
+        inp[:] = (*x, *ref.q, *ref.dq, *ref.ddq)
 
 
-def afc_config(params: AfcParams, dt: float, limit: np.ndarray, internals: bool) -> np.ndarray:
-    """The afc kernel's ``cfg`` array (layout in afc_ros.core.kernels.afc)."""
+def afc_design(params: AfcParams, basis: FuzzyBasis, dt: float, limit: np.ndarray, internals: bool) -> np.ndarray:
+    """The afc kernel's ``design`` array (layout in afc_ros.core.kernels.afc)."""
     k = afc_kernel
     scalars = np.zeros(k.N_SCALARS)
     scalars[[k.C_EPS0, k.C_ETA_F, k.C_ETA_G, k.C_ETA_DELTA, k.C_SIGMA0, k.C_DELTA_MIN, k.C_DELTA_FLOOR, k.C_G_MIN,
@@ -51,7 +54,9 @@ def afc_config(params: AfcParams, dt: float, limit: np.ndarray, internals: bool)
         params.eps0, params.eta_f, params.eta_g, params.eta_delta, params.sigma0, params.delta_min,
         params.delta_floor, params.g_min, params.projection, params.theta_f_max, params.theta_g_max, params.robust,
         dt, internals)
-    return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit))
+    sizes = [c.size for c in basis.centers]
+    return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit, sizes,
+                           *basis.centers, 1.0 / np.concatenate(basis.widths)))
 
 
 class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
@@ -62,37 +67,32 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         kernels.ready()
         m = params.n_joints
         self._limit = _limits(effort_limit, m)
-        self._centers = np.concatenate(basis.centers)
-        self._inv_widths = 1.0 / np.concatenate(basis.widths)
-        self._sizes = np.array([c.size for c in basis.centers], dtype=np.int64)
         self._inp = np.empty(5 * m)
-        self._xi = np.empty(basis.n_rules)
-        self._out = np.zeros(afc_kernel.out_size(m))
-        self._delta = np.zeros(1)
+        self._work = np.zeros(1 + afc_kernel.out_size(m) + basis.n_rules)  # [δ, out, ξ]
         super().__init__(params, basis, dt, effort_limit)
 
     @AdaptiveFuzzyController.params.setter
     def params(self, params: AfcParams) -> None:
         AdaptiveFuzzyController.params.fset(self, params)
-        self._cfg = {record: afc_config(params, self.dt, self._limit, record) for record in (False, True)}
+        self._design = {record: afc_design(params, self.basis, self.dt, self._limit, record)
+                        for record in (False, True)}
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        m, out = self.n_joints, self._out
+        m, work, state = self.n_joints, self._work, self.state
         _pack(self._inp, x, ref)
-        self._delta[0] = self.state.delta
-        afc_kernel.afc_update(self._inp, self._cfg[record], self._centers, self._inv_widths, self._sizes,
-                              self.state.theta, self._delta, self._xi, out)
-        self.state.delta = float(self._delta[0])
-        values = out.tolist()
-        u, saturated = tuple(values[:m]), values[5 * m + 5]
+        work[0] = state.delta
+        afc_kernel.afc_update(self._inp, self._design[record], state.theta, work)
+        values = work[:5 * m + 7].tolist()
+        state.delta = values[0]
+        u, saturated = tuple(values[1:m + 1]), values[5 * m + 6]
         if not record:
             return ControlOutput(u, {"saturated": saturated})
-        o = 5 * m
+        o = 5 * m + 1
         return ControlOutput(u, {
-            "kappa": tuple(values[m:2 * m]), "u_c": tuple(values[2 * m:3 * m]), "u_0": tuple(values[3 * m:4 * m]),
-            "u_r": tuple(values[4 * m:o]), "delta": values[o], "phi": values[o + 1],
-            "theta_f_norm": values[o + 2], "theta_g_norm": values[o + 3], "min_sigma_g_hat": values[o + 4],
-            "saturated": saturated,
+            "kappa": tuple(values[m + 1:2 * m + 1]), "u_c": tuple(values[2 * m + 1:3 * m + 1]),
+            "u_0": tuple(values[3 * m + 1:4 * m + 1]), "u_r": tuple(values[4 * m + 1:o]), "delta": values[o],
+            "phi": values[o + 1], "theta_f_norm": values[o + 2], "theta_g_norm": values[o + 3],
+            "min_sigma_g_hat": values[o + 4], "saturated": saturated,
         })
 
 

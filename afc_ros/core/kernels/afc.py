@@ -5,11 +5,16 @@ matters: the same Cramer/Cholesky solve, the same closed-form 2x2 projection.
 Argument layout (built by afc_ros.core.compiled, the only caller):
 
 * ``inp``: ``[x (2m), q_d (m), q_d' (m), q_d'' (m)]``;
-* ``cfg``: the design parameters, scalars at the ``C_*`` offsets, then per-joint blocks
-  λ, k0, ξ̄_f (m each), Ξ̄_g (m², row-major), effort limit (m, 0 = unlimited);
-* ``centers``, ``inv_widths`` (P = Σ p_i), ``sizes`` (n inputs, int64): the fuzzy partition;
-* ``theta`` ((m + m²) × L), ``state`` (``[δ]``): the learned parameters, updated in place;
-* ``out``: ``OUT_*`` layout below, written.
+* ``design``: the design parameters, scalars at the ``C_*`` offsets, then per-joint blocks
+  λ, k0, ξ̄_f (m each), Ξ̄_g (m², row-major), effort limit (m, 0 = unlimited), then the fuzzy
+  partition: the number of sets p_i of each of the 2m inputs, their centres and their inverse
+  widths (P = Σ p_i each);
+* ``theta`` ((m + m²) × L): the learned θ, updated in place;
+* ``work``: ``[δ, out (out_size(m)), ξ (L)]``: δ read and updated in place, out written, ξ
+  work space.
+
+Four arrays rather than one per role: each array argument costs numba's dispatcher about
+0.07 µs to unbox, a tenth of the whole kernel's work at 81 rules.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 
 from . import helper, kernel
 
-# cfg scalar offsets
+# design scalar offsets
 C_EPS0, C_ETA_F, C_ETA_G, C_ETA_DELTA, C_SIGMA0, C_DELTA_MIN, C_DELTA_FLOOR, C_G_MIN = range(8)
 C_PROJECTION, C_THETA_F_MAX, C_THETA_G_MAX, C_ROBUST, C_DT, C_INTERNALS = range(8, 14)
 N_SCALARS = 14
@@ -32,7 +37,7 @@ def out_size(m: int) -> int:
 
 
 @helper
-def fuzzy_basis(x: np.ndarray, centers: np.ndarray, inv_widths: np.ndarray, sizes: np.ndarray,
+def fuzzy_basis(x: np.ndarray, sizes: np.ndarray, centers: np.ndarray, inv_widths: np.ndarray,
                 xi: np.ndarray) -> None:
     """[F1]: ξ = ⊗_i μ(x_i)/Σ_j μ_j(x_i), into ``xi`` (input 1 most significant, np.kron order).
 
@@ -42,13 +47,13 @@ def fuzzy_basis(x: np.ndarray, centers: np.ndarray, inv_widths: np.ndarray, size
     size = 1
     xi[0] = 1.0
     start = 0
+    mu = np.empty(int(sizes.max()))
     for i in range(sizes.size):
-        p = sizes[i]
+        p = int(sizes[i])
         zmin = np.inf
         for j in range(p):
             z = (x[i] - centers[start + j]) * inv_widths[start + j]
             zmin = min(zmin, z * z)
-        mu = np.empty(p)
         total = 0.0
         for j in range(p):
             z = (x[i] - centers[start + j]) * inv_widths[start + j]
@@ -196,19 +201,26 @@ def project_general(theta: np.ndarray, m: int, g_min: float) -> None:
 
 
 @kernel
-def afc_update(inp: np.ndarray, cfg: np.ndarray, centers: np.ndarray, inv_widths: np.ndarray, sizes: np.ndarray,
-               theta: np.ndarray, state: np.ndarray, xi: np.ndarray, out: np.ndarray) -> None:
+def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.ndarray) -> None:
     """One tick of the adaptive law: u from the θ, δ before the tick ([C1]-[C11]), then one
     forward-Euler step of [C12]-[C14] unless a joint was clamped, the norm bounds (fix 6),
-    the δ floor (fix 2) and the projection (fix 3).  ``xi``: work space of L entries."""
+    the δ floor (fix 2) and the projection (fix 3)."""
     m = inp.size // 5
     n_rules = theta.shape[1]
-    lam = cfg[N_SCALARS:N_SCALARS + m]
-    k0 = cfg[N_SCALARS + m:N_SCALARS + 2 * m]
-    xi_f_bar = cfg[N_SCALARS + 2 * m:N_SCALARS + 3 * m]
-    xi_g_bar = cfg[N_SCALARS + 3 * m:N_SCALARS + 3 * m + m * m]
-    limit = cfg[N_SCALARS + 3 * m + m * m:N_SCALARS + 4 * m + m * m]
-    eps0 = cfg[C_EPS0]
+    lam = design[N_SCALARS:N_SCALARS + m]
+    k0 = design[N_SCALARS + m:N_SCALARS + 2 * m]
+    xi_f_bar = design[N_SCALARS + 2 * m:N_SCALARS + 3 * m]
+    xi_g_bar = design[N_SCALARS + 3 * m:N_SCALARS + 3 * m + m * m]
+    limit = design[N_SCALARS + 3 * m + m * m:N_SCALARS + 4 * m + m * m]
+    start = N_SCALARS + 4 * m + m * m
+    sizes = design[start:start + 2 * m]
+    n_sets = (design.size - start - 2 * m) // 2
+    centers = design[start + 2 * m:start + 2 * m + n_sets]
+    inv_widths = design[start + 2 * m + n_sets:]
+    state = work[:1]
+    out = work[1:1 + 5 * m + 6]
+    xi = work[1 + 5 * m + 6:]
+    eps0 = design[C_EPS0]
     kappa = out[m:2 * m]
     u_c = out[2 * m:3 * m]
     u_0 = out[3 * m:4 * m]
@@ -220,7 +232,7 @@ def afc_update(inp: np.ndarray, cfg: np.ndarray, centers: np.ndarray, inv_widths
         de = inp[3 * m + i] - inp[2 * i + 1]
         kappa[i] = de + lam[i] * e  # [C2]
         chi[i] = inp[4 * m + i] + lam[i] * de  # [C3]
-    fuzzy_basis(inp, centers, inv_widths, sizes, xi)  # [F1]
+    fuzzy_basis(inp, sizes, centers, inv_widths, xi)  # [F1]
     est = np.zeros(m + m * m)  # F̂ = θ_f ξ, Ĝ = θ_g ξ (§3)
     for r in range(m + m * m):
         s = 0.0
@@ -258,8 +270,8 @@ def afc_update(inp: np.ndarray, cfg: np.ndarray, centers: np.ndarray, inv_widths
         phi += abs(kappa[i]) * b  # [C9]
         kk += kappa[i] * kappa[i]
     delta = state[0]
-    den = cfg[C_SIGMA0] * kk + delta
-    gain = phi / den if (cfg[C_ROBUST] != 0.0 and phi != 0.0) else 0.0  # [C10]; 0 when Φ = 0
+    den = design[C_SIGMA0] * kk + delta
+    gain = phi / den if (design[C_ROBUST] != 0.0 and phi != 0.0) else 0.0  # [C10]; 0 when Φ = 0
     saturated = False
     for i in range(m):
         u_r[i] = kappa[i] * gain
@@ -271,14 +283,14 @@ def afc_update(inp: np.ndarray, cfg: np.ndarray, centers: np.ndarray, inv_widths
         out[i] = u
     o = 5 * m
     out[o], out[o + 1], out[o + 5] = delta, phi, 1.0 if saturated else 0.0
-    if cfg[C_INTERNALS] != 0.0:  # analysis only: of the θ that produced u
+    if design[C_INTERNALS] != 0.0:  # analysis only: of the θ that produced u
         out[o + 2] = frobenius(theta, 0, m)
         out[o + 3] = frobenius(theta, m, m + m * m)
         out[o + 4] = min_singular_value(g_hat.copy())
     if saturated:
         return  # conditional integration: no adaptation on a torque the arm did not get
-    dt = cfg[C_DT]
-    step_f, step_g = -dt * cfg[C_ETA_F], -dt * cfg[C_ETA_G]
+    dt = design[C_DT]
+    step_f, step_g = -dt * design[C_ETA_F], -dt * design[C_ETA_G]
     for i in range(m):
         cf = step_f * kappa[i]  # [C12] θ_fi' = −η_f ξ κ_i
         for l in range(n_rules):
@@ -288,15 +300,15 @@ def afc_update(inp: np.ndarray, cfg: np.ndarray, centers: np.ndarray, inv_widths
             r = m + i * m + j
             for l in range(n_rules):
                 theta[r, l] += cg * xi[l]
-    bound_norm(theta, 0, m, cfg[C_THETA_F_MAX])  # fix 6
-    bound_norm(theta, m, m + m * m, cfg[C_THETA_G_MAX])
+    bound_norm(theta, 0, m, design[C_THETA_F_MAX])  # fix 6
+    bound_norm(theta, m, m + m * m, design[C_THETA_G_MAX])
     if gain != 0.0:
-        delta_next = delta - dt * cfg[C_ETA_DELTA] * gain  # [C14]
-        if cfg[C_DELTA_FLOOR] != 0.0:
-            delta_next = max(delta_next, cfg[C_DELTA_MIN])  # fix 2
+        delta_next = delta - dt * design[C_ETA_DELTA] * gain  # [C14]
+        if design[C_DELTA_FLOOR] != 0.0:
+            delta_next = max(delta_next, design[C_DELTA_MIN])  # fix 2
         state[0] = delta_next
-    if cfg[C_PROJECTION] != 0.0:  # fix 3
+    if design[C_PROJECTION] != 0.0:  # fix 3
         if m == 2:
-            project_2x2(theta, cfg[C_G_MIN])
+            project_2x2(theta, design[C_G_MIN])
         else:
-            project_general(theta, m, cfg[C_G_MIN])
+            project_general(theta, m, design[C_G_MIN])
