@@ -169,6 +169,9 @@ PLANT: Tuple[ParamSpec, ...] = (
               "first command"),
     _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns (lockstep: it "
               "waits) or applies on_command_timeout (realtime) [s]", high=3600.0),
+    ParamSpec("command_grace", DOUBLE, 0.5, "realtime: fraction of a step period the plant waits past its tick "
+              "for the command answering its latest state before it steps with the previous command (a held "
+              "command); 0 = never waits", low=0.0, high=0.9),
     ParamSpec("on_command_timeout", STRING, "zero", "realtime: the torque once commands stopped for command_timeout: "
               "zero (safe) or hold the last command", choices=("zero", "hold")),
     *_arm_specs("arm", "plant"),

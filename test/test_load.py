@@ -2,8 +2,8 @@
 
 The in-process real-time pipeline (recorded) runs case (b) for 4 s while two other processes
 spin at 100 % (this machine has 2 cores). The loop must keep running, count what it could not
-do on time (plant: late steps and held commands; controller: overruns and periods skipped
-between updates), and
+do on time (plant: late steps, steps that waited for their command and held commands;
+controller: overruns and periods skipped between updates), and
 track gracefully: no divergence, bounded errors.
 """
 
@@ -36,9 +36,10 @@ def test_realtime_under_cpu_load_degrades_gracefully(paper, tmp_path, capsys):
     diag = bag_diagnostics(tmp_path / "loaded")
     plant, controller = diag["/plant_node"], diag["/controller_node"]
     late, held = int(plant["late steps (overruns)"]), int(plant["held commands"])
+    waited = int(plant["steps that waited for their command"])
     overruns, skipped = int(controller["overruns"]), int(controller["periods skipped between updates"])
-    assert late + held + overruns + skipped > 0  # the load is visible, counted
+    assert late + waited + held + overruns + skipped > 0  # the load is visible, counted
     with capsys.disabled():
         print(f"\n  realtime under 2 busy processes, 4 s: max |e| after 2 s {e.max():.4f} rad; plant late steps {late}, "
-              f"held commands {held}; controller overruns {overruns}, periods skipped {skipped}; "
+              f"waited {waited}, held commands {held}; controller overruns {overruns}, periods skipped {skipped}; "
               f"wall {result.wall_time_s:.1f} s")

@@ -309,3 +309,34 @@ def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harne
     grid_times = controller.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
     assert controller.ticks + controller.skipped == grid_times
     assert controller.ticks > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)
+
+
+def test_real_time_plant_waits_a_grace_for_a_missing_command_then_holds_the_previous(harness):
+    """A controller that answers only every other state (as if it overran): on the unanswered
+    ticks the plant waits command_grace of a period, then steps under the previous command,
+    counted as held; it never stalls and never applies a command twice as new.  Each command
+    can make at most one step not held, so held >= steps - commands sent, whatever the speed."""
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("mode", value="realtime"), Parameter("wait_for_controller", value=False),
+        Parameter("command_grace", value=0.5)]))
+    pub = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
+    states, sent = [], [0]
+
+    def on_state(msg: JointState) -> None:
+        k = round((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) / 1e6)
+        states.append((k, tuple(msg.effort)))
+        if k % 2 == 0:  # the command answering state k carries k
+            pub.publish(Float64MultiArray(data=[float(k), -float(k)]))
+            sent[0] += 1
+
+    harness.probe.create_subscription(JointState, "/joint_states", on_state, qos.inbound(qos.STATE))
+    harness.spin_until(lambda: plant.k >= 600 and sent[0] >= 200,
+                       lambda: f"600 real-time steps, 200 commands ({plant.k}, {sent[0]})")
+    assert plant.held >= plant.k - sent[0]
+    assert plant.held >= 0.4 * plant.k  # the unanswered half at least
+    applied = [(k, e) for k, e in states if e != (0.0, 0.0)]
+    assert len(applied) > 300
+    # every step ran under a command that answered an earlier state, the newest one or one held
+    assert all(e[0] <= k - 1 and e[0] % 2 == 0 and e == (e[0], -e[0]) for k, e in applied)
+    fresh = sum(e[0] == k - 1 for k, e in applied)  # under the command answering the state just before
+    assert fresh <= sent[0]

@@ -10,9 +10,11 @@ waits for a command it re-sends the current state every 0.5 s (a controller that
 late, or restarted, needs it; the controller answers each stamp exactly once, so a copy
 never produces a second command).
 
-Real-time: a steady-clock timer advances one step every step_size / real_time_factor wall
-seconds with the latest command held (zero-order hold); a step without a new command counts
-as a held command.  With wait_for_controller the clock starts with the controller's first
+Real-time: a steady-clock timer ticks every step_size / real_time_factor wall seconds; at a
+tick the plant advances one step under the command that answered its latest state.  If that
+command has not arrived, the plant waits for it up to command_grace of a period (the states'
+stamps stay on the grid; only the wall instant of the step moves) and then steps with the
+previous command (zero-order hold), counted as a held command.  With wait_for_controller the clock starts with the controller's first
 command, answering the state at t = 0 (re-sent every 0.5 s until then): a controller that is
 up but has no reference yet (discovery can take seconds) would otherwise leave the arm to
 fall under gravity while the clock runs.
@@ -61,6 +63,8 @@ class PlantNode(Node):
         self.command: Optional[tuple] = None  # realtime: latest command
         self.fresh = False
         self.held = 0
+        self.waited = 0  # realtime steps that waited (within command_grace) for their command
+        self._awaiting = False  # realtime: a tick is waiting for the command of the latest state
         self.saturated = 0  # steps whose command exceeded effort_limit (the torque was clamped)
         self.timeout_steps = 0  # realtime steps at zero torque because commands had stopped
         self.unexpected = 0
@@ -82,6 +86,7 @@ class PlantNode(Node):
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
         self.late_steps = 0  # realtime: steps that started more than one period late
         self._last_step_wall: Optional[float] = None
+        self._grace_timer = None  # realtime: one-shot, armed by a tick that waits for its command
         self.create_timer(_POLL_S, self._poll, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self.params.on_change(self._apply_params)
@@ -168,7 +173,12 @@ class PlantNode(Node):
             return
         self.command, self.fresh = u, True
         self._last_command_wall = time.monotonic()
-        if self._step_timer is None:
+        if self._awaiting:  # the tick waiting for this command: step now (the grace timer is armed)
+            self._grace_timer.cancel()
+            self._awaiting = False
+            self.waited += 1
+            self._realtime_advance()
+        elif self._step_timer is None:
             self.get_logger().info("first command: clock running")
             self._start_step_timer(self.params["real_time_factor"])
 
@@ -191,6 +201,7 @@ class PlantNode(Node):
         or a NaN state.  A real-time controller sees its states stop (state_timeout) and goes
         safe; a lockstep one waits, as for any plant that stops answering."""
         self.diverged = reason
+        self._awaiting = False
         if self._step_timer is not None:
             self._step_timer.cancel()
         self.get_logger().error(f"simulation diverged, stopped at the last finite state: {reason}; "
@@ -215,8 +226,17 @@ class PlantNode(Node):
             self.destroy_timer(self._step_timer)
         period = self.params["step_size"] / rtf if rtf > 0.0 else 0.0
         self._step_timer = self.create_timer(period, self._realtime_step, clock=self.steady)
+        if self._grace_timer is not None:
+            self.destroy_timer(self._grace_timer)
+            self._grace_timer = None
+        grace = self.params["command_grace"] * period
+        if grace > 0.0:
+            self._grace_timer = self.create_timer(grace, self._grace_over, clock=self.steady)
+            self._grace_timer.cancel()
 
     def _realtime_step(self) -> None:
+        """A tick: step now if the latest state's command is in (or commands stopped), else
+        wait for it up to command_grace of a period."""
         if self.diverged is not None:
             return
         now = time.monotonic()
@@ -224,6 +244,25 @@ class PlantNode(Node):
         if self._last_step_wall is not None and rtf > 0.0 and now - self._last_step_wall > 2.0 * self.params["step_size"] / rtf:
             self.late_steps += 1  # an overrun: the loop could not keep the pace
         self._last_step_wall = now
+        if self._awaiting:  # the previous tick's wait outlasted a period (an overrun): give it up
+            self._grace_over()
+        if self.fresh or self._grace_timer is None or self._commands_timed_out():
+            self._realtime_advance()
+        else:
+            self._awaiting = True
+            self._grace_timer.reset()
+
+    def _grace_over(self) -> None:
+        """command_grace passed without the command: step with the previous one (held)."""
+        if self._grace_timer is not None:
+            self._grace_timer.cancel()
+        if self._awaiting:
+            self._awaiting = False
+            self._realtime_advance()
+
+    def _realtime_advance(self) -> None:
+        if self.diverged is not None:
+            return
         if not self.fresh:
             self.held += 1
         self.fresh = False
@@ -261,7 +300,8 @@ class PlantNode(Node):
         level = ERROR if self.diverged is not None else WARN if (waiting or silent or several or not self.started) else OK
         self.health.publish(level, message, {
             "mode": self.params["mode"], "numerics": self.params["implementation"], "sim time [s]": t, "steps": self.k,
-            "held commands": self.held, "late steps (overruns)": self.late_steps,
+            "held commands": self.held, "steps that waited for their command": self.waited,
+            "late steps (overruns)": self.late_steps,
             "commands before start or after divergence": self.unexpected, "states re-sent": self.resent,
             "saturated steps": self.saturated, "command timeout steps": self.timeout_steps,
             "command publishers": self.command_publishers,
