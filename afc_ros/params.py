@@ -159,6 +159,14 @@ def _mode(what: str) -> ParamSpec:
     return ParamSpec("mode", STRING, "lockstep", f"lockstep: {what}; realtime: paced by the clock", choices=MODES)
 
 
+def _wait_for_nodes(topics: str) -> ParamSpec:
+    return ParamSpec("wait_for_nodes", STRING_ARRAY, (), f"Nodes (e.g. recorder_node; /ns/name for one namespace) "
+                     f"that must subscribe to {topics}, matched, before this node sends its first message there: "
+                     "a recorder started as its own process then records the run from t = 0 "
+                     "(config/record.yaml sets it for recorder_node). Settable until then (e.g. [] to go on "
+                     "without a recorder that never came)", unique=True, read_only=False)
+
+
 PLANT: Tuple[ParamSpec, ...] = (
     _joint_names(),
     _mode("advance one step per received command (deterministic)"),
@@ -167,6 +175,7 @@ PLANT: Tuple[ParamSpec, ...] = (
     ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected and "
               "every known subscriber of the states and /clock is matched; in realtime, then start it with the "
               "first command"),
+    _wait_for_nodes("/joint_states and /clock"),
     _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns (lockstep: it "
               "waits) or applies on_command_timeout (realtime) [s]", high=3600.0),
     ParamSpec("command_grace", DOUBLE, 0.5, "realtime: fraction of a step period the plant waits past its tick "
@@ -234,6 +243,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("state_publish_rate", DOUBLE, 1000.0, "Rate of ~/state (the law's internals), on the states' "
               "time; at or above control_rate every update, 0 = never.  Every update by default: the analysis "
               "plots per-tick internals [Hz]", low=0.0, high=10000.0),
+    _wait_for_nodes("the commands and ~/state"),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),
@@ -278,6 +288,7 @@ REFERENCE: Tuple[ParamSpec, ...] = (
               low=2, high=100000),
     _positive("sample_period", 0.001, "Time between points: the control period, so lockstep samples are exact [s]",
               high=10.0),
+    _wait_for_nodes("/reference"),
 )
 
 #: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).

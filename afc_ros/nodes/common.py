@@ -114,6 +114,59 @@ class MatchGate:
         return True
 
 
+class NamedSubscribers:
+    """wait_for_nodes: have the named nodes subscribed to every one of ``publishers``, and is
+    every subscriber the graph knows of matched?  A recorder started as its own process is
+    discovered seconds late; a volatile topic's first messages would miss it.
+
+    A name without a slash is any node of that name (any namespace), ``/ns/name`` one node.
+    No grace here, unlike MatchGate: the publisher's matched count does not say which
+    subscriber is matched, so only "all known matched" proves the named one is.  Once open,
+    it stays open (a recorder that stops later does not stop the loop)."""
+
+    def __init__(self, node: Node, names: Sequence[str], publishers: Sequence[Publisher]) -> None:
+        self._node, self._names, self._publishers = node, tuple(names), tuple(publishers)
+        self.opened = not self._names
+
+    def rename(self, names: Sequence[str]) -> None:
+        """A runtime change of wait_for_nodes: the new names, if still waiting."""
+        if not self.opened:
+            self._names = tuple(names)
+            self.opened = not self._names
+
+    def _has(self, name: str, infos) -> bool:
+        if name.startswith("/"):
+            return any(f"{i.node_namespace.rstrip('/')}/{i.node_name}" == name for i in infos)
+        return any(i.node_name == name for i in infos)
+
+    def missing(self) -> list:
+        """``"recorder_node on /clock"`` for every named node not (yet) a matched subscriber."""
+        out = []
+        for pub in self._publishers:
+            infos = self._node.get_subscriptions_info_by_topic(pub.topic_name)
+            absent = [n for n in self._names if not self._has(n, infos)]
+            if not absent and pub.get_subscription_count() < len(infos):
+                absent = [n for n in self._names]  # listed, but not every subscriber matched yet
+            out += [f"{n} on {pub.topic_name}" for n in absent]
+        return out
+
+    def open(self) -> bool:
+        """True once every named node is a matched subscriber of every publisher; until then
+        says every 5 s what is still missing."""
+        if not self.opened:
+            missing = self.missing()
+            if missing:
+                self._node.get_logger().info(self.waiting(missing), throttle_duration_sec=5.0)
+            else:
+                self.opened = True
+                self._node.get_logger().info(", ".join(self._names) + " subscribed and matched")
+        return self.opened
+
+    def waiting(self, missing: Optional[list] = None) -> str:
+        """The status line while closed: ``waiting for recorder_node on /clock (wait_for_nodes)``."""
+        return "waiting for " + ", ".join(self.missing() if missing is None else missing) + " (wait_for_nodes)"
+
+
 def settle_heap() -> None:
     """Before the loop starts: collect, then move every object alive now (rclpy, numpy, numba,
     the messages' classes) out of the cyclic collector's reach (gc.freeze).  A full collection

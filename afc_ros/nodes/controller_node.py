@@ -36,7 +36,8 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import ERROR, OK, WARN, Health, MatchGate, log_numerics, on_time_jump_back, run_node, steady_clock
+from .common import (ERROR, OK, WARN, Health, MatchGate, NamedSubscribers, log_numerics, on_time_jump_back, run_node,
+                     steady_clock)
 from .messages import CommandOut, LabelledArrayOut, Rejected, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
 
@@ -81,12 +82,15 @@ class ControllerNode(Node):
 
         self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
         self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.create_subscription(JointState, qos.JOINT_STATES, self._on_state, qos.per_tick(qos.STATE, self.lockstep))
+        self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
+                                                  qos.per_tick(qos.STATE, self.lockstep))
         self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
         self.health = Health(self, "control loop")
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._gate = MatchGate(self, self.cmd_pub)
+        self._named = NamedSubscribers(self, p["wait_for_nodes"], (self.cmd_pub, self.state_pub))
+        self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
         self._period_ns = seconds_to_ns(self._period_s)
@@ -210,7 +214,7 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ the law
     def _try_update(self) -> None:
-        if self.pending is None:
+        if self.pending is None or not self._named.open():  # wait_for_nodes: retried by _flush_unsent
             return
         t_ns, x = self.pending
         ref = self.references.sample(t_ns)
@@ -272,14 +276,21 @@ class ControllerNode(Node):
             self.unsent = tuple(effort)  # a lost first command would stall the lockstep loop for good
 
     def _flush_unsent(self) -> None:
+        """Until the first command is out: the first update, once wait_for_nodes are matched,
+        and the first command, once the plant is."""
+        if self.last_ns is None and self.pending is not None:
+            self._try_update()
         if self.unsent is not None and self._gate.open():
             effort, self.unsent = self.unsent, None
             self._send(effort)
 
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
-        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law, and the trip
-        bounds trip.* (read from the table at every check, nothing to rebuild)."""
+        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law, the trip
+        bounds trip.* (read from the table at every check, nothing to rebuild), and
+        wait_for_nodes until the first update."""
+        if "wait_for_nodes" in changed:
+            self._named.rename(values["wait_for_nodes"])
         if not any(name.startswith("afc.") for name in changed):
             return
         if self.kind != "afc":
@@ -289,9 +300,24 @@ class ControllerNode(Node):
     def _periodic_diagnostics(self) -> None:
         """The 1 Hz report; it alone moves the windows of the rates and of the off-period WARN,
         so an extra report on demand does not shorten them."""
+        if self.lockstep:
+            self._check_single_plant()
         self.publish_diagnostics()
         self._rate_mark = (time.monotonic(), self.ticks, ns_to_seconds(self.last_ns) if self.last_ns is not None else None)
         self._off_reported = self.off_period
+
+    def _check_single_plant(self) -> None:
+        """Lockstep answers every state: a second plant on the domain (a stray process, a
+        replayed bag) makes the law follow two arms at once, seen as time jumps back and forth.
+        Named in a warning and on /diagnostics, as the plant names a second controller."""
+        infos = self.get_publishers_info_by_topic(self.state_sub.topic_name)
+        self.state_publishers = sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos) \
+            if len(infos) > 1 else []
+        if self.state_publishers:
+            self.get_logger().warning(
+                f"lockstep: {len(infos)} publishers on {self.state_sub.topic_name} ({', '.join(self.state_publishers)}; "
+                "a dead one stays listed for about 20 s); every state is answered, so exactly one plant may publish",
+                throttle_duration_sec=5.0)
 
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
@@ -306,6 +332,11 @@ class ControllerNode(Node):
             level, message = ERROR, f"tripped at {self.tripped}; call ~/reset_trip"
         elif self._safe:
             level, message = WARN, f"no joint_states for {self.params['state_timeout']:g} s: commanding zero torque"
+        elif not self._named.opened:
+            level, message = WARN, self._named.waiting()
+        elif self.state_publishers:
+            level, message = WARN, (f"{len(self.state_publishers)} joint_states publishers "
+                                    f"({', '.join(self.state_publishers)}): lockstep needs exactly one plant")
         elif self.ticks == 0 or stalled:
             end = self.references.end_ns()
             waiting = (f"no reference sample for t = {ns_to_seconds(self.pending[0]):.3f} s (references reach "
@@ -327,6 +358,7 @@ class ControllerNode(Node):
             "time jumps back": self.time_jumps, "state timeouts (zero torque)": self.stale_episodes,
             "trips": self.trips, "states off the control period": self.off_period,
             "periods skipped between updates": self.skipped,
+            "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
         })
 
 

@@ -18,7 +18,8 @@ import math
 from typing import Any, Callable, Dict, Iterable, List
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                               ParameterUninitializedException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -77,7 +78,7 @@ class NodeParameters:
         node.add_on_set_parameters_callback(self._on_set)
         for spec in self._specs.values():
             try:
-                node.declare_parameter(spec.name, spec.default, descriptor(spec))
+                self._declare(spec)
             except (InvalidParameterTypeException, InvalidParameterValueException):
                 # rclpy's own type or range check, or ours: one message form either way.  The
                 # offending value is only reachable through rclpy's private override table.
@@ -86,6 +87,21 @@ class NodeParameters:
                 raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
         self._refuse_unknown()
+
+    def _declare(self, spec: ParamSpec) -> None:
+        """declare_parameter; an empty array default is declared by its type, then set, since
+        rclpy takes ``[]`` for a byte array and would refuse a string array from a file."""
+        if not (spec.type in (DOUBLE_ARRAY, STRING_ARRAY) and len(spec.default) == 0):
+            self._node.declare_parameter(spec.name, spec.default, descriptor(spec))
+            return
+        if spec.read_only:
+            raise ValueError(f"{spec.name}: an empty array default needs read_only=False (it is set after declaring)")
+        kind = Parameter.Type.STRING_ARRAY if spec.type == STRING_ARRAY else Parameter.Type.DOUBLE_ARRAY
+        self._node.declare_parameter(spec.name, kind, descriptor(spec))
+        try:
+            self._node.get_parameter(spec.name)
+        except ParameterUninitializedException:  # not given: the default
+            self._node.set_parameters([Parameter(spec.name, kind, [])])
 
     def _refuse_unknown(self) -> None:
         """A value in the node's --params-file section that no parameter uses is a typo: refuse.
