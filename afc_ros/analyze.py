@@ -18,8 +18,13 @@ trip, a plant whose simulation diverged, a recorder that lost messages); one fro
 itself (controller or plant) also flags the run as diverged, samples kept.  ``metrics.json``
 carries every node's last /diagnostics report (``final_diagnostics``).
 
-Exit status: 0 every bag analysed and tracked, 1 a run diverged or a node reported ERROR,
-2 a bag could not be read.
+Before computing, each bag is checked (``BagRun.completeness``): a record that starts after
+t = 0, misses states in between, has states without a reference sample or lost messages is
+refused with one line saying what is missing, unless ``--allow-partial``; then the metrics
+cover the part that is there and say so (``span_s``, ``partial``), as does the table.
+
+Exit status: 0 every bag analysed and tracked, 1 a run diverged, a node reported ERROR or a
+bag is a partial record, 2 a bag could not be read.
 """
 
 from __future__ import annotations
@@ -27,12 +32,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .bag import reader
+from .bag import coverage, reader
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
 from .report import run_metrics, write_runs
@@ -47,6 +53,29 @@ LOOP_STATUSES = (": control loop", ": plant")  # the status names of controller_
 
 def _stamp(t: Any) -> int:
     return t.sec * NS_PER_S + t.nanosec
+
+
+@dataclass(frozen=True)
+class Completeness:
+    """What a bag holds of its run, checked before any metric: a bag that silently lacks the
+    transient would report the calm part as the whole run."""
+
+    first_s: float  # stamp of the first and the last state on the control grid
+    last_s: float
+    problems: Tuple[str, ...]  # empty: complete from t = 0, no gap, a reference for every state, nothing lost
+
+    @property
+    def complete(self) -> bool:
+        return not self.problems
+
+    def describe(self) -> str:
+        return "; ".join(self.problems)
+
+
+def _spans(ticks: Sequence[int], step_ns: int) -> str:
+    """``0.257-0.300 s`` for runs of missing ticks, the first three."""
+    return ", ".join(f"{a * step_ns / NS_PER_S:.3f}-{b * step_ns / NS_PER_S:.3f} s" for a, b in ticks[:3]) + (
+        ", ..." if len(ticks) > 3 else "")
 
 
 def _pick(topics: Dict[str, str], type_name: str, suffix: str, bag: Path, required: bool = True) -> Optional[str]:
@@ -150,9 +179,10 @@ class BagRun:
         values, counts = np.unique(np.diff(stamps), return_counts=True)
         return int(values[np.argmax(counts)])
 
-    def result(self, wall_time_s: float = 0.0) -> SimResult:
+    def result(self, wall_time_s: Optional[float] = None) -> SimResult:
         """Per-tick samples; ticks whose state, next state (the effort) or reference is missing
-        are left out, a divergence cuts the run as offline."""
+        are left out, a divergence cuts the run as offline.  ``wall_time_s``: how long the
+        run took, if known (the run tool records it)."""
         step = self.step_ns()
         n = int(round(float(self.facts["duration"]) * NS_PER_S / step)) if "duration" in self.facts else None
         ticks = sorted(t // step for t in self.states if t % step == 0)
@@ -189,10 +219,54 @@ class BagRun:
             out[base] = flat[base] if parts == [base] else np.stack([flat[p] for p in parts], axis=1)
         return out
 
+    def completeness(self) -> Completeness:
+        """Missing start (the first state after t = 0), states missing in between, states
+        without a reference sample, and messages the recorder lost or did not write."""
+        step = self.step_ns()
+        ticks = sorted(t // step for t in self.states if t % step == 0)
+        if not ticks:
+            raise reader.BagError(f"{self.bag}: no state on the control grid ({step / 1e6:g} ms)")
+        problems = []
+        if ticks[0] > 0:
+            problems.append(f"the record starts at t = {ticks[0] * step / NS_PER_S:.3f} s: the first {ticks[0]} "
+                            "states are missing")
+        holes = [(a + 1, b - 1) for a, b in zip(ticks, ticks[1:]) if b - a > 1]
+        if holes:
+            missing = sum(b - a + 1 for a, b in holes)
+            problems.append(f"{missing} states missing in {len(holes)} gaps ({_spans(holes, step)})")
+        unreferenced = [k for k in ticks if k * step not in self.references]
+        if unreferenced:
+            problems.append(f"{len(unreferenced)} states without a reference sample (the first at t = "
+                            f"{unreferenced[0] * step / NS_PER_S:.3f} s)")
+        lost = self.lost_messages()
+        if lost:
+            problems.append(f"{sum(lost.values())} messages lost on the way to the recorder or not written ("
+                            + ", ".join(f"{name} {n}" for name, n in lost.items()) + ")")
+        return Completeness(ticks[0] * step / NS_PER_S, ticks[-1] * step / NS_PER_S, tuple(problems))
+
+    def lost_messages(self) -> Dict[str, int]:
+        """Per topic, messages the recorder counted as lost upstream or as received but not
+        written: from the coverage it wrote at close, else from its last /diagnostics report."""
+        if "coverage" in self.facts:
+            docs = coverage.from_json(self.facts["coverage"])
+            counts = {name: int(d.get("lost", 0)) + int(d.get("received", 0)) - int(d.get("written", 0))
+                      for name, d in docs.items()}
+        else:
+            report = next((v for name, v in self.health.items() if name.endswith(": recorder")), {})
+            counts = {}
+            for key, value in report.items():
+                if key.endswith(" received"):
+                    name = key[:-len(" received")]
+                    counts[name] = (int(report.get(f"{name} lost", 0)) + int(value)
+                                    - int(report.get(f"{name} written", value)))
+        return {name: n for name, n in counts.items() if n}
+
     def label(self) -> str:
         return self.facts.get("controller") or self.bag.name
 
-    def metrics(self, result: SimResult) -> Dict[str, Any]:
+    def metrics(self, result: SimResult, completeness: Optional[Completeness] = None) -> Dict[str, Any]:
+        """metrics.json; with ``completeness``, the span the states cover and what is missing
+        (``partial``: the problems, empty for a complete record)."""
         duration = float(self.facts.get("duration", result.t[-1] if len(result.t) else 0.0))
         doc = run_metrics(result, controller=self.label(), scenario=self.facts.get("scenario", self.bag.name),
                           duration=duration, joint_names=self.joints)
@@ -201,21 +275,37 @@ class BagRun:
         doc["conflicting_states"] = self.conflicts
         doc["errors_reported"] = [f"{name}: {text}" for name, text in self.errors]
         doc["final_diagnostics"] = self.health
+        if completeness is not None:
+            doc["span_s"] = [completeness.first_s, completeness.last_s]
+            doc["partial"] = list(completeness.problems)
         return doc
 
 
-def analyze(bags: Sequence[Path], out: Optional[Path]) -> List[Tuple[str, SimResult, Dict[str, Any]]]:
-    """Analyse ``bags`` (one scenario, e.g. afc vs pd vs ct) and write the results to ``out``."""
+class PartialRecord(Exception):
+    """A bag that does not hold its whole run (analyze refuses it unless allow_partial)."""
+
+
+def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = False
+            ) -> List[Tuple[str, SimResult, Dict[str, Any]]]:
+    """Analyse ``bags`` (one scenario, e.g. afc vs pd vs ct) and write the results to ``out``.
+    A partial record (BagRun.completeness) raises PartialRecord unless ``allow_partial``: then
+    its metrics cover the part that is there and say which (``span_s``, ``partial``)."""
     runs = []
     for bag in bags:
         run = BagRun(bag)
-        result = run.result(float(run.facts.get("wall_time_s", 0.0)))
-        runs.append((run.label(), result, run.metrics(result)))
+        checked = run.completeness()
+        if not checked.complete and not allow_partial:
+            raise PartialRecord(f"{bag}: partial record: {checked.describe()} "
+                                "(--allow-partial analyses the part that is there)")
+        wall = float(run.facts["wall_time_s"]) if "wall_time_s" in run.facts else None  # None: not timed
+        result = run.result(wall)
+        runs.append((run.label(), result, run.metrics(result, checked)))
     labels = [label for label, _, _ in runs]
     if len(set(labels)) != len(labels):  # e.g. two afc bags: tell them apart by bag name
         runs = [(Path(b).name, r, {**d, "controller": Path(b).name}) for b, (_, r, d) in zip(bags, runs)]
     first = runs[0][2]
-    write_runs(out, first["scenario"], first["joint_names"], runs, " (bag)")
+    partial = any(d["partial"] for _, _, d in runs)
+    write_runs(out, first["scenario"], first["joint_names"], runs, " (bag, partial)" if partial else " (bag)")
     return runs
 
 
@@ -223,13 +313,19 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m afc_ros.analyze", description=__doc__.split("\n\n")[0])
     p.add_argument("bags", type=Path, nargs="+", help="bag directories (or .mcap files)")
     p.add_argument("--out", type=Path, required=True, help="directory for metrics.json and figures")
+    p.add_argument("--allow-partial", action="store_true",
+                   help="analyse a bag that lacks part of its run (missing start, gaps, states without a "
+                        "reference, lost messages): the metrics cover the part that is there, labelled")
     return p
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        runs = analyze(args.bags, args.out)
+        runs = analyze(args.bags, args.out, args.allow_partial)
+    except PartialRecord as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except (reader.BagError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -42,6 +42,7 @@ class ParamSpec:
     length: Optional[int] = None  # required array length
     choices: Optional[Tuple[str, ...]] = None
     unique: bool = False  # array elements must differ (names)
+    empty: bool = False  # a string may be '' (meaning none)
     read_only: bool = True
 
     def rule(self) -> str:
@@ -63,6 +64,8 @@ class ParamSpec:
             parts.append("one of " + ", ".join(self.choices))
         if self.unique:
             parts.append("all different")
+        if self.empty:
+            parts.append("or ''")
         return " ".join(parts)
 
     def check(self, value: Any) -> Any:
@@ -81,6 +84,8 @@ class ParamSpec:
             if self.unique and len(set(items)) != len(items):
                 raise ParameterError(self._bad(value))
             return items
+        if self.empty and value == "":
+            return value
         checked = _check_scalar(self.type, value)
         if checked is None:
             raise ParameterError(self._bad(value))
@@ -159,12 +164,11 @@ def _mode(what: str) -> ParamSpec:
     return ParamSpec("mode", STRING, "lockstep", f"lockstep: {what}; realtime: paced by the clock", choices=MODES)
 
 
-def _wait_for_nodes(topics: str) -> ParamSpec:
-    return ParamSpec("wait_for_nodes", STRING_ARRAY, (), f"Nodes (e.g. recorder_node; /ns/name for one namespace) "
-                     f"that must subscribe to {topics}, matched, before this node sends its first message there: "
-                     "a recorder started as its own process then records the run from t = 0 "
-                     "(config/record.yaml sets it for recorder_node). Settable until then (e.g. [] to go on "
-                     "without a recorder that never came)", unique=True, read_only=False)
+def _wait_for_node(topics: str) -> ParamSpec:
+    return ParamSpec("wait_for_node", STRING, "", f"A node (e.g. recorder_node; /ns/name for one namespace) that "
+                     f"must subscribe to {topics}, matched, before this node sends its first message there, so "
+                     "that a recorder started as its own process records the run from t = 0 (config/record.yaml); "
+                     "settable until then ('' to go on without it); '' = none", read_only=False, empty=True)
 
 
 PLANT: Tuple[ParamSpec, ...] = (
@@ -175,7 +179,7 @@ PLANT: Tuple[ParamSpec, ...] = (
     ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected and "
               "every known subscriber of the states and /clock is matched; in realtime, then start it with the "
               "first command"),
-    _wait_for_nodes("/joint_states and /clock"),
+    _wait_for_node("/joint_states and /clock"),
     _positive("command_timeout", 1.0, "Wall time without a command after which the plant warns (lockstep: it "
               "waits) or applies on_command_timeout (realtime) [s]", high=3600.0),
     ParamSpec("command_grace", DOUBLE, 0.5, "realtime: fraction of a step period the plant waits past its tick "
@@ -243,7 +247,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("state_publish_rate", DOUBLE, 1000.0, "Rate of ~/state (the law's internals), on the states' "
               "time; at or above control_rate every update, 0 = never.  Every update by default: the analysis "
               "plots per-tick internals [Hz]", low=0.0, high=10000.0),
-    _wait_for_nodes("the commands and ~/state"),
+    _wait_for_node("the commands and ~/state"),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),
@@ -288,7 +292,7 @@ REFERENCE: Tuple[ParamSpec, ...] = (
               low=2, high=100000),
     _positive("sample_period", 0.001, "Time between points: the control period, so lockstep samples are exact [s]",
               high=10.0),
-    _wait_for_nodes("/reference"),
+    _wait_for_node("/reference"),
 )
 
 #: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).

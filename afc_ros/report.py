@@ -103,10 +103,13 @@ def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
         lines.append(f"{label:<28}" + "".join(f"{c:>{width}}" for c in cells))
     for d in docs:
         state = "DIVERGED: " + d["message"] if d["diverged"] else "ok"
+        if d.get("partial"):
+            state += f"; PARTIAL record, metrics of {d['span_s'][0]:.3f}-{d['span_s'][1]:.3f} s only: " + "; ".join(
+                d["partial"])
         finals = ", ".join(f"{n}={_fmt(d[n])}" for n in FINAL_INTERNALS if d.get(n) is not None)
-        speed = d["simulated_time"] / d["wall_time_s"] if d["wall_time_s"] > 0 else float("nan")
-        lines.append(f"  {d['controller']}: {state}; wall {d['wall_time_s']:.2f} s ({speed:.1f}x real time)"
-                     + (f"; final {finals}" if finals else ""))
+        wall = d.get("wall_time_s")
+        timing = f"; wall {wall:.2f} s ({d['simulated_time'] / wall:.1f}x real time)" if wall else ""  # unknown: say nothing
+        lines.append(f"  {d['controller']}: {state}{timing}" + (f"; final {finals}" if finals else ""))
         lines += [f"    ERROR reported: {e}" for e in d.get("errors_reported", ()) if e not in d["message"]]
     return "\n".join(lines)
 

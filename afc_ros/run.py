@@ -195,7 +195,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                   file=sys.stderr)
             result, analysed = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind,
                                             progress=True)
-            runs.append((kind, result, analysed.metrics(result)))
+            checked = analysed.completeness()
+            if not checked.complete:  # the in-process recorder should never miss anything: say so, fail
+                print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {checked.describe()}", file=sys.stderr)
+            runs.append((kind, result, analysed.metrics(result, checked)))
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -204,7 +207,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if not runs:
             return 130
     write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})")
-    return 1 if any(r.diverged or d["errors_reported"] for _, r, d in runs) else 0
+    return 1 if any(r.diverged or d["errors_reported"] or d["partial"] for _, r, d in runs) else 0
 
 
 if __name__ == "__main__":

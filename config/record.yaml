@@ -9,12 +9,12 @@
 # recorder, and says so every 5 s.
 plant_node:
   ros__parameters:
-    wait_for_nodes: [recorder_node]   # on /joint_states and /clock
+    wait_for_node: recorder_node   # on /joint_states and /clock
 
 controller_node:
   ros__parameters:
-    wait_for_nodes: [recorder_node]   # on the commands and ~/state
+    wait_for_node: recorder_node   # on the commands and ~/state
 
 reference_node:
   ros__parameters:
-    wait_for_nodes: [recorder_node]   # on /reference
+    wait_for_node: recorder_node   # on /reference

@@ -1,7 +1,8 @@
 """``python -m afc_ros.bag info BAG`` / ``python -m afc_ros.bag recover BAG``.
 
 ``info`` prints what ``ros2 bag info`` prints, in its layout (files, size, duration, start and
-end, messages, topics with type, count and serialization format), plus the custom data.  ``recover`` makes the bag of a killed recorder
+end, messages, topics with type, count and serialization format), plus what the recorder
+saw each topic cover (first and last time, gaps: afc_ros.bag.coverage) and the custom data.  ``recover`` makes the bag of a killed recorder
 readable again (see ``reader.recover``).  Exit status 0, or 2 with one line naming the bag.
 """
 
@@ -13,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from . import reader
+from . import coverage, reader
 
 
 def _seconds(ns: int) -> str:
@@ -56,6 +57,11 @@ def info(bag: Path) -> str:
                for t in topics.values()]
     lines += [("Topic information: " if i == 0 else " " * 19) + e for i, e in enumerate(entries)]
     custom = reader.custom_data(bag)
+    covered = coverage.from_json(custom.pop("coverage")) if "coverage" in custom else {}
+    if covered:
+        width = max(len(name) for name in covered)
+        lines += [("Coverage:          " if i == 0 else " " * 19) + f"{name:<{width}}  {coverage.describe(doc)}"
+                  for i, (name, doc) in enumerate(covered.items())]
     if custom:
         lines.append("Custom data:       " + ", ".join(f"{k}={v}" for k, v in custom.items()))
     return "\n".join(lines)

@@ -99,3 +99,25 @@ def type_hash(type_name: str) -> str:
         if entry.get("type_name") == wanted:
             return entry["hash_string"]
     raise DefinitionNotFound(f"no type hash for {wanted} in its .json description")
+
+
+_STAMP_TYPES = {"std_msgs/Header", "Header", "builtin_interfaces/Time"}
+
+
+@functools.lru_cache(maxsize=None)
+def starts_with_stamp(type_name: str) -> bool:
+    """Does the type's first field hold its time (``std_msgs/Header`` or ``builtin_interfaces/Time``)?
+    Then the CDR of every message starts with that stamp (sec int32, nanosec uint32)."""
+    try:
+        text = _interface_file(type_name, ".msg").read_text()
+    except DefinitionNotFound:
+        return False
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        kind = line.split()[0]
+        if "=" in line:  # a constant
+            continue
+        return kind in _STAMP_TYPES
+    return False

@@ -72,15 +72,17 @@ def mcap_file(bag: Path) -> Path:
 
 
 def custom_data(bag: Path) -> Dict[str, str]:
-    """metadata.yaml's custom_data (what the recording run said about itself)."""
+    """metadata.yaml's custom_data (what the recording run said about itself), else the
+    MCAP's own copy (the last of its custom_data records)."""
     info = read_metadata(bag) if Path(bag).is_dir() else None
     if info and info.get("custom_data"):
         return {str(k): str(v) for k, v in info["custom_data"].items()}
+    found: Dict[str, str] = {}
     with open(mcap_file(bag), "rb") as f:
         for record in make_reader(f).iter_metadata():
             if record.name == CUSTOM_DATA_RECORD:
-                return dict(record.metadata)
-    return {}
+                found = dict(record.metadata)  # the last one: written at close, with the coverage
+    return found
 
 
 def summary(bag: Path) -> BagSummary:

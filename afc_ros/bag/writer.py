@@ -203,6 +203,8 @@ class BagWriter:
         self._closed = True
         doc = metadata_document(self.summary, self.file_name, self.custom_data)
         text = dump_yaml(doc)
+        if self.custom_data:  # again, with what was added while recording (a lone .mcap file keeps it)
+            self._mcap.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": text})
         self._mcap.finish()
         self._file.close()

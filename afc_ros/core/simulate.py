@@ -38,7 +38,7 @@ class SimResult:
     internals: Dict[str, np.ndarray] = field(default_factory=dict)
     diverged: bool = False
     message: str = ""
-    wall_time_s: float = 0.0
+    wall_time_s: Optional[float] = None  # None: not timed (a bag recorded outside the run tool)
 
     @property
     def q(self) -> np.ndarray:

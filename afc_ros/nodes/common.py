@@ -9,7 +9,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Any, Callable, Dict, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -114,57 +114,56 @@ class MatchGate:
         return True
 
 
-class NamedSubscribers:
-    """wait_for_nodes: have the named nodes subscribed to every one of ``publishers``, and is
+class NamedSubscriber:
+    """wait_for_node: has the named node subscribed to every one of ``publishers``, and is
     every subscriber the graph knows of matched?  A recorder started as its own process is
-    discovered seconds late; a volatile topic's first messages would miss it.
+    discovered seconds late, and a volatile topic's first messages would miss it.
 
     A name without a slash is any node of that name (any namespace), ``/ns/name`` one node.
-    No grace here, unlike MatchGate: the publisher's matched count does not say which
-    subscriber is matched, so only "all known matched" proves the named one is.  Once open,
-    it stays open (a recorder that stops later does not stop the loop)."""
+    No grace here, unlike MatchGate: a publisher's matched count does not say which
+    subscriber is matched, so only "every known one matched" proves the named one is.  Once
+    open it stays open (a recorder stopped later does not stop the loop)."""
 
-    def __init__(self, node: Node, names: Sequence[str], publishers: Sequence[Publisher]) -> None:
-        self._node, self._names, self._publishers = node, tuple(names), tuple(publishers)
-        self.opened = not self._names
+    def __init__(self, node: Node, name: str, publishers: Sequence[Publisher]) -> None:
+        self._node, self._publishers = node, tuple(publishers)
+        self.name = name
+        self.opened = not name
 
-    def rename(self, names: Sequence[str]) -> None:
-        """A runtime change of wait_for_nodes: the new names, if still waiting."""
+    def rename(self, name: str) -> None:
+        """A runtime change of wait_for_node: applies while still waiting."""
         if not self.opened:
-            self._names = tuple(names)
-            self.opened = not self._names
+            self.name, self.opened = name, not name
 
-    def _has(self, name: str, infos) -> bool:
-        if name.startswith("/"):
-            return any(f"{i.node_namespace.rstrip('/')}/{i.node_name}" == name for i in infos)
-        return any(i.node_name == name for i in infos)
+    def _listed(self, infos) -> bool:
+        if self.name.startswith("/"):
+            return any(f"{i.node_namespace.rstrip('/')}/{i.node_name}" == self.name for i in infos)
+        return any(i.node_name == self.name for i in infos)
 
-    def missing(self) -> list:
-        """``"recorder_node on /clock"`` for every named node not (yet) a matched subscriber."""
+    def missing(self) -> List[str]:
+        """The topics of which the named node is not (yet) a matched subscriber."""
         out = []
         for pub in self._publishers:
             infos = self._node.get_subscriptions_info_by_topic(pub.topic_name)
-            absent = [n for n in self._names if not self._has(n, infos)]
-            if not absent and pub.get_subscription_count() < len(infos):
-                absent = [n for n in self._names]  # listed, but not every subscriber matched yet
-            out += [f"{n} on {pub.topic_name}" for n in absent]
+            if not self._listed(infos) or pub.get_subscription_count() < len(infos):
+                out.append(pub.topic_name)
         return out
 
     def open(self) -> bool:
-        """True once every named node is a matched subscriber of every publisher; until then
-        says every 5 s what is still missing."""
+        """True once the named node is a matched subscriber of every publisher; until then
+        says every 5 s what is missing."""
         if not self.opened:
             missing = self.missing()
             if missing:
                 self._node.get_logger().info(self.waiting(missing), throttle_duration_sec=5.0)
             else:
                 self.opened = True
-                self._node.get_logger().info(", ".join(self._names) + " subscribed and matched")
+                self._node.get_logger().info(f"{self.name} subscribed and matched")
         return self.opened
 
-    def waiting(self, missing: Optional[list] = None) -> str:
-        """The status line while closed: ``waiting for recorder_node on /clock (wait_for_nodes)``."""
-        return "waiting for " + ", ".join(self.missing() if missing is None else missing) + " (wait_for_nodes)"
+    def waiting(self, missing: Optional[List[str]] = None) -> str:
+        """The status line while closed: ``waiting for recorder_node on /clock (wait_for_node)``."""
+        topics = self.missing() if missing is None else missing
+        return f"waiting for {self.name} on {', '.join(topics)} (wait_for_node)"
 
 
 def settle_heap() -> None:

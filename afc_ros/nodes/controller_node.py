@@ -36,7 +36,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import (ERROR, OK, WARN, Health, MatchGate, NamedSubscribers, log_numerics, on_time_jump_back, run_node,
+from .common import (ERROR, OK, WARN, Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, run_node,
                      steady_clock)
 from .messages import CommandOut, LabelledArrayOut, Rejected, joint_state_to_x, trajectory_to_sampled
 from .ros_params import NodeParameters
@@ -89,7 +89,7 @@ class ControllerNode(Node):
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._gate = MatchGate(self, self.cmd_pub)
-        self._named = NamedSubscribers(self, p["wait_for_nodes"], (self.cmd_pub, self.state_pub))
+        self._named = NamedSubscriber(self, p["wait_for_node"], (self.cmd_pub, self.state_pub))
         self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
         self.overruns = 0  # updates that took longer than the control period
         self._period_s = 1.0 / p["control_rate"]
@@ -214,7 +214,7 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ the law
     def _try_update(self) -> None:
-        if self.pending is None or not self._named.open():  # wait_for_nodes: retried by _flush_unsent
+        if self.pending is None or not self._named.open():  # wait_for_node: retried by _flush_unsent
             return
         t_ns, x = self.pending
         ref = self.references.sample(t_ns)
@@ -276,7 +276,7 @@ class ControllerNode(Node):
             self.unsent = tuple(effort)  # a lost first command would stall the lockstep loop for good
 
     def _flush_unsent(self) -> None:
-        """Until the first command is out: the first update, once wait_for_nodes are matched,
+        """Until the first command is out: the first update, once the wait_for_node is matched,
         and the first command, once the plant is."""
         if self.last_ns is None and self.pending is not None:
             self._try_update()
@@ -288,9 +288,9 @@ class ControllerNode(Node):
     def _apply_params(self, values: dict, changed: dict) -> None:
         """The runtime parameters: adaptation gains afc.eta_* of the adaptive law, the trip
         bounds trip.* (read from the table at every check, nothing to rebuild), and
-        wait_for_nodes until the first update."""
-        if "wait_for_nodes" in changed:
-            self._named.rename(values["wait_for_nodes"])
+        wait_for_node until the first update."""
+        if "wait_for_node" in changed:
+            self._named.rename(values["wait_for_node"])
         if not any(name.startswith("afc.") for name in changed):
             return
         if self.kind != "afc":

@@ -36,7 +36,7 @@ from ..params import PLANT
 from ..core.plant import SimulationDiverged
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import ERROR, OK, WARN, Health, MatchGate, NamedSubscribers, log_numerics, run_node, steady_clock
+from .common import ERROR, OK, WARN, Health, MatchGate, NamedSubscriber, log_numerics, run_node, steady_clock
 from .messages import JointStateOut, Rejected, command_to_effort, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -84,7 +84,7 @@ class PlantNode(Node):
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
-        self._named = NamedSubscribers(self, p["wait_for_nodes"], (self.state_pub, self.clock_pub))
+        self._named = NamedSubscriber(self, p["wait_for_node"], (self.state_pub, self.clock_pub))
         self.late_steps = 0  # realtime: steps that started more than one period late
         self._last_step_wall: Optional[float] = None
         self._grace_timer = None  # realtime: one-shot, armed by a tick that waits for its command
@@ -97,7 +97,7 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ start-up
     def _ready(self) -> bool:
-        """The wait_for_nodes subscribe to our states and /clock; a controller publishes
+        """The wait_for_node subscribes to our states and /clock; a controller publishes
         commands to us, and every subscriber the graph knows of our states and of /clock is
         matched (a sim-time node that misses the clock's start lags)."""
         if not self._named.open():
@@ -283,9 +283,9 @@ class PlantNode(Node):
     # ------------------------------------------------------------------ parameters
     def _apply_params(self, values: dict, changed: dict) -> None:
         """The runtime parameters: real_time_factor re-paces a running real-time plant;
-        wait_for_nodes applies until the plant started."""
-        if "wait_for_nodes" in changed:
-            self._named.rename(values["wait_for_nodes"])
+        wait_for_node applies until the plant started."""
+        if "wait_for_node" in changed:
+            self._named.rename(values["wait_for_node"])
         if "real_time_factor" in changed and self._running_realtime():
             self._start_step_timer(values["real_time_factor"])
 

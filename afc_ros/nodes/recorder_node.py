@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import datetime
 import importlib
+import struct
 import sys
 import time
 from dataclasses import dataclass
@@ -32,6 +33,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..bag import coverage as cov
+from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..params import RECORDER, ParameterError
 from . import qos
@@ -101,6 +104,7 @@ class RecorderNode(Node):
         self.params = NodeParameters(self, RECORDER)
         p = self.params
         self.counts: Dict[str, TopicCounts] = {}
+        self.coverage: Dict[str, cov.Coverage] = {}
         self._message_info = message_info
         self._pending: List[str] = []  # resolved names waiting for discovery
         self._closed = False
@@ -137,10 +141,11 @@ class RecorderNode(Node):
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
         topic = self.writer.add_topic(name, type_name, offered)
         counts = self.counts[name] = TopicCounts()
+        self.coverage[name] = cov.Coverage(cov.STAMPED if starts_with_stamp(type_name) else cov.RECEIVED)
         events = SubscriptionEventCallbacks(message_lost=lambda info: self._lost(name, counts, info),
                                             incompatible_qos=lambda info: self._incompatible(name, info))
-        self.create_subscription(message_class(type_name), name, self._callback(topic, counts), profile, raw=True,
-                                 event_callbacks=events)
+        self.create_subscription(message_class(type_name), name, self._callback(topic, counts, self.coverage[name]),
+                                 profile, raw=True, event_callbacks=events)
 
     def _lost(self, name: str, counts: TopicCounts, info) -> None:
         """DDS says samples of ``name`` will never arrive (a publisher with a short history
@@ -164,8 +169,9 @@ class RecorderNode(Node):
         """Messages that did not make it into the bag: lost upstream or not written."""
         return sum(c.lost + c.received - c.written for c in self.counts.values())
 
-    def _callback(self, topic: TopicInfo, counts: TopicCounts) -> Callable:
+    def _callback(self, topic: TopicInfo, counts: TopicCounts, coverage: cov.Coverage) -> Callable:
         clock, write, error = self.get_clock(), self.writer.write, self._error
+        stamped = coverage.source == cov.STAMPED
 
         def store(data: bytes, publish_ns: Optional[int]) -> None:
             counts.received += 1
@@ -176,6 +182,10 @@ class RecorderNode(Node):
                 error(topic.name, f"{topic.name}: write failed: {exc}")
                 return
             counts.written += 1
+            try:
+                coverage.add(cov.cdr_stamp_ns(data) if stamped else now)
+            except (struct.error, IndexError):  # shorter than its stamp: recorded as is, not covered
+                pass
 
         if self._message_info:
             return lambda data, info: store(data, info["source_timestamp"])
@@ -218,11 +228,18 @@ class RecorderNode(Node):
                 seen, last_change = total, time.monotonic()
             spin_once(timeout_sec=0.05)
 
+    def _coverage_documents(self) -> Dict[str, Dict[str, Any]]:
+        """Per topic: the times covered and the counts (bag.coverage; metadata and report)."""
+        return {name: {**self.coverage[name].document(), "received": c.received, "written": c.written, "lost": c.lost}
+                for name, c in self.counts.items()}
+
     def report(self) -> str:
-        """One line per topic: received and written."""
+        """One line per topic: received and written, then the times covered (bag.coverage)."""
         width = max((len(n) for n in self.counts), default=5)
         lines = [f"  {name:<{width}}  received {c.received:>8}  written {c.written:>8}"
-                 + (f"  LOST {c.lost}" if c.lost else "") for name, c in self.counts.items()]
+                 + (f"  LOST {c.lost}" if c.lost else "")
+                 + f"  {cov.describe(doc)}" for (name, c), doc in zip(self.counts.items(),
+                                                                    self._coverage_documents().values())]
         lines += [f"  {name:<{width}}  never published" for name in self._pending]
         return "\n".join(lines)
 
@@ -231,6 +248,7 @@ class RecorderNode(Node):
         if self._closed:
             return self.writer.path
         self._closed = True
+        self.writer.custom_data["coverage"] = cov.to_json(self._coverage_documents())
         path = self.writer.close()
         total = sum(c.written for c in self.counts.values())
         if self.lost:

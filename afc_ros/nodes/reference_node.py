@@ -4,7 +4,7 @@ Every 1/publish_rate seconds of node time (sim time with use_sim_time) it publis
 samples of the grid k * sample_period that are not yet published, up to ``horizon_points``
 ahead of now, stamped at the first of them, so the controller holds the sample for a tick
 before that tick's state arrives; the first message goes out at start-up (the topic is
-latched, transient-local), or once the wait_for_nodes are matched.  On the grid the samples
+latched, transient-local), or once the wait_for_node is matched.  On the grid the samples
 are those the offline simulation uses, bit for bit.
 """
 
@@ -20,7 +20,7 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import REFERENCE, ParameterError
 from ..scenario import build_reference
 from . import qos
-from .common import OK, WARN, Health, NamedSubscribers, on_time_jump_back, run_node, steady_clock
+from .common import OK, WARN, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
@@ -48,7 +48,7 @@ class ReferenceNode(Node):
                                       f"{history.depth} messages kept for late joiners: a controller that starts "
                                       "late waits for the horizon to come round")
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, history)
-        self._named = NamedSubscribers(self, p["wait_for_nodes"], (self.pub,))
+        self._named = NamedSubscriber(self, p["wait_for_node"], (self.pub,))
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
         # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in
@@ -66,7 +66,7 @@ class ReferenceNode(Node):
         Each point goes out once (half the traffic of overlapping horizons) and still ahead of
         time: the newest message always ends at least horizon - 1/publish_rate in the future.
         """
-        if not self._named.open():  # wait_for_nodes: the catch-up timer retries
+        if not self._named.open():  # wait_for_node: the catch-up timer retries
             return
         now_ns = self.get_clock().now().nanoseconds
         current = -(-now_ns // self.step_ns)  # ceil: the grid point at or after now
@@ -86,11 +86,11 @@ class ReferenceNode(Node):
         self._publish()
 
     def _apply_params(self, values: dict, changed: dict) -> None:
-        """The reference's shape (amplitude, omega, phase, offset), and wait_for_nodes until
+        """The reference's shape (amplitude, omega, phase, offset), and wait_for_node until
         the first message."""
-        if "wait_for_nodes" in changed:
-            self._named.rename(values["wait_for_nodes"])
-        if set(changed) <= {"wait_for_nodes"}:
+        if "wait_for_node" in changed:
+            self._named.rename(values["wait_for_node"])
+        if set(changed) <= {"wait_for_node"}:
             return
         self.reference = build_reference(values)
         self.next_index = 0  # republish the horizon from now on with the new shape
