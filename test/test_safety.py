@@ -340,3 +340,44 @@ def test_real_time_plant_waits_a_grace_for_a_missing_command_then_holds_the_prev
     assert all(e[0] <= k - 1 and e[0] % 2 == 0 and e == (e[0], -e[0]) for k, e in applied)
     fresh = sum(e[0] == k - 1 for k, e in applied)  # under the command answering the state just before
     assert fresh <= sent[0]
+
+
+def test_plant_waits_for_the_named_subscriber_before_its_clock_starts(harness, tmp_path):
+    """wait_for_node: recorder_node: no state, no /clock before a recorder subscribes (and
+    /diagnostics says what it waits for); a recorder comes and the plant starts.  Set to ''
+    at run time, the wait ends without one."""
+    from afc_ros.nodes.recorder_node import RecorderNode
+
+    plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("wait_for_controller", value=False), Parameter("wait_for_node", value="recorder_node")]))
+    waiting = "waiting for recorder_node on /joint_states, /clock (wait_for_node)"
+    harness.spin_until(lambda: harness.report("/plant_node")[0] == waiting,
+                       lambda: f"a plant report of the wait ({harness.report('/plant_node')})")
+    assert not plant.started and plant.k == 0
+    recorder = harness.add(RecorderNode(context=harness.ctx, parameter_overrides=[
+        Parameter("output", value=str(tmp_path / "bag"))]))
+    harness.spin_until(lambda: plant.started, "the plant starting once recorder_node subscribed")
+    recorder.close()
+
+    other = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
+        Parameter("wait_for_controller", value=False), Parameter("wait_for_node", value="/nobody/recorder_node")]))
+    harness.spin(0.3)
+    assert not other.started  # /ns/name: that node only, and it does not exist
+    assert other.set_parameters([Parameter("wait_for_node", value="")])[0].successful
+    harness.spin_until(lambda: other.started, "the plant starting once wait_for_node was cleared")
+
+
+def test_lockstep_controller_names_a_second_joint_states_publisher(harness):
+    """A stray second plant (here a probe's publisher) on the domain: the controller names both
+    publishers in a warning and on /diagnostics instead of following two arms silently."""
+    sim = Parameter("use_sim_time", value=True)
+    harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim]))
+    harness.add(PlantNode(context=harness.ctx, parameter_overrides=[Parameter("wait_for_controller", value=False)]))
+    stray = harness.probe.create_publisher(JointState, "/joint_states", qos.STATE)
+    expected = "2 joint_states publishers (/plant_node, /probe): lockstep needs exactly one plant"
+    harness.spin_until(lambda: harness.report("/controller_node")[0] == expected,
+                       lambda: f"a controller report naming both ({harness.report('/controller_node')})")
+    assert harness.report("/controller_node")[1]["joint_states publishers"] == "2"
+    harness.probe.destroy_publisher(stray)
+    harness.spin_until(lambda: harness.report("/controller_node")[1].get("joint_states publishers") == "1",
+                       lambda: f"a report of one publisher again ({harness.report('/controller_node')})")
