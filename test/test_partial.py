@@ -54,6 +54,13 @@ def analyze(bag: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
                           cwd=REPO, capture_output=True, text=True, timeout=300)
 
 
+def bag_info(bag: Path) -> str:
+    done = subprocess.run([sys.executable, "-m", "afc_ros.bag", "info", str(bag)], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
 def test_a_complete_bag_is_analysed_whole(full_bag, tmp_path):
     checked = BagRun(full_bag).completeness()
     assert checked.complete and (checked.first_s, checked.last_s) == (0.0, 1.5)
@@ -62,6 +69,9 @@ def test_a_complete_bag_is_analysed_whole(full_bag, tmp_path):
     doc = json.loads((tmp_path / "whole" / "metrics.json").read_text())
     assert doc["partial"] == [] and doc["span_s"] == [0.0, 1.5] and doc["samples"] == 1500
     assert "PARTIAL" not in done.stdout
+    info = bag_info(full_bag)
+    assert "Coverage:          /joint_states " in info, info
+    assert "0.000-1.500 s (stamps), every 1 ms, 0 gaps" in info and "LOST" not in info
 
 
 @pytest.mark.parametrize("case, drop, expected", [
@@ -95,6 +105,8 @@ def test_messages_the_recorder_lost_make_a_partial_record(full_bag, tmp_path):
     refused = analyze(bag, tmp_path / "out")
     assert refused.returncode == 1
     assert "2 messages lost on the way to the recorder or not written (/reference 2)" in refused.stderr
+    assert next(line for line in bag_info(bag).splitlines() if "/reference " in line and "stamps" in line).endswith(
+        "; LOST 2")
 
 
 def test_without_a_wall_time_nothing_is_said_about_speed(full_bag, tmp_path):

@@ -139,7 +139,7 @@ def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_
         seq = got[topic]
         assert seq == sorted(set(seq)) and len(seq) < 3000  # in order, no duplicates, some missing
         line = next(line for line in log.splitlines() if line.strip().startswith(topic + " "))
-        lost = int(line.split("LOST")[1])
+        lost = int(line.split("LOST")[1].split()[0])
         assert len(seq) + lost == 3000, line  # every missing message is accounted for
     assert "lost before reaching the recorder" in log
 

@@ -36,6 +36,13 @@ def _size(n: int) -> str:
     return ""
 
 
+def _losses(doc) -> str:
+    """``; LOST 3, 1 not written`` from the recorder's counts, '' when none."""
+    lost, unwritten = int(doc.get("lost", 0)), int(doc.get("received", 0)) - int(doc.get("written", 0))
+    parts = [f"LOST {lost}"] * bool(lost) + [f"{unwritten} not written"] * bool(unwritten)
+    return "; " + ", ".join(parts) if parts else ""
+
+
 def info(bag: Path) -> str:
     """What ``ros2 bag info`` prints for the bag (plus its custom data)."""
     recorded = reader.summary(bag)
@@ -61,7 +68,7 @@ def info(bag: Path) -> str:
     if covered:
         width = max(len(name) for name in covered)
         lines += [("Coverage:          " if i == 0 else " " * 19) + f"{name:<{width}}  {coverage.describe(doc)}"
-                  for i, (name, doc) in enumerate(covered.items())]
+                  + _losses(doc) for i, (name, doc) in enumerate(covered.items())]
     if custom:
         lines.append("Custom data:       " + ", ".join(f"{k}={v}" for k, v in custom.items()))
     return "\n".join(lines)

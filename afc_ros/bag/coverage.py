@@ -136,9 +136,7 @@ def describe(doc: Mapping[str, Any]) -> str:
         text += "".join(f" [{a / 1e9:.3f}, {b / 1e9:.3f}]" for a, b in doc.get("largest_gaps_ns", [])[:3])
     elif doc["times"] == STAMPED:
         text += ", irregular"
-    for key in ("repeated", "backwards", "lost"):
+    for key in ("repeated", "backwards"):
         if doc.get(key):
             text += f", {doc[key]} {key}"
-    if doc.get("received", 0) != doc.get("written", 0):
-        text += f", {doc['received'] - doc['written']} not written"
     return text
