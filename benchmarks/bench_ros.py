@@ -133,13 +133,13 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
         ex.add_node(node)
     while plant.k < 200:  # start-up and the first transient out of the way
         ex.spin_once(timeout_sec=0.1)
-    k0, s0, u0 = plant.k, step_s[0], controller.update_s
+    k0, s0, u0 = plant.k, step_s[0], controller.loop.update_s
     start = time.perf_counter()
     while time.perf_counter() - start < wall_s:
         ex.spin_once(timeout_sec=0.1)
     steps = plant.k - k0
     elapsed = time.perf_counter() - start
-    out = (elapsed / steps * 1e6, (step_s[0] - s0) / steps * 1e6, (controller.update_s - u0) / steps * 1e6)
+    out = (elapsed / steps * 1e6, (step_s[0] - s0) / steps * 1e6, (controller.loop.update_s - u0) / steps * 1e6)
     ex.shutdown()
     for node in nodes:
         node.destroy_node()

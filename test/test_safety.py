@@ -140,26 +140,26 @@ def test_controller_without_states_commands_zero_then_resumes(harness):
             pub.publish(msg)
             last[0] = time.monotonic()
 
-    harness.spin_until(lambda: controller.ticks > 100 and any(c != (0.0, 0.0) for c in commands[-20:]),
-                       lambda: f"100 controller updates with commands (updates {controller.ticks}, "
+    harness.spin_until(lambda: controller.loop.counters.updates > 100 and any(c != (0.0, 0.0) for c in commands[-20:]),
+                       lambda: f"100 controller updates with commands (updates {controller.loop.counters.updates}, "
                                f"commands {len(commands)})", each=state)
     commands.clear()
     # the states stop: after state_timeout (wall) the controller commands zero torque
     zero = (0.0, 0.0)
-    harness.spin_until(lambda: controller.stale_episodes >= 1 and zero in commands,
+    harness.spin_until(lambda: controller.loop.counters.stale_episodes >= 1 and zero in commands,
                        "a zero-torque command after the states stopped")
-    updates = controller.ticks
+    updates = controller.loop.counters.updates
     harness.spin(1.2)
-    assert controller.ticks == updates  # no update without a state: nothing learned from nothing
+    assert controller.loop.counters.updates == updates  # no update without a state: nothing learned from nothing
     harness.spin_until(lambda: "commanding zero torque" in harness.report("/controller_node")[0],
                        lambda: f"a controller report of the state timeout (last: {harness.report('/controller_node')})")
-    assert controller.ticks == updates
+    assert controller.loop.counters.updates == updates
     # zero torque from the timeout on (answers to states still in flight may come before it)
     assert all(c == zero for c in commands[commands.index(zero):])
     message, values = harness.diagnostics["/controller_node"]
     assert "commanding zero torque" in message and int(values["state timeouts (zero torque)"]) == 1
     commands.clear()
-    harness.spin_until(lambda: controller.ticks > updates and any(c != zero for c in commands[-20:]),
+    harness.spin_until(lambda: controller.loop.counters.updates > updates and any(c != zero for c in commands[-20:]),
                        "control resuming once the states are back", each=state)  # states are back
 
 
@@ -181,9 +181,9 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     harness.spin_until(lambda: plant.k > 100 and harness.report("/controller_node")[0].startswith("tripped"),
                        lambda: f"100 plant steps and a controller report of the trip (steps {plant.k}, "
                                f"last report {harness.report('/controller_node')[0]!r})")
-    assert controller.tripped and "|e| = 0.5 rad > trip.max_error 0.3 rad" in controller.tripped
+    assert controller.loop.tripped and "|e| = 0.5 rad > trip.max_error 0.3 rad" in controller.loop.tripped
     assert plant.k > 100 and set(efforts[1:]) == {(0.0, 0.0)}  # the loop runs, on zero torque
-    assert np.array_equal(controller.law.state.theta, theta0) and controller.ticks == 0
+    assert np.array_equal(controller.law.state.theta, theta0) and controller.loop.counters.updates == 0
     message, values = harness.diagnostics["/controller_node"]
     assert message.startswith("tripped at t = 0.000 s") and values["trips"] == "1"
 
@@ -191,11 +191,11 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     client = harness.probe.create_client(Trigger, "/controller_node/reset_trip")
     assert client.wait_for_service(timeout_sec=PROGRESS_TIMEOUT)
     future = client.call_async(Trigger.Request())
-    updates = lambda: f"the reset answered ({future.done()}) and 100 updates after it ({controller.ticks})"
-    harness.spin_until(lambda: future.done() and controller.ticks > 100
+    updates = lambda: f"the reset answered ({future.done()}) and 100 updates after it ({controller.loop.counters.updates})"
+    harness.spin_until(lambda: future.done() and controller.loop.counters.updates > 100
                        and any(e != (0.0, 0.0) for e in efforts[-50:]), updates)
     assert future.done() and future.result().success and "trip reset" in future.result().message
-    assert controller.tripped is None and controller.ticks > 100
+    assert controller.loop.tripped is None and controller.loop.counters.updates > 100
     assert any(e != (0.0, 0.0) for e in efforts[-50:])  # commanding again
     assert not np.array_equal(controller.law.state.theta, theta0)  # and learning
 
@@ -244,7 +244,7 @@ def test_controller_warns_when_the_plant_steps_at_another_period(harness):
     off = lambda: int(harness.report("/controller_node")[1].get("states off the control period", 0))
     harness.spin_until(lambda: plant.k > 100 and off() > 100,
                        lambda: f"100 plant steps and a report of > 100 states off the period ({plant.k}, {off()})")
-    assert plant.k > 100 and controller.off_period >= plant.k - 2
+    assert plant.k > 100 and controller.loop.counters.off_period >= plant.k - 2
     message, values = harness.diagnostics["/controller_node"]
     assert message == "states 2 ms apart, control period 1 ms: plant step_size must be 1/control_rate"
     assert int(values["states off the control period"]) > 100
@@ -281,16 +281,16 @@ def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
     commands = []
     harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
                                       lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
-    harness.spin_until(lambda: plant.started and plant.resent >= 1 and controller.pending is not None,
+    harness.spin_until(lambda: plant.started and plant.resent >= 1 and controller.loop.pending is not None,
                        "the plant started, state 0 re-sent, the controller holding it")
     harness.spin(0.5)  # nothing to track: no command may come
     assert plant.started and plant.k == 0 and plant.resent >= 1  # state 0 out (and re-sent), clock stopped
-    assert controller.ticks == 0 and controller.pending is not None and not commands
+    assert controller.loop.counters.updates == 0 and controller.loop.pending is not None and not commands
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
-    harness.spin_until(lambda: controller.ticks > 500 and plant.k > 500 and commands,
-                       lambda: f"500 updates and steps once the reference came ({controller.ticks}, {plant.k})")
-    assert controller.ticks > 500 and plant.k > 500 and commands
-    assert controller.stale_episodes == 0
+    harness.spin_until(lambda: controller.loop.counters.updates > 500 and plant.k > 500 and commands,
+                       lambda: f"500 updates and steps once the reference came ({controller.loop.counters.updates}, {plant.k})")
+    assert controller.loop.counters.updates > 500 and plant.k > 500 and commands
+    assert controller.loop.counters.stale_episodes == 0
 
 
 def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harness):
@@ -304,11 +304,11 @@ def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harne
     controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim, realtime]))
     plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[realtime,
                                                                            Parameter("step_size", value=0.00075)]))
-    harness.spin_until(lambda: controller.last_ns is not None and controller.last_ns >= 1_500_000_000,
-                       lambda: f"1.5 s of states answered (controller at {controller.last_ns}, plant step {plant.k})")
-    grid_times = controller.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
-    assert controller.ticks + controller.skipped == grid_times
-    assert controller.ticks > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)
+    harness.spin_until(lambda: controller.loop.last_ns is not None and controller.loop.last_ns >= 1_500_000_000,
+                       lambda: f"1.5 s of states answered (controller at {controller.loop.last_ns}, plant step {plant.k})")
+    grid_times = controller.loop.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
+    assert controller.loop.counters.updates + controller.loop.counters.skipped == grid_times
+    assert controller.loop.counters.updates > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)
 
 
 def test_real_time_plant_waits_a_grace_for_a_missing_command_then_holds_the_previous(harness):

@@ -1,0 +1,30 @@
+"""The loop protocols of the nodes, without ROS: plain classes that take the decoded inputs
+(a state, a reference, a command, a tick of a timer, a time jump) with the times they need
+passed in, and return what to send.  The nodes convert messages and own timers and
+publishers; every rule of the protocol (lockstep handshake, duplicates, grids, timeouts,
+trips, holds) lives here and is tested by direct calls with a fake clock
+(test/test_loop_*.py).  doc/architecture.md shows how a state flows through them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import field, fields
+from typing import Any, Callable, Dict
+
+OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
+
+Notify = Callable[[str, int, str], None]  # (kind, level, text): the node logs it (throttled per kind)
+
+
+def counter(label: str) -> Any:
+    """A counter field of a counters dataclass, carrying its /diagnostics label."""
+    return field(default=0, metadata={"label": label})
+
+
+def labelled(counters: Any) -> Dict[str, int]:
+    """A counters dataclass as its /diagnostics key/values."""
+    return {f.metadata["label"]: getattr(counters, f.name) for f in fields(counters) if "label" in f.metadata}
+
+
+def quiet(kind: str, level: int, text: str) -> None:
+    """The default Notify: nothing (tests that do not look at the log)."""

@@ -1,0 +1,315 @@
+"""The controller's loop protocol: which state to answer, when, and with what.
+
+Each update uses the state sample and the reference sample of the same instant (the state's
+stamp), which is what makes a lockstep run reproduce the offline simulation: DDS does not
+order messages across topics, so a state whose reference has not arrived yet waits for it.
+
+* Lockstep: one update per new state, answered by one command; a state already answered (a
+  re-sent one) is ignored, one older than it refused; states not one control period apart
+  are counted (the law would adapt at the wrong speed).
+* Real time: an update as soon as a state arrives whose stamp is at or past (within 1 %) the
+  next time of the control grid (1/control_rate apart on the states' time, anchored at the
+  first update), so the law runs at control_rate on average whatever the plant's step; grid
+  times passed without an update are counted as skipped.  ``on_tick`` commands zero torque
+  once when the states stop for ``state_timeout`` (wall time).
+* The first update after a start or a time jump is made as soon as state and reference are
+  there: a waiting plant starts its clock with that first command.
+* A divergence trip stops commanding the arm (zero or the last torque, trip.action), keeps
+  the learned parameters, and answers every state so that lockstep goes on.
+* The analysis-only internals are computed only for the updates whose ``~/state`` is due
+  (state_publish_rate on the states' time) and wanted (someone subscribes).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Mapping, NamedTuple, Optional, Tuple
+
+from ..core.reference import ReferenceBuffer, SampledTrajectory
+from ..core.safety import trip_reason
+from ..core.timing import ns_to_seconds, seconds_to_ns
+from ..core.tracking import Controller, Internals
+from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
+
+
+@dataclass(frozen=True)
+class ControllerLoopConfig:
+    """The parameters the protocol reads (afc_ros.params: CONTROLLER)."""
+
+    lockstep: bool
+    control_rate: float
+    lambda_gains: Tuple[float, ...]
+    trip_max_error: float = 0.0  # rad, 0 = off
+    trip_max_kappa: float = 0.0  # rad/s, 0 = off
+    trip_action: str = "zero"  # or "hold"
+    state_timeout: float = 0.1  # real time: wall s without a state before the zero command, 0 = never
+    state_publish_rate: float = 1000.0  # Hz of ~/state on the states' time, 0 = never
+
+    @classmethod
+    def from_params(cls, p: Mapping) -> "ControllerLoopConfig":
+        return cls(lockstep=p["mode"] == "lockstep", control_rate=p["control_rate"],
+                   lambda_gains=tuple(p["lambda_gains"]), trip_max_error=p["trip.max_error"],
+                   trip_max_kappa=p["trip.max_kappa"], trip_action=p["trip.action"],
+                   state_timeout=p["state_timeout"], state_publish_rate=p["state_publish_rate"])
+
+    @property
+    def period_ns(self) -> int:
+        return seconds_to_ns(1.0 / self.control_rate)
+
+
+@dataclass
+class ControllerCounters:
+    """What the loop counts; each field's label is its /diagnostics key."""
+
+    updates: int = counter("updates")
+    overruns: int = counter("overruns")  # updates that took longer than the control period
+    reference_waits: int = counter("reference checks without a sample")
+    duplicates: int = counter("duplicate states ignored")
+    saturated: int = counter("saturated ticks")
+    time_jumps: int = counter("time jumps back")
+    stale_episodes: int = counter("state timeouts (zero torque)")
+    trips: int = counter("trips")
+    off_period: int = counter("states off the control period")
+    skipped: int = counter("periods skipped between updates")
+
+
+class Command(NamedTuple):
+    """What to publish: the effort answering the state stamped ``t_ns``, and the internals
+    for ``~/state`` when they are due (else None)."""
+
+    effort: Tuple[float, ...]
+    t_ns: int
+    internals: Optional[Internals] = None
+
+
+class ControllerLoop:
+    """The protocol around one control law (see the module docstring).
+
+    ``internals_wanted()``: does anyone read ``~/state`` (the node asks its publisher)?
+    ``notify(kind, level, text)``: what the node should log.  ``hold``: while true the loop
+    takes inputs but makes no update (the node waits for a named subscriber); ``retry()``
+    then answers the pending state.
+    """
+
+    def __init__(self, law: Controller, config: ControllerLoopConfig, n_joints: int, *,
+                 internals_wanted: Callable[[], bool] = lambda: True, notify: Notify = quiet) -> None:
+        self.law, self.config, self.n_joints = law, config, n_joints
+        self._internals_wanted, self._notify = internals_wanted, notify
+        self.counters = ControllerCounters()
+        self.references = ReferenceBuffer()
+        self.hold = False
+        self.pending: Optional[Tuple[int, Tuple[float, ...]]] = None  # newest state not yet used
+        self.last_ns: Optional[int] = None  # stamp of the state used last
+        self.tripped: Optional[str] = None  # why the loop stopped commanding the arm
+        self.safe = False  # real time: commanding zero torque because the states stopped
+        self.update_s = 0.0  # wall seconds in the law's updates
+        self.last_effort: Tuple[float, ...] = (0.0,) * n_joints
+        self.off_gap_s = 0.0  # lockstep: the last spacing off the control period
+        self._grid_ns = self._grid_index = self._due_ns = 0  # real time: see _advance_grid
+        self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
+        self._last_state_wall: Optional[float] = None
+        self._last_update_wall: Optional[float] = None
+        self._state_due_ns: Optional[int] = None  # stamp from which the next ~/state is due
+        self._configure(config)
+
+    def _configure(self, config: ControllerLoopConfig) -> None:
+        self.config = config
+        self._period_ns = config.period_ns
+        self._period_s = 1.0 / config.control_rate
+        rate = config.state_publish_rate
+        self._state_every_ns = seconds_to_ns(1.0 / rate) if rate > 0.0 else None  # None: never
+        self._trips_on = config.trip_max_error > 0.0 or config.trip_max_kappa > 0.0
+
+    def reconfigure(self, **changes) -> None:
+        """Runtime changes (the trip bounds): the next check uses them."""
+        self._configure(replace(self.config, **changes))
+
+    # ------------------------------------------------------------------ inputs
+    def on_state(self, t_ns: int, x: Tuple[float, ...], now: float) -> Optional[Command]:
+        """A well-formed state stamped ``t_ns`` (``now``: wall time).  Returns the command, or
+        None (ignored, refused: raises StaleState, or waiting for its reference / the grid)."""
+        if self.last_ns is not None and t_ns == self.last_ns:
+            self.counters.duplicates += 1  # already answered (a re-sent state): answering twice would break lockstep
+            return None
+        if self.last_ns is not None and t_ns < self.last_ns:
+            # Older than the state answered last, and the clock did not jump back (that resets
+            # last_ns): a stale or foreign message, never a reason to command the arm.
+            raise StaleState("stamp going backwards")
+        if self.config.lockstep:
+            self._check_period(t_ns)
+        self.pending = (t_ns, x)
+        self._last_state_wall = now
+        if self.safe:
+            self.safe = False
+            self._notify("resume", OK, "joint_states are back: control resumes")
+        if self.config.lockstep or self.last_ns is None or t_ns >= self._due_ns - self._period_ns // 100:
+            return self._try_update(now)  # real time: the first state at (within 1 %) or past the next grid time
+        return None
+
+    def on_reference(self, trajectory: SampledTrajectory, now: float) -> Optional[Command]:
+        """A reference trajectory (absolute sample times); may answer a state that waited for it."""
+        if self.last_ns is not None and trajectory.times_ns[0] >= self.last_ns:
+            # not for one that starts in the past: it may be the new horizon of a clock jump whose
+            # callback has not run yet, and pruning by the old time would drop it
+            self.references.prune(self.last_ns)
+        self.references.add(trajectory, self.last_ns)
+        if self.config.lockstep or self.last_ns is None:
+            return self._try_update(now)
+        return None
+
+    def retry(self, now: float) -> Optional[Command]:
+        """After a hold: answer the state that waited, if it can be."""
+        return self._try_update(now) if self.last_ns is None and self.pending is not None else None
+
+    def on_tick(self, now: float) -> Optional[Command]:
+        """Real time, every few ms of wall time: no new state for state_timeout -> zero torque
+        once, and nothing more until a state comes; the plant would otherwise hold the last
+        torque on an arm nobody watches.  Once, not repeatedly: the plant holds it, and a
+        restarted plant must start its clock on an answer to its state, not on a stream of
+        zeros.  (In lockstep the plant waits instead, and a command would advance it.)"""
+        timeout = self.config.state_timeout
+        if self.config.lockstep or timeout <= 0.0 or self.safe or self._last_state_wall is None or self.last_ns is None:
+            return None  # before the first update nothing was commanded: a zero would only start the plant's clock
+        # the newest state, or the update it made (the first one can come long after its state: the reference was late)
+        fresh = max(self._last_state_wall, self._last_update_wall or 0.0)
+        if now - fresh <= timeout:
+            return None
+        self.safe = True
+        self.counters.stale_episodes += 1
+        self._notify("stale", WARN, f"no joint_states for {timeout:g} s: commanded zero torque; control resumes "
+                                    "with the next state")
+        return Command((0.0,) * self.n_joints, self.last_ns)
+
+    def on_time_jump(self, delta_ns: int, now_ns: int) -> None:
+        """The clock went back by ``delta_ns`` (< 0) to ``now_ns`` (plant restart, bag loop): the
+        loop starts over at the new time, the learned parameters kept (it is the same arm)."""
+        self.counters.time_jumps += 1
+        old_ns = self.last_ns
+        self.last_ns, self.pending, self._last_seen_ns, self._state_due_ns = None, None, None, None
+        if old_ns is not None:
+            # Drop the horizons of the old future, keep the new time's (the reference node may
+            # have heard the jump first: its new horizon starts at or after now_ns).  Old ones
+            # start within a horizon of old_ns: the midpoint of the jump separates the two
+            # when the jump is over twice a horizon (doc/decisions.md, "Time jumps").
+            self.references.forget_after(now_ns + max(old_ns - now_ns, 0) // 2)
+        self._notify("time_jump", WARN, f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
+                                        "(learned parameters kept)")
+
+    def reset_trip(self) -> str:
+        """Resume control after a trip; the check runs again on the next state."""
+        if self.tripped is None:
+            return "not tripped"
+        message = f"trip reset (was {self.tripped})"
+        self._notify("reset", WARN, message)
+        self.tripped = None
+        return message
+
+    # ------------------------------------------------------------------ the law
+    def _try_update(self, now: float) -> Optional[Command]:
+        if self.pending is None or self.hold:
+            return None
+        t_ns, x = self.pending
+        ref = self.references.sample(t_ns)
+        if ref is None:
+            self.counters.reference_waits += 1  # a reference check that found no sample for the state yet
+            return None
+        self.pending = None
+        if not self.config.lockstep:
+            self._advance_grid(t_ns)
+        self.last_ns = t_ns
+        c = self.config
+        if self.tripped is None and self._trips_on:  # off: no cost
+            reason = trip_reason(x, ref, c.lambda_gains, c.trip_max_error, c.trip_max_kappa)
+            if reason is not None:
+                self._trip(t_ns, reason)
+        if self.tripped is not None:
+            # safe state: answer the state (lockstep goes on) without updating the law
+            return Command((0.0,) * self.n_joints if c.trip_action == "zero" else self.last_effort, t_ns)
+        publish = (self._state_every_ns is not None and (self._state_due_ns is None or t_ns >= self._state_due_ns)
+                   and self._internals_wanted())  # internals nobody reads are not computed
+        start = time.perf_counter()
+        out = self.law.update(ns_to_seconds(t_ns), x, ref, record=publish)
+        elapsed = time.perf_counter() - start
+        self.update_s += elapsed
+        self.counters.overruns += elapsed > self._period_s
+        self._last_update_wall = now
+        self.counters.updates += 1
+        self.counters.saturated += bool(out.internals.get("saturated"))
+        self.last_effort = out.effort
+        if not publish:
+            return Command(out.effort, t_ns)
+        self._state_due_ns = t_ns + self._state_every_ns
+        return Command(out.effort, t_ns, out.internals)
+
+    def _trip(self, t_ns: int, reason: str) -> None:
+        self.tripped = f"t = {ns_to_seconds(t_ns):.3f} s: {reason}"
+        self.counters.trips += 1
+        action = "zero torque" if self.config.trip_action == "zero" else "the last torque"
+        self._notify("trip", ERROR, f"divergence trip at {self.tripped}; commanding {action}, parameters kept; "
+                                    "call reset_trip to resume")
+
+    def _check_period(self, t_ns: int) -> None:
+        """Lockstep: consecutive states must be one control period apart, since each is
+        answered and the law integrates over 1/control_rate; a plant stepping at another
+        step_size would make it adapt at the wrong speed.  Counted and warned, not refused."""
+        last, self._last_seen_ns = self._last_seen_ns, t_ns
+        if last is None or t_ns == last or t_ns - last == self._period_ns:
+            return
+        self.counters.off_period += 1
+        self.off_gap_s = ns_to_seconds(t_ns - last)
+        self._notify("off_period", WARN,
+                     f"joint_states {self.off_gap_s * 1e3:g} ms apart, but control_rate {self.config.control_rate:g} "
+                     f"Hz expects {self._period_ns / 1e6:g} ms: give the plant step_size = 1/control_rate "
+                     f"({self.counters.off_period} so far)")
+
+    def _advance_grid(self, t_ns: int) -> None:
+        """Real time: the control grid (anchor + j / control_rate, anchored at the first update
+        after a start or a time jump) whose times the updates follow; ``_due_ns`` becomes the
+        first grid time after this update, and grid times passed without an update count as
+        skipped."""
+        tol = self._period_ns // 100
+        if self.last_ns is None:
+            self._grid_ns, consumed = t_ns, 0
+        else:
+            consumed = (t_ns + tol - self._grid_ns) // self._period_ns
+            self.counters.skipped += max(consumed - self._grid_index - 1, 0)
+        self._grid_index = consumed
+        self._due_ns = self._grid_ns + (consumed + 1) * self._period_ns
+
+    # ------------------------------------------------------------------ status
+    def stalled(self, now: float) -> bool:
+        """Updated once, and not for a second of wall time."""
+        return self._last_update_wall is not None and now - self._last_update_wall > 1.0
+
+    def status(self, now: float, off_period_since: int, node_warning: Optional[str] = None) -> Tuple[int, str]:
+        """(level, message) for /diagnostics, the most urgent first: tripped, commanding zero
+        for missing states, ``node_warning`` (what only the node sees: a subscriber it waits
+        for, a second plant), no update yet or stalled, states off the period since the last
+        report (``off_period_since``: the count then), else running."""
+        if self.tripped is not None:
+            return ERROR, f"tripped at {self.tripped}; call ~/reset_trip"
+        if self.safe:
+            return WARN, f"no joint_states for {self.config.state_timeout:g} s: commanding zero torque"
+        if node_warning:
+            return WARN, node_warning
+        stalled = self.stalled(now)
+        if self.counters.updates == 0 or stalled:
+            end = self.references.end_ns()
+            waiting = (f"no reference sample for t = {ns_to_seconds(self.pending[0]):.3f} s (references reach "
+                       f"{'nothing' if end is None else f'{ns_to_seconds(end):.3f} s'}; is reference_node running, "
+                       "with the same use_sim_time?)") if self.pending else "waiting for joint_states"
+            return WARN, ("stalled: " if stalled else "") + waiting
+        if self.counters.off_period > off_period_since:
+            return WARN, (f"states {self.off_gap_s * 1e3:g} ms apart, control period {self._period_ns / 1e6:g} ms: "
+                          "plant step_size must be 1/control_rate")
+        return OK, "running"
+
+    def values(self) -> dict:
+        """The counters under their /diagnostics labels, and the mean update time."""
+        return {**labelled(self.counters), "mean update [us]": 1e6 * self.update_s / max(self.counters.updates, 1)}
+
+
+class StaleState(ValueError):
+    """A state the loop refuses (the text is the rejection counter's key)."""
+
