@@ -127,11 +127,11 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         watch.last_progress = time.monotonic()
         while not watch.done():
             executor.spin_once(timeout_sec=0.1)
-            if plant.k != watch.last_tick:
-                watch.state(plant.k, plant.x, plant.applied,
-                            reference.reference.sample(ns_to_seconds(plant.k * step_ns)).q)
-            if plant.diverged is not None and watch.stop_reason is None:
-                watch.stop_reason = f"diverged: {plant.diverged}"
+            arm = plant.loop
+            if arm.k != watch.last_tick:
+                watch.state(arm.k, arm.x, arm.applied, reference.reference.sample(ns_to_seconds(arm.k * step_ns)).q)
+            if arm.diverged is not None and watch.stop_reason is None:
+                watch.stop_reason = f"diverged: {arm.diverged}"
             watch.check_stall()
             if progress and time.perf_counter() - shown > 2.0:
                 shown = time.perf_counter()

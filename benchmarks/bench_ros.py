@@ -119,7 +119,7 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
              PlantNode(context=ctx)]
     plant, controller = nodes[2], nodes[1]
     step_s = [0.0]
-    original = plant.plant.step
+    original = plant.loop.plant.step
 
     def timed_step(*a):
         t0 = time.perf_counter()
@@ -127,17 +127,17 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
         step_s[0] += time.perf_counter() - t0
         return out
 
-    plant.plant.step = timed_step
+    plant.loop.plant.step = timed_step
     ex = events_executor(context=ctx)
     for node in nodes:
         ex.add_node(node)
-    while plant.k < 200:  # start-up and the first transient out of the way
+    while plant.loop.k < 200:  # start-up and the first transient out of the way
         ex.spin_once(timeout_sec=0.1)
-    k0, s0, u0 = plant.k, step_s[0], controller.loop.update_s
+    k0, s0, u0 = plant.loop.k, step_s[0], controller.loop.update_s
     start = time.perf_counter()
     while time.perf_counter() - start < wall_s:
         ex.spin_once(timeout_sec=0.1)
-    steps = plant.k - k0
+    steps = plant.loop.k - k0
     elapsed = time.perf_counter() - start
     out = (elapsed / steps * 1e6, (step_s[0] - s0) / steps * 1e6, (controller.loop.update_s - u0) / steps * 1e6)
     ex.shutdown()

@@ -117,7 +117,7 @@ def test_plant_without_commands_lets_go_or_holds_as_configured(harness, policy):
     message, values = harness.diagnostics["/plant_node"]
     assert "no command for 0.2 s" in message
     assert (int(values["command timeout steps"]) > 0) == (policy == "zero")
-    assert plant.started
+    assert plant.loop.started
 
 
 def test_controller_without_states_commands_zero_then_resumes(harness):
@@ -178,11 +178,11 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     harness.probe.create_subscription(JointState, "/joint_states", lambda m: efforts.append(tuple(m.effort)),
                                       qos.inbound(qos.STATE))
     theta0 = controller.law.state.theta.copy()
-    harness.spin_until(lambda: plant.k > 100 and harness.report("/controller_node")[0].startswith("tripped"),
-                       lambda: f"100 plant steps and a controller report of the trip (steps {plant.k}, "
+    harness.spin_until(lambda: plant.loop.k > 100 and harness.report("/controller_node")[0].startswith("tripped"),
+                       lambda: f"100 plant steps and a controller report of the trip (steps {plant.loop.k}, "
                                f"last report {harness.report('/controller_node')[0]!r})")
     assert controller.loop.tripped and "|e| = 0.5 rad > trip.max_error 0.3 rad" in controller.loop.tripped
-    assert plant.k > 100 and set(efforts[1:]) == {(0.0, 0.0)}  # the loop runs, on zero torque
+    assert plant.loop.k > 100 and set(efforts[1:]) == {(0.0, 0.0)}  # the loop runs, on zero torque
     assert np.array_equal(controller.law.state.theta, theta0) and controller.loop.counters.updates == 0
     message, values = harness.diagnostics["/controller_node"]
     assert message.startswith("tripped at t = 0.000 s") and values["trips"] == "1"
@@ -209,25 +209,25 @@ def test_plant_stops_at_its_last_finite_state_when_the_simulation_diverges(harne
     states = []
     harness.probe.create_subscription(JointState, "/joint_states", states.append, qos.inbound(qos.STATE))
     pub = harness.probe.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
-    harness.spin_until(lambda: plant.started and len(states) >= 1 and pub.get_subscription_count() >= 1,
+    harness.spin_until(lambda: plant.loop.started and len(states) >= 1 and pub.get_subscription_count() >= 1,
                        "the plant started, its first state seen, our command publisher matched")
     for i in range(20):  # lockstep: each command advances one step
         pub.publish(Float64MultiArray(data=[1.0, -1.0]))
-        harness.spin_until(lambda: plant.k >= i + 1, f"plant step {i + 1}")
-    assert plant.k == 20 and plant.diverged is None
+        harness.spin_until(lambda: plant.loop.k >= i + 1, f"plant step {i + 1}")
+    assert plant.loop.k == 20 and plant.loop.diverged is None
     pub.publish(Float64MultiArray(data=[1e300, 1e300]))
-    harness.spin_until(lambda: plant.diverged is not None, "the plant stopping on the diverged step")
-    assert plant.diverged and "under torque [1e+300, 1e+300] N m" in plant.diverged
-    assert plant.k == 20  # the step that diverged never happened
+    harness.spin_until(lambda: plant.loop.diverged is not None, "the plant stopping on the diverged step")
+    assert plant.loop.diverged and "under torque [1e+300, 1e+300] N m" in plant.loop.diverged
+    assert plant.loop.k == 20  # the step that diverged never happened
     for _ in range(5):
         pub.publish(Float64MultiArray(data=[1.0, -1.0]))
     # later commands are ignored (counted); a diagnostics report with the count comes
     ignored = lambda: harness.report("/plant_node")[1].get("commands before start or after divergence")
-    harness.spin_until(lambda: plant.unexpected >= 5 and ignored() == str(plant.unexpected)
+    harness.spin_until(lambda: plant.loop.counters.unexpected >= 5 and ignored() == str(plant.loop.counters.unexpected)
                        and any(m.header.stamp.nanosec == 20_000_000 for m in states),
-                       lambda: f"5 commands counted as ignored and reported (counted {plant.unexpected}, "
+                       lambda: f"5 commands counted as ignored and reported (counted {plant.loop.counters.unexpected}, "
                                f"reported {ignored()})")
-    assert plant.k == 20 and plant.unexpected == 5
+    assert plant.loop.k == 20 and plant.loop.counters.unexpected == 5
     assert all(np.all(np.isfinite(list(m.position) + list(m.velocity))) for m in states)
     assert max(m.header.stamp.nanosec for m in states) == 20_000_000  # t = 0.020 s was the last state
     message, values = harness.diagnostics["/plant_node"]
@@ -242,9 +242,9 @@ def test_controller_warns_when_the_plant_steps_at_another_period(harness):
     controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim]))
     plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[Parameter("step_size", value=0.002)]))
     off = lambda: int(harness.report("/controller_node")[1].get("states off the control period", 0))
-    harness.spin_until(lambda: plant.k > 100 and off() > 100,
-                       lambda: f"100 plant steps and a report of > 100 states off the period ({plant.k}, {off()})")
-    assert plant.k > 100 and controller.loop.counters.off_period >= plant.k - 2
+    harness.spin_until(lambda: plant.loop.k > 100 and off() > 100,
+                       lambda: f"100 plant steps and a report of > 100 states off the period ({plant.loop.k}, {off()})")
+    assert plant.loop.k > 100 and controller.loop.counters.off_period >= plant.loop.k - 2
     message, values = harness.diagnostics["/controller_node"]
     assert message == "states 2 ms apart, control period 1 ms: plant step_size must be 1/control_rate"
     assert int(values["states off the control period"]) > 100
@@ -265,9 +265,9 @@ def test_plant_in_lockstep_warns_about_a_second_command_publisher(harness):
     message, values = harness.diagnostics["/plant_node"]
     assert plant.command_publishers == 1 and "command publishers" not in message
     first.publish(Float64MultiArray(data=[1.0, 1.0]))
-    harness.spin_until(lambda: plant.k >= 1, "a plant step on the command")
+    harness.spin_until(lambda: plant.loop.k >= 1, "a plant step on the command")
     harness.spin(0.1)
-    assert plant.k == 1  # one publisher: the loop steps as always
+    assert plant.loop.k == 1  # one publisher: the loop steps as always
 
 
 def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
@@ -281,15 +281,15 @@ def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
     commands = []
     harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
                                       lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
-    harness.spin_until(lambda: plant.started and plant.resent >= 1 and controller.loop.pending is not None,
+    harness.spin_until(lambda: plant.loop.started and plant.loop.counters.resent >= 1 and controller.loop.pending is not None,
                        "the plant started, state 0 re-sent, the controller holding it")
     harness.spin(0.5)  # nothing to track: no command may come
-    assert plant.started and plant.k == 0 and plant.resent >= 1  # state 0 out (and re-sent), clock stopped
+    assert plant.loop.started and plant.loop.k == 0 and plant.loop.counters.resent >= 1  # state 0 out (and re-sent), clock stopped
     assert controller.loop.counters.updates == 0 and controller.loop.pending is not None and not commands
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
-    harness.spin_until(lambda: controller.loop.counters.updates > 500 and plant.k > 500 and commands,
-                       lambda: f"500 updates and steps once the reference came ({controller.loop.counters.updates}, {plant.k})")
-    assert controller.loop.counters.updates > 500 and plant.k > 500 and commands
+    harness.spin_until(lambda: controller.loop.counters.updates > 500 and plant.loop.k > 500 and commands,
+                       lambda: f"500 updates and steps once the reference came ({controller.loop.counters.updates}, {plant.loop.k})")
+    assert controller.loop.counters.updates > 500 and plant.loop.k > 500 and commands
     assert controller.loop.counters.stale_episodes == 0
 
 
@@ -305,7 +305,7 @@ def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harne
     plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[realtime,
                                                                            Parameter("step_size", value=0.00075)]))
     harness.spin_until(lambda: controller.loop.last_ns is not None and controller.loop.last_ns >= 1_500_000_000,
-                       lambda: f"1.5 s of states answered (controller at {controller.loop.last_ns}, plant step {plant.k})")
+                       lambda: f"1.5 s of states answered (controller at {controller.loop.last_ns}, plant step {plant.loop.k})")
     grid_times = controller.loop.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
     assert controller.loop.counters.updates + controller.loop.counters.skipped == grid_times
     assert controller.loop.counters.updates > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)
@@ -330,10 +330,10 @@ def test_real_time_plant_waits_a_grace_for_a_missing_command_then_holds_the_prev
             sent[0] += 1
 
     harness.probe.create_subscription(JointState, "/joint_states", on_state, qos.inbound(qos.STATE))
-    harness.spin_until(lambda: plant.k >= 600 and sent[0] >= 200,
-                       lambda: f"600 real-time steps, 200 commands ({plant.k}, {sent[0]})")
-    assert plant.held >= plant.k - sent[0]
-    assert plant.held >= 0.4 * plant.k  # the unanswered half at least
+    harness.spin_until(lambda: plant.loop.k >= 600 and sent[0] >= 200,
+                       lambda: f"600 real-time steps, 200 commands ({plant.loop.k}, {sent[0]})")
+    assert plant.loop.counters.held >= plant.loop.k - sent[0]
+    assert plant.loop.counters.held >= 0.4 * plant.loop.k  # the unanswered half at least
     applied = [(k, e) for k, e in states if e != (0.0, 0.0)]
     assert len(applied) > 300
     # every step ran under a command that answered an earlier state, the newest one or one held
@@ -353,18 +353,18 @@ def test_plant_waits_for_the_named_subscriber_before_its_clock_starts(harness, t
     waiting = "waiting for recorder_node on /joint_states, /clock (wait_for_node)"
     harness.spin_until(lambda: harness.report("/plant_node")[0] == waiting,
                        lambda: f"a plant report of the wait ({harness.report('/plant_node')})")
-    assert not plant.started and plant.k == 0
+    assert not plant.loop.started and plant.loop.k == 0
     recorder = harness.add(RecorderNode(context=harness.ctx, parameter_overrides=[
         Parameter("output", value=str(tmp_path / "bag"))]))
-    harness.spin_until(lambda: plant.started, "the plant starting once recorder_node subscribed")
+    harness.spin_until(lambda: plant.loop.started, "the plant starting once recorder_node subscribed")
     recorder.close()
 
     other = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[
         Parameter("wait_for_controller", value=False), Parameter("wait_for_node", value="/nobody/recorder_node")]))
     harness.spin(0.3)
-    assert not other.started  # /ns/name: that node only, and it does not exist
+    assert not other.loop.started  # /ns/name: that node only, and it does not exist
     assert other.set_parameters([Parameter("wait_for_node", value="")])[0].successful
-    harness.spin_until(lambda: other.started, "the plant starting once wait_for_node was cleared")
+    harness.spin_until(lambda: other.loop.started, "the plant starting once wait_for_node was cleared")
 
 
 def test_lockstep_controller_names_a_second_joint_states_publisher(harness):
