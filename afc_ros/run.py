@@ -12,7 +12,9 @@ so nothing is subscribed or deserialised for it) to stop the run: at the end, wh
 diverges (``core.simulate.divergence`` against the reference node's q_d) or when the plant
 made no step for 10 s.
 
-Exit status: 0 tracked, 1 diverged, stalled or a node reported ERROR (reported), 2 bad arguments
+Exit status: 0 tracked; 1 diverged, stalled, a node reported ERROR, a partial record or a run that
+failed (the runs that finished are written); 2 bad arguments or files (nothing run); 130 interrupted
+before any run finished.
 or scenario.
 """
 
@@ -22,6 +24,7 @@ import argparse
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 from typing import Optional, Sequence, Tuple
 
@@ -180,34 +183,43 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("error: --duration must be in (0, 1e6] s and --real-time-factor >= 0", file=sys.stderr)
         return 2
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    runs = []
-    try:
+    try:  # the set-up: a bad file, argument or output directory is exit status 2, nothing run
         scenario = load_scenario(args.scenario, layers=args.layers)
         mode = args.mode or scenario.plant["mode"]
         joints = scenario.plant["joint_names"]
         kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
-        for kind in kinds:
-            run_dir = args.out / kind if len(kinds) > 1 else args.out
-            bag = run_dir / f"{scenario.name}_{kind}"
-            if bag.exists():
-                raise ValueError(f"{bag} exists already: choose another --out")
-            print(f"{scenario.name} / {kind}: ROS pipeline, {mode}, {args.duration:g} s -> {bag}",
-                  file=sys.stderr)
-            result, analysed = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind,
-                                            progress=True)
-            checked = analysed.completeness()
-            if not checked.complete:  # the in-process recorder should never miss anything: say so, fail
-                print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {checked.describe()}", file=sys.stderr)
-            runs.append((kind, result, analysed.metrics(result, checked)))
+        plan = [(kind, (args.out / kind if len(kinds) > 1 else args.out) / f"{scenario.name}_{kind}") for kind in kinds]
+        taken = [str(bag) for _, bag in plan if bag.exists()]
+        if taken:
+            raise ValueError(f"{taken[0]} exists already: choose another --out")
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted: the runs finished so far are written", file=sys.stderr)
-        if not runs:
-            return 130
+    runs, failed = [], False
+    for kind, bag in plan:
+        print(f"{scenario.name} / {kind}: ROS pipeline, {mode}, {args.duration:g} s -> {bag}", file=sys.stderr)
+        try:
+            result, analysed = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind,
+                                            progress=True)
+        except ParameterError as exc:  # a node refused its parameters: the files are wrong
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("interrupted: the runs finished so far are written", file=sys.stderr)
+            break
+        except Exception:  # a failure of the run itself: say so, keep the runs that finished
+            print(f"error: {scenario.name} / {kind}: the run failed", file=sys.stderr)
+            traceback.print_exc()
+            failed = True
+            continue
+        checked = analysed.completeness()
+        if not checked.complete:  # the in-process recorder should never miss anything: say so, fail
+            print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {checked.describe()}", file=sys.stderr)
+        runs.append((kind, result, analysed.metrics(result, checked)))
+    if not runs:
+        return 1 if failed else 130
     write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})")
-    return 1 if any(r.diverged or d["errors_reported"] or d["partial"] for _, r, d in runs) else 0
+    return 1 if failed or any(r.diverged or d["errors_reported"] or d["partial"] for _, r, d in runs) else 0
 
 
 if __name__ == "__main__":

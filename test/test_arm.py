@@ -92,3 +92,20 @@ def test_parameters_enter_through_p2():
     heavy = TwoLinkArm(ArmParams(me=6.0))
     assert heavy.mass_matrix((0, 0.4))[1, 1] > ARM.mass_matrix((0, 0.4))[1, 1]
     assert ARM.a2 == pytest.approx(0.23 + 3.0 * 0.75**2)
+
+
+def test_a_diverging_integration_is_told_from_a_bug_by_what_happened_not_by_a_message():
+    """An infinite angle ends the period as SimulationDiverged (the arm's accel gives NaN where
+    math.sin(inf) would raise); a ValueError from anything else, even one reading "math
+    domain error", is a bug and propagates as one."""
+    from afc_ros.core.plant import Plant, SimulationDiverged
+
+    plant = Plant(ArmParams(), 0.001, 10)
+    with pytest.raises(SimulationDiverged, match="state not finite after t = 0.500 s"):
+        plant.step(0.5, (0.0, 0.0, math.inf, 0.0), (0.0, 0.0))
+
+    def broken(t, q, dq):
+        raise ValueError("math domain error")
+
+    with pytest.raises(ValueError, match="math domain error"):
+        Plant(ArmParams(), 0.001, 10, disturbance=broken).step(0.0, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0))

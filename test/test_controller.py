@@ -298,3 +298,18 @@ def test_norm_bounds_hold_under_persistent_excitation():
     assert bounded[:, 1].max() <= 12.8 * 1.01  # the g_min clip after the ball may add a little
     free = run(theta_f_max=0.0, theta_g_max=0.0)
     assert free[:, 0].max() > 0.05 and free[:, 1].max() > 12.8
+
+
+def test_fix_6_bounds_hold_after_the_projection_of_fix_3_as_documented():
+    """θ far outside both balls, every rule's Θ_l antisymmetric (sym part 0 < g_min): after one
+    tick ‖θ_f‖ is exactly its bound; ‖θ_g‖ was scaled to its bound, then the g_min clip of fix
+    3 raised it to exactly the documented bound √(theta_g_max² + m L g_min²), its worst case."""
+    law = paper_controller(theta_f_max=1.0, theta_g_max=10.0, projection=True)
+    m, L, g = 2, law.basis.n_rules, law.params.g_min
+    law.state.theta[:m] = 5.0
+    law.state.theta[m:] = np.tile(np.array([[0.0], [3.0], [-3.0], [0.0]]), (1, L))  # ‖θ_g‖ ≈ 38
+    xi = law.basis((0.1, 0.0, -0.1, 0.0))
+    law._adapt((0.0, 0.0), (0.0, 0.0), xi, 0.0, law.state.delta)
+    assert np.linalg.norm(law.state.theta[:m]) == pytest.approx(1.0, rel=1e-12)
+    assert np.linalg.norm(law.state.theta[m:]) == pytest.approx(np.sqrt(10.0 ** 2 + m * L * g * g), rel=1e-12)
+    assert sym_min_eig(law.state.theta[m:], m).min() >= g - 1e-12  # fix 3 holds

@@ -115,3 +115,26 @@ def test_ros_run_tool_reports_a_tripped_controller_as_a_failed_run(tmp_path):
     assert doc["final_diagnostics"]["/controller_node: control loop"]["level"] == "ERROR"
     assert doc["final_diagnostics"]["/plant_node: plant"]["level"] == "OK" and doc["samples"] == 1500
     assert "tripped at t = 0.000 s" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_run_that_fails_is_reported_and_the_finished_runs_are_kept(tmp_path, monkeypatch, capsys):
+    """A failure inside a run (here a ValueError raised by the second pipeline) is not "an
+    invalid argument": exit status 1, the failure named with its traceback, the first run's
+    results written."""
+    from afc_ros import run as run_tool
+
+    real = run_tool.run_pipeline
+
+    def second_fails(scenario, duration, bag, mode, rtf, kind, progress):
+        if kind == "pd":
+            raise ValueError("boom inside the run")
+        return real(scenario, duration, bag, mode, rtf, kind, progress=progress)
+
+    monkeypatch.setattr(run_tool, "run_pipeline", second_fails)
+    code = run_tool.main([str(SCENARIOS / "paper_a.yaml"), "--controller", "afc", "pd", "--duration", "0.3",
+                          "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "error: paper_a / pd: the run failed" in err and "ValueError: boom inside the run" in err
+    doc = json.loads(next((tmp_path / "out").rglob("metrics.json")).read_text())
+    assert doc["controller"] == "afc" and doc["samples"] == 300

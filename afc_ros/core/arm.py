@@ -152,6 +152,8 @@ def _accel_function(a1: float, a2: float, a3: float, a4: float) -> Callable[...,
     sin, cos = math.sin, math.cos
 
     def accel(q2: float, dq1: float, dq2: float, t1: float, t2: float) -> Tuple[float, float]:
+        if q2 - q2 != 0.0:  # q2 = ±inf or NaN (a diverging integration): NaN on, where math.sin(inf) raises
+            return math.nan, math.nan
         s, c = sin(q2), cos(q2)
         p = a3 * c + a4 * s
         h = a3 * s - a4 * c  # [P4]

@@ -238,7 +238,9 @@ class AdaptiveFuzzyController:
         coeff = [step_f * k for k in kappa] + [step_g * k * uc for k in kappa for uc in u_c]
         self.state.theta += np.multiply.outer(coeff, xi)
         # fix 6: projection onto norm balls (a parameter update that leaves the ball is scaled
-        # back to its surface): bounded θ whatever the excitation, invisible inside the ball.
+        # back to its surface; invisible inside the ball).  ‖θ_f‖ ≤ theta_f_max then holds;
+        # θ_g is in its ball here, and the projection of fix 3 after it may take it out again,
+        # but only to ‖θ_g‖² ≤ theta_g_max² + m L g_min² (doc/theory.md, fix 6).
         _bound_norm(self.state.theta[:m], p.theta_f_max)
         _bound_norm(self.state.theta[m:], p.theta_g_max)
         if gain != 0.0:

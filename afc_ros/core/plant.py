@@ -74,9 +74,7 @@ class Plant:
         applied, _ = self.actuate(u)
         try:
             x_next = self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)
-        except (ValueError, OverflowError) as exc:
-            if isinstance(exc, ValueError) and "math domain error" not in str(exc):
-                raise  # not the arithmetic (math.sin(inf)): a programming error, shown as such
+        except OverflowError as exc:  # a float power past 1e308 raises instead of giving inf
             raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(applied)} N m: "
                                      f"{exc}") from exc
         if not np.all(np.isfinite(x_next)):

@@ -22,7 +22,6 @@ from rclpy.publisher import Publisher
 from ..params import ParameterError
 from . import qos
 
-OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 def steady_clock() -> Clock:
     """A steady (wall) clock for one node's timers.  One per node, not one per process: the
@@ -62,7 +61,8 @@ class Health:
             self._node.get_logger().warning(f"rejected {key} ({self.rejected[key]} so far)")
 
     def publish(self, level: int, message: str, values: Mapping[str, object]) -> None:
-        status = DiagnosticStatus(level=level, name=self._name, message=message,
+        """``level``: OK, WARN or ERROR (afc_ros.loop's ints; the message field is a byte)."""
+        status = DiagnosticStatus(level=bytes([level]), name=self._name, message=message,
                                   hardware_id=self._node.get_name())
         items = dict(values)
         items.update({f"rejected {k}": v for k, v in self.rejected.items()})

@@ -50,7 +50,7 @@ def inbound(offered: QoSProfile) -> QoSProfile:
     durability, and a deep queue of its own.  A burst (malformed or foreign messages, a slow
     callback such as a 10^6-element message) must never push a genuine message out of the
     reader's history: in lockstep one lost state, command or reference point stalls the loop
-    (a fault-injection test found exactly that with the publishers' depth of 10)."""
+    (doc/ros_interfaces.md, "QoS, and why")."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INBOUND_DEPTH, reliability=offered.reliability,
                       durability=offered.durability)
 

@@ -37,8 +37,9 @@ from ..bag import coverage as cov
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..params import RECORDER, ParameterError
+from ..loop import ERROR, OK
 from . import qos
-from .common import ERROR, OK, Health, run_node, steady_clock
+from .common import Health, run_node, steady_clock
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1

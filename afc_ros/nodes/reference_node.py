@@ -19,8 +19,9 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..params import REFERENCE, ParameterError
 from ..scenario import build_reference
+from ..loop import OK, WARN
 from . import qos
-from .common import OK, WARN, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
+from .common import Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .messages import sampled_to_trajectory
 from .ros_params import NodeParameters
 
@@ -51,9 +52,8 @@ class ReferenceNode(Node):
         self._named = NamedSubscriber(self, p["wait_for_node"], (self.pub,))
         self.health = Health(self, "reference")
         self.create_timer(1.0 / p["publish_rate"], self._publish)
-        # rclpy 7.1's EventsExecutor sometimes never fires a timer on sim time again (seen in
-        # about 1 of 6 three-process lockstep runs: node time 0.53 s, last publish at 0.51 s, the
-        # loop deadlocked). A wall-clock timer calls the same idempotent publish as a safety net.
+        # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
+        # the same idempotent publish as a safety net (doc/decisions.md).
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)

@@ -29,8 +29,9 @@ from rosgraph_msgs.msg import Clock
 
 from ..bag import reader
 from ..params import REPLAY, ParameterError
+from ..loop import OK
 from . import qos
-from .common import OK, Health, run_node, steady_clock
+from .common import Health, run_node, steady_clock
 from .messages import ns_to_stamp
 from .recorder_node import message_class
 from .ros_params import NodeParameters
