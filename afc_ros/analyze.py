@@ -6,8 +6,10 @@ and writes what ``python -m afc_ros.sim`` writes for a simulation: ``metrics.jso
 figures (seed Figs 1-6; several bags overlaid) and a printed comparison table.
 
 Samples, per control tick k (t_k = k * step):
-* state x_k: the first well-formed JointState stamped t_k on ``joint_states`` (a later,
-  different one with the same stamp is counted in ``conflicting_states``, not used);
+* state x_k: the first well-formed JointState stamped t_k on ``joint_states``, by the rules
+  the nodes apply live (afc_ros.messages; what they refuse is counted in
+  ``rejected_messages``); a later, different one with the same stamp is counted in
+  ``conflicting_states``, not used;
 * reference: the /reference point at t_k (points are header stamp + time_from_start);
 * effort u_k: the effort the plant reports with state k+1, the torque it applied over
   [t_k, t_k+1) (the command topic carries no stamp, so this is the exact pairing);
@@ -32,6 +34,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -39,6 +42,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .bag import coverage, reader
+from .messages import LabelledArray, Rejected, joint_state_sample, trajectory_to_sampled
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
 from .report import run_metrics, write_runs
@@ -49,10 +53,6 @@ ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 LOOP_STATUSES = (": control loop", ": plant")  # the status names of controller_node and plant_node
-
-
-def _stamp(t: Any) -> int:
-    return t.sec * NS_PER_S + t.nanosec
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,7 @@ class BagRun:
         self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
         self.internals: Dict[int, Dict[str, float]] = {}
         self.conflicts = 0  # states whose stamp an earlier, different state had
+        self.rejected: Counter = Counter()  # messages the nodes' rules refuse, per topic and reason
         self.health: Dict[str, Dict[str, str]] = {}  # status name -> its last level, message, values
         self.errors: List[Tuple[str, str]] = []  # (status name, message) each time a status entered ERROR
         wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic, self.diagnostics_topic) if t]
@@ -121,44 +122,41 @@ class BagRun:
         if not self.states:
             raise reader.BagError(f"{self.bag}: {self.state_topic} has no usable message")
 
-    def _order(self, names: Sequence[str]) -> Optional[List[int]]:
+    def _joints(self, names: Sequence[str]) -> List[str]:
+        """The arm's joints: from the recorder's facts, else the first message's names."""
         if not self.joints:
             self.joints = list(names)
-        index = {n: i for i, n in enumerate(names)}
-        return [index[j] for j in self.joints] if set(index) == set(self.joints) else None
+        return self.joints
 
     def _state(self, msg: Any) -> None:
-        order = self._order(msg.name)
-        if order is None or len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
-            return  # not this arm's state (the controller rejects and counts these live)
-        x = tuple(v for i in order for v in (msg.position[i], msg.velocity[i]))
-        effort = tuple(msg.effort[i] for i in order) if len(msg.effort) == len(msg.name) else (math.nan,) * len(order)
-        if not all(math.isfinite(v) for v in x):
-            return  # refused by the controller too
-        t = _stamp(msg.header.stamp)
-        if t in self.states:
+        try:  # the nodes' rules (afc_ros.messages): what the controller refuses live is not a sample here
+            s = joint_state_sample(msg, self._joints(msg.name))
+        except Rejected as exc:
+            self.rejected[f"joint_states: {exc}"] += 1
+            return
+        if s.t_ns in self.states:
             # The plant re-sends a state unchanged while it waits; anything else with a known stamp
             # is another publisher (or a bad replay): the first state of a stamp stands, and counts.
-            self.conflicts += self.states[t] != (x, effort)
+            self.conflicts += self.states[s.t_ns] != (s.x, s.effort)
             return
-        self.states[t] = (x, effort)
+        self.states[s.t_ns] = (s.x, s.effort)
 
     def _reference(self, msg: Any) -> None:
-        order = self._order(msg.joint_names)
-        if order is None:
+        try:
+            trajectory = trajectory_to_sampled(msg, self._joints(msg.joint_names))
+        except Rejected as exc:
+            self.rejected[f"reference: {exc}"] += 1
             return
-        t0 = _stamp(msg.header.stamp)
-        for p in msg.points:  # a newer message overrides a point, as the controller's buffer does
-            self.references[t0 + _stamp(p.time_from_start)] = (tuple(p.positions[i] for i in order),
-                                                               tuple(p.velocities[i] for i in order))
+        for t_ns, sample in trajectory.points():  # a newer message overrides a point, as the controller's buffer does
+            self.references[t_ns] = (sample.q, sample.dq)
 
     def _internal(self, msg: Any) -> None:
-        if len(msg.layout.dim) != 1:
+        try:
+            values = LabelledArray.parse(msg)
+        except Rejected as exc:
+            self.rejected[f"internals: {exc}"] += 1
             return
-        names = msg.layout.dim[0].label.split(",")
-        if len(names) == len(msg.data) and "t" in names:
-            values = dict(zip(names, msg.data))
-            self.internals[seconds_to_ns(values.pop("t"))] = values
+        self.internals[seconds_to_ns(values.pop("t"))] = values
 
     def _diagnostics(self, msg: Any) -> None:
         for status in msg.status:
@@ -273,6 +271,7 @@ class BagRun:
         doc["mode"] = self.facts.get("mode", "unknown")
         doc["bag"] = str(self.bag)
         doc["conflicting_states"] = self.conflicts
+        doc["rejected_messages"] = dict(self.rejected)
         doc["errors_reported"] = [f"{name}: {text}" for name, text in self.errors]
         doc["final_diagnostics"] = self.health
         if completeness is not None:

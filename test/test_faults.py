@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.messages import LabelledArray, Rejected, joint_state_to_x
+from afc_ros.messages import LabelledArray, Rejected, joint_state_to_x
 
 from conftest import CONFIG, RosProbe
 

@@ -16,7 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.messages import Rejected, joint_state_to_x
+from afc_ros.messages import Rejected, joint_state_to_x
 
 from conftest import CONFIG, PROGRESS_TIMEOUT, RosProbe
 

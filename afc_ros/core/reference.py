@@ -11,7 +11,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
-from typing import List, NamedTuple, Optional, Sequence, Tuple
+from typing import Iterator, List, NamedTuple, Optional, Sequence, Tuple
 
 Vector = Tuple[float, ...]
 
@@ -71,6 +71,11 @@ class SampledTrajectory:
             raise ValueError("sample times must increase strictly")
         self.times_ns = list(times_ns)
         self._q, self._dq, self._ddq = list(q), list(dq), list(ddq)
+
+    def points(self) -> Iterator[Tuple[int, ReferenceSample]]:
+        """(time, sample) of every stored point, in time order."""
+        for t, q, dq, ddq in zip(self.times_ns, self._q, self._dq, self._ddq):
+            yield t, ReferenceSample(tuple(q), tuple(dq), tuple(ddq))
 
     def covers(self, t_ns: int) -> bool:
         return self.times_ns[0] <= t_ns <= self.times_ns[-1]

@@ -21,13 +21,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..core.timing import ns_to_seconds
 from ..loop import ERROR, WARN
+from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..loop.controller import Command, ControllerLoop, ControllerLoopConfig, StaleState
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
 from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, run_node,
                      steady_clock)
-from .messages import CommandOut, LabelledArrayOut, Rejected, joint_state_to_x, trajectory_to_sampled
+from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
 TICK_S = 0.005  # wall seconds between checks for the first command/update held back and for states that stopped

@@ -21,11 +21,12 @@ from std_msgs.msg import Float64MultiArray
 
 from ..loop import ERROR, WARN
 from ..loop.plant import PlantLoop, PlantLoopConfig, State
+from ..messages import Rejected, command_to_effort
 from ..params import PLANT
 from ..scenario import build_plant, initial_state
 from . import qos
 from .common import Health, MatchGate, NamedSubscriber, log_numerics, run_node, steady_clock
-from .messages import JointStateOut, Rejected, command_to_effort, ns_to_stamp
+from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
 POLL_S = 0.02

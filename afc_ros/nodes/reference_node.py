@@ -22,7 +22,7 @@ from ..scenario import build_reference
 from ..loop import OK, WARN
 from . import qos
 from .common import Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
-from .messages import sampled_to_trajectory
+from .outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
 
 CATCH_UP_S = 0.01  # wall seconds between safety-net checks for a missed publish

@@ -32,7 +32,7 @@ from ..params import REPLAY, ParameterError
 from ..loop import OK
 from . import qos
 from .common import Health, run_node, steady_clock
-from .messages import ns_to_stamp
+from .outgoing import ns_to_stamp
 from .recorder_node import message_class
 from .ros_params import NodeParameters
 
