@@ -95,30 +95,25 @@ class BagRun:
 
     def __init__(self, bag: Path) -> None:
         self.bag = Path(bag)
-        self.facts = reader.custom_data(self.bag)
-        topics = {name: t.type for name, t in reader.topics(self.bag).items()}
-        self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
-        self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
-        self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
-        self.diagnostics_topic = _pick(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag, required=False)
-        self.joints: List[str] = [j for j in self.facts.get("joint_names", "").split(",") if j]
-        self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
-        self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
-        self.internals: Dict[int, Dict[str, float]] = {}
-        self.conflicts = 0  # states whose stamp an earlier, different state had
-        self.rejected: Counter = Counter()  # messages the nodes' rules refuse, per topic and reason
-        self.health: Dict[str, Dict[str, str]] = {}  # status name -> its last level, message, values
-        self.errors: List[Tuple[str, str]] = []  # (status name, message) each time a status entered ERROR
-        wanted = [t for t in (self.state_topic, self.reference_topic, self.internals_topic, self.diagnostics_topic) if t]
-        for m in reader.iter_decoded(self.bag, topics=wanted):
-            if m.topic == self.state_topic:
-                self._state(m.msg)
-            elif m.topic == self.reference_topic:
-                self._reference(m.msg)
-            elif m.topic == self.diagnostics_topic:
-                self._diagnostics(m.msg)
-            else:
-                self._internal(m.msg)
+        with reader.BagReader(self.bag) as recorded:
+            self.facts = dict(recorded.custom_data)
+            topics = {name: t.type for name, t in recorded.topics.items()}
+            self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
+            self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
+            self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
+            self.diagnostics_topic = _pick(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag, required=False)
+            self.joints: List[str] = [j for j in self.facts.get("joint_names", "").split(",") if j]
+            self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
+            self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
+            self.internals: Dict[int, Dict[str, float]] = {}
+            self.conflicts = 0  # states whose stamp an earlier, different state had
+            self.rejected: Counter = Counter()  # messages the nodes' rules refuse, per topic and reason
+            self.health: Dict[str, Dict[str, str]] = {}  # status name -> its last level, message, values
+            self.errors: List[Tuple[str, str]] = []  # (status name, message) each time a status entered ERROR
+            read = {self.state_topic: self._state, self.reference_topic: self._reference,
+                    self.internals_topic: self._internal, self.diagnostics_topic: self._diagnostics}
+            for m in recorded.decoded([t for t in read if t]):
+                read[m.topic](m.msg)
         if not self.states:
             raise reader.BagError(f"{self.bag}: {self.state_topic} has no usable message")
 

@@ -48,8 +48,8 @@ def main() -> None:
         tmp = Path(tmp)
         source = tmp / "source"
         run_pipeline(load_scenario(SCENARIO), 2.0, source)
-        topics = reader.topics(source)
-        messages = list(reader.iter_raw(source))
+        with reader.BagReader(source) as recorded:
+            topics, messages = recorded.topics, list(recorded.messages())
         n = len(messages)
         raw_bytes = sum(len(m.data) for m in messages)
         print(f"\n{n} messages ({raw_bytes / 1024:.0f} KiB of CDR) from a 2 s lockstep run, {len(topics)} topics")
@@ -62,11 +62,11 @@ def main() -> None:
                   f"{n / dt / PIPELINE_RATE:5.1f}x the main job's message rate")
         print("\nread back (zstd bag)")
         start = time.perf_counter()
-        count = sum(1 for _ in reader.iter_raw(tmp / "zstd"))
+        count = sum(1 for _ in reader.BagReader(tmp / "zstd").messages())
         dt = time.perf_counter() - start
         print(f"  raw      {dt / count * 1e6:6.2f} µs/msg")
         start = time.perf_counter()
-        count = sum(1 for _ in reader.iter_decoded(tmp / "zstd"))
+        count = sum(1 for _ in reader.BagReader(tmp / "zstd").decoded())
         dt = time.perf_counter() - start
         print(f"  decoded  {dt / count * 1e6:6.2f} µs/msg (mcap_ros2)")
         broken = tmp / "broken"

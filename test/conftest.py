@@ -99,7 +99,7 @@ def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:
     """Per node (``/controller_node``, ...), the latest value of every key its /diagnostics
     reports carried in the bag."""
     out: dict[str, dict[str, str]] = {}
-    for m in bag_reader.iter_decoded(bag, topics=["/diagnostics"]):
+    for m in bag_reader.BagReader(bag).decoded(["/diagnostics"]):
         for status in m.msg.status:
             out.setdefault(status.name.split(":")[0], {}).update({kv.key: kv.value for kv in status.values})
     return out

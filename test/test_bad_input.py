@@ -45,7 +45,7 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     # the well-formed states from the past are in the bag too (as many as DDS delivered: the
     # injector's bursts may overrun its own history); the analysis keeps the first state of
     # each stamp (the plant's) and counts the others
-    recorded_backwards = sum(1 for m in reader.iter_decoded(tmp_path / "attacked", topics=["/joint_states"])
+    recorded_backwards = sum(1 for m in reader.BagReader(tmp_path / "attacked").decoded(["/joint_states"])
                              if m.msg.header.stamp.sec == 0 and m.msg.header.stamp.nanosec == 0
                              and list(m.msg.position) == [9.0, 9.0])
     assert 0 < recorded_backwards <= sent["backwards"]

@@ -139,7 +139,7 @@ def test_recover_keeps_every_complete_chunk_in_order(tmp_path, fraction):
     bag = write_bag(tmp_path / "full", 4000, chunk_size=8 * 1024)
     broken, whole = truncated_copy(bag, tmp_path, fraction)
     with pytest.raises(reader.BagError, match="recover"):
-        reader.topics(broken)
+        reader.BagReader(broken)
     r = reader.recover(broken)
     assert not r.complete and r.original.exists() and r.stopped_at
     # every message of every chunk that was wholly on disk, none invented, in order
@@ -150,7 +150,7 @@ def test_recover_keeps_every_complete_chunk_in_order(tmp_path, fraction):
         positions = [rb.deserialize(raw, c.msgtype).position[0] for c, _, raw in rb.messages()
                      if c.topic == "/joint_states"]
     assert positions == [float(i) for i in range(len(positions))] and len(positions) >= expected // 2 - 1
-    assert reader.custom_data(broken) == {"scenario": "unit"}  # kept through the crash
+    assert reader.BagReader(broken).custom_data == {"scenario": "unit"}  # kept through the crash
 
 
 def test_recover_command_line(tmp_path):
@@ -166,3 +166,24 @@ def test_recover_command_line(tmp_path):
     assert p.returncode == 0 and "Topic: /joint_states" in p.stdout
     p = run("info", str(tmp_path / "missing"))
     assert p.returncode == 2 and "no such bag" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_bag_is_read_through_one_open_reader_and_written_in_a_with_block(tmp_path):
+    """BagReader opens the file once (summary, metadata, custom data at open) and iterates as
+    often as asked; leaving the block closes it.  A BagWriter left by an exception is still
+    finalised: a readable bag of what was written."""
+    bag = write_bag(tmp_path / "b", 30)
+    with reader.BagReader(bag) as recorded:
+        assert set(recorded.topics) == {"/joint_states", "/effort_controller/commands"}
+        assert (recorded.start_ns, recorded.end_ns) == (0, 29_000_001) and recorded.custom_data == {"scenario": "unit"}
+        assert sum(1 for _ in recorded.messages()) == 60 == sum(1 for _ in recorded.messages())  # twice, one file
+        positions = [m.msg.position[0] for m in recorded.decoded(["/joint_states"])]
+        assert positions == [float(i) for i in range(30)]
+    assert recorded._file.closed
+    with pytest.raises(RuntimeError, match="stop"):
+        with BagWriter(tmp_path / "interrupted") as w:
+            js = w.add_topic("/joint_states", JS, [qos_profile("reliable", "volatile", depth=100)])
+            w.write(js, joint_state(0), 0, 0)
+            raise RuntimeError("stop")
+    with reader.BagReader(tmp_path / "interrupted") as kept:
+        assert kept.topics["/joint_states"].message_count == 1

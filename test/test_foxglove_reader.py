@@ -49,7 +49,7 @@ def test_foxglove_reads_a_recorded_run(foxglove, paper, tmp_path):
     assert p.returncode == 0, p.stderr
     seen = json.loads(p.stdout)
     assert seen["profile"] == "ros2" and seen["chunk_compression"] == ["zstd"]
-    recorded = reader.topics(bag)
+    recorded = reader.BagReader(bag).topics
     assert set(seen["topics"]) == set(recorded)
     assert seen["message_count"] == sum(t.message_count for t in recorded.values())
     for name, t in recorded.items():
@@ -59,7 +59,7 @@ def test_foxglove_reads_a_recorded_run(foxglove, paper, tmp_path):
         assert got["count"] == t.message_count, name
     # decoded values: Foxglove's decoder against mcap_ros2's, message by message at both ends
     ours = {}
-    for m in reader.iter_decoded(bag, topics=["/joint_states", "/controller_node/state", "/clock"]):
+    for m in reader.BagReader(bag).decoded(["/joint_states", "/controller_node/state", "/clock"]):
         ours.setdefault(m.topic, []).append(m.msg)
     js = seen["topics"]["/joint_states"]
     for got, msg in ((js["first"], ours["/joint_states"][0]), (js["last"], ours["/joint_states"][-1])):

@@ -37,12 +37,13 @@ def full_bag(paper, tmp_path_factory) -> Path:
 def copy_bag(source: Path, target: Path, drop: Callable[[str, bytes], bool],
              custom: Optional[dict] = None) -> Path:
     """``source`` without the messages ``drop(topic, data)`` selects (custom data replaced by ``custom``)."""
-    writer = BagWriter(target, custom_data=custom if custom is not None else reader.custom_data(source))
-    topics = {name: writer.add_topic(name, t.type, t.offered_qos_profiles) for name, t in reader.topics(source).items()}
-    for m in reader.iter_raw(source):
-        if not drop(m.topic, m.data):
-            writer.write(topics[m.topic], m.data, m.log_time_ns, m.publish_time_ns)
-    return writer.close()
+    with reader.BagReader(source) as recorded, BagWriter(
+            target, custom_data=custom if custom is not None else recorded.custom_data) as writer:
+        topics = {name: writer.add_topic(name, t.type, t.offered_qos_profiles) for name, t in recorded.topics.items()}
+        for m in recorded.messages():
+            if not drop(m.topic, m.data):
+                writer.write(topics[m.topic], m.data, m.log_time_ns, m.publish_time_ns)
+    return target
 
 
 def stamp_in(topic: str, lo: float, hi: float) -> Callable[[str, bytes], bool]:
@@ -98,7 +99,7 @@ def test_a_partial_bag_is_refused_in_one_line_unless_asked_for_the_part_there(fu
 
 
 def test_messages_the_recorder_lost_make_a_partial_record(full_bag, tmp_path):
-    facts = reader.custom_data(full_bag)
+    facts = reader.BagReader(full_bag).custom_data
     docs = coverage.from_json(facts["coverage"])
     docs["/reference"]["lost"] = 2  # as a recorder reports a publisher that overwrote unacknowledged samples
     bag = copy_bag(full_bag, tmp_path / "lost", lambda name, data: False, {**facts, "coverage": coverage.to_json(docs)})
@@ -110,7 +111,7 @@ def test_messages_the_recorder_lost_make_a_partial_record(full_bag, tmp_path):
 
 
 def test_without_a_wall_time_nothing_is_said_about_speed(full_bag, tmp_path):
-    facts = {k: v for k, v in reader.custom_data(full_bag).items() if k != "wall_time_s"}  # recorded outside the run tool
+    facts = {k: v for k, v in reader.BagReader(full_bag).custom_data.items() if k != "wall_time_s"}  # recorded outside the run tool
     bag = copy_bag(full_bag, tmp_path / "untimed", lambda name, data: False, facts)
     done = analyze(bag, tmp_path / "out")
     assert done.returncode == 0, done.stderr

@@ -86,7 +86,7 @@ def assert_complete(bag) -> int:
     assert np.array_equal(ticks, np.arange(len(ticks))) and len(ticks) >= SIM_S * 1000, "states missing"
     assert commands in (len(ticks) - 1, len(ticks)), (commands, len(ticks))  # one per state (the last: maybe)
     assert not [t for t in ticks if t * MS not in points], "states without a reference sample"
-    docs = coverage.from_json(reader.custom_data(bag)["coverage"])
+    docs = coverage.from_json(reader.BagReader(bag).custom_data["coverage"])
     assert all(d["lost"] == 0 and d["received"] == d["written"] for d in docs.values()), docs
     assert docs["/joint_states"]["first_ns"] == 0 and docs["/joint_states"]["gaps"] == 0
     assert BagRun(bag).completeness().complete

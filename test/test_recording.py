@@ -167,7 +167,7 @@ def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processe
 
     assert not (killed / "metadata.yaml").exists()
     with pytest.raises(reader.BagError):
-        reader.topics(killed)
+        reader.BagReader(killed)
     p = subprocess.run([sys.executable, "-m", "afc_ros.bag", "recover", str(killed)], capture_output=True,
                        text=True, timeout=60)
     assert p.returncode == 0 and "recovered" in p.stdout, p.stdout + p.stderr
@@ -196,9 +196,9 @@ def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes,
     recorded = {t: [] for t in topics}
     played = {t: [] for t in topics}
     times = []
-    for m in reader.iter_raw(original, topics=topics):
+    for m in reader.BagReader(original).messages(topics):
         recorded[m.topic].append(m.data)
-    for m in reader.iter_raw(replayed, topics=topics):
+    for m in reader.BagReader(replayed).messages(topics):
         played[m.topic].append(m.data)
         if m.topic == "/joint_states":
             times.append(m.log_time_ns)
@@ -233,7 +233,7 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path):
     scenario = tmp_path / "clock_every_step.yaml"
     scenario.write_text(text)
     run_pipeline(load_scenario(scenario), 1.0, bag)
-    recorded_clocks = sum(1 for _ in reader.iter_raw(bag, topics=["/clock"]))
+    recorded_clocks = sum(1 for _ in reader.BagReader(bag).messages(["/clock"]))
     assert recorded_clocks >= 1000, recorded_clocks  # one per step
     ctx = rclpy.Context()
     rclpy.init(context=ctx)

@@ -45,11 +45,9 @@ def _losses(doc) -> str:
 
 def info(bag: Path) -> str:
     """What ``ros2 bag info`` prints for the bag (plus its custom data)."""
-    recorded = reader.summary(bag)
-    topics = recorded.topics
-    path = reader.mcap_file(bag)
-    start, end = recorded.start_ns or 0, recorded.end_ns or 0
-    meta = (reader.read_metadata(bag) if Path(bag).is_dir() else None) or {}
+    with reader.BagReader(bag) as recorded:
+        topics, path, meta, custom = recorded.topics, recorded.path, recorded.metadata or {}, dict(recorded.custom_data)
+        start, end = recorded.start_ns or 0, recorded.end_ns or 0
     lines = [
         f"Files:             {path.name}",
         f"Bag size:          {_size(path.stat().st_size)}",
@@ -63,7 +61,6 @@ def info(bag: Path) -> str:
     entries = [f"Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | Serialization Format: cdr"
                for t in topics.values()]
     lines += [("Topic information: " if i == 0 else " " * 19) + e for i, e in enumerate(entries)]
-    custom = reader.custom_data(bag)
     covered = coverage.from_json(custom.pop("coverage")) if "coverage" in custom else {}
     if covered:
         width = max(len(name) for name in covered)

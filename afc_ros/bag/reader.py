@@ -1,4 +1,4 @@
-"""Read bags (a rosbag2 directory or a bare .mcap) and recover one whose recorder died.
+"""Read bags (a rosbag2 directory or a bare .mcap: BagReader) and recover one whose recorder died.
 
 Reading uses the ``mcap`` library and, for decoded messages, Foxglove's ``mcap_ros2``
 decoder built from the schemas stored in the file, so no ROS install is needed to analyse.
@@ -71,48 +71,70 @@ def mcap_file(bag: Path) -> Path:
     return found[0]
 
 
-def custom_data(bag: Path) -> Dict[str, str]:
-    """metadata.yaml's custom_data (what the recording run said about itself), else the
-    MCAP's own copy (the last of its custom_data records)."""
-    info = read_metadata(bag) if Path(bag).is_dir() else None
-    if info and info.get("custom_data"):
-        return {str(k): str(v) for k, v in info["custom_data"].items()}
-    found: Dict[str, str] = {}
-    with open(mcap_file(bag), "rb") as f:
-        for record in make_reader(f).iter_metadata():
-            if record.name == CUSTOM_DATA_RECORD:
-                found = dict(record.metadata)  # the last one: written at close, with the coverage
-    return found
+class BagReader:
+    """One bag opened once: its MCAP file, summary and metadata read at open, its messages
+    iterated as often as asked.  A context manager, as rosbags' ``Reader``::
 
+        with BagReader(path) as bag:
+            bag.topics, bag.start_ns, bag.custom_data
+            for m in bag.decoded(["/joint_states"]): ...
 
-def summary(bag: Path) -> BagSummary:
-    """Topics (type, offered QoS, type hash, count) and time span, from the file's summary."""
-    found = _read_summary(mcap_file(bag))
-    if found is None:
-        raise BagError(f"{bag}: the MCAP file has no summary (recorder killed? "
-                       f"python -m afc_ros.bag recover {bag})")
-    return found[0]
+    BagError at open for what is not a bag, and for a file without a summary (a recorder
+    killed before it finished: ``python -m afc_ros.bag recover``).
+    """
 
+    def __init__(self, bag: Path) -> None:
+        self.bag = Path(bag)
+        self.path = mcap_file(self.bag)
+        self.metadata = read_metadata(self.bag) if self.bag.is_dir() else None  # metadata.yaml, if any
+        self._file = open(self.path, "rb")
+        try:
+            self._reader = make_reader(self._file, decoder_factories=[DecoderFactory()])
+            found = _summary_of(self._reader)
+        except BaseException:
+            self._file.close()
+            raise
+        if found is None:
+            self._file.close()
+            raise BagError(f"{self.bag}: the MCAP file has no summary (recorder killed? "
+                           f"python -m afc_ros.bag recover {self.bag})")
+        self.summary, recorded = found
+        given = (self.metadata or {}).get("custom_data")
+        #: what the recording run said about itself: metadata.yaml's, else the MCAP's own copy
+        self.custom_data: Dict[str, str] = {str(k): str(v) for k, v in given.items()} if given else recorded
 
-def topics(bag: Path) -> Dict[str, TopicInfo]:
-    """Recorded topics (type, offered QoS, type hash, message count)."""
-    return summary(bag).topics
+    @property
+    def topics(self) -> Dict[str, TopicInfo]:
+        """Recorded topics (type, offered QoS, type hash, message count)."""
+        return self.summary.topics
 
+    @property
+    def start_ns(self) -> Optional[int]:
+        return self.summary.start_ns
 
-def iter_raw(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:
-    """Messages in file order (the recorder's receive order), serialized."""
-    with open(mcap_file(bag), "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(topics=topics, log_time_order=False):
+    @property
+    def end_ns(self) -> Optional[int]:
+        return self.summary.end_ns
+
+    def messages(self, topics: Optional[Iterable[str]] = None) -> Iterator[RawMessage]:
+        """Messages in file order (the recorder's receive order), serialized."""
+        for schema, channel, message in self._reader.iter_messages(topics=topics, log_time_order=False):
             yield RawMessage(channel.topic, schema.name if schema else "", message.log_time,
                              message.publish_time, message.data)
 
-
-def iter_decoded(bag: Path, topics: Optional[Iterable[str]] = None) -> Iterator[DecodedMessage]:
-    """Messages in file order, decoded with the definitions stored in the bag."""
-    with open(mcap_file(bag), "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=False):
+    def decoded(self, topics: Optional[Iterable[str]] = None) -> Iterator[DecodedMessage]:
+        """Messages in file order, decoded with the definitions stored in the bag."""
+        for _, channel, message, decoded in self._reader.iter_decoded_messages(topics=topics, log_time_order=False):
             yield DecodedMessage(channel.topic, message.log_time, message.publish_time, decoded)
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> "BagReader":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 @dataclass
@@ -163,14 +185,21 @@ def _read_summary(path: Path):
     """(BagSummary, custom data) of a finalised file; None if it has no summary (unfinished)."""
     try:
         with open(path, "rb") as f:
-            reader = make_reader(f)
-            s = reader.get_summary()
-            if s is None:
-                return None
-            extra = {}
-            for record in reader.iter_metadata():
-                if record.name == CUSTOM_DATA_RECORD:
-                    extra = dict(record.metadata)
+            return _summary_of(make_reader(f))
+    except (McapError, struct.error, ValueError, EOFError):
+        return None
+
+
+def _summary_of(reader):
+    """(BagSummary, the last custom data record) from an open mcap reader; None without a summary."""
+    try:
+        s = reader.get_summary()
+        if s is None:
+            return None
+        extra: Dict[str, str] = {}
+        for record in reader.iter_metadata():
+            if record.name == CUSTOM_DATA_RECORD:
+                extra = dict(record.metadata)  # the last one: written at close, with the coverage
     except (McapError, struct.error, ValueError, EOFError):
         return None
     summary = BagSummary()

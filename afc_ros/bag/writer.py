@@ -145,7 +145,8 @@ class CrashSafeFile:
 
 
 class BagWriter:
-    """One bag directory being written; ``close()`` finalises it (idempotent)."""
+    """One bag directory being written; ``close()`` (or leaving a ``with`` block) finalises it
+    (idempotent)."""
 
     def __init__(self, path: Path, *, compression: str = "zstd", chunk_size: int = DEFAULT_CHUNK_SIZE,
                  custom_data: Optional[Mapping[str, str]] = None, library: str = "afc_ros") -> None:
@@ -168,6 +169,12 @@ class BagWriter:
         if self.custom_data:  # at open too, so that a recovered bag keeps it (reader.recover)
             self._mcap.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
         self._closed = False
+
+    def __enter__(self) -> "BagWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()  # finalised whatever happened: a bag is readable up to its last message
 
     def add_topic(self, name: str, type_name: str, offered_qos_profiles: Sequence[Mapping[str, Any]],
                   type_description_hash: Optional[str] = None) -> TopicInfo:

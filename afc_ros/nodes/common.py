@@ -166,6 +166,22 @@ class NamedSubscriber:
         return f"waiting for {self.name} on {', '.join(topics)} (wait_for_node)"
 
 
+def deliver_sent(node: Node, timeout_s: float = 1.0) -> None:
+    """Before a node goes: wait (at most ``timeout_s`` in all) until every reliable subscriber
+    acknowledged what the node's publishers sent.  A plant stopped with Ctrl-C otherwise takes
+    its last states with it: the controller had them, a slower recorder not yet, and DDS
+    reports no loss for a writer that is gone."""
+    deadline = time.monotonic() + timeout_s
+    unacknowledged = []
+    for pub in list(node.publishers):
+        left = max(deadline - time.monotonic(), 0.0)
+        if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            unacknowledged.append(pub.topic_name)
+    if unacknowledged:
+        node.get_logger().warning("stopping with messages not acknowledged by every subscriber on "
+                                  + ", ".join(unacknowledged))
+
+
 def settle_heap() -> None:
     """Before the loop starts: collect, then move every object alive now (rclpy, numpy, numba,
     the messages' classes) out of the cyclic collector's reach (gc.freeze).  A full collection
@@ -207,8 +223,9 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
     when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
     before the node is destroyed (the recorder drains what DDS still holds).
 
-    SIGINT and SIGTERM only set a flag: the loop then stops the executor and destroys the
-    node before the context goes down, so no callback ever runs on a dead context.
+    SIGINT and SIGTERM only set a flag: the loop then stops the executor, lets what the node
+    sent reach its subscribers (deliver_sent), and destroys the node before the context goes
+    down, so no callback ever runs on a dead context.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
@@ -229,6 +246,8 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
             spinner.spin_once(timeout_sec=0.1)
         if on_stop is not None and rclpy.ok():
             on_stop(node, spinner)
+        if rclpy.ok():
+            deliver_sent(node)
     finally:
         spinner.shutdown()
         node.destroy_node()

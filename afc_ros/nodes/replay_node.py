@@ -61,7 +61,8 @@ class ReplayNode(Node):
         p = self.params
         self.bag = Path(bag)
         try:
-            recorded = reader.topics(self.bag)
+            with reader.BagReader(self.bag) as bag_file:
+                recorded = bag_file.topics
         except reader.BagError as exc:
             raise ParameterError(f"replay_node: {exc}") from None
         patterns = p["topics"]
@@ -120,29 +121,30 @@ class ReplayNode(Node):
         clock_period = 1.0 / p["clock_rate"]
         first: Optional[int] = None
         start = next_clock = 0.0
-        for m in reader.iter_raw(self.bag, topics=list(self.publishers_by_topic)):
-            if first is None:
-                first = m.log_time_ns + offset_ns
-            if m.log_time_ns < first:
-                continue  # before the start offset
-            if not start:  # the schedule starts at the first message played, not before the skip
-                start = next_clock = time.monotonic()
-            due = start + (m.log_time_ns - first) / 1e9 / rate
-            while True:
-                now = time.monotonic()
-                if self.clock_pub is not None and now >= next_clock:
-                    bag_ns = first + int((now - start) * rate * 1e9)
-                    self.clock_pub.publish(Clock(clock=ns_to_stamp(min(bag_ns, m.log_time_ns))))
-                    next_clock = max(next_clock + clock_period, now)  # late: no burst of /clock
-                    continue
-                if now >= due or self._stop.is_set():
-                    break
-                wake = min(due, next_clock) if self.clock_pub is not None else due
-                time.sleep(max(0.0, wake - now))
-            if self._stop.is_set():
-                return
-            self.publishers_by_topic[m.topic].publish(m.data)
-            self.published += 1
+        with reader.BagReader(self.bag) as recorded:
+            for m in recorded.messages(list(self.publishers_by_topic)):
+                if first is None:
+                    first = m.log_time_ns + offset_ns
+                if m.log_time_ns < first:
+                    continue  # before the start offset
+                if not start:  # the schedule starts at the first message played, not before the skip
+                    start = next_clock = time.monotonic()
+                due = start + (m.log_time_ns - first) / 1e9 / rate
+                while True:
+                    now = time.monotonic()
+                    if self.clock_pub is not None and now >= next_clock:
+                        bag_ns = first + int((now - start) * rate * 1e9)
+                        self.clock_pub.publish(Clock(clock=ns_to_stamp(min(bag_ns, m.log_time_ns))))
+                        next_clock = max(next_clock + clock_period, now)  # late: no burst of /clock
+                        continue
+                    if now >= due or self._stop.is_set():
+                        break
+                    wake = min(due, next_clock) if self.clock_pub is not None else due
+                    time.sleep(max(0.0, wake - now))
+                if self._stop.is_set():
+                    return
+                self.publishers_by_topic[m.topic].publish(m.data)
+                self.published += 1
 
     def _diagnostics(self) -> None:
         self.health.publish(OK, "finished" if self.finished.is_set() else "playing",
