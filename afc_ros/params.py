@@ -21,7 +21,7 @@ from .core.controller import AfcParams
 DOUBLE, INTEGER, BOOL, STRING = "double", "integer", "bool", "string"
 DOUBLE_ARRAY, STRING_ARRAY = "double_array", "string_array"
 
-N_JOINTS = 2  # the package's plant is the two-link arm; the core itself is general in m
+ARM_JOINTS = 2  # the package's plant is the two-link arm; the controller and the reference are general in m
 
 
 class ParameterError(ValueError):
@@ -43,6 +43,7 @@ class ParamSpec:
     choices: Optional[Tuple[str, ...]] = None
     unique: bool = False  # array elements must differ (names)
     empty: bool = False  # a string may be '' (meaning none)
+    per_joint: int = 0  # an array of m (1) or m² (2) entries, m = len(joint_names) (check_joint_sizes)
     read_only: bool = True
 
     def rule(self) -> str:
@@ -55,6 +56,8 @@ class ParamSpec:
         parts = []
         if self.length is not None:
             parts.append(f"of {self.length} elements")
+        if self.per_joint:
+            parts.append("one per joint" if self.per_joint == 1 else "of m x m elements (m joints)")
         if self.low is not None or self.high is not None:
             lo = "(-inf" if self.low is None else ("(" if self.low_open else "[") + f"{self.low:g}"
             hi = "inf)" if self.high is None else f"{self.high:g}]"
@@ -146,13 +149,34 @@ def _arm_specs(prefix: str, whose: str) -> Tuple[ParamSpec, ...]:
     )
 
 
-def _joint_names() -> ParamSpec:
-    return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"),
-                     "Joint names, in the order of every per-joint array", length=N_JOINTS, unique=True)
+def _joint_names(arm: bool = False) -> ParamSpec:
+    if arm:
+        return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"), "Names of the two-link arm's joints, in the "
+                         "order of every per-joint array", length=ARM_JOINTS, unique=True)
+    return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"), "Joint names (m of them), in the order of "
+                     "every per-joint array", unique=True)
 
 
 def _pair(name: str, default: Sequence[float], desc: str, **kw: Any) -> ParamSpec:
-    return ParamSpec(name, DOUBLE_ARRAY, tuple(default), desc, length=N_JOINTS, **kw)
+    """A per-joint array of the two-link arm (the plant's)."""
+    return ParamSpec(name, DOUBLE_ARRAY, tuple(default), desc, length=ARM_JOINTS, **kw)
+
+
+def _per_joint(name: str, default: Sequence[float], desc: str, **kw: Any) -> ParamSpec:
+    """A per-joint array of the controller or the reference: one entry per joint_names."""
+    return ParamSpec(name, DOUBLE_ARRAY, tuple(default), desc, per_joint=1, **kw)
+
+
+def check_joint_sizes(specs: Sequence[ParamSpec], values: Mapping[str, Any], where: str) -> None:
+    """Every per-joint array among ``specs`` has one entry per joint_names (m² for a matrix);
+    ParameterError ``<where>.<name>: needs ...`` otherwise."""
+    m = len(values["joint_names"])
+    for spec in specs:
+        if spec.per_joint:
+            want, got = m ** spec.per_joint, len(values[spec.name])
+            if got != want:
+                raise ParameterError(f"{where}.{spec.name}: needs {want} entries for the {m} joint_names "
+                                     f"({', '.join(values['joint_names'])}), got {got}")
 
 
 _AFC = AfcParams()
@@ -172,7 +196,7 @@ def _wait_for_node(topics: str) -> ParamSpec:
 
 
 PLANT: Tuple[ParamSpec, ...] = (
-    _joint_names(),
+    _joint_names(arm=True),
     _mode("advance one step per received command (deterministic)"),
     ParamSpec("real_time_factor", DOUBLE, 1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
               low=0.0, high=1000.0, read_only=False),
@@ -231,8 +255,8 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               choices=("afc", "pd", "ct")),
     ParamSpec("control_rate", DOUBLE, 1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)",
               low=1.0, high=10000.0),
-    _pair("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
-    _pair("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
+    _per_joint("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
+    _per_joint("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
           low=0.0, high=1e4, low_open=True),
     ParamSpec("trip.max_error", DOUBLE, 0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops "
               "commanding the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
@@ -251,16 +275,16 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),
-    _pair("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
+    _per_joint("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
           "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),
     ParamSpec("afc.eta_f", DOUBLE, _AFC.eta_f, "η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3, read_only=False),
     ParamSpec("afc.eta_g", DOUBLE, _AFC.eta_g, "η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3, read_only=False),
     ParamSpec("afc.eta_delta", DOUBLE, _AFC.eta_delta, "η0, adaptation gain of δ, [C14]", low=0.0, high=1e3,
               read_only=False),
-    _pair("afc.xi_f_bar", _AFC.xi_f_bar, "ξ̄_f, bound of F's approximation error, [C9]", low=0.0, high=1e3),
+    _per_joint("afc.xi_f_bar", _AFC.xi_f_bar, "ξ̄_f, bound of F's approximation error, [C9]", low=0.0, high=1e3),
     ParamSpec("afc.xi_g_bar", DOUBLE_ARRAY, _AFC.xi_g_bar, "Ξ̄_g row-major (m×m), bound of G's approximation error, [C9]",
-              low=0.0, high=1e3, length=N_JOINTS * N_JOINTS),
+              low=0.0, high=1e3, per_joint=2),
     _positive("afc.sigma0", _AFC.sigma0, "σ0 of Assumption 1, G ≥ σ0 I, [C10] (fix 5)", high=1e3),
     ParamSpec("afc.delta0", DOUBLE, _AFC.delta0, "δ(0), [C14] (fix 2; paper: 0)", low=0.0, high=1e3),
     _positive("afc.delta_min", _AFC.delta_min, "Floor of δ: δ' = 0 at δ ≤ δ_min (fix 2)", high=1e3),
@@ -281,11 +305,11 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
 
 REFERENCE: Tuple[ParamSpec, ...] = (
     _joint_names(),
-    _pair("amplitude", (1.0, 1.0), "A of q_d = A sin(omega t + phase) + offset [rad]", low=-100.0, high=100.0,
+    _per_joint("amplitude", (1.0, 1.0), "A of q_d = A sin(omega t + phase) + offset [rad]", low=-100.0, high=100.0,
           read_only=False),
-    _pair("omega", (1.0, 1.0), "Angular frequency of the reference [rad/s]", low=0.0, high=1e3, read_only=False),
-    _pair("phase", (0.0, 0.0), "Phase of the reference [rad]", low=-math.pi, high=math.pi, read_only=False),
-    _pair("offset", (0.0, 0.0), "Offset of the reference [rad]", low=-100.0, high=100.0, read_only=False),
+    _per_joint("omega", (1.0, 1.0), "Angular frequency of the reference [rad/s]", low=0.0, high=1e3, read_only=False),
+    _per_joint("phase", (0.0, 0.0), "Phase of the reference [rad]", low=-math.pi, high=math.pi, read_only=False),
+    _per_joint("offset", (0.0, 0.0), "Offset of the reference [rad]", low=-100.0, high=100.0, read_only=False),
     ParamSpec("publish_rate", DOUBLE, 100.0, "Rate of /reference messages, on the node's clock [Hz]",
               low=0.1, high=10000.0),
     ParamSpec("horizon_points", INTEGER, 20, "How far ahead of now /reference reaches, in points",
@@ -361,6 +385,7 @@ def validate(node: str, values: Mapping[str, Any], source: str) -> Dict[str, Any
             out[key] = spec.check(value)
         except ParameterError as exc:
             raise ParameterError(f"{source}: {node}.{key}: {exc}") from None
+    check_joint_sizes(SCHEMAS[node], out, f"{source}: {node}")
     return out
 
 

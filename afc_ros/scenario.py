@@ -207,6 +207,9 @@ def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Contro
         basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
         law = _compiled("CompiledAdaptiveFuzzyController") if compiled else AdaptiveFuzzyController
         return law(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
+    if len(p["lambda_gains"]) != 2:
+        raise ParameterError(f"controller_node.controller_type: {kind} uses the two-link arm's model (model.*), so "
+                             f"joint_names must name 2 joints, not {len(p['lambda_gains'])}; afc works for any number")
     model = TwoLinkArm(arm_params(p, "model"))
     if kind == "ct":
         law = _compiled("CompiledComputedTorqueController") if compiled else ComputedTorqueController

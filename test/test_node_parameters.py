@@ -38,7 +38,10 @@ def bad_file(tmp_path, body: str):
     (PlantNode, "plant_node:\n  ros__parameters:\n    step_size: 1\n", r"step_size: must be a double in \(0, 0.1\], got 1"),
     (PlantNode, "plant_node:\n  ros__parameters:\n    substeps: 0\n", r"substeps: must be an integer in \[1, 1000\]"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    afc: {eps0: -0.1}\n", r"afc.eps0: must be a double in \(0, 10\]"),
-    (ControllerNode, "controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n", r"lambda_gains: must be a double_array of 2"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n",
+     r"controller_node.lambda_gains: needs 2 entries for the 2 joint_names \(joint1, joint2\), got 1"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    joint_names: [a, b, c]\n",
+     r"controller_node.lambda_gains: needs 3 entries for the 3 joint_names \(a, b, c\), got 2"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
     (ReferenceNode, "reference_node:\n  ros__parameters:\n    horizon_points: 3\n", r"must cover at least two publish periods"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    contro_rate: 500.0\n",
@@ -98,6 +101,9 @@ def test_runtime_changes_are_validated_and_applied(context):
         good = set_remote(context, executor, "controller_node", [Parameter("afc.eta_f", value=0.2)])
         assert good[0].successful
         assert node.law.params.eta_f == 0.2 and node.get_parameter("afc.eta_f").value == 0.2
+        assert node.params["afc.eta_f"] == 0.2  # committed after rclpy stored it (post-set callback)
+        trip = set_remote(context, executor, "controller_node", [Parameter("trip.max_error", value=0.7)])
+        assert trip[0].successful and node.loop.config.trip_max_error == 0.7
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -174,3 +180,51 @@ def test_replay_refuses_a_missing_bag_and_unmatched_topics(tmp_path):
             ReplayNode(bag, context=ctx, parameter_overrides=[Parameter("topics", value=["/nothing*"])])
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_a_controller_for_three_joints(context):
+    """The ROS layer is as general in m as the core: joint_names of three joints and every
+    per-joint array of three (Ξ̄_g of nine) make a 3-joint afc controller (729 rules) that
+    answers 3-joint states with 3-joint commands."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+
+    from afc_ros.core.reference import ReferenceSample
+    from afc_ros.nodes import qos
+    from afc_ros.nodes.outgoing import ns_to_stamp, sampled_to_trajectory
+
+    from conftest import spin_until
+
+    joints = ["a", "b", "c"]
+    three = [Parameter("joint_names", value=joints), Parameter("lambda_gains", value=[30.0] * 3),
+             Parameter("k0_gains", value=[5.0] * 3), Parameter("effort_limit", value=[0.0] * 3),
+             Parameter("afc.xi_f_bar", value=[0.2] * 3), Parameter("afc.xi_g_bar", value=[0.2] * 9)]
+    node = ControllerNode(context=context, parameter_overrides=three)
+    probe = rclpy.create_node("probe", context=context)
+    executor = events_executor(context=context)
+    for n in (node, probe):
+        executor.add_node(n)
+    commands = []
+    probe.create_subscription(Float64MultiArray, "/effort_controller/commands", lambda m: commands.append(tuple(m.data)),
+                              qos.inbound(qos.COMMAND))
+    states = probe.create_publisher(JointState, "/joint_states", qos.STATE)
+    reference = probe.create_publisher(JointTrajectory, "/reference", qos.REFERENCE)
+    try:
+        spin_until(lambda: executor.spin_once(timeout_sec=0.01),
+                   lambda: node.cmd_pub.get_subscription_count() >= 1 and states.get_subscription_count() >= 1
+                   and reference.get_subscription_count() >= 1, "the probe matched", PROGRESS_TIMEOUT)
+        flat = ReferenceSample((0.0,) * 3, (1.0,) * 3, (0.0,) * 3)
+        reference.publish(sampled_to_trajectory(0, 1_000_000, joints, [flat] * 20))
+        for k in range(10):
+            msg = JointState(name=joints, position=[0.1, 0.2, 0.3], velocity=[0.0] * 3)
+            msg.header.stamp = ns_to_stamp(k * 1_000_000)
+            states.publish(msg)
+            spin_until(lambda: executor.spin_once(timeout_sec=0.01), lambda: len(commands) > k,
+                       f"the command answering state {k}", PROGRESS_TIMEOUT)
+        assert len(commands) == 10 and all(len(c) == 3 for c in commands)
+        assert node.law.basis.n_rules == 729 and node.loop.counters.updates == 10
+    finally:
+        executor.shutdown()
+        for n in (node, probe):
+            n.destroy_node()

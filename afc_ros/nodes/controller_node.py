@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Dict, Optional, Sequence
+from typing import Callable, Dict, Optional, Sequence
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -69,7 +69,7 @@ class ControllerNode(Node):
         self.loop.hold = not self._named.opened
         self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
         self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
-        self.params.on_change(self._apply_params)
+        self.params.on_change(self._prepare_params)
         self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
 
     # ------------------------------------------------------------------ inputs
@@ -145,17 +145,25 @@ class ControllerNode(Node):
             self.get_logger().info(text)
 
     # ------------------------------------------------------------------ parameters
-    def _apply_params(self, values: dict, changed: dict) -> None:
-        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law, the trip
-        bounds trip.*, and wait_for_node until the first update."""
-        if "wait_for_node" in changed:
-            self._named.rename(values["wait_for_node"])
+    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
+        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law (built and
+        checked here: a pd or ct law has none), the trip bounds trip.*, and wait_for_node
+        until the first update."""
+        gains = None
         if any(name.startswith("afc.") for name in changed):
             if self.kind != "afc":
                 raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
-            self.law.params = afc_params(values)
-        if any(name.startswith("trip.") for name in changed):
-            self.loop.reconfigure(trip_max_error=values["trip.max_error"], trip_max_kappa=values["trip.max_kappa"])
+            gains = afc_params(values)
+
+        def commit() -> None:
+            if "wait_for_node" in changed:
+                self._named.rename(values["wait_for_node"])
+            if gains is not None:
+                self.law.params = gains
+            if any(name.startswith("trip.") for name in changed):
+                self.loop.reconfigure(trip_max_error=values["trip.max_error"], trip_max_kappa=values["trip.max_kappa"])
+
+        return commit
 
     # ------------------------------------------------------------------ diagnostics
     def _check_single_plant(self) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Dict, Iterable, Optional, Sequence
+from typing import Callable, Dict, Iterable, Optional, Sequence
 
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -59,7 +59,7 @@ class PlantNode(Node):
         self._grace_timer = None  # real time: one-shot, armed by a tick that waits for its command
         self.create_timer(POLL_S, self._poll, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
-        self.params.on_change(self._apply_params)
+        self.params.on_change(self._prepare_params)
         self.get_logger().info(
             f"{p['mode']} mode, step {p['step_size'] * 1e3:g} ms x {p['substeps']} RK4 sub-steps; "
             + ("waiting for a controller on " + self.cmd_sub.topic_name if p["wait_for_controller"] else "starting"))
@@ -170,15 +170,19 @@ class PlantNode(Node):
             self.get_logger().info(text)
 
     # ------------------------------------------------------------------ parameters
-    def _apply_params(self, values: dict, changed: dict) -> None:
-        """The runtime parameters: real_time_factor re-paces a running real-time plant;
-        wait_for_node applies until the plant started."""
-        if "wait_for_node" in changed:
-            self._named.rename(values["wait_for_node"])
-        if "real_time_factor" in changed:
-            self.loop.reconfigure(real_time_factor=values["real_time_factor"])
-            if self._step_timer is not None and self.loop.running:
-                self._start_step_timer()
+    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
+        """The runtime parameters (validated by their specs; nothing more to check):
+        real_time_factor re-paces a running real-time plant; wait_for_node applies until the
+        plant started."""
+        def commit() -> None:
+            if "wait_for_node" in changed:
+                self._named.rename(values["wait_for_node"])
+            if "real_time_factor" in changed:
+                self.loop.reconfigure(real_time_factor=values["real_time_factor"])
+                if self._step_timer is not None and self.loop.running:
+                    self._start_step_timer()
+
+        return commit
 
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and

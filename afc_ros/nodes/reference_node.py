@@ -11,7 +11,7 @@ are those the offline simulation uses, bit for bit.
 from __future__ import annotations
 
 import sys
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
@@ -57,7 +57,7 @@ class ReferenceNode(Node):
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
-        self.params.on_change(self._apply_params)
+        self.params.on_change(self._prepare_params)
         self._publish()
 
     def _publish(self) -> None:
@@ -85,15 +85,19 @@ class ReferenceNode(Node):
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: republishing from now")
         self._publish()
 
-    def _apply_params(self, values: dict, changed: dict) -> None:
-        """The reference's shape (amplitude, omega, phase, offset), and wait_for_node until
-        the first message."""
-        if "wait_for_node" in changed:
-            self._named.rename(values["wait_for_node"])
-        if set(changed) <= {"wait_for_node"}:
-            return
-        self.reference = build_reference(values)
-        self.next_index = 0  # republish the horizon from now on with the new shape
+    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
+        """The reference's shape (amplitude, omega, phase, offset: built here), and
+        wait_for_node until the first message."""
+        shape = build_reference(values) if set(changed) - {"wait_for_node"} else None
+
+        def commit() -> None:
+            if "wait_for_node" in changed:
+                self._named.rename(values["wait_for_node"])
+            if shape is not None:
+                self.reference = shape
+                self.next_index = 0  # republish the horizon from now on with the new shape
+
+        return commit
 
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and

@@ -15,7 +15,7 @@ from __future__ import annotations
 import array
 import difflib
 import math
-from typing import Any, Callable, Dict, Iterable, List
+from typing import Any, Callable, Dict, Iterable, List, Optional, Tuple
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..params import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, SCHEMAS, STRING, STRING_ARRAY, TOOLS,
-                      ParameterError, ParamSpec)
+                      ParameterError, ParamSpec, check_joint_sizes)
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -35,7 +35,8 @@ _ROS_TYPE = {
     STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
 }
 
-Apply = Callable[[Dict[str, Any], Dict[str, Any]], None]  # (all values, the changed ones)
+Commit = Callable[[], None]
+Prepare = Callable[[Dict[str, Any], Dict[str, Any]], Optional[Commit]]  # (all values, the changed ones) -> commit
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -63,19 +64,24 @@ def _plain(value: Any) -> Any:
 class NodeParameters:
     """The validated parameter values of one node, kept in sync with ROS.
 
-    ``apply(values, changed)`` is called with the full new set of values and the changed ones
-    after a runtime change was validated; it must build whatever it needs first and swap at
-    the end (raising ParameterError rejects the change and leaves the node as it was).  Which
-    parameters may change at all is the table's ``read_only`` flag, which the descriptors make
-    rclpy enforce before this class is asked.
+    A runtime change goes in two steps.  rclpy's on-set callback validates it: each value
+    against its ParamSpec, then the node's ``prepare(values, changed)`` (the full new set and
+    the changed ones) builds whatever the change needs and returns the commit, a function
+    without arguments that only swaps (or None); raising ParameterError rejects the change and
+    leaves the node as it was.  Once rclpy has stored the values, its post-set callback
+    updates ``values`` and runs the commit: the node then sees the new values everywhere,
+    ``get_parameter`` included.  Which parameters may change at all is the table's
+    ``read_only`` flag, which the descriptors make rclpy enforce before this class is asked.
     """
 
     def __init__(self, node: Node, specs: Iterable[ParamSpec]) -> None:
         self._node = node
         self._specs = {s.name: s for s in specs}
-        self._apply: Apply | None = None
+        self._prepare: Optional[Prepare] = None
+        self._pending: Optional[Tuple[Dict[str, Any], Optional[Commit]]] = None  # validated, not yet stored
         self.values: Dict[str, Any] = {}
         node.add_on_set_parameters_callback(self._on_set)
+        node.add_post_set_parameters_callback(self._on_stored)
         for spec in self._specs.values():
             try:
                 self._declare(spec)
@@ -87,6 +93,8 @@ class NodeParameters:
                 raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
         self._refuse_unknown()
+        if "joint_names" in self.values:
+            check_joint_sizes(self._specs.values(), self.values, node.get_name())
 
     def _declare(self, spec: ParamSpec) -> None:
         """declare_parameter; an empty array default is declared by its type, then set, since
@@ -117,9 +125,9 @@ class NodeParameters:
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise ParameterError(f"{self._node.get_name()}: unknown parameter '{unknown[0]}'{hint}")
 
-    def on_change(self, apply: Apply) -> None:
-        """Start accepting runtime changes of the non-read-only parameters through ``apply``."""
-        self._apply = apply
+    def on_change(self, prepare: Prepare) -> None:
+        """Start accepting runtime changes of the non-read-only parameters through ``prepare``."""
+        self._prepare = prepare
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
@@ -134,16 +142,26 @@ class NodeParameters:
                 new[p.name] = spec.check(_plain(p.value))
             except ParameterError as exc:
                 return SetParametersResult(successful=False, reason=f"{self._node.get_name()}.{p.name}: {exc}")
-        if self._apply is None or not new:  # still declaring: validation only
+        if self._prepare is None or not new:  # still declaring: validation only
             return SetParametersResult(successful=True)
         merged = {**self.values, **new}
         changed = {k: v for k, v in new.items() if v != self.values.get(k)}
         if not changed:
             return SetParametersResult(successful=True)
         try:
-            self._apply(merged, changed)
+            if "joint_names" in merged:
+                check_joint_sizes(self._specs.values(), merged, self._node.get_name())
+            commit = self._prepare(merged, changed)
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self.values = merged
+        self._pending = (merged, commit)
         return SetParametersResult(successful=True)
+
+    def _on_stored(self, params: List[Parameter]) -> None:
+        """rclpy stored a change that _on_set accepted: make it the node's."""
+        if self._pending is None:
+            return
+        (self.values, commit), self._pending = self._pending, None
+        if commit is not None:
+            commit()
 
