@@ -10,7 +10,7 @@ malformed message can never become a NaN torque.  (Building messages: afc_ros.no
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, NamedTuple, Sequence, Tuple
 
 from .core.reference import SampledTrajectory
 from .core.timing import NS_PER_S

@@ -24,7 +24,7 @@ import numpy as np
 
 from afc_ros.core import kernels
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
-from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
+from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.scenario import build_controller, build_plant, build_reference, initial_state, load_scenario
