@@ -21,7 +21,8 @@ itself (controller or plant) also flags the run as diverged, samples kept.  ``me
 carries every node's last /diagnostics report (``final_diagnostics``).
 
 Before computing, each bag is checked (``BagRun.completeness``): a record that starts after
-t = 0, misses states in between, has states without a reference sample or lost messages is
+t = 0, ends before its recorded duration (without a fault that ended the run), misses states
+in between, has states without a reference sample or lost messages is
 refused with one line saying what is missing, unless ``--allow-partial``; then the metrics
 cover the part that is there and say so (``span_s``, ``partial``), as does the table.
 
@@ -72,10 +73,10 @@ class Completeness:
         return "; ".join(self.problems)
 
 
-def _spans(ticks: Sequence[int], step_ns: int) -> str:
-    """``0.257-0.300 s`` for runs of missing ticks, the first three."""
-    return ", ".join(f"{a * step_ns / NS_PER_S:.3f}-{b * step_ns / NS_PER_S:.3f} s" for a, b in ticks[:3]) + (
-        ", ..." if len(ticks) > 3 else "")
+def _spans(holes: Sequence[Tuple[int, int]], step_ns: int) -> str:
+    """``0.257-0.300 s`` for the (first, last) missing ticks of each hole, the first three."""
+    return ", ".join(f"{a * step_ns / NS_PER_S:.3f}-{b * step_ns / NS_PER_S:.3f} s" for a, b in holes[:3]) + (
+        ", ..." if len(holes) > 3 else "")
 
 
 def _pick(topics: Dict[str, str], type_name: str, suffix: str, bag: Path, required: bool = True) -> Optional[str]:
@@ -194,7 +195,7 @@ class BagRun:
                 keep = i + 1 if finite else i
                 break
         ticks = ticks[:keep]
-        loop_errors = [f"{name}: {text}" for name, text in self.errors if name.endswith(LOOP_STATUSES)]
+        loop_errors = self._loop_errors()
         if loop_errors and not diverged:  # the nodes saw what the samples may not show (yet)
             diverged, message = True, "ERROR on /diagnostics: " + "; ".join(loop_errors)
         return SimResult(t=np.array([k * step / NS_PER_S for k in ticks]), x=x[:keep], qd=qd[:keep], dqd=dqd[:keep],
@@ -213,8 +214,9 @@ class BagRun:
         return out
 
     def completeness(self) -> Completeness:
-        """Missing start (the first state after t = 0), states missing in between, states
-        without a reference sample, and messages the recorder lost or did not write."""
+        """Missing start (the first state after t = 0), a missing end (the last state before
+        the recorded duration, unless the loop reported a fault), states missing in between,
+        states without a reference sample, and messages the recorder lost or did not write."""
         step = self.step_ns()
         ticks = sorted(t // step for t in self.states if t % step == 0)
         if not ticks:
@@ -227,6 +229,11 @@ class BagRun:
         if holes:
             missing = sum(b - a + 1 for a, b in holes)
             problems.append(f"{missing} states missing in {len(holes)} gaps ({_spans(holes, step)})")
+        if "duration" in self.facts and not self._loop_errors():
+            end = int(round(float(self.facts["duration"]) * NS_PER_S / step))
+            if ticks[-1] < end:  # a run that stopped early on a fault says so on /diagnostics: not this
+                problems.append(f"the record ends at t = {ticks[-1] * step / NS_PER_S:.3f} s, before the end of the "
+                                f"{float(self.facts['duration']):g} s run")
         unreferenced = [k for k in ticks if k * step not in self.references]
         if unreferenced:
             problems.append(f"{len(unreferenced)} states without a reference sample (the first at t = "
@@ -236,6 +243,10 @@ class BagRun:
             problems.append(f"{sum(lost.values())} messages lost on the way to the recorder or not written ("
                             + ", ".join(f"{name} {n}" for name, n in lost.items()) + ")")
         return Completeness(ticks[0] * step / NS_PER_S, ticks[-1] * step / NS_PER_S, tuple(problems))
+
+    def _loop_errors(self) -> List[str]:
+        """The ERRORs the loop's own nodes (controller, plant) reported."""
+        return [f"{name}: {text}" for name, text in self.errors if name.endswith(LOOP_STATUSES)]
 
     def lost_messages(self) -> Dict[str, int]:
         """Per topic, messages the recorder counted as lost upstream or as received but not

@@ -53,7 +53,10 @@ def _state_order(msg: Any, joints: Sequence[str]) -> List[int]:
 
 def joint_state_to_x(msg: Any, joints: Sequence[str]) -> Tuple[int, Tuple[float, ...]]:
     """(stamp in ns, x = [q1, q1', q2, q2', ...]) in ``joints`` order."""
-    order = _state_order(msg, joints)
+    return _state(msg, _state_order(msg, joints))
+
+
+def _state(msg: Any, order: List[int]) -> Tuple[int, Tuple[float, ...]]:
     x: List[float] = []
     for i in order:
         x += (msg.position[i], msg.velocity[i])
@@ -73,8 +76,8 @@ class StateSample(NamedTuple):
 
 def joint_state_sample(msg: Any, joints: Sequence[str]) -> StateSample:
     """joint_state_to_x plus the effort, by the same rules."""
-    t_ns, x = joint_state_to_x(msg, joints)
     order = _state_order(msg, joints)
+    t_ns, x = _state(msg, order)
     effort = tuple(msg.effort[i] for i in order) if len(msg.effort) == len(msg.name) else (math.nan,) * len(order)
     return StateSample(t_ns, x, effort)
 

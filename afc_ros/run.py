@@ -15,7 +15,6 @@ made no step for 10 s.
 Exit status: 0 tracked; 1 diverged, stalled, a node reported ERROR, a partial record or a run that
 failed (the runs that finished are written); 2 bad arguments or files (nothing run); 130 interrupted
 before any run finished.
-or scenario.
 """
 
 from __future__ import annotations

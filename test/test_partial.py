@@ -80,6 +80,7 @@ def test_a_complete_bag_is_analysed_whole(full_bag, tmp_path):
      "the record starts at t = 0.257 s: the first 257 states are missing"),
     ("gap", stamp_in("/joint_states", 0.5, 0.6), "100 states missing in 1 gaps (0.500-0.599 s)"),
     ("no reference", stamp_in("/reference", 0.3, 0.4), "states without a reference sample (the first at t = 0.3"),
+    ("missing end", stamp_in("/joint_states", 1.2, 2.0), "the record ends at t = 1.199 s, before the end of the 1.5 s run"),
 ])
 def test_a_partial_bag_is_refused_in_one_line_unless_asked_for_the_part_there(full_bag, tmp_path, case, drop,
                                                                              expected):

@@ -2,8 +2,10 @@
 (a state, a reference, a command, a tick of a timer, a time jump) with the times they need
 passed in, and return what to send.  The nodes convert messages and own timers and
 publishers; every rule of the protocol (lockstep handshake, duplicates, grids, timeouts,
-trips, holds) lives here and is tested by direct calls with a fake clock
-(test/test_loop_*.py).  doc/architecture.md shows how a state flows through them.
+trips, the command grace) lives here and is tested by direct calls with a fake clock
+(test/test_loop_*.py).  What only DDS can tell stays in the nodes: whether a subscriber is
+matched (the first command waits for the plant's), whether a named node subscribed
+(wait_for_node).  doc/architecture.md shows how a state flows through them.
 """
 
 from __future__ import annotations

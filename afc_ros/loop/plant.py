@@ -162,8 +162,9 @@ class PlantLoop:
     def on_tick(self, now: float) -> List[State]:
         """A real-time tick: step now if the latest state's command is in (or commands
         stopped), else start waiting for it (``awaiting``: the node arms the grace timer, and
-        ``on_grace_over`` ends the wait).  A wait still open at the next tick (an overrun)
-        ends first, held: then two states go out.  Nothing before the clock runs."""
+        ``on_grace_over`` ends the wait).  A wait still open at this tick (an overrun) ends
+        first, held; this tick then waits anew for the command of that state (two states go
+        out only if commands have stopped).  Nothing before the clock runs."""
         if self.diverged is not None or not self.running:
             return []
         period = self.config.period_s()

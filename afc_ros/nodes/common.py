@@ -154,7 +154,9 @@ class NamedSubscriber:
         if not self.opened:
             missing = self.missing()
             if missing:
-                self._node.get_logger().info(self.waiting(missing), throttle_duration_sec=5.0)
+                self._node.get_logger().info(self.waiting(missing) + "; every subscriber listed on those topics must "
+                                             "match, so one with an incompatible QoS keeps the loop waiting",
+                                             throttle_duration_sec=5.0)
             else:
                 self.opened = True
                 self._node.get_logger().info(f"{self.name} subscribed and matched")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, Dict, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -55,7 +55,7 @@ class ControllerNode(Node):
         self._command_out = CommandOut()
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
-        self._said: Dict[str, float] = {}  # notification kind -> wall time it was last logged
+        self._said_off_period = -1e9  # wall time the off-period warning was last logged
         self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
 
         self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
@@ -117,12 +117,12 @@ class ControllerNode(Node):
         the plant's subscription is matched: lost, it would stall the lockstep loop for good."""
         if command is None:
             return
-        if command.internals is not None:
-            self.state_pub.publish(self._state_out(command.t_ns, command.internals))
         if self._plant_matched or self._gate.open():
-            self._publish_command(command.effort)
+            self._publish_command(command.effort)  # first: the plant waits for it
         else:
             self.unsent = command.effort  # a newer command supersedes a held one
+        if command.internals is not None:
+            self.state_pub.publish(self._state_out(command.t_ns, command.internals))
 
     def _publish_command(self, effort: Sequence[float]) -> None:
         self._plant_matched, self.unsent = True, None
@@ -130,15 +130,17 @@ class ControllerNode(Node):
 
     def _notify(self, kind: str, level: int, text: str) -> None:
         """The loop's notifications in the log: a trip at once with a /diagnostics report (a
-        short run may end before the next one), warnings at most every 5 s per kind."""
+        short run may end before the next one); states off the control period at most every
+        5 s (they can come at every tick); the others each time (they come once per event)."""
         if level == ERROR:
             self.get_logger().error(text.replace("call reset_trip", f"call {self.get_fully_qualified_name()}/reset_trip"))
             self.publish_diagnostics()
             return
-        now = time.monotonic()
-        if level == WARN and kind == "off_period" and now - self._said.get(kind, -1e9) < 5.0:
-            return
-        self._said[kind] = now
+        if kind == "off_period":
+            now = time.monotonic()
+            if now - self._said_off_period < 5.0:
+                return
+            self._said_off_period = now
         if level == WARN:  # one call site per severity: rclpy's logger refuses a site changing it
             self.get_logger().warning(text)
         else:

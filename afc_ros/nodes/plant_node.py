@@ -74,6 +74,8 @@ class PlantNode(Node):
 
     def _poll(self) -> None:
         now = time.monotonic()
+        if self.loop.diverged is not None:
+            return
         if not self.loop.started:
             if self._ready():
                 waits = self.params["wait_for_controller"]
@@ -118,7 +120,9 @@ class PlantNode(Node):
     def _tick(self) -> None:
         self._publish(self.loop.on_tick(time.monotonic()))
         if self.loop.awaiting:
-            self._grace_timer.reset()
+            self._grace_timer.reset()  # (re)armed: a full grace from this tick
+        else:
+            self._grace_timer.cancel()  # an overrun wait ended at this tick: nothing left to wait for
 
     def _grace_over(self) -> None:
         self._grace_timer.cancel()

@@ -18,8 +18,7 @@ import math
 from typing import Any, Callable, Dict, Iterable, List, Optional, Tuple
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                               ParameterUninitializedException)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -84,7 +83,7 @@ class NodeParameters:
         node.add_post_set_parameters_callback(self._on_stored)
         for spec in self._specs.values():
             try:
-                self._declare(spec)
+                node.declare_parameter(spec.name, spec.default, descriptor(spec))
             except (InvalidParameterTypeException, InvalidParameterValueException):
                 # rclpy's own type or range check, or ours: one message form either way.  The
                 # offending value is only reachable through rclpy's private override table.
@@ -95,21 +94,6 @@ class NodeParameters:
         self._refuse_unknown()
         if "joint_names" in self.values:
             check_joint_sizes(self._specs.values(), self.values, node.get_name())
-
-    def _declare(self, spec: ParamSpec) -> None:
-        """declare_parameter; an empty array default is declared by its type, then set, since
-        rclpy takes ``[]`` for a byte array and would refuse a string array from a file."""
-        if not (spec.type in (DOUBLE_ARRAY, STRING_ARRAY) and len(spec.default) == 0):
-            self._node.declare_parameter(spec.name, spec.default, descriptor(spec))
-            return
-        if spec.read_only:
-            raise ValueError(f"{spec.name}: an empty array default needs read_only=False (it is set after declaring)")
-        kind = Parameter.Type.STRING_ARRAY if spec.type == STRING_ARRAY else Parameter.Type.DOUBLE_ARRAY
-        self._node.declare_parameter(spec.name, kind, descriptor(spec))
-        try:
-            self._node.get_parameter(spec.name)
-        except ParameterUninitializedException:  # not given: the default
-            self._node.set_parameters([Parameter(spec.name, kind, [])])
 
     def _refuse_unknown(self) -> None:
         """A value in the node's --params-file section that no parameter uses is a typo: refuse.
@@ -133,6 +117,7 @@ class NodeParameters:
         return self.values[name]
 
     def _on_set(self, params: List[Parameter]) -> SetParametersResult:
+        self._pending = None  # a change another callback refused after ours never reaches _on_stored
         new: Dict[str, Any] = {}
         for p in params:
             spec = self._specs.get(p.name)
@@ -159,7 +144,7 @@ class NodeParameters:
 
     def _on_stored(self, params: List[Parameter]) -> None:
         """rclpy stored a change that _on_set accepted: make it the node's."""
-        if self._pending is None:
+        if self._pending is None or not {p.name for p in params} & set(self._specs):
             return
         (self.values, commit), self._pending = self._pending, None
         if commit is not None:
