@@ -56,12 +56,14 @@ def run_metrics(
 
 
 def write_runs(out: Optional[Path], name: str, joints: Sequence[str], runs: Sequence[Tuple[str, SimResult, Dict]],
-               title_suffix: str = "") -> None:
-    """One run: ``out/metrics.json`` + figures; several: ``out/<controller>/`` each, overlays and
+               title_suffix: str = "", per_kind: Optional[bool] = None) -> None:
+    """One run: ``out/metrics.json`` + figures; several (or ``per_kind``: the run tool when it
+    planned several and fewer finished): ``out/<controller>/`` each, overlays and
     ``out/summary.json`` in ``out``.  Prints the table (and where the results are)."""
+    per_kind = len(runs) > 1 if per_kind is None else per_kind
     if out is not None:
         for kind, result, doc in runs:
-            run_dir = out if len(runs) == 1 else out / kind
+            run_dir = out / kind if per_kind else out
             write_metrics(doc, run_dir)
             write_figures([(kind, result)], run_dir, f"{name} / {kind}{title_suffix}", joints)
         if len(runs) > 1:

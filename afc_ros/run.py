@@ -217,7 +217,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         runs.append((kind, result, analysed.metrics(result, checked)))
     if not runs:
         return 1 if failed else 130
-    write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})")
+    write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})", per_kind=len(plan) > 1)  # beside its bag
     return 1 if failed or any(r.diverged or d["errors_reported"] or d["partial"] for _, r, d in runs) else 0
 
 

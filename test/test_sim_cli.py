@@ -136,5 +136,5 @@ def test_a_run_that_fails_is_reported_and_the_finished_runs_are_kept(tmp_path, m
     err = capsys.readouterr().err
     assert code == 1
     assert "error: paper_a / pd: the run failed" in err and "ValueError: boom inside the run" in err
-    doc = json.loads(next((tmp_path / "out").rglob("metrics.json")).read_text())
+    doc = json.loads((tmp_path / "out" / "afc" / "metrics.json").read_text())  # beside its bag
     assert doc["controller"] == "afc" and doc["samples"] == 300
