@@ -118,10 +118,11 @@ class PlantNode(Node):
             self._start_step_timer()
 
     def _tick(self) -> None:
+        was_awaiting = self.loop.awaiting
         self._publish(self.loop.on_tick(time.monotonic()))
         if self.loop.awaiting:
             self._grace_timer.reset()  # (re)armed: a full grace from this tick
-        else:
+        elif was_awaiting:
             self._grace_timer.cancel()  # an overrun wait ended at this tick: nothing left to wait for
 
     def _grace_over(self) -> None:
