@@ -168,6 +168,12 @@ class NamedSubscriber:
         return f"waiting for {self.name} on {', '.join(topics)} (wait_for_node)"
 
 
+def publisher_names(node: Node, topic: str) -> List[str]:
+    """The publishers of ``topic`` the graph knows, as ``/ns/node`` (a dead process stays
+    listed for its lease, about 20 s): lockstep allows exactly one per loop topic."""
+    return sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in node.get_publishers_info_by_topic(topic))
+
+
 def deliver_sent(node: Node, timeout_s: float = 1.0) -> None:
     """Before a node goes: wait (at most ``timeout_s`` in all) until every reliable subscriber
     acknowledged what the node's publishers sent.  A plant stopped with Ctrl-C otherwise takes

@@ -26,8 +26,8 @@ from ..loop.controller import Command, ControllerLoop, ControllerLoopConfig, Sta
 from ..params import CONTROLLER, ParameterError
 from ..scenario import afc_params, build_controller
 from . import qos
-from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, run_node,
-                     steady_clock)
+from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, publisher_names,
+                     run_node, steady_clock)
 from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
@@ -172,12 +172,11 @@ class ControllerNode(Node):
         """Lockstep answers every state: a second plant on the domain (a stray process, a
         replayed bag) makes the law follow two arms at once, seen as time jumps back and forth.
         Named in a warning and on /diagnostics, as the plant names a second controller."""
-        infos = self.get_publishers_info_by_topic(self.state_sub.topic_name)
-        self.state_publishers = sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos) \
-            if len(infos) > 1 else []
+        names = publisher_names(self, self.state_sub.topic_name)
+        self.state_publishers = names if len(names) > 1 else []
         if self.state_publishers:
             self.get_logger().warning(
-                f"lockstep: {len(infos)} publishers on {self.state_sub.topic_name} ({', '.join(self.state_publishers)}; "
+                f"lockstep: {len(names)} publishers on {self.state_sub.topic_name} ({', '.join(names)}; "
                 "a dead one stays listed for about 20 s); every state is answered, so exactly one plant may publish",
                 throttle_duration_sec=5.0)
 

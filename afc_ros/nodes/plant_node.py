@@ -25,7 +25,7 @@ from ..messages import Rejected, command_to_effort
 from ..params import PLANT
 from ..scenario import build_plant, initial_state
 from . import qos
-from .common import Health, MatchGate, NamedSubscriber, log_numerics, run_node, steady_clock
+from .common import Health, MatchGate, NamedSubscriber, log_numerics, publisher_names, run_node, steady_clock
 from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -96,12 +96,13 @@ class PlantNode(Node):
         the protocol.  Warned and counted on /diagnostics; the plant does not pause, because a
         killed controller stays in the DDS graph for its lease (about 20 s here) and pausing
         would stall the restart it is waiting for."""
-        self.command_publishers = self.count_publishers(self.cmd_sub.topic_name)
+        names = publisher_names(self, self.cmd_sub.topic_name)
+        self.command_publishers = len(names)
         if self.command_publishers > 1:
             self.get_logger().warning(
-                f"lockstep: {self.command_publishers} publishers on {self.cmd_sub.topic_name} (a dead one stays "
-                "listed for about 20 s); each command advances the plant one step, so exactly one controller "
-                "may publish", throttle_duration_sec=5.0)
+                f"lockstep: {self.command_publishers} publishers on {self.cmd_sub.topic_name} ({', '.join(names)}; "
+                "a dead one stays listed for about 20 s); each command advances the plant one step, so exactly one "
+                "controller may publish", throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------------ stepping
     def _on_command(self, msg: Float64MultiArray) -> None:

@@ -239,8 +239,7 @@ class RecorderNode(Node):
         width = max((len(n) for n in self.counts), default=5)
         lines = [f"  {name:<{width}}  received {c.received:>8}  written {c.written:>8}"
                  + (f"  LOST {c.lost}" if c.lost else "")
-                 + f"  {cov.describe(doc)}" for (name, c), doc in zip(self.counts.items(),
-                                                                    self._coverage_documents().values())]
+                 + f"  {cov.describe(self.coverage[name].document())}" for name, c in self.counts.items()]
         lines += [f"  {name:<{width}}  never published" for name in self._pending]
         return "\n".join(lines)
 
