@@ -48,10 +48,9 @@ class PlantLoopConfig:
                    wait_for_controller=p["wait_for_controller"], command_timeout=p["command_timeout"],
                    on_command_timeout=p["on_command_timeout"], command_grace=p["command_grace"])
 
-    def period_s(self, rtf: Optional[float] = None) -> float:
+    def period_s(self) -> float:
         """Wall seconds between real-time ticks (0: as fast as possible)."""
-        rtf = self.real_time_factor if rtf is None else rtf
-        return self.step_size / rtf if rtf > 0.0 else 0.0
+        return self.step_size / self.real_time_factor if self.real_time_factor > 0.0 else 0.0
 
 
 @dataclass
