@@ -90,13 +90,13 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     """
     (rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode,
      RecorderNode) = _ros()
-    step_ns = seconds_to_ns(scenario.plant["step_size"])
+    step_ns = seconds_to_ns(scenario.plant.step_size)
     if mode == "lockstep":
-        check_lockstep_periods(scenario.control_period, scenario.plant["step_size"])
+        check_lockstep_periods(scenario.control_period, scenario.plant.step_size)
     watch = Watch(step_ns, int(round(duration / ns_to_seconds(step_ns))))
-    kind = controller or scenario.controller["controller_type"]
+    kind = controller or scenario.controller.controller_type
     facts = {"scenario": scenario.name, "controller": kind, "mode": mode, "duration": repr(duration),
-             "step_size": repr(scenario.plant["step_size"]), "joint_names": ",".join(scenario.plant["joint_names"]),
+             "step_size": repr(scenario.plant.step_size), "joint_names": ",".join(scenario.plant.joint_names),
              "scenario_file": str(scenario.source), "params_files": ",".join(scenario.params_files)}
     context = rclpy.Context()
     files = [arg for f in scenario.params_files for arg in ("--params-file", f)]
@@ -184,9 +184,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     try:  # the set-up: a bad file, argument or output directory is exit status 2, nothing run
         scenario = load_scenario(args.scenario, layers=args.layers)
-        mode = args.mode or scenario.plant["mode"]
-        joints = scenario.plant["joint_names"]
-        kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
+        mode = args.mode or scenario.plant.mode
+        joints = scenario.plant.joint_names
+        kinds = controllers_to_run(args.controller, scenario.controller.controller_type)
         plan = [(kind, (args.out / kind if len(kinds) > 1 else args.out) / f"{scenario.name}_{kind}") for kind in kinds]
         taken = [str(bag) for _, bag in plan if bag.exists()]
         if taken:

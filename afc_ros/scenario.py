@@ -7,27 +7,27 @@ Sections are matched as ROS matches them: the wildcard ``/**`` first, then the n
 section (``plant_node``, ``/plant_node`` or ``/<namespace>/plant_node``).  Nested mappings
 flatten to dotted names (``arm: {m1: 2.0}`` is ``arm.m1``).
 
-The builders here are the single place where parameters become core objects, used by the
-offline simulation and by the nodes alike.
+``load_scenario`` validates each file and builds the typed configurations of afc_ros.config;
+the builders here make the core objects from those, for the offline simulation and the
+nodes alike.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
-import numpy as np
 import yaml
 
-from .core.arm import ArmParams, TwoLinkArm
+from .config import CONFIGS, ControllerConfig, PlantConfig, ReferenceConfig
+from .core.arm import TwoLinkArm
 from .core.baselines import ComputedTorqueController, PdController
-from .core.controller import PAPER_LITERAL, AdaptiveFuzzyController, AfcParams
-from .core.disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
+from .core.controller import PAPER_LITERAL, AdaptiveFuzzyController
+from .core.disturbance import RandomTorqueNoise, SumOfDisturbances
 from .core.fuzzy import FuzzyBasis
-from .core.plant import PayloadChange, Plant
-from .core.reference import SinusoidReference
+from .core.plant import Plant
 from .core.tracking import Controller
 from .params import ROS_BUILTIN, SCHEMAS, ParameterError, validate
 
@@ -111,14 +111,23 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
 
 @dataclass(frozen=True)
 class Scenario:
-    """Validated parameters of the three nodes, as read from one file."""
+    """The three nodes' configurations, as read from one file (and its layers)."""
 
     name: str
     source: str
-    plant: Dict[str, Any] = field(default_factory=dict)
-    controller: Dict[str, Any] = field(default_factory=dict)
-    reference: Dict[str, Any] = field(default_factory=dict)
+    plant: PlantConfig
+    controller: ControllerConfig
+    reference: ReferenceConfig
     layers: Tuple[str, ...] = ()  # parameter files read over ``source``, in order
+    values: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, repr=False)  # validated, by node
+
+    def with_params(self, node: str, changes: Mapping[str, Any]) -> "Scenario":
+        """This scenario with ``changes`` (dotted names) to ``node``'s parameters, validated
+        and built as a file's would be."""
+        values = dict(self.values)
+        values[node] = validate(node, {**values[node], **changes}, f"{self.source} + changes")
+        configs = _configs(values, f"{self.source} + changes")
+        return replace(self, plant=configs[0], controller=configs[1], reference=configs[2], values=values)
 
     @property
     def params_files(self) -> Tuple[str, ...]:
@@ -127,7 +136,7 @@ class Scenario:
 
     @property
     def control_period(self) -> float:
-        return 1.0 / self.controller["control_rate"]
+        return self.controller.control_period
 
 
 def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str, Any]]] = None,
@@ -147,76 +156,50 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
             values.update(own)  # file by file, as rcl does: a later file's /** beats an earlier node section
         values.update((overrides or {}).get(node, {}))
         sections[node] = validate(node, values, " + ".join(str(f) for f in files))
+    configs = _configs(sections, " + ".join(str(f) for f in files))
+    return Scenario(path.stem, str(path), *configs, tuple(str(f) for f in files[1:]), sections)
+
+
+def _configs(values: Mapping[str, Mapping[str, Any]], source: str) -> list:
+    """The typed configuration of each node (in NODES order); a rule across parameters that
+    fails raises ParameterError naming ``source``."""
     try:
-        afc_params(sections["controller_node"])  # rules that span several parameters
+        return [CONFIGS[node].from_params(values[node]) for node in NODES]
     except ParameterError as exc:
-        raise ParameterError(f"{' + '.join(str(f) for f in files)}: {exc}") from None
-    return Scenario(path.stem, str(path), sections["plant_node"], sections["controller_node"],
-                    sections["reference_node"], tuple(str(f) for f in files[1:]))
+        raise ParameterError(f"{source}: {exc}") from None
 
 
 # ---------------------------------------------------------------------- builders
-def arm_params(p: Mapping[str, Any], prefix: str) -> ArmParams:
-    """ArmParams from ``<prefix>.m1`` … ``<prefix>.de`` (``arm`` for the plant, ``model`` for CT/PD)."""
-    return ArmParams(**{f: p[f"{prefix}.{f}"] for f in ArmParams.__dataclass_fields__})
-
-
-def build_plant(p: Mapping[str, Any]) -> Plant:
-    """The plant of [P1] with the disturbances enabled in ``disturbance.*``."""
-    parts = []
-    if p["disturbance.torque.enabled"]:
-        parts.append(SinusoidalTorque(p["disturbance.torque.bias"], p["disturbance.torque.amplitude"],
-                                      p["disturbance.torque.omega"], p["disturbance.torque.phase"]))
-    if p["disturbance.friction.enabled"]:
-        parts.append(Friction(p["disturbance.friction.viscous"], p["disturbance.friction.coulomb"],
-                              p["disturbance.friction.smoothing"]))
-    if p["disturbance.noise.enabled"]:
-        parts.append(RandomTorqueNoise(p["disturbance.noise.std"], p["disturbance.noise.sample_period"],
-                                       p["disturbance.noise.seed"]))
+def build_plant(c: PlantConfig) -> Plant:
+    """The plant of [P1] with the disturbances the configuration enables (in the compiled
+    kernel's order: torque, friction, noise)."""
+    parts = [d for d in (c.torque, c.friction) if d is not None]
+    if c.noise is not None:
+        parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
-    payload = None
-    if p["disturbance.payload.enabled"]:
-        payload = PayloadChange(p["disturbance.payload.time"], p["disturbance.payload.mass"],
-                                p["disturbance.payload.inertia"])
-    plant = _compiled("CompiledPlant") if p["implementation"] == "compiled" else Plant
-    return plant(arm_params(p, "arm"), p["step_size"], p["substeps"], disturbance, payload, p["effort_limit"])
+    plant = _compiled("CompiledPlant") if c.implementation == "compiled" else Plant
+    return plant(c.arm, c.step_size, c.substeps, disturbance, c.payload, c.effort_limit)
 
 
-def initial_state(p: Mapping[str, Any]) -> np.ndarray:
-    """x0 = [q1, q1', q2, q2'] from ``initial_positions`` and ``initial_velocities``."""
-    x0 = np.empty(2 * len(p["initial_positions"]))
-    x0[0::2], x0[1::2] = p["initial_positions"], p["initial_velocities"]
-    return x0
-
-
-def afc_params(p: Mapping[str, Any]) -> AfcParams:
-    """AfcParams from ``lambda_gains``, ``k0_gains`` and ``afc.*``; cross-parameter rules raise ParameterError."""
-    fields = {f: p[f"afc.{f}"] for f in AfcParams.__dataclass_fields__ if f"afc.{f}" in p}
-    try:
-        return AfcParams(lam=p["lambda_gains"], k0=p["k0_gains"], **fields)
-    except ValueError as exc:
-        raise ParameterError(f"controller_node: afc.{exc}") from None
-
-
-def build_controller(p: Mapping[str, Any], kind: Optional[str] = None) -> Controller:
+def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Controller:
     """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
-    kind = kind or p["controller_type"]
-    compiled = p["implementation"] == "compiled"
+    kind = kind or c.controller_type
+    compiled = c.implementation == "compiled"
+    lam, k0 = c.afc.lam, c.afc.k0
     if kind == "afc":
-        n_inputs = 2 * len(p["lambda_gains"])
-        basis = FuzzyBasis.uniform(n_inputs, p["fuzzy.centers"], p["fuzzy.width"])
+        basis = FuzzyBasis.uniform(2 * len(lam), c.fuzzy.centers, c.fuzzy.width)
         law = _compiled("CompiledAdaptiveFuzzyController") if compiled else AdaptiveFuzzyController
-        return law(afc_params(p), basis, 1.0 / p["control_rate"], p["effort_limit"])
-    if len(p["lambda_gains"]) != 2:
+        return law(c.afc, basis, c.control_period, c.effort_limit)
+    if len(lam) != 2:
         raise ParameterError(f"controller_node.controller_type: {kind} uses the two-link arm's model (model.*), so "
-                             f"joint_names must name 2 joints, not {len(p['lambda_gains'])}; afc works for any number")
-    model = TwoLinkArm(arm_params(p, "model"))
+                             f"joint_names must name 2 joints, not {len(lam)}; afc works for any number")
+    model = TwoLinkArm(c.model)
     if kind == "ct":
         law = _compiled("CompiledComputedTorqueController") if compiled else ComputedTorqueController
-        return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
+        return law(model, lam, k0, c.effort_limit)
     if kind == "pd":
         law = _compiled("CompiledPdController") if compiled else PdController
-        return law(model, p["lambda_gains"], p["k0_gains"], p["effort_limit"])
+        return law(model, lam, k0, c.effort_limit)
     raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
 
 
@@ -229,6 +212,3 @@ def _compiled(name: str) -> type:
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return getattr(compiled, name)
 
-
-def build_reference(p: Mapping[str, Any]) -> SinusoidReference:
-    return SinusoidReference(p["amplitude"], p["omega"], p["phase"], p["offset"])

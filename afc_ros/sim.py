@@ -14,21 +14,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import List, Optional, Sequence
 
 from .core.simulate import SimResult, simulate
 from .params import ParameterError
 from .report import run_metrics, write_runs
-from .scenario import (
-    PAPER_LITERAL_OVERRIDES,
-    Scenario,
-    build_controller,
-    build_plant,
-    build_reference,
-    initial_state,
-    load_scenario,
-)
+from .scenario import PAPER_LITERAL_OVERRIDES, Scenario, build_controller, build_plant, load_scenario
 
 CONTROLLERS = ("afc", "pd", "ct")
 
@@ -46,15 +39,9 @@ def run_offline(scenario: Scenario, kind: str, duration: float, implementation: 
     (compiled, reference) overrides the scenario's for plant and controller."""
     plant, controller = scenario.plant, scenario.controller
     if implementation is not None:
-        plant, controller = dict(plant, implementation=implementation), dict(controller, implementation=implementation)
-    return simulate(
-        build_plant(plant),
-        build_controller(controller, kind),
-        build_reference(scenario.reference),
-        initial_state(scenario.plant),
-        duration,
-        scenario.control_period,
-    )
+        plant, controller = replace(plant, implementation=implementation), replace(controller, implementation=implementation)
+    return simulate(build_plant(plant), build_controller(controller, kind), scenario.reference.shape, plant.x0,
+                    duration, scenario.control_period)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -82,9 +69,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    kinds = controllers_to_run(args.controller, scenario.controller["controller_type"])
+    kinds = controllers_to_run(args.controller, scenario.controller.controller_type)
     name = scenario.name + ("_paper_literal" if args.paper_literal else "")
-    joints = scenario.plant["joint_names"]
+    joints = scenario.plant.joint_names
     runs = []
     try:
         for kind in kinds:

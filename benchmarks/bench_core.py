@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
 from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.scenario import build_controller, build_plant, build_reference, initial_state, load_scenario
+from afc_ros.scenario import build_controller, build_plant, load_scenario
 from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
@@ -47,10 +48,10 @@ def timed_loop(scenario, implementation: str, duration: float, record: bool = Tr
     """The closed loop of afc_ros.core.simulate with each update and plant period timed;
     ``record`` as the update's (False: without the analysis-only internals, as a node's ticks
     that publish no ~/state)."""
-    controller = dict(scenario.controller, implementation=implementation)
-    plant_params = dict(scenario.plant, implementation=implementation)
-    plant, ctrl, ref = build_plant(plant_params), build_controller(controller), build_reference(scenario.reference)
-    x, dt = initial_state(plant_params), scenario.control_period
+    controller = replace(scenario.controller, implementation=implementation)
+    plant_config = replace(scenario.plant, implementation=implementation)
+    plant, ctrl, ref = build_plant(plant_config), build_controller(controller), scenario.reference.shape
+    x, dt = plant_config.x0, scenario.control_period
     t_update, t_plant = [], []
     clock = time.perf_counter_ns
     for k in range(int(round(duration / dt))):

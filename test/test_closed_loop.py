@@ -22,8 +22,7 @@ from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.simulate import simulate
 from afc_ros.core.tracking import ControlOutput
 from afc_ros.report import run_metrics
-from afc_ros.scenario import (PAPER_LITERAL_OVERRIDES, build_controller, build_plant, build_reference, initial_state,
-                              load_scenario)
+from afc_ros.scenario import PAPER_LITERAL_OVERRIDES, build_controller, build_plant, load_scenario
 from afc_ros.sim import run_offline
 
 from conftest import CONFIG, SCENARIOS
@@ -113,7 +112,7 @@ def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
             pass
 
     s = paper["a"]
-    r = simulate(build_plant(s.plant), Broken(), build_reference(s.reference), initial_state(s.plant), 1.0, 1e-3)
+    r = simulate(build_plant(s.plant), Broken(), s.reference.shape, s.plant.x0, 1.0, 1e-3)
     assert r.diverged and "effort is not finite" in r.message and len(r.t) == 50
     assert np.all(np.isfinite(r.u))
     doc = run_metrics(r, controller="broken", scenario="x", duration=1.0, joint_names=("a", "b"))
@@ -149,7 +148,7 @@ def test_an_overflowing_integration_is_reported_never_returned(paper):
     the time and the torque) instead of returning inf/NaN, and simulate() reports it."""
     s = paper["a"]
     plant = build_plant(s.plant)
-    x0 = initial_state(s.plant)
+    x0 = s.plant.x0
     with pytest.raises(SimulationDiverged, match=r"t = 0\.250 s under torque \[1e\+300, 0\] N m"):
         plant.step(0.25, x0, (1e300, 0.0))
     assert np.all(np.isfinite(plant.step(0.25, x0, (1e3, 0.0))))  # a large torque is no fault
@@ -163,7 +162,7 @@ def test_an_overflowing_integration_is_reported_never_returned(paper):
         def reset(self):
             pass
 
-    r = simulate(plant, Absurd(), build_reference(s.reference), x0, 1.0, 1e-3, effort_bound=math.inf)
+    r = simulate(plant, Absurd(), s.reference.shape, x0, 1.0, 1e-3, effort_bound=math.inf)
     assert r.diverged and re.match(r"diverged: .* t = 0\.100 s under torque \[1e\+300, 0\] N m", r.message)
     assert len(r.t) == 101 and np.all(np.isfinite(r.x))
 
@@ -186,7 +185,7 @@ class Delayed:
 
 def delayed_run(scenario, periods: int, duration: float = 6.0):
     return simulate(build_plant(scenario.plant), Delayed(build_controller(scenario.controller), periods),
-                    build_reference(scenario.reference), initial_state(scenario.plant), duration,
+                    scenario.reference.shape, scenario.plant.x0, duration,
                     scenario.control_period)
 
 
@@ -200,7 +199,7 @@ def test_loop_delay_margin_without_and_with_the_realtime_limits(paper):
     two = delayed_run(free, 2)
     assert two.diverged and two.t[-1] < 3.0, two.message
     realtime = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
-    assert realtime.controller["effort_limit"] == (200.0, 200.0) == realtime.plant["effort_limit"]
+    assert realtime.controller.effort_limit == (200.0, 200.0) == realtime.plant.effort_limit
     for periods, bound in ((2, 0.02), (10, 0.1)):
         r = delayed_run(realtime, periods)
         e = np.abs(r.q - r.qd)[r.t >= 3.0].max()

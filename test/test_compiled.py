@@ -8,6 +8,7 @@ only: libm's and numpy's exp may differ by an ulp, sums run in another order).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.scenario import build_controller, build_plant, build_reference, initial_state, load_scenario
+from afc_ros.scenario import build_controller, build_plant, load_scenario
 
 from conftest import SCENARIOS
 
@@ -29,16 +30,16 @@ TOL = 1e-9  # of the range over the run
 def _pair(scenario, kind: str):
     loops = {}
     for impl in ("reference", "compiled"):
-        controller = dict(scenario.controller, implementation=impl)
-        plant = dict(scenario.plant, implementation=impl)
-        loops[impl] = (build_plant(plant), build_controller(controller, kind), initial_state(plant))
+        controller = replace(scenario.controller, implementation=impl)
+        plant = replace(scenario.plant, implementation=impl)
+        loops[impl] = (build_plant(plant), build_controller(controller, kind), plant.x0)
     return loops
 
 
 @pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])
 def test_whole_run_equals_the_reference_at_every_tick(name):
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
-    reference = build_reference(scenario.reference)
+    reference = scenario.reference.shape
     loops = _pair(scenario, "afc")
     assert isinstance(loops["compiled"][0], CompiledPlant)
     assert isinstance(loops["compiled"][1], CompiledAdaptiveFuzzyController)
@@ -72,7 +73,7 @@ def test_whole_run_equals_the_reference_at_every_tick(name):
 @pytest.mark.parametrize("kind", ["pd", "ct"])
 def test_baselines_equal_the_reference(paper, kind):
     scenario = paper["b"]
-    reference = build_reference(scenario.reference)
+    reference = scenario.reference.shape
     loops = _pair(scenario, kind)
     x = {impl: loop[2] for impl, loop in loops.items()}
     for k in range(3000):
@@ -115,9 +116,9 @@ def test_three_joints_729_rules_with_the_general_projection():
 @pytest.mark.parametrize("implementation", ["compiled", "reference"])
 @pytest.mark.parametrize("kind", ["afc", "pd", "ct"])
 def test_record_false_changes_nothing_but_the_internals(paper, implementation, kind):
-    params = dict(paper["b"].controller, implementation=implementation)
-    law, twin = build_controller(params, kind), build_controller(params, kind)
-    x = initial_state(paper["b"].plant)
+    config = replace(paper["b"].controller, implementation=implementation)
+    law, twin = build_controller(config, kind), build_controller(config, kind)
+    x = paper["b"].plant.x0
     ref = ReferenceSample((0.1, 0.2), (1.0, 0.5), (0.0, -0.3))
     for k in range(5):
         full, lean = law.update(k * 1e-3, x, ref), twin.update(k * 1e-3, x, ref, record=False)
@@ -137,5 +138,5 @@ def test_no_compilation_after_ready():
 def test_the_compiled_plant_reports_divergence(paper):
     plant = build_plant(paper["a"].plant)
     with pytest.raises(SimulationDiverged, match=r"t = 0\.250 s"):
-        plant.step(0.25, initial_state(paper["a"].plant), (1e300, 0.0))
-    assert all(math.isfinite(v) for v in plant.step(0.25, initial_state(paper["a"].plant), (1e3, 0.0)))
+        plant.step(0.25, paper["a"].plant.x0, (1e300, 0.0))
+    assert all(math.isfinite(v) for v in plant.step(0.25, paper["a"].plant.x0, (1e3, 0.0)))

@@ -172,15 +172,12 @@ def test_delta_floor_holds():
 def test_adaptation_signs_are_the_stable_ones(paper):
     """[C12]-[C14] as printed; flipping the signs of the adaptive laws must track worse."""
     good = run_offline(paper["a"], "afc", 10.0)
-    flipped_params = dict(paper["a"].controller)
-    flipped_params["afc.eta_f"] = -0.5
-    flipped_params["afc.eta_g"] = -0.5
-    flipped = build_controller(flipped_params)
+    config = paper["a"].controller
+    flipped = build_controller(dataclasses.replace(config, afc=dataclasses.replace(config.afc, eta_f=-0.5, eta_g=-0.5)))  # out of range
     from afc_ros.core.simulate import simulate
-    from afc_ros.scenario import build_plant, build_reference, initial_state
+    from afc_ros.scenario import build_plant
 
-    bad = simulate(build_plant(paper["a"].plant), flipped, build_reference(paper["a"].reference),
-                   initial_state(paper["a"].plant), 10.0, 1e-3)
+    bad = simulate(build_plant(paper["a"].plant), flipped, paper["a"].reference.shape, paper["a"].plant.x0, 10.0, 1e-3)
     e_good = np.abs(good.qd - good.q)[good.t >= 5.0].max()
     e_bad = np.abs(bad.qd - bad.q)[bad.t >= 5.0].max() if not bad.diverged else np.inf
     assert bad.diverged or e_bad > 5 * e_good

@@ -68,8 +68,7 @@ def test_malformed_scenario_files_fail_fast_with_one_clear_message(tmp_path, nam
             assert str(path) in text and "\n" not in text, text  # names the file, one line
             continue
         # accepted: every value respects its rule (a missing key took its default)
-        for node, section in (("plant_node", s.plant), ("controller_node", s.controller),
-                              ("reference_node", s.reference)):
+        for node, section in s.values.items():
             specs = {spec.name: spec for spec in SCHEMAS[node]}
             for key, value in section.items():
                 if key in specs:

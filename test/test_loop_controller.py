@@ -9,23 +9,22 @@ import pytest
 from afc_ros.core.reference import SampledTrajectory
 from afc_ros.core.timing import ns_to_seconds
 from afc_ros.loop import ERROR, OK, WARN
-from afc_ros.loop.controller import ControllerLoop, ControllerLoopConfig, StaleState
-from afc_ros.scenario import build_controller, build_reference, initial_state
+from afc_ros.loop.controller import ControllerLoop, StaleState
+from afc_ros.scenario import build_controller
 
 MS = 1_000_000
 
 
 def reference_points(scenario, first_ms: int, last_ms: int) -> SampledTrajectory:
-    ref = build_reference(scenario.reference)
+    ref = scenario.reference.shape
     samples = [ref.sample(ns_to_seconds(k * MS)) for k in range(first_ms, last_ms + 1)]  # the reference node's times
     return SampledTrajectory([k * MS for k in range(first_ms, last_ms + 1)], [s.q for s in samples],
                              [s.dq for s in samples], [s.ddq for s in samples])
 
 
 def make_loop(scenario, notes=None, **config) -> ControllerLoop:
-    p = dict(scenario.controller, **{k.replace("__", "."): v for k, v in config.items()})
-    cfg = ControllerLoopConfig.from_params(p)
-    return ControllerLoop(build_controller(p), cfg, 2,
+    c = scenario.with_params("controller_node", {k.replace("__", "."): v for k, v in config.items()}).controller
+    return ControllerLoop(build_controller(c), c.loop, 2,
                           notify=(lambda kind, level, text: notes.append((kind, level, text))) if notes is not None
                           else (lambda *a: None))
 
@@ -41,7 +40,7 @@ def test_lockstep_answers_each_state_as_the_offline_loop_does(paper, paper_runs)
 
 def test_a_state_waits_for_its_reference_and_a_repeat_is_not_answered_again(paper):
     loop = make_loop(paper["b"])
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     assert loop.on_state(0, x0, 0.0) is None and loop.counters.reference_waits == 1
     command = loop.on_reference(reference_points(paper["b"], 0, 19), 0.0)
     assert command is not None and command.t_ns == 0 and loop.counters.updates == 1
@@ -54,7 +53,7 @@ def test_lockstep_counts_states_off_the_control_period(paper):
     notes = []
     loop = make_loop(paper["b"], notes)
     loop.on_reference(reference_points(paper["b"], 0, 100), 0.0)
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     for k in range(0, 40, 2):  # a plant stepping 2 ms
         loop.on_state(k * MS, x0, 0.0)
     assert loop.counters.off_period == 19 and loop.counters.updates == 20
@@ -66,7 +65,7 @@ def test_lockstep_counts_states_off_the_control_period(paper):
 def test_real_time_follows_the_control_grid_whatever_the_plant_step(paper):
     loop = make_loop(paper["b"], mode="realtime")
     loop.on_reference(reference_points(paper["b"], 0, 2000), 0.0)
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     answered = [k for k in range(0, 2000) if loop.on_state(k * 750_000, x0, 0.0) is not None]  # 0.75 ms steps
     grid_times = loop.last_ns // MS + 1
     assert loop.counters.updates == len(answered) and loop.counters.skipped == 0
@@ -80,7 +79,7 @@ def test_real_time_states_that_stop_get_one_zero_command_then_control_resumes(pa
     notes = []
     loop = make_loop(paper["b"], notes, mode="realtime", state_timeout=0.1)
     loop.on_reference(reference_points(paper["b"], 0, 100), 0.0)
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     assert loop.on_tick(5.0) is None  # nothing commanded yet: no zero either (it would start a waiting plant)
     loop.on_state(0, x0, 10.0)
     assert loop.on_tick(10.05) is None
@@ -105,7 +104,7 @@ def test_a_trip_stops_commanding_keeps_what_was_learned_and_resets(paper):
     assert notes[-1][:2] == ("trip", ERROR)
     assert loop.on_state(MS, far, 0.0).effort == (0.0, 0.0)  # still answering: lockstep goes on
     assert loop.reset_trip().startswith("trip reset") and loop.reset_trip() == "not tripped"
-    loop.reconfigure(trip_max_error=0.0)  # a runtime change: the next check uses it
+    loop.reconfigure(paper["b"].with_params("controller_node", {"trip.max_error": 0.0}).controller.loop)  # the next check uses it
     assert loop.on_state(2 * MS, far, 0.0).effort != (0.0, 0.0) and loop.counters.updates == 1
 
 
@@ -114,7 +113,7 @@ def test_a_time_jump_back_starts_over_at_the_new_time_with_the_new_horizon(paper
     (here with another shape, to tell it apart) arrives before the controller's jump callback;
     it must survive the callback, and the old future go."""
     loop = make_loop(paper["b"])
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     for k in range(300):
         if k % 10 == 0:  # the stream: 20 points every 10 ms
             loop.on_reference(reference_points(paper["b"], k, k + 19), 0.0)
@@ -133,7 +132,7 @@ def test_hold_defers_the_first_update_until_retry(paper):
     loop = make_loop(paper["b"])
     loop.hold = True
     loop.on_reference(reference_points(paper["b"], 0, 20), 0.0)
-    assert loop.on_state(0, tuple(initial_state(paper["b"].plant)), 0.0) is None and loop.counters.updates == 0
+    assert loop.on_state(0, tuple(paper["b"].plant.x0), 0.0) is None and loop.counters.updates == 0
     assert loop.retry(0.0) is None  # still held
     loop.hold = False
     command = loop.retry(0.0)
@@ -142,11 +141,11 @@ def test_hold_defers_the_first_update_until_retry(paper):
 
 def test_internals_come_at_the_state_publish_rate_and_only_when_wanted(paper):
     wanted = [True]
-    p = dict(paper["b"].controller, state_publish_rate=100.0)
-    loop = ControllerLoop(build_controller(p), ControllerLoopConfig.from_params(p), 2,
+    c = paper["b"].with_params("controller_node", {"state_publish_rate": 100.0}).controller
+    loop = ControllerLoop(build_controller(c), c.loop, 2,
                           internals_wanted=lambda: wanted[0])
     loop.on_reference(reference_points(paper["b"], 0, 100), 0.0)
-    x0 = tuple(initial_state(paper["b"].plant))
+    x0 = tuple(paper["b"].plant.x0)
     with_internals = [k for k in range(50) if loop.on_state(k * MS, x0, 0.0).internals is not None]
     assert with_internals == [0, 10, 20, 30, 40]
     assert "kappa" in loop.on_state(50 * MS, x0, 0.0).internals
@@ -157,7 +156,7 @@ def test_internals_come_at_the_state_publish_rate_and_only_when_wanted(paper):
 def test_status_says_what_the_loop_waits_for(paper):
     loop = make_loop(paper["b"])
     assert loop.status(0.0, 0) == (WARN, "waiting for joint_states")
-    loop.on_state(5 * MS, tuple(initial_state(paper["b"].plant)), 0.0)
+    loop.on_state(5 * MS, tuple(paper["b"].plant.x0), 0.0)
     level, message = loop.status(0.0, 0)
     assert level == WARN and message.startswith("no reference sample for t = 0.005 s (references reach nothing")
     assert loop.status(0.0, 0, "waiting for recorder_node on /clock (wait_for_node)")[1].startswith("waiting for rec")

@@ -6,15 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from afc_ros.loop import ERROR, OK, WARN
-from afc_ros.loop.plant import PlantLoop, PlantLoopConfig
-from afc_ros.scenario import build_plant, initial_state
+from afc_ros.loop.plant import PlantLoop
+from afc_ros.scenario import build_plant
 
 MS = 1_000_000
 
 
 def make_loop(scenario, notes=None, **changes) -> PlantLoop:
-    p = dict(scenario.plant, **changes)
-    return PlantLoop(build_plant(p), initial_state(p), PlantLoopConfig.from_params(p), 2,
+    c = scenario.with_params("plant_node", changes).plant
+    return PlantLoop(build_plant(c), c.x0, c.loop, 2,
                      notify=(lambda kind, level, text: notes.append((kind, level, text))) if notes is not None
                      else (lambda *a: None))
 

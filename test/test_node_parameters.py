@@ -101,7 +101,7 @@ def test_runtime_changes_are_validated_and_applied(context):
         good = set_remote(context, executor, "controller_node", [Parameter("afc.eta_f", value=0.2)])
         assert good[0].successful
         assert node.law.params.eta_f == 0.2 and node.get_parameter("afc.eta_f").value == 0.2
-        assert node.params["afc.eta_f"] == 0.2  # committed after rclpy stored it (post-set callback)
+        assert node.params.config.afc.eta_f == 0.2  # committed after rclpy stored it (post-set callback)
         trip = set_remote(context, executor, "controller_node", [Parameter("trip.max_error", value=0.7)])
         assert trip[0].successful and node.loop.config.trip_max_error == 0.7
     finally:
@@ -128,7 +128,7 @@ def test_wildcard_parameters_reach_only_the_nodes_that_declare_them(tmp_path):
     rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(path)])
     try:
         nodes = [PlantNode(context=ctx), ReferenceNode(context=ctx)]
-        assert nodes[0].params["mode"] == "realtime"
+        assert nodes[0].params.config.mode == "realtime"
         for node in nodes:
             node.destroy_node()
     finally:

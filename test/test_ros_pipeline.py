@@ -73,7 +73,7 @@ def test_namespace_and_remapping(paper, tmp_path):
     assert not r.diverged and len(r.t) == 500
     assert analysed.state_topic == "/arm1/measured"
     assert analysed.internals_topic == "/arm1/controller_node/state"
-    offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant["initial_positions"]
+    offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant.initial_positions
     assert tuple(r.q[0]) == offline_start
 
 

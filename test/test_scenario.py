@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import textwrap
+from dataclasses import replace
 
 import pytest
 
@@ -20,11 +21,11 @@ def write(tmp_path, text: str):
 
 def test_paper_files_load_with_theory_values(paper):
     a, b = paper["a"], paper["b"]
-    assert a.controller["afc.robust"] is False and b.controller["afc.robust"] is True
-    assert a.plant["disturbance.torque.enabled"] is False and b.plant["disturbance.torque.enabled"] is True
-    assert b.plant["disturbance.torque.bias"] == (2.0, 1.0) and b.plant["disturbance.torque.amplitude"] == (5.0, 2.5)
-    assert a.controller["lambda_gains"] == (30.0, 30.0) and a.controller["afc.eps0"] == 0.001
-    assert a.control_period == pytest.approx(1e-3) and a.plant["substeps"] == 10
+    assert a.controller.afc.robust is False and b.controller.afc.robust is True
+    assert a.plant.torque is None and b.plant.torque is not None
+    assert b.plant.torque.bias == (2.0, 1.0) and b.plant.torque.amplitude == (5.0, 2.5)
+    assert a.controller.afc.lam == (30.0, 30.0) and a.controller.afc.eps0 == 0.001
+    assert a.control_period == pytest.approx(1e-3) and a.plant.substeps == 10
 
 
 def test_paper_files_write_every_float_as_a_float():
@@ -74,14 +75,14 @@ def test_wildcard_and_namespaced_sections_merge_like_ros(tmp_path):
             control_rate: 500.0
         """)
     s = load_scenario(path)
-    assert s.plant["joint_names"] == ("shoulder", "elbow")
-    assert s.controller["joint_names"] == ("a", "b")
+    assert s.plant.joint_names == ("shoulder", "elbow")
+    assert s.controller.joint_names == ("a", "b")
     assert s.control_period == pytest.approx(2e-3)
 
 
 def test_exponent_floats_are_floats(tmp_path):
     s = load_scenario(write(tmp_path, "controller_node:\n  ros__parameters:\n    afc: {eps0: 1e-3, g_min: 5E-2}\n"))
-    assert s.controller["afc.eps0"] == 1e-3 and s.controller["afc.g_min"] == 0.05
+    assert s.controller.afc.eps0 == 1e-3 and s.controller.afc.g_min == 0.05
 
 
 def test_builders_follow_the_parameters(paper):
@@ -89,9 +90,9 @@ def test_builders_follow_the_parameters(paper):
     assert plant.disturbance is not None and plant.substeps == 10 and plant.step_size == 1e-3
     assert build_plant(paper["a"].plant).disturbance is None
     assert type(build_controller(paper["a"].controller, "ct")).__name__ == "CompiledComputedTorqueController"
-    reference = dict(paper["a"].controller, implementation="reference")
+    reference = replace(paper["a"].controller, implementation="reference")
     assert type(build_controller(reference, "ct")).__name__ == "ComputedTorqueController"
-    assert type(build_plant(dict(paper["a"].plant, implementation="reference"))).__name__ == "Plant"
+    assert type(build_plant(replace(paper["a"].plant, implementation="reference"))).__name__ == "Plant"
     assert build_controller(paper["a"].controller).basis.n_rules == 81
 
 
@@ -116,9 +117,9 @@ def test_a_second_file_overrides_the_scenario_and_its_errors_name_it(tmp_path):
     """load_scenario(path, layers=...) reads files in order, later files win, as several
     --params-file do in ROS; a bad value names the file that holds it."""
     s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
-    assert s.plant["mode"] == s.controller["mode"] == "realtime"
-    assert s.plant["effort_limit"] == (200.0, 200.0) and s.controller["trip.max_error"] == 1.0
-    assert s.controller["afc.robust"] is True  # untouched values stay the scenario's
+    assert s.plant.mode == s.controller.mode == "realtime"
+    assert s.plant.effort_limit == (200.0, 200.0) and s.controller.loop.trip_max_error == 1.0
+    assert s.controller.afc.robust is True  # untouched values stay the scenario's
     assert s.params_files == (str(SCENARIOS / "paper_b.yaml"), str(CONFIG / "realtime.yaml"))
     bad = tmp_path / "limits.yaml"
     bad.write_text("plant_node:\n  ros__parameters:\n    effort_limit: [200, 200]\n")
@@ -135,15 +136,15 @@ def test_layered_files_merge_file_by_file_as_rcl_does(tmp_path):
     second = tmp_path / "second.yaml"
     second.write_text("/**:\n  ros__parameters:\n    control_rate: 250.0\n    joint_names: [a, b]\n")
     s = load_scenario(first, layers=[second])
-    assert s.controller["control_rate"] == 250.0 and s.controller["joint_names"] == ("a", "b")
-    assert s.plant["joint_names"] == ("a", "b")
+    assert s.controller.control_rate == 250.0 and s.controller.joint_names == ("a", "b")
+    assert s.plant.joint_names == ("a", "b")
     import rclpy  # and rcl itself agrees
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=["--ros-args", "--params-file", str(first), "--params-file", str(second)])
     try:
         node = rclpy.create_node("controller_node", context=ctx)
-        assert node.declare_parameter("control_rate", 0.0).value == s.controller["control_rate"]
+        assert node.declare_parameter("control_rate", 0.0).value == s.controller.control_rate
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)

@@ -23,8 +23,8 @@ order messages across topics, so a state whose reference has not arrived yet wai
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
-from typing import Callable, Mapping, NamedTuple, Optional, Tuple
+from dataclasses import dataclass
+from typing import Callable, NamedTuple, Optional, Tuple
 
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
@@ -35,7 +35,7 @@ from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
 
 @dataclass(frozen=True)
 class ControllerLoopConfig:
-    """The parameters the protocol reads (afc_ros.params: CONTROLLER)."""
+    """The parameters the protocol reads (built by afc_ros.config.ControllerConfig)."""
 
     lockstep: bool
     control_rate: float
@@ -45,13 +45,6 @@ class ControllerLoopConfig:
     trip_action: str = "zero"  # or "hold"
     state_timeout: float = 0.1  # real time: wall s without a state before the zero command, 0 = never
     state_publish_rate: float = 1000.0  # Hz of ~/state on the states' time, 0 = never
-
-    @classmethod
-    def from_params(cls, p: Mapping) -> "ControllerLoopConfig":
-        return cls(lockstep=p["mode"] == "lockstep", control_rate=p["control_rate"],
-                   lambda_gains=tuple(p["lambda_gains"]), trip_max_error=p["trip.max_error"],
-                   trip_max_kappa=p["trip.max_kappa"], trip_action=p["trip.action"],
-                   state_timeout=p["state_timeout"], state_publish_rate=p["state_publish_rate"])
 
     @property
     def period_ns(self) -> int:
@@ -121,9 +114,9 @@ class ControllerLoop:
         self._state_every_ns = seconds_to_ns(1.0 / rate) if rate > 0.0 else None  # None: never
         self._trips_on = config.trip_max_error > 0.0 or config.trip_max_kappa > 0.0
 
-    def reconfigure(self, **changes) -> None:
+    def reconfigure(self, config: ControllerLoopConfig) -> None:
         """Runtime changes (the trip bounds): the next check uses them."""
-        self._configure(replace(self.config, **changes))
+        self._configure(config)
 
     # ------------------------------------------------------------------ inputs
     def on_state(self, t_ns: int, x: Tuple[float, ...], now: float) -> Optional[Command]:

@@ -16,8 +16,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import List, Mapping, NamedTuple, Optional, Tuple
+from dataclasses import dataclass
+from typing import List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -30,7 +30,7 @@ RESEND_S = 0.5  # lockstep, and real time before the first command: re-send the 
 
 @dataclass(frozen=True)
 class PlantLoopConfig:
-    """The parameters the protocol reads (afc_ros.params: PLANT)."""
+    """The parameters the protocol reads (built by afc_ros.config.PlantConfig)."""
 
     lockstep: bool
     step_size: float
@@ -40,13 +40,6 @@ class PlantLoopConfig:
     command_timeout: float = 1.0  # wall s
     on_command_timeout: str = "zero"  # or "hold"
     command_grace: float = 0.5  # fraction of a real-time period
-
-    @classmethod
-    def from_params(cls, p: Mapping) -> "PlantLoopConfig":
-        return cls(lockstep=p["mode"] == "lockstep", step_size=p["step_size"],
-                   clock_publish_rate=p["clock_publish_rate"], real_time_factor=p["real_time_factor"],
-                   wait_for_controller=p["wait_for_controller"], command_timeout=p["command_timeout"],
-                   on_command_timeout=p["on_command_timeout"], command_grace=p["command_grace"])
 
     def period_s(self) -> float:
         """Wall seconds between real-time ticks (0: as fast as possible)."""
@@ -98,9 +91,9 @@ class PlantLoop:
         self._last_progress = self._last_publish = self._last_command = 0.0
         self._last_tick: Optional[float] = None
 
-    def reconfigure(self, **changes) -> None:
+    def reconfigure(self, config: PlantLoopConfig) -> None:
         """Runtime changes (real_time_factor): the next tick uses them."""
-        self.config = replace(self.config, **changes)
+        self.config = config
 
     @property
     def t_ns(self) -> int:

@@ -22,9 +22,10 @@ from trajectory_msgs.msg import JointTrajectory
 from ..core.timing import ns_to_seconds
 from ..loop import ERROR, WARN
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
-from ..loop.controller import Command, ControllerLoop, ControllerLoopConfig, StaleState
+from ..config import ControllerConfig
+from ..loop.controller import Command, ControllerLoop, StaleState
 from ..params import CONTROLLER, ParameterError
-from ..scenario import afc_params, build_controller
+from ..scenario import build_controller
 from . import qos
 from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, publisher_names,
                      run_node, steady_clock)
@@ -38,15 +39,14 @@ class ControllerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, CONTROLLER)
-        p = self.params
-        self.joints = list(p["joint_names"])
-        self.kind = p["controller_type"]
-        self.law = build_controller(p.values)  # compiled: the kernels are ready before any message
-        log_numerics(self, p["implementation"])
+        self.params = NodeParameters(self, CONTROLLER, ControllerConfig.from_params)
+        c = self.params.config
+        self.joints = list(c.joint_names)
+        self.law = build_controller(c)  # compiled: the kernels are ready before any message
+        log_numerics(self, c.implementation)
         self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
         self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.loop = ControllerLoop(self.law, ControllerLoopConfig.from_params(p.values), len(self.joints),
+        self.loop = ControllerLoop(self.law, c.loop, len(self.joints),
                                    internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
                                    notify=self._notify)
         self.unsent: Optional[tuple] = None  # first command awaiting a matched plant
@@ -65,12 +65,12 @@ class ControllerNode(Node):
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._gate = MatchGate(self, self.cmd_pub)
-        self._named = NamedSubscriber(self, p["wait_for_node"], (self.cmd_pub, self.state_pub))
+        self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
         self.loop.hold = not self._named.opened
         self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
         self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
         self.params.on_change(self._prepare_params)
-        self.get_logger().info(f"{self.kind} law, {p['mode']} mode, {p['control_rate']:g} Hz")
+        self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz")
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: JointState) -> None:
@@ -147,23 +147,20 @@ class ControllerNode(Node):
             self.get_logger().info(text)
 
     # ------------------------------------------------------------------ parameters
-    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
-        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law (built and
-        checked here: a pd or ct law has none), the trip bounds trip.*, and wait_for_node
-        until the first update."""
-        gains = None
-        if any(name.startswith("afc.") for name in changed):
-            if self.kind != "afc":
-                raise ParameterError(f"afc.* parameters have no effect on the {self.kind} law")
-            gains = afc_params(values)
+    def _prepare_params(self, new: ControllerConfig) -> Callable[[], None]:
+        """The runtime parameters: adaptation gains afc.eta_* of the adaptive law (a pd or ct
+        law has none: refused), the trip bounds trip.*, and wait_for_node until the first update."""
+        old = self.params.config
+        if new.afc != old.afc and new.controller_type != "afc":
+            raise ParameterError(f"afc.* parameters have no effect on the {new.controller_type} law")
 
         def commit() -> None:
-            if "wait_for_node" in changed:
-                self._named.rename(values["wait_for_node"])
-            if gains is not None:
-                self.law.params = gains
-            if any(name.startswith("trip.") for name in changed):
-                self.loop.reconfigure(trip_max_error=values["trip.max_error"], trip_max_kappa=values["trip.max_kappa"])
+            if new.wait_for_node != old.wait_for_node:
+                self._named.rename(new.wait_for_node)
+            if new.afc != old.afc:
+                self.law.params = new.afc
+            if new.loop != old.loop:
+                self.loop.reconfigure(new.loop)
 
         return commit
 
@@ -193,7 +190,7 @@ class ControllerNode(Node):
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
-        now = time.monotonic()
+        now, c = time.monotonic(), self.params.config
         mark_wall, mark_updates, mark_t = self._rate_mark
         updates = self.loop.counters.updates
         t = ns_to_seconds(self.loop.last_ns) if self.loop.last_ns is not None else None
@@ -204,7 +201,7 @@ class ControllerNode(Node):
                         "lockstep needs exactly one plant" if self.state_publishers else None)
         level, message = self.loop.status(now, self._off_reported, node_warning)
         self.health.publish(level, message, {
-            "controller": self.kind, "mode": self.params["mode"], "numerics": self.params["implementation"],
+            "controller": c.controller_type, "mode": c.mode, "numerics": c.implementation,
             "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate, **self.loop.values(),
             "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
         })

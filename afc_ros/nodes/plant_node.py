@@ -20,10 +20,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ..loop import ERROR, WARN
-from ..loop.plant import PlantLoop, PlantLoopConfig, State
+from ..loop.plant import PlantLoop, State
 from ..messages import Rejected, command_to_effort
 from ..params import PLANT
-from ..scenario import build_plant, initial_state
+from ..config import PlantConfig
+from ..scenario import build_plant
 from . import qos
 from .common import Health, MatchGate, NamedSubscriber, log_numerics, publisher_names, run_node, steady_clock
 from .outgoing import JointStateOut, ns_to_stamp
@@ -36,13 +37,12 @@ class PlantNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("plant_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, PLANT)
-        p = self.params
-        self.joints = list(p["joint_names"])
-        plant = build_plant(p.values)  # compiled: the kernels are ready before any message
-        log_numerics(self, p["implementation"])
-        self.loop = PlantLoop(plant, initial_state(p.values), PlantLoopConfig.from_params(p.values), len(self.joints),
-                              notify=self._notify)
+        self.params = NodeParameters(self, PLANT, PlantConfig.from_params)
+        c = self.params.config
+        self.joints = list(c.joint_names)
+        plant = build_plant(c)  # compiled: the kernels are ready before any message
+        log_numerics(self, c.implementation)
+        self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
         self._said: Dict[str, float] = {}  # notification kind -> wall time it was last logged
 
@@ -54,21 +54,21 @@ class PlantNode(Node):
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
-        self._named = NamedSubscriber(self, p["wait_for_node"], (self.state_pub, self.clock_pub))
+        self._named = NamedSubscriber(self, c.wait_for_node, (self.state_pub, self.clock_pub))
         self._step_timer = None  # real time, once the clock runs
         self._grace_timer = None  # real time: one-shot, armed by a tick that waits for its command
         self.create_timer(POLL_S, self._poll, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self.params.on_change(self._prepare_params)
         self.get_logger().info(
-            f"{p['mode']} mode, step {p['step_size'] * 1e3:g} ms x {p['substeps']} RK4 sub-steps; "
-            + ("waiting for a controller on " + self.cmd_sub.topic_name if p["wait_for_controller"] else "starting"))
+            f"{c.mode} mode, step {c.step_size * 1e3:g} ms x {c.substeps} RK4 sub-steps; "
+            + ("waiting for a controller on " + self.cmd_sub.topic_name if c.loop.wait_for_controller else "starting"))
 
     # ------------------------------------------------------------------ start-up and polling
     def _ready(self) -> bool:
         if not self._named.open():
             return False
-        if not self.params["wait_for_controller"]:
+        if not self.loop.config.wait_for_controller:
             return True
         return self.cmd_sub.get_publisher_count() >= 1 and self._gate.open() and self._clock_gate.open()
 
@@ -78,7 +78,7 @@ class PlantNode(Node):
             return
         if not self.loop.started:
             if self._ready():
-                waits = self.params["wait_for_controller"]
+                waits = self.loop.config.wait_for_controller
                 self.get_logger().info(("controller connected; " if waits else "")
                                        + ("the clock starts with its first command" if waits and not self.loop.config.lockstep
                                           else "clock running"))
@@ -176,15 +176,17 @@ class PlantNode(Node):
             self.get_logger().info(text)
 
     # ------------------------------------------------------------------ parameters
-    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
+    def _prepare_params(self, new: PlantConfig) -> Callable[[], None]:
         """The runtime parameters (validated by their specs; nothing more to check):
         real_time_factor re-paces a running real-time plant; wait_for_node applies until the
         plant started."""
+        old = self.params.config
+
         def commit() -> None:
-            if "wait_for_node" in changed:
-                self._named.rename(values["wait_for_node"])
-            if "real_time_factor" in changed:
-                self.loop.reconfigure(real_time_factor=values["real_time_factor"])
+            if new.wait_for_node != old.wait_for_node:
+                self._named.rename(new.wait_for_node)
+            if new.loop != old.loop:
+                self.loop.reconfigure(new.loop)
                 if self._step_timer is not None and self.loop.running:
                     self._start_step_timer()
 
@@ -198,7 +200,7 @@ class PlantNode(Node):
                         f"{self.command_publishers} command publishers: lockstep needs exactly one" if several else None)
         level, message = self.loop.status(time.monotonic(), node_warning)
         self.health.publish(level, message, {
-            "mode": self.params["mode"], "numerics": self.params["implementation"], **self.loop.values(),
+            "mode": self.params.config.mode, "numerics": self.params.config.implementation, **self.loop.values(),
             "command publishers": self.command_publishers,
         })
 

@@ -36,6 +36,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..bag import coverage as cov
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
+from ..config import RecorderConfig
 from ..params import RECORDER, ParameterError
 from ..loop import ERROR, OK
 from . import qos
@@ -102,8 +103,8 @@ class RecorderNode(Node):
                  **kwargs) -> None:
         super().__init__("recorder_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, RECORDER)
-        p = self.params
+        self.params = NodeParameters(self, RECORDER, RecorderConfig.from_params)
+        c = self.params.config
         self.counts: Dict[str, TopicCounts] = {}
         self.coverage: Dict[str, cov.Coverage] = {}
         self._message_info = message_info
@@ -111,7 +112,7 @@ class RecorderNode(Node):
         self._closed = False
         self._last_error: Dict[str, float] = {}
         try:
-            topics = [self.resolve_topic_name(name) for name in p["topics"]]
+            topics = [self.resolve_topic_name(name) for name in c.topics]
         except Exception as exc:  # rclpy's InvalidTopicNameException and kin: one clear line
             raise ParameterError(f"recorder_node.topics: not a valid topic name: {exc}") from None
         twice = sorted({t for t in topics if topics.count(t) > 1})
@@ -119,8 +120,8 @@ class RecorderNode(Node):
             raise ParameterError(f"recorder_node.topics: {', '.join(twice)} named twice (after resolution)")
         data = {"recorded_by": f"afc_ros {self.get_fully_qualified_name()}", **(custom_data or {})}
         try:
-            self.writer = BagWriter(bag_path(p["output"]), compression=p["storage.compression"],
-                                    chunk_size=p["storage.chunk_size"], custom_data=data)
+            self.writer = BagWriter(bag_path(c.output), compression=c.compression, chunk_size=c.chunk_size,
+                                    custom_data=data)
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"recorder_node.output: cannot create the bag: {exc}") from None
         self.health = Health(self, "recorder")
@@ -134,10 +135,10 @@ class RecorderNode(Node):
                 self._pending.append(resolved)
         if self._pending:
             self._discovery = self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=self.steady)
-        if p["flush_interval"] > 0:
-            self.create_timer(p["flush_interval"], self.writer.flush, clock=self.steady)
+        if c.flush_interval > 0:
+            self.create_timer(c.flush_interval, self.writer.flush, clock=self.steady)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
-        self.get_logger().info(f"recording {len(p['topics'])} topics into {self.writer.path}")
+        self.get_logger().info(f"recording {len(c.topics)} topics into {self.writer.path}")
 
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
         topic = self.writer.add_topic(name, type_name, offered)

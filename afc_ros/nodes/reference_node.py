@@ -16,10 +16,11 @@ from typing import Callable, Optional, Sequence
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
+from ..config import ReferenceConfig
+from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
-from ..params import REFERENCE, ParameterError
-from ..scenario import build_reference
 from ..loop import OK, WARN
+from ..params import REFERENCE
 from . import qos
 from .common import Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .outgoing import sampled_to_trajectory
@@ -32,26 +33,22 @@ class ReferenceNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, REFERENCE)
-        p = self.params
-        self.joints = list(p["joint_names"])
-        self.reference = build_reference(p.values)
-        self.step_ns = seconds_to_ns(p["sample_period"])
-        span = p["horizon_points"] * p["sample_period"]
-        if span < 2.0 / p["publish_rate"]:
-            raise ParameterError(f"reference_node: horizon_points * sample_period ({span:g} s) must cover at least "
-                                 f"two publish periods ({2.0 / p['publish_rate']:g} s), or the controller starves")
+        self.params = NodeParameters(self, REFERENCE, ReferenceConfig.from_params)
+        c = self.params.config
+        self.joints = list(c.joint_names)
+        self.step_ns = seconds_to_ns(c.sample_period)
         self.published = 0
         self.next_index = 0  # first grid point not published yet
-        history = qos.reference_history(span, p["publish_rate"])
-        if history.depth < span * p["publish_rate"]:
-            self.get_logger().warning(f"a horizon of {span:g} s at {p['publish_rate']:g} Hz is more than the "
+        span = c.horizon_s
+        history = qos.reference_history(span, c.publish_rate)
+        if history.depth < span * c.publish_rate:
+            self.get_logger().warning(f"a horizon of {span:g} s at {c.publish_rate:g} Hz is more than the "
                                       f"{history.depth} messages kept for late joiners: a controller that starts "
                                       "late waits for the horizon to come round")
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, history)
-        self._named = NamedSubscriber(self, p["wait_for_node"], (self.pub,))
+        self._named = NamedSubscriber(self, c.wait_for_node, (self.pub,))
         self.health = Health(self, "reference")
-        self.create_timer(1.0 / p["publish_rate"], self._publish)
+        self.create_timer(1.0 / c.publish_rate, self._publish)
         # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
         # the same idempotent publish as a safety net (doc/decisions.md).
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
@@ -59,6 +56,11 @@ class ReferenceNode(Node):
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self.params.on_change(self._prepare_params)
         self._publish()
+
+    @property
+    def reference(self) -> SinusoidReference:
+        """The shape being published (runtime parameters may change it)."""
+        return self.params.config.shape
 
     def _publish(self) -> None:
         """Publish the grid points from the first not yet published up to ``horizon_points`` ahead.
@@ -71,7 +73,7 @@ class ReferenceNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         current = -(-now_ns // self.step_ns)  # ceil: the grid point at or after now
         first = max(current, self.next_index)
-        last = current + self.params["horizon_points"]
+        last = current + self.params.config.horizon_points
         if last <= first:
             return
         samples = [self.reference.sample(ns_to_seconds(i * self.step_ns)) for i in range(first, last)]
@@ -85,16 +87,15 @@ class ReferenceNode(Node):
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: republishing from now")
         self._publish()
 
-    def _prepare_params(self, values: dict, changed: dict) -> Callable[[], None]:
-        """The reference's shape (amplitude, omega, phase, offset: built here), and
-        wait_for_node until the first message."""
-        shape = build_reference(values) if set(changed) - {"wait_for_node"} else None
+    def _prepare_params(self, new: ReferenceConfig) -> Callable[[], None]:
+        """The reference's shape (amplitude, omega, phase, offset), and wait_for_node until
+        the first message."""
+        old = self.params.config
 
         def commit() -> None:
-            if "wait_for_node" in changed:
-                self._named.rename(values["wait_for_node"])
-            if shape is not None:
-                self.reference = shape
+            if new.wait_for_node != old.wait_for_node:
+                self._named.rename(new.wait_for_node)
+            if new.shape != old.shape:
                 self.next_index = 0  # republish the horizon from now on with the new shape
 
         return commit

@@ -28,6 +28,7 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
 from ..bag import reader
+from ..config import ReplayConfig
 from ..params import REPLAY, ParameterError
 from ..loop import OK
 from . import qos
@@ -57,24 +58,24 @@ class ReplayNode(Node):
     def __init__(self, bag: Path, **kwargs) -> None:
         super().__init__("replay_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, REPLAY)
-        p = self.params
+        self.params = NodeParameters(self, REPLAY, ReplayConfig.from_params)
+        c = self.params.config
         self.bag = Path(bag)
         try:
             with reader.BagReader(self.bag) as bag_file:
                 recorded = bag_file.topics
         except reader.BagError as exc:
             raise ParameterError(f"replay_node: {exc}") from None
-        patterns = p["topics"]
+        patterns = c.topics
         chosen = {name: t for name, t in recorded.items() if any(fnmatch.fnmatchcase(name, pat) for pat in patterns)}
-        if p["clock"]:
+        if c.clock:
             chosen.pop(qos.CLOCK_TOPIC, None)
         if not chosen:
             raise ParameterError(f"replay_node.topics: {list(patterns)} matches none of {sorted(recorded)}")
         self.publishers_by_topic = {
             name: self.create_publisher(message_class(t.type), name, recorded_qos(t.offered_qos_profiles))
             for name, t in chosen.items()}
-        self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK) if p["clock"] else None
+        self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK) if c.clock else None
         self.published = 0
         self.loops = 0
         self.finished = threading.Event()
@@ -82,8 +83,8 @@ class ReplayNode(Node):
         self.health = Health(self, "replay")
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self._thread = threading.Thread(target=self._play, name="replay", daemon=True)
-        self.get_logger().info(f"playing {len(chosen)} topics of {self.bag} at rate {p['rate']:g}"
-                               + (" with /clock" if p["clock"] else ""))
+        self.get_logger().info(f"playing {len(chosen)} topics of {self.bag} at rate {c.rate:g}"
+                               + (" with /clock" if c.clock else ""))
         self._thread.start()
 
     def _wait_for_subscribers(self, wanted: int) -> None:
@@ -100,14 +101,14 @@ class ReplayNode(Node):
             time.sleep(0.01)
 
     def _play(self) -> None:
-        p = self.params.values
-        if p["wait_for_subscribers"]:
-            self._wait_for_subscribers(p["wait_for_subscribers"])
-        time.sleep(p["delay"])
+        c = self.params.config
+        if c.wait_for_subscribers:
+            self._wait_for_subscribers(c.wait_for_subscribers)
+        time.sleep(c.delay)
         try:
             while not self._stop.is_set():
-                self._play_once(p)
-                if not p["loop"] or self._stop.is_set():
+                self._play_once(c)
+                if not c.loop or self._stop.is_set():
                     break
                 self.loops += 1
                 self.get_logger().info(f"loop {self.loops}: starting over (time jumps back)")
@@ -116,9 +117,9 @@ class ReplayNode(Node):
         self.get_logger().info(f"played {self.published} messages")
         self.finished.set()
 
-    def _play_once(self, p: Dict) -> None:
-        rate, offset_ns = p["rate"], int(round(p["start_offset"] * 1e9))
-        clock_period = 1.0 / p["clock_rate"]
+    def _play_once(self, c: ReplayConfig) -> None:
+        rate, offset_ns = c.rate, int(round(c.start_offset * 1e9))
+        clock_period = 1.0 / c.clock_rate
         first: Optional[int] = None
         start = next_clock = 0.0
         with reader.BagReader(self.bag) as recorded:

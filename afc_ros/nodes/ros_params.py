@@ -7,7 +7,9 @@ value that no declared parameter uses (a misspelt name) refuses the start too.  
 to start with a message naming the parameter and the rule; a runtime ``ros2 param set`` that
 breaks it is rejected with the same reason.  Each set request (one parameter for
 ``set_parameters``, all of them for ``set_parameters_atomically``) is validated whole before
-the node applies any of it, so a node never holds a half-applied change.
+the node applies any of it, so a node never holds a half-applied change.  The values become
+the node's typed configuration (afc_ros.config) in the same step, so a rule between several
+parameters refuses a start and a runtime change alike.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from __future__ import annotations
 import array
 import difflib
 import math
-from typing import Any, Callable, Dict, Iterable, List, Optional, Tuple
+from typing import Any, Callable, Dict, Generic, Iterable, List, Mapping, Optional, Tuple, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -34,8 +36,9 @@ _ROS_TYPE = {
     STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
 }
 
+Config = TypeVar("Config")
 Commit = Callable[[], None]
-Prepare = Callable[[Dict[str, Any], Dict[str, Any]], Optional[Commit]]  # (all values, the changed ones) -> commit
+Prepare = Callable[[Any], Optional[Commit]]  # (the new configuration) -> commit
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -60,24 +63,27 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, array.array) else value
 
 
-class NodeParameters:
-    """The validated parameter values of one node, kept in sync with ROS.
+class NodeParameters(Generic[Config]):
+    """The validated parameters of one node as its typed ``config``, kept in sync with ROS.
 
-    A runtime change goes in two steps.  rclpy's on-set callback validates it: each value
-    against its ParamSpec, then the node's ``prepare(values, changed)`` (the full new set and
-    the changed ones) builds whatever the change needs and returns the commit, a function
-    without arguments that only swaps (or None); raising ParameterError rejects the change and
-    leaves the node as it was.  Once rclpy has stored the values, its post-set callback
-    updates ``values`` and runs the commit: the node then sees the new values everywhere,
-    ``get_parameter`` included.  Which parameters may change at all is the table's
-    ``read_only`` flag, which the descriptors make rclpy enforce before this class is asked.
+    ``build`` makes the configuration from the values (``ConfigClass.from_params``; its
+    ParameterError refuses).  A runtime change goes in two steps.  rclpy's on-set callback
+    validates it: each value against its ParamSpec, then ``build``, then the node's
+    ``prepare(new_config)`` (``config`` is still the old one) makes whatever the change needs
+    and returns the commit, a function without arguments that only swaps (or None); raising
+    ParameterError rejects the change and leaves the node as it was.  Once rclpy has stored
+    the values, its post-set callback makes ``config`` the new one and runs the commit: the
+    node then sees the new values everywhere, ``get_parameter`` included.  Which parameters
+    may change at all is the table's ``read_only`` flag, which the descriptors make rclpy
+    enforce before this class is asked.
     """
 
-    def __init__(self, node: Node, specs: Iterable[ParamSpec]) -> None:
+    def __init__(self, node: Node, specs: Iterable[ParamSpec], build: Callable[[Mapping[str, Any]], Config]) -> None:
         self._node = node
         self._specs = {s.name: s for s in specs}
+        self._build = build
         self._prepare: Optional[Prepare] = None
-        self._pending: Optional[Tuple[Dict[str, Any], Optional[Commit]]] = None  # validated, not yet stored
+        self._pending: Optional[Tuple[Dict[str, Any], Config, Optional[Commit]]] = None  # validated, not yet stored
         self.values: Dict[str, Any] = {}
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._on_stored)
@@ -94,6 +100,7 @@ class NodeParameters:
         self._refuse_unknown()
         if "joint_names" in self.values:
             check_joint_sizes(self._specs.values(), self.values, node.get_name())
+        self.config: Config = build(self.values)
 
     def _refuse_unknown(self) -> None:
         """A value in the node's --params-file section that no parameter uses is a typo: refuse.
@@ -112,9 +119,6 @@ class NodeParameters:
     def on_change(self, prepare: Prepare) -> None:
         """Start accepting runtime changes of the non-read-only parameters through ``prepare``."""
         self._prepare = prepare
-
-    def __getitem__(self, name: str) -> Any:
-        return self.values[name]
 
     def _on_set(self, params: List[Parameter]) -> SetParametersResult:
         self._pending = None  # a change another callback refused after ours never reaches _on_stored
@@ -136,17 +140,18 @@ class NodeParameters:
         try:
             if "joint_names" in merged:
                 check_joint_sizes(self._specs.values(), merged, self._node.get_name())
-            commit = self._prepare(merged, changed)
+            config = self._build(merged)
+            commit = self._prepare(config)
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self._pending = (merged, commit)
+        self._pending = (merged, config, commit)
         return SetParametersResult(successful=True)
 
     def _on_stored(self, params: List[Parameter]) -> None:
         """rclpy stored a change that _on_set accepted: make it the node's."""
         if self._pending is None or not {p.name for p in params} & set(self._specs):
             return
-        (self.values, commit), self._pending = self._pending, None
+        (self.values, self.config, commit), self._pending = self._pending, None
         if commit is not None:
             commit()
 
