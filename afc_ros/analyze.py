@@ -38,7 +38,7 @@ import sys
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -268,6 +268,16 @@ class BagRun:
     def label(self) -> str:
         return self.facts.get("controller") or self.bag.name
 
+    def analysis(self, stopped: Optional[str] = None) -> "Analysis":
+        """The run as every reader of a bag reports it: what the bag covers, the per-tick
+        result (timed when the recorder wrote the run's wall time), and the metrics of both.
+        ``stopped``: why the run tool ended a run that the bag cannot explain (stalled)."""
+        checked = self.completeness()
+        result = self.result(float(self.facts["wall_time_s"]) if "wall_time_s" in self.facts else None)
+        if stopped and not result.diverged:
+            result.diverged, result.message = True, stopped
+        return Analysis(result, self.metrics(result, checked), checked, self)
+
     def metrics(self, result: SimResult, completeness: Optional[Completeness] = None) -> Dict[str, Any]:
         """metrics.json; with ``completeness``, the span the states cover and what is missing
         (``partial``: the problems, empty for a complete record)."""
@@ -286,6 +296,15 @@ class BagRun:
         return doc
 
 
+class Analysis(NamedTuple):
+    """A bag's run analysed (BagRun.analysis)."""
+
+    result: SimResult
+    metrics: Dict[str, Any]
+    completeness: Completeness
+    run: BagRun
+
+
 class PartialRecord(Exception):
     """A bag that does not hold its whole run (analyze refuses it unless allow_partial)."""
 
@@ -297,14 +316,11 @@ def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = Fal
     its metrics cover the part that is there and say which (``span_s``, ``partial``)."""
     runs = []
     for bag in bags:
-        run = BagRun(bag)
-        checked = run.completeness()
-        if not checked.complete and not allow_partial:
-            raise PartialRecord(f"{bag}: partial record: {checked.describe()} "
+        analysis = BagRun(bag).analysis()
+        if not analysis.completeness.complete and not allow_partial:
+            raise PartialRecord(f"{bag}: partial record: {analysis.completeness.describe()} "
                                 "(--allow-partial analyses the part that is there)")
-        wall = float(run.facts["wall_time_s"]) if "wall_time_s" in run.facts else None  # None: not timed
-        result = run.result(wall)
-        runs.append((run.label(), result, run.metrics(result, checked)))
+        runs.append((analysis.run.label(), analysis.result, analysis.metrics))
     labels = [label for label, _, _ in runs]
     if len(set(labels)) != len(labels):  # e.g. two afc bags: tell them apart by bag name
         runs = [(Path(b).name, r, {**d, "controller": Path(b).name}) for b, (_, r, d) in zip(bags, runs)]

@@ -25,10 +25,10 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence
 
-from .analyze import BagRun
-from .core.simulate import SimResult, check_lockstep_periods, divergence
+from .analyze import Analysis, BagRun
+from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .params import MODES, ParameterError
 from .report import write_runs
@@ -82,9 +82,9 @@ class Watch:
 
 def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lockstep",
                  real_time_factor: float = 1.0, controller: Optional[str] = None, progress: bool = False,
-                 ros_args: Sequence[str] = ()) -> Tuple[SimResult, BagRun]:
+                 ros_args: Sequence[str] = ()) -> Analysis:
     """Run and record the nodes in one process for ``duration`` s of sim time into ``bag``;
-    returns the samples analysed from the bag, and the bag's analysis.
+    returns the bag's analysis (a stalled run is reported as stopped).
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
@@ -154,11 +154,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
             node.destroy_node()  # the recorder closes its bag
         rclpy.try_shutdown(context=context)
         release_heap()  # the frozen nodes become collectable (a process may run several pipelines)
-    analysed = BagRun(bag)
-    result = analysed.result(wall)
-    if watch.stop_reason and not result.diverged:  # stalled: the bag cannot tell
-        result.diverged, result.message = True, watch.stop_reason
-    return result, analysed
+    return BagRun(bag).analysis(watch.stop_reason)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -198,8 +194,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     for kind, bag in plan:
         print(f"{scenario.name} / {kind}: ROS pipeline, {mode}, {args.duration:g} s -> {bag}", file=sys.stderr)
         try:
-            result, analysed = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind,
-                                            progress=True)
+            analysis = run_pipeline(scenario, args.duration, bag, mode, args.real_time_factor, kind, progress=True)
         except ParameterError as exc:  # a node refused its parameters: the files are wrong
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -211,10 +206,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             traceback.print_exc()
             failed = True
             continue
-        checked = analysed.completeness()
-        if not checked.complete:  # the in-process recorder should never miss anything: say so, fail
-            print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {checked.describe()}", file=sys.stderr)
-        runs.append((kind, result, analysed.metrics(result, checked)))
+        if not analysis.completeness.complete:  # the in-process recorder should never miss anything: say so, fail
+            print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {analysis.completeness.describe()}", file=sys.stderr)
+        runs.append((kind, analysis.result, analysis.metrics))
     if not runs:
         return 1 if failed else 130
     write_runs(args.out, scenario.name, joints, runs, f" (ROS, {mode})", per_kind=len(plan) > 1)  # beside its bag

@@ -237,7 +237,8 @@ def realtime_in_process(sim_s: float) -> dict:
     """python -m afc_ros.run --mode realtime: the recorded pipeline in one process."""
     scenario = load_scenario(SCENARIO, layers=[str(REALTIME)])
     with tempfile.TemporaryDirectory() as tmp:
-        result, analysed = run_pipeline(scenario, sim_s, Path(tmp) / "rt", mode="realtime")
+        analysis = run_pipeline(scenario, sim_s, Path(tmp) / "rt", mode="realtime")
+        result, analysed = analysis.result, analysis.run
         plant = next((v for k, v in analysed.health.items() if k.startswith("/plant_node:")), {})
     steps = int(plant.get("steps", 0))
     e = abs(result.qd - result.q)[result.t >= 2.0]
@@ -256,7 +257,7 @@ def main() -> None:
     step, plant_us, ctrl_us = three_nodes_in_process(6.0)
     scenario = load_scenario(SCENARIO)
     with tempfile.TemporaryDirectory() as tmp:
-        recorded, _ = run_pipeline(scenario, 5.0, Path(tmp) / "bench")
+        recorded = run_pipeline(scenario, 5.0, Path(tmp) / "bench").result
     monitored = recorded.wall_time_s / len(recorded.t) * 1e6
     mp = three_processes(8.0)
     period = 1000.0

@@ -29,7 +29,8 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     injector = subprocess.Popen([sys.executable, str(HELPER), "60"], env=dict(os.environ), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
     try:
-        result, analysed = run_pipeline(paper["b"], 10.0, tmp_path / "attacked")
+        analysis = run_pipeline(paper["b"], 10.0, tmp_path / "attacked")
+        result, analysed = analysis.result, analysis.run
     finally:
         out, err = injector.communicate(timeout=120)
     assert injector.returncode == 0, err

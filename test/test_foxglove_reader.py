@@ -42,7 +42,7 @@ def foxglove() -> Path:
 
 def test_foxglove_reads_a_recorded_run(foxglove, paper, tmp_path):
     bag = tmp_path / "run"
-    result, _ = run_pipeline(paper["b"], 0.5, bag)
+    result = run_pipeline(paper["b"], 0.5, bag).result
     assert not result.diverged
     p = subprocess.run(["node", str(foxglove / "read_bag.mjs"), str(reader.mcap_file(bag))], capture_output=True,
                        text=True, timeout=120)

@@ -24,7 +24,7 @@ BUSY = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end:\
 def test_realtime_under_cpu_load_degrades_gracefully(paper, tmp_path, capsys):
     hogs = [subprocess.Popen([sys.executable, "-c", BUSY]) for _ in range(2)]
     try:
-        result, _ = run_pipeline(paper["b"], 4.0, tmp_path / "loaded", mode="realtime", real_time_factor=1.0)
+        result = run_pipeline(paper["b"], 4.0, tmp_path / "loaded", mode="realtime", real_time_factor=1.0).result
     finally:
         for h in hogs:
             h.kill()

@@ -181,7 +181,7 @@ def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processe
 def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes, tmp_path, paper):
     """Record a lockstep run, replay it with replay_node, record the replay, compare."""
     original = tmp_path / "original"
-    result, _ = run_pipeline(paper["a"], 1.0, original)
+    result = run_pipeline(paper["a"], 1.0, original).result
     assert not result.diverged
     topics = ["/joint_states", "/reference", "/effort_controller/commands", "/controller_node/state", "/clock"]
     listed = "[" + ", ".join(topics) + "]"

@@ -15,7 +15,7 @@ from conftest import SCENARIOS, bag_diagnostics
 
 def run(scenario, duration, bag, **kwargs):
     """The samples the analysis reads back from the run's bag."""
-    result, _ = run_pipeline(scenario, duration, bag, **kwargs)
+    result = run_pipeline(scenario, duration, bag, **kwargs).result
     return result
 
 
@@ -68,8 +68,8 @@ def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys, tmp_path
 def test_namespace_and_remapping(paper, tmp_path):
     """-r __ns:=/arm1 moves every topic (the recorder's too); a remapped joint_states topic still
     closes the loop and is recorded under its new name."""
-    r, analysed = run_pipeline(paper["a"], 0.5, tmp_path / "ns",
-                               ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
+    analysis = run_pipeline(paper["a"], 0.5, tmp_path / "ns", ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
+    r, analysed = analysis.result, analysis.run
     assert not r.diverged and len(r.t) == 500
     assert analysed.state_topic == "/arm1/measured"
     assert analysed.internals_topic == "/arm1/controller_node/state"
