@@ -9,6 +9,7 @@ malformed message can never become a NaN torque.  (Building messages: afc_ros.no
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, Dict, List, Mapping, NamedTuple, Sequence, Tuple
 
@@ -40,10 +41,26 @@ def joint_order(names: Sequence[str], expected: Sequence[str]) -> List[int]:
     return [index[n] for n in expected]
 
 
-def _state_order(msg: Any, joints: Sequence[str]) -> List[int]:
+@functools.lru_cache(maxsize=64)
+def _pick(names: Tuple[str, ...], joints: Tuple[str, ...]) -> Tuple[int, ...]:
+    """Index in ``names`` of each of ``joints``; the other names are ignored.  A publisher
+    sends the same names every time, so this is computed once per distinct list."""
+    index = {n: i for i, n in enumerate(names)}
+    if len(index) != len(names):
+        raise Rejected("duplicate joint names")
+    for joint in joints:
+        if joint not in index:
+            raise Rejected(f"missing joint {joint}")
+    return tuple(index[j] for j in joints)
+
+
+def _state_order(msg: Any, joints: Sequence[str]) -> Tuple[int, ...]:
+    """Where our joints sit in a JointState.  As joint_state_broadcaster publishes every joint
+    of the robot, a message may name more joints than ours, in any order: ours are taken by
+    name and the others ignored (their values too, even when not finite)."""
     if max(len(msg.name), len(msg.position), len(msg.velocity), len(msg.effort)) > MAX_JOINTS:
         raise Rejected("oversized message")
-    order = joint_order(msg.name, joints)
+    order = _pick(tuple(msg.name), tuple(joints))
     if not msg.velocity:
         raise Rejected("missing velocity")
     if len(msg.position) != len(msg.name) or len(msg.velocity) != len(msg.name):
@@ -56,7 +73,7 @@ def joint_state_to_x(msg: Any, joints: Sequence[str]) -> Tuple[int, Tuple[float,
     return _state(msg, _state_order(msg, joints))
 
 
-def _state(msg: Any, order: List[int]) -> Tuple[int, Tuple[float, ...]]:
+def _state(msg: Any, order: Sequence[int]) -> Tuple[int, Tuple[float, ...]]:
     x: List[float] = []
     for i in order:
         x += (msg.position[i], msg.velocity[i])

@@ -35,8 +35,8 @@ def states(t_ns: int) -> dict:
         "non-finite velocity": js(velocity=(math.inf, 0.0)),
         "array lengths differ from the names": js(position=(0.1,)),
         "missing velocity": js(velocity=()),
-        "unknown joint names": js(name=("joint1", "elbow")),
-        "wrong number of joints": js(name=("joint1",), position=(0.1,), velocity=(0.0,)),
+        "missing joint joint2": js(name=("joint1", "elbow")),
+        "duplicate joint names": js(name=("joint1", "joint1")),
     }
 
 

@@ -55,7 +55,7 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     diag = bag_diagnostics(tmp_path / "attacked")
     controller, plant = diag["/controller_node"], diag["/plant_node"]
     for reason in ("non-finite state", "array lengths differ from the names", "missing velocity",
-                   "unknown joint names", "wrong number of joints", "oversized message", "stamp going backwards"):
+                   "missing joint joint2", "duplicate joint names", "oversized message", "stamp going backwards"):
         assert int(controller.get(f"rejected joint_states: {reason}", 0)) > 0, reason
     for reason in ("non-finite reference", "wrong number of joints", "no points",
                    "point without positions, velocities and accelerations for every joint"):

@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from afc_ros.messages import Rejected, command_to_effort, joint_state_to_x, trajectory_to_sampled
+from afc_ros.messages import Rejected, command_to_effort, joint_state_sample, joint_state_to_x, trajectory_to_sampled
 from afc_ros.nodes.outgoing import ns_to_stamp
 
 JOINTS = ["joint1", "joint2"]
@@ -31,14 +31,26 @@ def test_joint_state_in_the_nodes_order_even_when_reordered():
     assert joint_state_to_x(swapped, JOINTS) == (1_000_000, (0.5, 0.1, 0.25, 0.2))  # reordered by name
 
 
+def test_a_joint_state_of_a_larger_robot_gives_our_joints_by_name():
+    """joint_state_broadcaster publishes every joint of the robot: ours are taken by name, the
+    others ignored, even when their values are not finite (a gripper without velocity)."""
+    names = ("base", "shoulder", "joint2", "joint1", "wrist", "gripper")
+    msg = state(name=names, position=(9.0, 8.0, 0.25, 0.5, 7.0, 6.0), velocity=(1.0, 1.0, 0.2, 0.1, 1.0, math.nan),
+                effort=(0.0, 0.0, -2.0, 3.0, 0.0, math.nan))
+    assert joint_state_to_x(msg, JOINTS) == (1_000_000, (0.5, 0.1, 0.25, 0.2))
+    assert joint_state_sample(msg, JOINTS).effort == (3.0, -2.0)  # the analysis reads it the same way
+
+
 @pytest.mark.parametrize("msg,reason", [
     (state(position=(math.nan, 0.0)), "non-finite state"),
     (state(velocity=(0.0, math.inf)), "non-finite state"),
     (state(position=(0.5,)), "array lengths differ from the names"),
     (state(velocity=()), "missing velocity"),
-    (state(name=("joint1", "elbow")), "unknown joint names"),
-    (state(name=("joint1", "joint1")), "unknown joint names"),
-    (state(name=("joint1",), position=(0.5,), velocity=(0.1,)), "wrong number of joints"),
+    (state(name=("joint1", "elbow")), "missing joint joint2"),
+    (state(name=("joint1", "joint1")), "duplicate joint names"),
+    (state(name=("joint1",), position=(0.5,), velocity=(0.1,)), "missing joint joint2"),
+    (state(name=("a", "joint1", "joint2", "a"), position=(0.0,) * 4, velocity=(0.0,) * 4), "duplicate joint names"),
+    (state(name=("a", "joint1", "joint2"), position=(0.0, math.nan, 0.0), velocity=(0.0,) * 3), "non-finite state"),
     (state(position=[0.0] * 1_000_000), "oversized message"),
 ])
 def test_joint_state_rejections(msg, reason):
