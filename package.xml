@@ -11,26 +11,30 @@
   <maintainer email="dev@afc-ros.local">afc_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key below is a rosdep key or a Jazzy package (rosdistro: rosdep/python.yaml,
+       jazzy/distribution.yaml); test/test_package.py checks them against what the code imports. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- numba (the compiled per-tick kernels) comes from pip, requirements/base.txt: rosdistro's
-       python3-numba key has no Ubuntu noble entry; without it, set implementation:=reference -->
-  <!-- MCAP bags: the mcap and mcap-ros2-support Python libraries (pip; requirements/base.txt) -->
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
+  <!-- the compiled per-tick kernels; without numba, set implementation:=reference -->
+  <exec_depend>python3-numba</exec_depend>
+  <!-- MCAP bags: mcap and its ROS 2 decoder (pip); mcap brings the lz4 and zstandard codecs -->
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <!-- an independent bag reader for the compatibility tests: rosbags (pip) -->
+  <test_depend>python3-scipy</test_depend>
+  <test_depend>python3-catkin-pkg</test_depend>
+  <!-- an independent reader of rosbag2 bags for the compatibility tests (pip) -->
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

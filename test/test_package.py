@@ -12,14 +12,56 @@ from catkin_pkg.package import parse_package
 from conftest import REPO
 
 
+#: The keys rosdep resolves that this package may use, as rosdistro defines them (read at
+#: ros/rosdistro 8468e88, 2026-08-22): ROS packages released for Jazzy
+#: (jazzy/distribution.yaml) and system or pip keys (rosdep/python.yaml).  A key that is not
+#: here breaks `rosdep install`: check rosdistro before adding one.
+JAZZY_PACKAGES = {"rclpy", "builtin_interfaces", "rcl_interfaces", "lifecycle_msgs", "rosgraph_msgs",
+                  "sensor_msgs", "std_msgs", "trajectory_msgs", "diagnostic_msgs", "std_srvs",
+                  "ament_index_python", "launch", "launch_ros"}
+ROSDEP_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-numba",
+               "python3-pytest", "python3-catkin-pkg", "mcap-ros2-support", "python3-rosbags-pip"}
+
+#: Which key provides an imported top-level module (a message package is its own key).
+PROVIDER = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+            "matplotlib": "python3-matplotlib", "numba": "python3-numba", "mcap": "mcap-ros2-support",
+            "mcap_ros2": "mcap-ros2-support", "pytest": "python3-pytest", "catkin_pkg": "python3-catkin-pkg",
+            "rosbags": "python3-rosbags-pip"}
+
+
+def imported(folder: str) -> set:
+    """Top-level modules imported anywhere under ``folder``, standard library and own excluded."""
+    own = {"afc_ros", "conftest"} | {p.stem for p in (REPO / folder).glob("*.py")}
+    found = set()
+    for path in (REPO / folder).rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split(".")[0])
+    return {m for m in found if m not in sys.stdlib_module_names and m not in own}
+
+
 def test_package_xml_is_valid_format_3():
     pkg = parse_package(str(REPO / "package.xml"))  # raises on an invalid manifest
     pkg.validate()
     assert pkg.package_format == 3 and pkg.name == "afc_ros"
-    deps = {d.name for d in pkg.exec_depends}
-    assert {"rclpy", "sensor_msgs", "std_msgs", "trajectory_msgs", "rosgraph_msgs",
-            "python3-numpy", "python3-scipy", "python3-yaml"} <= deps
     assert pkg.get_build_type() == "ament_python"
+    assert [lic for lic in pkg.licenses] == ["Apache-2.0"]
+    assert "Apache License" in (REPO / "LICENSE").read_text() and "Version 2.0" in (REPO / "LICENSE").read_text()
+
+
+def test_every_dependency_is_a_rosdep_key_and_every_import_is_declared():
+    """rosdep install must resolve every key, and a machine with only the declared keys must
+    run the code: each third-party import of afc_ros/ is an exec_depend (and each exec_depend
+    is imported), each one of the tests is an exec_ or test_depend."""
+    pkg = parse_package(str(REPO / "package.xml"))
+    exec_deps, test_deps = {d.name for d in pkg.exec_depends}, {d.name for d in pkg.test_depends}
+    assert not (exec_deps | test_deps) - JAZZY_PACKAGES - ROSDEP_KEYS, "not a rosdep key or Jazzy package"
+    needed = {PROVIDER.get(m, m) for m in imported("afc_ros")}
+    assert needed == exec_deps, f"imported, not declared: {needed - exec_deps}; declared, not imported: " \
+                                f"{exec_deps - needed}"
+    assert {PROVIDER.get(m, m) for m in imported("test")} <= exec_deps | test_deps
 
 
 def test_executables_install_where_ros2_run_looks():
