@@ -121,6 +121,7 @@ class ControllerConfig:
     model: ArmParams  # ct and pd
     loop: ControllerLoopConfig
     wait_for_node: str
+    autostart: bool  # configure and activate at start-up (lifecycle)
 
     @classmethod
     def from_params(cls, p: Values) -> "ControllerConfig":
@@ -140,7 +141,7 @@ class ControllerConfig:
                 trip_max_error=p["trip.max_error"], trip_max_kappa=p["trip.max_kappa"],
                 trip_action=p["trip.action"], state_timeout=p["state_timeout"],
                 state_publish_rate=p["state_publish_rate"]),
-            wait_for_node=p["wait_for_node"],
+            wait_for_node=p["wait_for_node"], autostart=p["autostart"],
         )
 
     @property

@@ -251,6 +251,9 @@ PLANT: Tuple[ParamSpec, ...] = (
 CONTROLLER: Tuple[ParamSpec, ...] = (
     _joint_names(),
     _mode("one update per received joint state"),
+    ParamSpec("autostart", BOOL, True, "Configure and activate at start-up, so that ros2 run alone runs the loop; "
+              "false: start unconfigured and wait for the lifecycle services (ros2 lifecycle set "
+              "/controller_node configure, then activate), as a manager drives a ros2_control controller"),
     ParamSpec("controller_type", STRING, "afc", "Control law: robust adaptive fuzzy, PD or computed torque",
               choices=("afc", "pd", "ct")),
     ParamSpec("control_rate", DOUBLE, 1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)",

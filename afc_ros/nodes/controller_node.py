@@ -1,5 +1,13 @@
 """controller_node: the control law (afc, pd or ct) between /joint_states and the effort command.
 
+A managed (lifecycle) node, as ros2_control's controllers are: *configure* builds the law and
+the loop and opens the topics; *activate* starts commanding; *deactivate* commands zero torque
+once, then nothing (what was learned is kept for the next activation); *cleanup* drops the
+law; *shutdown*, and SIGINT/SIGTERM, command zero once if active.  With ``autostart`` (the
+default) the node configures and activates itself, so ``ros2 run`` alone runs the loop; with
+``autostart:=false`` it waits, unconfigured, for the lifecycle services (``ros2 lifecycle
+set``, a launch file's lifecycle events, a manager).
+
 The protocol (which state to answer and when, lockstep and real time, trips, the state
 timeout, time jumps) is afc_ros.loop.controller.ControllerLoop; this node declares the
 parameters, converts messages, owns the timers and publishers, and holds back what DDS
@@ -11,19 +19,20 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
-from rclpy.node import Node
+from lifecycle_msgs.srv import ChangeState
+from rclpy.lifecycle import LifecycleNode, LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from ..core.timing import ns_to_seconds
-from ..loop import ERROR, WARN
-from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..config import ControllerConfig
+from ..core.timing import ns_to_seconds
+from ..loop import ERROR, OK, WARN
 from ..loop.controller import Command, ControllerLoop, StaleState
+from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..params import CONTROLLER, ParameterError
 from ..scenario import build_controller
 from . import qos
@@ -32,45 +41,145 @@ from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_j
 from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 TICK_S = 0.005  # wall seconds between checks for the first command/update held back and for states that stopped
 
 
-class ControllerNode(Node):
+class ControllerNode(LifecycleNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, CONTROLLER, ControllerConfig.from_params)
-        c = self.params.config
-        self.joints = list(c.joint_names)
-        self.law = build_controller(c)  # compiled: the kernels are ready before any message
-        log_numerics(self, c.implementation)
-        self.cmd_pub = self.create_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
-        self.state_pub = self.create_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.loop = ControllerLoop(self.law, c.loop, len(self.joints),
-                                   internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
-                                   notify=self._notify)
-        self.unsent: Optional[tuple] = None  # first command awaiting a matched plant
-        self._plant_matched = False
-        self._state_out = LabelledArrayOut()
-        self._command_out = CommandOut()
+        self.joints = list(self.params.config.joint_names)
+        self.lifecycle_state = "unconfigured"
+        self.law: Any = None  # configured: the control law, the loop, the topics (_open)
+        self.loop: Optional[ControllerLoop] = None
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
         self._said_off_period = -1e9  # wall time the off-period warning was last logged
         self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
-
-        self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
-                                                  qos.per_tick(qos.STATE, self.loop.config.lockstep))
-        self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference, qos.inbound(qos.REFERENCE))
-        self.health = Health(self, "control loop")
-        self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
+        self._why_not_configured = ""
+        self.health = Health(self, "control loop")  # in every lifecycle state: says which one
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
-        self._gate = MatchGate(self, self.cmd_pub)
-        self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
-        self.loop.hold = not self._named.opened
-        self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
         self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
         self.params.on_change(self._prepare_params)
-        self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz")
+        if self.params.config.autostart:
+            if self.trigger_configure() != SUCCESS:
+                raise ParameterError(self._why_not_configured)
+            self.trigger_activate()
+
+    # ------------------------------------------------------------------ lifecycle
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """The law (compiled: the kernels are ready before any message), the loop, the topics;
+        inputs are taken from now on, commands wait for activate."""
+        c = self.params.config
+        try:
+            self.law = build_controller(c)
+        except ParameterError as exc:
+            self._why_not_configured = str(exc)
+            if not c.autostart:  # with autostart the start is refused, with this message
+                self.get_logger().error(f"configure failed: {exc}")
+            return FAILURE
+        log_numerics(self, c.implementation)
+        self.cmd_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
+        self.state_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
+        self.loop = ControllerLoop(self.law, c.loop, len(self.joints),
+                                   internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
+                                   notify=self._notify)
+        self.loop.hold = True  # until activate (and the named subscriber)
+        self.unsent: Optional[tuple] = None  # first command awaiting a matched plant
+        self._plant_matched = False
+        self._state_out = LabelledArrayOut()
+        self._command_out = CommandOut()
+        self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
+                                                  qos.per_tick(qos.STATE, c.loop.lockstep))
+        self.reference_sub = self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference,
+                                                 qos.inbound(qos.REFERENCE))
+        self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
+        self._gate = MatchGate(self, self.cmd_pub)
+        self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
+        self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
+        self.lifecycle_state = "inactive"
+        self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
+                               + ("" if c.autostart else "; configured, inactive until activated"))
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Commands from now on: the held state (if any) is answered at the next tick."""
+        self.lifecycle_state = "active"
+        result = super().on_activate(state)  # enables the lifecycle publishers
+        self._tick_timer.reset()  # lockstep cancels it once running
+        if not self.params.config.autostart:
+            self.get_logger().info("activated: commanding")
+        return result
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Zero torque once, then no command (the arm is not left with the last torque); the
+        law keeps what it learned."""
+        self._command_zero("deactivated (the law keeps what it learned)")
+        self.lifecycle_state = "inactive"
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Back to unconfigured: the law, what it learned, the loop and the topics go."""
+        self._close()
+        self.lifecycle_state = "unconfigured"
+        self.get_logger().info("cleaned up: unconfigured")
+        return SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Zero torque once if active; the publishers stay until the node is destroyed, so that
+        the command can still be delivered (run_node waits for it)."""
+        if self.lifecycle_state == "active":
+            self._command_zero("shutting down")
+        self.lifecycle_state = "finalized"
+        return SUCCESS
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().error(f"lifecycle error in state {state.label}: back to unconfigured")
+        self._close()
+        self.lifecycle_state = "unconfigured"
+        return SUCCESS
+
+    def _LifecycleNodeMixin__on_change_state(self, request: ChangeState.Request,
+                                             response: ChangeState.Response) -> ChangeState.Response:
+        """The change_state service, refusing a transition the current state does not offer
+        (e.g. activate while unconfigured) with success = false, as rclcpp does.  rclpy 7.1
+        lets rcl's error escape the service callback and the node dies (ros2/rclpy#1209, fixed
+        after Jazzy's release); this overrides the mixin's private handler, which its
+        constructor binds to the service, and hands every valid request to it."""
+        offered = {t[0]: t[1] for t in self._state_machine.available_transitions}
+        wanted = request.transition.label or request.transition.id
+        if wanted not in offered and wanted not in offered.values():
+            self.get_logger().error(f"transition {wanted!r} refused: from {self.lifecycle_state} only "
+                                    + ", ".join(offered.values()))
+            response.success = False
+            return response
+        return LifecycleNodeMixin._LifecycleNodeMixin__on_change_state(self, request, response)
+
+    def stop(self) -> None:
+        """SIGINT/SIGTERM (run_node's on_stop): the shutdown transition, whatever the state."""
+        if self.lifecycle_state != "finalized":
+            self.trigger_shutdown()
+
+    def _command_zero(self, why: str) -> None:
+        if self.loop is None:
+            return
+        self.loop.hold, self.unsent = True, None
+        self.cmd_pub.publish(self._command_out((0.0,) * len(self.joints)))
+        self.get_logger().info(f"{why}: zero torque commanded once")
+
+    def _close(self) -> None:
+        """Destroy what configure made."""
+        if self.loop is None:
+            return
+        self.destroy_subscription(self.state_sub)
+        self.destroy_subscription(self.reference_sub)
+        self.destroy_timer(self._tick_timer)
+        self.destroy_lifecycle_publisher(self.cmd_pub)
+        self.destroy_lifecycle_publisher(self.state_pub)
+        self._jump_handle.unregister()
+        self.loop, self.law = None, None
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: JointState) -> None:
@@ -92,14 +201,17 @@ class ControllerNode(Node):
         self.loop.on_time_jump(delta_ns, self.get_clock().now().nanoseconds)
 
     def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        response.success, response.message = True, self.loop.reset_trip()
+        if self.loop is None:
+            response.success, response.message = False, f"not configured ({self.lifecycle_state})"
+        else:
+            response.success, response.message = True, self.loop.reset_trip()
         return response
 
     def _tick(self) -> None:
         """What the loop waits for besides messages: the named subscriber (then the held
         update), the plant's match (then the held first command), states that stopped."""
         now = time.monotonic()
-        if self.loop.hold and self._named.open():
+        if self.loop.hold and self.lifecycle_state == "active" and self._named.open():
             self.loop.hold = False
             self._send(self.loop.retry(now))
         if self.unsent is not None and self._gate.open():
@@ -108,6 +220,8 @@ class ControllerNode(Node):
         if self.loop.config.lockstep:
             if self._plant_matched and not self.loop.hold:
                 self._tick_timer.cancel()  # lockstep: nothing more to wait for (states do not time out)
+            return
+        if self.lifecycle_state != "active":
             return
         self._send(self.loop.on_tick(now))
 
@@ -155,6 +269,8 @@ class ControllerNode(Node):
             raise ParameterError(f"afc.* parameters have no effect on the {new.controller_type} law")
 
         def commit() -> None:
+            if self.loop is None:
+                return  # not configured: configure reads the new values
             if new.wait_for_node != old.wait_for_node:
                 self._named.rename(new.wait_for_node)
             if new.afc != old.afc:
@@ -180,6 +296,9 @@ class ControllerNode(Node):
     def _periodic_diagnostics(self) -> None:
         """The 1 Hz report; it alone moves the windows of the rates and of the off-period WARN,
         so an extra report on demand does not shorten them."""
+        if self.loop is None:
+            self.publish_diagnostics()
+            return
         if self.loop.config.lockstep:
             self._check_single_plant()
         self.publish_diagnostics()
@@ -191,6 +310,12 @@ class ControllerNode(Node):
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
         now, c = time.monotonic(), self.params.config
+        facts = {"controller": c.controller_type, "mode": c.mode, "numerics": c.implementation,
+                 "lifecycle state": self.lifecycle_state}
+        if self.loop is None or self.lifecycle_state != "active":
+            self.health.publish(OK, f"{self.lifecycle_state}: commanding nothing", {
+                **facts, **(self.loop.values() if self.loop is not None else {})})
+            return
         mark_wall, mark_updates, mark_t = self._rate_mark
         updates = self.loop.counters.updates
         t = ns_to_seconds(self.loop.last_ns) if self.loop.last_ns is not None else None
@@ -201,14 +326,13 @@ class ControllerNode(Node):
                         "lockstep needs exactly one plant" if self.state_publishers else None)
         level, message = self.loop.status(now, self._off_reported, node_warning)
         self.health.publish(level, message, {
-            "controller": c.controller_type, "mode": c.mode, "numerics": c.implementation,
-            "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate, **self.loop.values(),
+            **facts, "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate, **self.loop.values(),
             "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
         })
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(ControllerNode, args))
+    sys.exit(run_node(ControllerNode, args, on_stop=lambda node, executor: node.stop()))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,133 @@
+"""controller_node as a managed node, driven from another process through the standard
+lifecycle services, the way ``ros2 lifecycle set`` (or a launch file, or a manager) drives it.
+
+The plant, reference and controller run as the colcon-built executables; the test's own node
+calls /controller_node/change_state and get_state and watches the commands, the states and
+the law's internals.  Lockstep, so every assertion is about which messages come, not when.
+"""
+
+from __future__ import annotations
+
+import signal
+
+import pytest
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from afc_ros.messages import LabelledArray, Rejected, joint_state_to_x
+from afc_ros.nodes import qos
+
+from conftest import RosProbe
+
+SIM = ("-p", "use_sim_time:=true")
+ZERO = (0.0, 0.0)
+
+
+class Lifecycle(RosProbe):
+    """The test's node: a lifecycle client of controller_node, and a listener of what it commands."""
+
+    def __init__(self, domain_id: int) -> None:
+        super().__init__(domain_id, "lifecycle_client")
+        self.commands: list = []
+        self.stamps: list = []  # state stamps, in arrival order
+        self.theta_f: list = []  # ‖θ_f‖ of each update, from ~/state
+        self.node.create_subscription(Float64MultiArray, "/effort_controller/commands",
+                                      lambda m: self.commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
+        self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
+        self.node.create_subscription(Float64MultiArray, "/controller_node/state",
+                                      lambda m: self.theta_f.append(LabelledArray.parse(m)["theta_f_norm"]),
+                                      qos.inbound(qos.STATE))
+        self.change = self.node.create_client(ChangeState, "/controller_node/change_state")
+        self.get = self.node.create_client(GetState, "/controller_node/get_state")
+
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            self.stamps.append(joint_state_to_x(msg, ["joint1", "joint2"])[0])
+        except Rejected:
+            pass
+
+    def call(self, client, request):
+        self.wait(client.service_is_ready, f"{client.srv_name} available")
+        future = client.call_async(request)
+        self.wait(future.done, f"an answer from {client.srv_name}")
+        return future.result()
+
+    def state(self) -> str:
+        return self.call(self.get, GetState.Request()).current_state.label
+
+    def transition(self, transition_id: int) -> bool:
+        return self.call(self.change, ChangeState.Request(transition=Transition(id=transition_id))).success
+
+    def spin_for(self, seconds: float) -> None:
+        """A window in which something must NOT happen."""
+        import time
+
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
+
+@pytest.fixture
+def lifecycle(domain):
+    probe = Lifecycle(int(domain["ROS_DOMAIN_ID"]))
+    yield probe
+    probe.close()
+
+
+def test_the_lifecycle_services_start_stop_and_resume_the_loop(domain, processes, lifecycle):
+    processes.start(domain, "plant_node")
+    processes.start(domain, "reference_node", *SIM)
+    processes.start(domain, "controller_node", *SIM, "-p", "autostart:=false")
+    assert lifecycle.state() == "unconfigured"
+    lifecycle.spin_for(1.0)
+    assert lifecycle.commands == [] and set(lifecycle.stamps) <= {0}  # nothing commands: the plant waits at t = 0
+
+    assert lifecycle.transition(Transition.TRANSITION_CONFIGURE) and lifecycle.state() == "inactive"
+    lifecycle.spin_for(1.0)
+    assert lifecycle.commands == [] and set(lifecycle.stamps) <= {0}  # configured, not commanding
+
+    assert lifecycle.transition(Transition.TRANSITION_ACTIVATE) and lifecycle.state() == "active"
+    lifecycle.wait(lambda: max(lifecycle.stamps, default=0) >= 500_000_000,
+                   lambda: "0.5 s of loop once active\n" + processes.output("controller_node"))
+    learned = lifecycle.theta_f[-1]
+
+    assert lifecycle.transition(Transition.TRANSITION_DEACTIVATE) and lifecycle.state() == "inactive"
+    lifecycle.wait(lambda: ZERO in lifecycle.commands, "the zero command of deactivate")
+    lifecycle.spin_for(1.0)  # the plant waits (lockstep): its re-sent states are not answered
+    sent, stopped_at = len(lifecycle.commands), max(lifecycle.stamps)
+    assert lifecycle.commands[-1] == ZERO and lifecycle.commands.count(ZERO) == 1  # one zero, the last command
+    lifecycle.spin_for(1.0)
+    assert len(lifecycle.commands) == sent and max(lifecycle.stamps) == stopped_at  # then silence
+
+    updates = len(lifecycle.theta_f)
+    assert lifecycle.transition(Transition.TRANSITION_ACTIVATE)
+    lifecycle.wait(lambda: max(lifecycle.stamps) >= stopped_at + 200_000_000, "the loop resuming")
+    # the law kept what it learned: ‖θ_f‖ goes on from where it was, not from its initial value
+    assert lifecycle.theta_f[updates] == pytest.approx(learned, rel=0.05)
+    assert lifecycle.theta_f[0] != pytest.approx(learned, rel=0.05)
+
+    before_stop = len(lifecycle.commands)
+    assert processes.stop_one("controller_node", signal.SIGINT) == 0
+    lifecycle.spin_for(0.5)
+    assert lifecycle.commands[-1] == ZERO and len(lifecycle.commands) > before_stop  # SIGINT: zero once
+    assert "shutting down: zero torque commanded once" in processes.output("controller_node")
+
+
+def test_cleanup_forgets_and_an_invalid_transition_is_refused(domain, processes, lifecycle):
+    processes.start(domain, "plant_node")
+    processes.start(domain, "reference_node", *SIM)
+    processes.start(domain, "controller_node", *SIM, "-p", "autostart:=false")
+    assert not lifecycle.transition(Transition.TRANSITION_ACTIVATE)  # unconfigured cannot activate
+    assert lifecycle.state() == "unconfigured"
+    assert lifecycle.transition(Transition.TRANSITION_CONFIGURE)
+    assert lifecycle.transition(Transition.TRANSITION_ACTIVATE)
+    lifecycle.wait(lambda: max(lifecycle.stamps, default=0) >= 300_000_000, "0.3 s of loop")
+    assert lifecycle.transition(Transition.TRANSITION_DEACTIVATE)
+    assert lifecycle.transition(Transition.TRANSITION_CLEANUP) and lifecycle.state() == "unconfigured"
+    assert "cleaned up: unconfigured" in processes.output("controller_node")
+    assert lifecycle.transition(Transition.TRANSITION_UNCONFIGURED_SHUTDOWN)
+    get = lifecycle.call(lifecycle.get, GetState.Request()).current_state
+    assert (get.id, get.label) == (State.PRIMARY_STATE_FINALIZED, "finalized")
+    assert "transition 3 refused: from unconfigured only configure, shutdown" in processes.output("controller_node")
