@@ -24,6 +24,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- the compiled per-tick kernels; without numba, set implementation:=reference -->
@@ -32,7 +33,6 @@
   <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-scipy</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
   <!-- an independent reader of rosbag2 bags for the compatibility tests (pip) -->
   <test_depend>python3-rosbags-pip</test_depend>

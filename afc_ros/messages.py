@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any, Dict, List, Mapping, NamedTuple, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from .core.reference import SampledTrajectory
+from .core.reference import SampledTrajectory, derivatives
 from .core.timing import NS_PER_S
 
 MAX_JOINTS = 64  # any message claiming more is malformed (protects the loop from huge arrays)
@@ -109,30 +109,49 @@ def command_to_effort(msg: Any, n_joints: int) -> Tuple[float, ...]:
     return u
 
 
-def trajectory_to_sampled(msg: Any, joints: Sequence[str]) -> SampledTrajectory:
-    """The points of a JointTrajectory as absolute-time samples (stamp + time_from_start)."""
+def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int] = None) -> SampledTrajectory:
+    """The points of a JointTrajectory as absolute-time samples (stamp + time_from_start).
+
+    ``now_ns`` given: a zero stamp means "start now", joint_trajectory_controller's rule (for
+    messages from ordinary volatile publishers; the reference node's latched messages carry
+    absolute stamps, t = 0 included).  Every point carries the positions of every joint, and
+    either velocities and accelerations too, or velocities only, or nothing more: the
+    missing derivatives then come from a spline through the points (core.reference.derivatives).
+    """
     if len(msg.joint_names) > MAX_JOINTS or len(msg.points) > 100_000:
         raise Rejected("oversized message")
     order = joint_order(msg.joint_names, joints)
     if not msg.points:
         raise Rejected("no points")
     t0 = stamp_to_ns(msg.header.stamp)
+    if t0 == 0 and now_ns is not None:
+        t0 = now_ns
     times, q, dq, ddq = [], [], [], []
     m = len(joints)
     pick = (lambda v: tuple(v)) if order == list(range(m)) else (lambda v: tuple(v[i] for i in order))
+    carries = (len(msg.points[0].velocities), len(msg.points[0].accelerations))  # as every point must
+    if carries == (0, m):
+        raise Rejected("accelerations without velocities")
+    if carries not in ((m, m), (m, 0), (0, 0)):
+        raise Rejected("velocities or accelerations for some joints only")
     for p in msg.points:
-        if not (len(p.positions) == len(p.velocities) == len(p.accelerations) == m):
-            raise Rejected("point without positions, velocities and accelerations for every joint")
+        if len(p.positions) != m:
+            raise Rejected("point without a position for every joint")
+        if (len(p.velocities), len(p.accelerations)) != carries:
+            raise Rejected("points that differ in what they carry")
         times.append(t0 + p.time_from_start.sec * NS_PER_S + p.time_from_start.nanosec)
         q.append(pick(p.positions))
-        dq.append(pick(p.velocities))
-        ddq.append(pick(p.accelerations))
+        if carries[0]:
+            dq.append(pick(p.velocities))
+        if carries[1]:
+            ddq.append(pick(p.accelerations))
     if not all(_finite(v) for v in q + dq + ddq):
         raise Rejected("non-finite reference")
-    try:
-        return SampledTrajectory(times, q, dq, ddq)
-    except ValueError:
-        raise Rejected("point times not increasing") from None
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise Rejected("point times not increasing")
+    if not carries[1]:
+        dq, ddq = derivatives(times, q, dq or None)
+    return SampledTrajectory(times, q, dq, ddq)
 
 
 class LabelledArray:

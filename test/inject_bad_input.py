@@ -49,7 +49,7 @@ def references() -> dict:
     return {
         "non-finite reference": traj(positions=(math.nan, 0.0)),
         "wrong number of joints": traj(names=("joint1",), positions=(0.0,), velocities=(0.0,), accelerations=(0.0,)),
-        "point without positions, velocities and accelerations": traj(accelerations=()),
+        "accelerations without velocities": traj(velocities=()),
         "no points": JointTrajectory(joint_names=list(J)),
     }
 

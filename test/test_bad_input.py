@@ -58,7 +58,7 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
                    "missing joint joint2", "duplicate joint names", "oversized message", "stamp going backwards"):
         assert int(controller.get(f"rejected joint_states: {reason}", 0)) > 0, reason
     for reason in ("non-finite reference", "wrong number of joints", "no points",
-                   "point without positions, velocities and accelerations for every joint"):
+                   "accelerations without velocities"):
         assert int(controller.get(f"rejected reference: {reason}", 0)) > 0, reason
     for reason in ("non-finite command", "wrong command length"):
         assert int(plant.get(f"rejected command: {reason}", 0)) > 0, reason

@@ -94,8 +94,10 @@ def test_reference_reordered_by_name():
 @pytest.mark.parametrize("msg,reason", [
     (trajectory(points=[point(positions=(math.nan, 0.0))]), "non-finite reference"),
     (trajectory(points=[point(velocities=(math.inf, 0.0))]), "non-finite reference"),
-    (trajectory(points=[point(positions=(0.0,))]), "point without positions, velocities and accelerations"),
-    (trajectory(points=[point(accelerations=())]), "point without positions, velocities and accelerations"),
+    (trajectory(points=[point(positions=(0.0,))]), "point without a position for every joint"),
+    (trajectory(points=[point(velocities=())]), "accelerations without velocities"),
+    (trajectory(points=[point(velocities=(0.0,), accelerations=())]), "velocities or accelerations for some joints only"),
+    (trajectory(points=[point(), point(accelerations=(), ns=1_000_000)]), "points that differ in what they carry"),
     (trajectory(points=[]), "no points"),
     (trajectory(names=("joint1",)), "wrong number of joints"),
     (trajectory(names=("joint1", "wrist")), "unknown joint names"),
@@ -105,3 +107,50 @@ def test_reference_reordered_by_name():
 def test_reference_rejections(msg, reason):
     with pytest.raises(Rejected, match=f"^{reason}"):
         trajectory_to_sampled(msg, JOINTS)
+
+
+def positions_only(times_ns, positions, stamp_ns=0):
+    msg = JointTrajectory(joint_names=list(JOINTS))
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.points = [JointTrajectoryPoint(positions=list(q), time_from_start=Duration(sec=t // 10**9, nanosec=t % 10**9))
+                  for t, q in zip(times_ns, positions)]
+    return msg
+
+
+def test_positions_only_points_get_the_derivatives_of_a_cubic_spline():
+    """JTC accepts positions only; so does the controller: q' and q'' from the spline through
+    the points.  Through samples of sin t, the spline's derivatives are those of sin t."""
+    times = [k * 50_000_000 for k in range(41)]  # 2 s every 50 ms
+    msg = positions_only(times, [(math.sin(t * 1e-9), 0.5 * math.sin(t * 1e-9)) for t in times])
+    sampled = trajectory_to_sampled(msg, JOINTS)
+    for t in times[5:-5]:
+        s = sampled.sample(t)
+        assert s.dq[0] == pytest.approx(math.cos(t * 1e-9), abs=1e-4)
+        assert s.ddq[0] == pytest.approx(-math.sin(t * 1e-9), abs=2e-3)
+        assert s.dq[1] == pytest.approx(0.5 * math.cos(t * 1e-9), abs=1e-4)
+
+
+def test_two_points_are_a_line_and_one_point_is_a_set_point():
+    line = trajectory_to_sampled(positions_only([0, 500_000_000], [(0.0, 1.0), (1.0, 1.0)]), JOINTS)
+    assert line.sample(250_000_000) == ((0.5, 1.0), (2.0, 0.0), (0.0, 0.0))
+    hold = trajectory_to_sampled(positions_only([0], [(0.3, -0.3)]), JOINTS)
+    assert hold.sample(0) == ((0.3, -0.3), (0.0, 0.0), (0.0, 0.0))
+
+
+def test_positions_and_velocities_give_accelerations_from_the_hermite_spline():
+    msg = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.0)])
+    for p, v in zip(msg.points, ((0.0, 0.0), (0.0, 0.0))):
+        p.velocities = list(v)
+    s = trajectory_to_sampled(msg, JOINTS)
+    # the Hermite cubic from rest to rest over 1 s: q'' = 6 at the start, -6 at the end
+    assert s.sample(0).ddq[0] == pytest.approx(6.0) and s.sample(10**9).ddq[0] == pytest.approx(-6.0)
+
+
+def test_a_zero_stamp_starts_now_when_now_is_given():
+    """joint_trajectory_controller's rule for stamp 0; without ``now`` (the reference node's
+    latched messages, the analysis) a zero stamp is t = 0."""
+    msg = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.0)])
+    assert trajectory_to_sampled(msg, JOINTS, now_ns=5 * 10**9).times_ns == [5 * 10**9, 6 * 10**9]
+    assert trajectory_to_sampled(msg, JOINTS).times_ns == [0, 10**9]
+    stamped = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.0)], stamp_ns=2 * 10**9)
+    assert trajectory_to_sampled(stamped, JOINTS, now_ns=5 * 10**9).times_ns == [2 * 10**9, 3 * 10**9]

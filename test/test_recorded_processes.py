@@ -40,11 +40,11 @@ class ClockProbe(RosProbe):
 
 def read_back(bag):
     """(state stamps, commands, reference point times) of a bag, read with rosbags."""
-    states, commands, points = [], 0, set()
+    states, commands, points = [], [], set()
     with AnyReader([bag], default_typestore=STORE) as r:
         for conn, _, raw in r.messages():
             if conn.topic == "/effort_controller/commands":
-                commands += 1
+                commands.append(tuple(r.deserialize(raw, conn.msgtype).data))
             elif conn.topic == "/joint_states":
                 m = r.deserialize(raw, conn.msgtype)
                 states.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
@@ -84,7 +84,9 @@ def assert_complete(bag) -> int:
     ticks = np.unique(np.array(states)) // MS
     assert ticks[0] == 0, f"the bag starts at t = {ticks[0]} ms"
     assert np.array_equal(ticks, np.arange(len(ticks))) and len(ticks) >= SIM_S * 1000, "states missing"
-    assert commands in (len(ticks) - 1, len(ticks)), (commands, len(ticks))  # one per state (the last: maybe)
+    assert commands[-1] == (0.0, 0.0)  # the stopped controller's zero torque (SIGINT)
+    answers = len(commands) - 1
+    assert answers in (len(ticks) - 1, len(ticks)), (answers, len(ticks))  # one per state (the last: maybe)
     assert not [t for t in ticks if t * MS not in points], "states without a reference sample"
     docs = coverage.from_json(reader.BagReader(bag).custom_data["coverage"])
     assert all(d["lost"] == 0 and d["received"] == d["written"] for d in docs.values()), docs

@@ -36,6 +36,7 @@ from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..params import CONTROLLER, ParameterError
 from ..scenario import build_controller
 from . import qos
+from .any_publisher import AnyPublisherSubscription
 from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, publisher_names,
                      run_node, steady_clock)
 from .outgoing import CommandOut, LabelledArrayOut
@@ -93,8 +94,8 @@ class ControllerNode(LifecycleNode):
         self._command_out = CommandOut()
         self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
                                                   qos.per_tick(qos.STATE, c.loop.lockstep))
-        self.reference_sub = self.create_subscription(JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference,
-                                                 qos.inbound(qos.REFERENCE))
+        self.reference_sub = AnyPublisherSubscription(self, JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference,
+                                                      qos.inbound(qos.REFERENCE))
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self._gate = MatchGate(self, self.cmd_pub)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
@@ -174,7 +175,7 @@ class ControllerNode(LifecycleNode):
         if self.loop is None:
             return
         self.destroy_subscription(self.state_sub)
-        self.destroy_subscription(self.reference_sub)
+        self.reference_sub.destroy()
         self.destroy_timer(self._tick_timer)
         self.destroy_lifecycle_publisher(self.cmd_pub)
         self.destroy_lifecycle_publisher(self.state_pub)
@@ -189,9 +190,11 @@ class ControllerNode(LifecycleNode):
         except (Rejected, StaleState) as exc:
             self.health.reject("joint_states", str(exc))
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference(self, msg: JointTrajectory, latched: bool) -> None:
+        """Latched (the reference node's convention): absolute stamps.  From a volatile
+        publisher: joint_trajectory_controller's, a zero stamp starts the trajectory now."""
         try:
-            trajectory = trajectory_to_sampled(msg, self.joints)
+            trajectory = trajectory_to_sampled(msg, self.joints, None if latched else self.get_clock().now().nanoseconds)
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
