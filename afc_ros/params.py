@@ -371,12 +371,16 @@ TOOLS: Dict[str, Tuple[ParamSpec, ...]] = {
 }
 
 
+#: Every node of the package, by name.
+ALL_NODES: Dict[str, Tuple[ParamSpec, ...]] = {**SCHEMAS, **TOOLS}
+
+
 def validate(node: str, values: Mapping[str, Any], source: str) -> Dict[str, Any]:
     """Defaults overlaid with ``values``, every key known and every value within its rule.
 
     Raises ParameterError naming ``source``, the node, the key and the rule.
     """
-    specs = {s.name: s for s in SCHEMAS[node]}
+    specs = {s.name: s for s in ALL_NODES[node]}
     out = {name: spec.default for name, spec in specs.items()}
     for key, value in values.items():
         spec = specs.get(key) or ROS_BUILTIN.get(key)
@@ -388,7 +392,8 @@ def validate(node: str, values: Mapping[str, Any], source: str) -> Dict[str, Any
             out[key] = spec.check(value)
         except ParameterError as exc:
             raise ParameterError(f"{source}: {node}.{key}: {exc}") from None
-    check_joint_sizes(SCHEMAS[node], out, f"{source}: {node}")
+    if "joint_names" in out:
+        check_joint_sizes(ALL_NODES[node], out, f"{source}: {node}")
     return out
 
 

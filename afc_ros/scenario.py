@@ -29,7 +29,7 @@ from .core.disturbance import RandomTorqueNoise, SumOfDisturbances
 from .core.fuzzy import FuzzyBasis
 from .core.plant import Plant
 from .core.tracking import Controller
-from .params import ROS_BUILTIN, SCHEMAS, ParameterError, validate
+from .params import ALL_NODES, ROS_BUILTIN, SCHEMAS, TOOLS, ParameterError, validate
 
 NODES = tuple(SCHEMAS)
 
@@ -65,12 +65,19 @@ def read_params_file(path: str | Path) -> Dict[str, Any]:
     return doc
 
 
-def node_parameters(doc: Mapping[str, Any], node: str, source: str) -> Dict[str, Any]:
+def node_parameters(doc: Mapping[str, Any], node: str, source: str, schema: Optional[str] = None,
+                    foreign_sections: bool = False) -> Dict[str, Any]:
     """Flat ``{dotted_name: value}`` for ``node``: the ``/**`` section overlaid by the node's own.
 
+    ``node`` is the name sections are matched by, ``schema`` the package node whose
+    parameters it has (default: the same; a node renamed with ``-r __node:=...`` differs).
     As in ROS, a wildcard parameter reaches only the nodes that declare it; one that no node
-    declares is reported as unknown (it is almost certainly a typo).
+    declares is reported as unknown (it is almost certainly a typo).  A key of the node's own
+    section is checked by ``validate``.  A section naming no node of the package is refused
+    (a typo, in a file meant for these nodes) unless ``foreign_sections``: a node under ROS
+    cannot tell another node's section from a typo and ignores it, as rcl does.
     """
+    schema = schema or node
     wildcard, own = {}, []
     for key, section in doc.items():
         name = str(key).strip("/")
@@ -78,14 +85,14 @@ def node_parameters(doc: Mapping[str, Any], node: str, source: str) -> Dict[str,
             wildcard = _section(section, key, source)
         elif name.split("/")[-1] == node:
             own.append((key, _section(section, key, source)))
-        elif name.split("/")[-1] not in NODES:
-            raise ParameterError(f"{source}: section '{key}' names no node of afc_ros ({', '.join(NODES)})")
+        elif name.split("/")[-1] not in ALL_NODES and not foreign_sections:
+            raise ParameterError(f"{source}: section '{key}' names no node of afc_ros ({', '.join(ALL_NODES)})")
     if len(own) > 1:
         raise ParameterError(f"{source}: several sections for {node}: {', '.join(str(k) for k, _ in own)}")
-    declared = {s.name for s in SCHEMAS[node]} | set(ROS_BUILTIN)
+    declared = {s.name for s in ALL_NODES[schema]} | set(ROS_BUILTIN)
     for key in wildcard:
-        if not any(key in {s.name for s in specs} for specs in SCHEMAS.values()) and key not in ROS_BUILTIN:
-            validate(node, {key: wildcard[key]}, source)  # raises: unknown parameter, with a hint
+        if not any(key in {s.name for s in specs} for specs in ALL_NODES.values()) and key not in ROS_BUILTIN:
+            validate(schema, {key: wildcard[key]}, source)  # raises: unknown parameter, with a hint
     return {**{k: v for k, v in wildcard.items() if k in declared}, **(own[0][1] if own else {})}
 
 
@@ -147,6 +154,9 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
     path = Path(path)
     files = [path, *(Path(p) for p in layers)]
     docs = [(f, read_params_file(f)) for f in files]
+    for node in TOOLS:  # not part of the scenario, but refused here as the tool would refuse them
+        for f, doc in docs:
+            validate(node, node_parameters(doc, node, str(f)), str(f))
     sections = {}
     for node in NODES:
         values: Dict[str, Any] = {}

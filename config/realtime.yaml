@@ -15,7 +15,6 @@ plant_node:
 controller_node:
   ros__parameters:
     mode: realtime
-    use_sim_time: true             # the plant's /clock
     effort_limit: [200.0, 200.0]   # the law clamps and stops adapting while clamped
     state_timeout: 0.1             # no joint state for 0.1 s (wall): zero torque until they return
     state_publish_rate: 100.0      # ~/state (internals for analysis) at 100 Hz: headroom for the 1 kHz loop
@@ -25,7 +24,6 @@ controller_node:
 
 reference_node:
   ros__parameters:
-    use_sim_time: true
     # 5 s ahead: a reference node that hears the plant's /clock late (DDS discovery took
     # 2.2-3.3 s in 8 of 10 starts here) still covers the controller's states meanwhile
     horizon_points: 5000

@@ -4,7 +4,7 @@
 # the states and commands are volatile: without this a recorder matched late misses the start.
 #   ros2 run afc_ros recorder_node --ros-args -p output:=my_bag -p use_sim_time:=true
 #   ros2 run afc_ros plant_node --ros-args --params-file config/scenarios/paper_b.yaml --params-file config/record.yaml
-#   ... controller_node and reference_node the same way (with -p use_sim_time:=true)
+#   ... controller_node and reference_node the same way
 # Read over a scenario (and config/realtime.yaml). A loop started this way waits for the
 # recorder, and says so every 5 s.
 plant_node:

@@ -158,5 +158,38 @@ def test_status_says_what_the_loop_waits_for(paper):
     assert loop.status(0.0, 0) == (WARN, "waiting for joint_states")
     loop.on_state(5 * MS, tuple(paper["b"].plant.x0), 0.0)
     level, message = loop.status(0.0, 0)
-    assert level == WARN and message.startswith("no reference sample for t = 0.005 s (references reach nothing")
+    assert level == WARN and message.startswith("no reference for the state at t = 0.005 s: is reference_node running")
+    loop.on_reference(reference_points(paper["b"], 10, 20), 0.0)  # a reference that starts later
+    assert loop.status(0.0, 0)[1].startswith("no reference sample for t = 0.005 s (references reach 0.020 s")
     assert loop.status(0.0, 0, "waiting for recorder_node on /clock (wait_for_node)")[1].startswith("waiting for rec")
+
+
+def test_a_reference_on_another_clock_is_named_with_what_to_change(paper):
+    """A reference node without use_sim_time stamps with wall time (~1.8e9 s) while the
+    plant's states start at 0: after 2 s of waiting the loop says so, once."""
+    notes = []
+    loop = make_loop(paper["b"], notes)
+    wall_ms = 1_797_000_000_000
+    loop.on_reference(reference_points(paper["b"], wall_ms, wall_ms + 20), 0.0)
+    x0 = tuple(paper["b"].plant.x0)
+    assert loop.on_state(0, x0, 0.0) is None and notes == []
+    assert loop.on_state(0, x0, 1.0) is None and notes == []  # re-sent: still within 2 s
+    loop.on_state(0, x0, 2.5)
+    loop.on_state(0, x0, 3.0)
+    assert [(k, level) for k, level, _ in notes] == [("reference_wait", WARN)]
+    assert "different clocks" in notes[0][2] and "use_sim_time:=true" in notes[0][2]
+    assert loop.status(3.0, 0) == (WARN, loop.why_waiting())
+
+
+def test_a_real_time_controller_names_a_lockstep_plant(paper):
+    """A plant in lockstep re-sends the state it waits at; a real-time controller at 500 Hz
+    does not answer a state between its grid times, so the loop would stall: named once."""
+    notes = []
+    loop = make_loop(paper["b"], notes, mode="realtime", control_rate=500.0)
+    loop.on_reference(reference_points(paper["b"], 0, 100), 0.0)
+    x0 = tuple(paper["b"].plant.x0)
+    assert loop.on_state(0, x0, 0.0) is not None  # the first update
+    assert loop.on_state(MS, x0, 0.001) is None  # between two grid times (2 ms apart)
+    assert loop.on_state(MS, x0, 0.5) is None  # the lockstep plant re-sends it
+    assert [(k, level) for k, level, _ in notes] == [("mode", WARN)]
+    assert "give plant_node and controller_node the same mode" in notes[0][2]

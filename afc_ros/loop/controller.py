@@ -18,6 +18,9 @@ order messages across topics, so a state whose reference has not arrived yet wai
   the learned parameters, and answers every state so that lockstep goes on.
 * The analysis-only internals are computed only for the updates whose ``~/state`` is due
   (state_publish_rate on the states' time) and wanted (someone subscribes).
+* A wrong set-up is named once, with what to change: a state that waits more than 2 s for
+  its reference (on different clocks: a node without use_sim_time), or, in real time, a
+  state re-sent by a plant that waits for its answer (a lockstep plant).
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ from ..core.safety import trip_reason
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..core.tracking import Controller, Internals
 from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
+
+
+REFERENCE_WAIT_S = 2.0  # wall seconds a state waits for its reference before the loop says why
+CLOCKS_APART_NS = 10**12  # 1000 s between a state and the references: two clocks, not a late reference
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,8 @@ class ControllerLoop:
         self.off_gap_s = 0.0  # lockstep: the last spacing off the control period
         self._grid_ns = self._grid_index = self._due_ns = 0  # real time: see _advance_grid
         self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
+        self._waiting_since: Optional[float] = None  # wall time a state began to wait for its reference
+        self._said: set = set()  # the set-up warnings given in this episode (reference_wait, mode)
         self._last_state_wall: Optional[float] = None
         self._last_update_wall: Optional[float] = None
         self._state_due_ns: Optional[int] = None  # stamp from which the next ~/state is due
@@ -131,6 +140,11 @@ class ControllerLoop:
             raise StaleState("stamp going backwards")
         if self.config.lockstep:
             self._check_period(t_ns)
+        elif self.last_ns is not None and self.pending is not None and self.pending[0] == t_ns:
+            self._say("mode", f"joint_states re-sent t = {ns_to_seconds(t_ns):.3f} s, a state this real-time "
+                              "controller does not answer (it falls between two times of its control grid): the "
+                              "plant waits for an answer, so it runs in lockstep; give plant_node and "
+                              "controller_node the same mode (config/realtime.yaml to both, or to neither)")
         self.pending = (t_ns, x)
         self._last_state_wall = now
         if self.safe:
@@ -178,6 +192,7 @@ class ControllerLoop:
         """The clock went back by ``delta_ns`` (< 0) to ``now_ns`` (plant restart, bag loop): the
         loop starts over at the new time, the learned parameters kept (it is the same arm)."""
         self.counters.time_jumps += 1
+        self._said.clear()
         old_ns = self.last_ns
         self.last_ns, self.pending, self._last_seen_ns, self._state_due_ns = None, None, None, None
         if old_ns is not None:
@@ -206,8 +221,12 @@ class ControllerLoop:
         ref = self.references.sample(t_ns)
         if ref is None:
             self.counters.reference_waits += 1  # a reference check that found no sample for the state yet
+            self._waiting_since = self._waiting_since if self._waiting_since is not None else now
+            if now - self._waiting_since > REFERENCE_WAIT_S:
+                self._say("reference_wait", self.why_waiting())
             return None
-        self.pending = None
+        self.pending, self._waiting_since = None, None
+        self._said.discard("reference_wait")
         if not self.config.lockstep:
             self._advance_grid(t_ns)
         self.last_ns = t_ns
@@ -288,15 +307,30 @@ class ControllerLoop:
             return WARN, node_warning
         stalled = self.stalled(now)
         if self.counters.updates == 0 or stalled:
-            end = self.references.end_ns()
-            waiting = (f"no reference sample for t = {ns_to_seconds(self.pending[0]):.3f} s (references reach "
-                       f"{'nothing' if end is None else f'{ns_to_seconds(end):.3f} s'}; is reference_node running, "
-                       "with the same use_sim_time?)") if self.pending else "waiting for joint_states"
-            return WARN, ("stalled: " if stalled else "") + waiting
+            return WARN, ("stalled: " if stalled else "") + (self.why_waiting() if self.pending else "waiting for joint_states")
         if self.counters.off_period > off_period_since:
             return WARN, (f"states {self.off_gap_s * 1e3:g} ms apart, control period {self._period_ns / 1e6:g} ms: "
                           "plant step_size must be 1/control_rate")
         return OK, "running"
+
+    def why_waiting(self) -> str:
+        """Why the pending state has no reference sample, and what to change."""
+        t_ns, end = self.pending[0], self.references.end_ns()
+        if end is None:
+            return (f"no reference for the state at t = {ns_to_seconds(t_ns):.3f} s: is reference_node running, "
+                    "on the same ROS_DOMAIN_ID?")
+        if abs(t_ns - end) > CLOCKS_APART_NS:
+            return (f"the state is at t = {ns_to_seconds(t_ns):.3f} s but the reference at t = {ns_to_seconds(end):.3f} s: "
+                    "they are on different clocks (sim time and wall time); the plant's states are on its /clock, "
+                    "so reference_node and controller_node need use_sim_time:=true (the scenario files set it)")
+        return (f"no reference sample for t = {ns_to_seconds(t_ns):.3f} s (references reach {ns_to_seconds(end):.3f} s; "
+                "is reference_node running, with the same use_sim_time?)")
+
+    def _say(self, kind: str, text: str) -> None:
+        """A set-up warning, once per episode (a later update or a restart may clear it)."""
+        if kind not in self._said:
+            self._said.add(kind)
+            self._notify(kind, WARN, text)
 
     def values(self) -> dict:
         """The counters under their /diagnostics labels, and the mean update time."""

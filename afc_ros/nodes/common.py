@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 
 from ..params import ParameterError
-from . import qos
+from . import qos, ros_params
 
 
 def steady_clock() -> Clock:
@@ -236,6 +236,7 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
     down, so no callback ever runs on a dead context.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    ros_params.use_command_line(sys.argv if args is None else args)
     try:
         node = factory()
     except ParameterError as exc:

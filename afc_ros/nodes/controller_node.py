@@ -33,7 +33,7 @@ from ..core.timing import ns_to_seconds
 from ..loop import ERROR, OK, WARN
 from ..loop.controller import Command, ControllerLoop, StaleState
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
-from ..params import CONTROLLER, ParameterError
+from ..params import ParameterError
 from ..scenario import build_controller
 from . import qos
 from .any_publisher import AnyPublisherSubscription
@@ -50,7 +50,7 @@ class ControllerNode(LifecycleNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, CONTROLLER, ControllerConfig.from_params)
+        self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params)
         self.joints = list(self.params.config.joint_names)
         self.lifecycle_state = "unconfigured"
         self.law: Any = None  # configured: the control law, the loop, the topics (_open)

@@ -19,11 +19,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from ..config import PlantConfig
 from ..loop import ERROR, WARN
 from ..loop.plant import PlantLoop, State
 from ..messages import Rejected, command_to_effort
-from ..params import PLANT
-from ..config import PlantConfig
 from ..scenario import build_plant
 from . import qos
 from .common import Health, MatchGate, NamedSubscriber, log_numerics, publisher_names, run_node, steady_clock
@@ -37,7 +36,7 @@ class PlantNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("plant_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, PLANT, PlantConfig.from_params)
+        self.params = NodeParameters(self, "plant_node", PlantConfig.from_params)
         c = self.params.config
         self.joints = list(c.joint_names)
         plant = build_plant(c)  # compiled: the kernels are ready before any message

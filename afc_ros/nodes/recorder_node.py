@@ -37,7 +37,7 @@ from ..bag import coverage as cov
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..config import RecorderConfig
-from ..params import RECORDER, ParameterError
+from ..params import ParameterError
 from ..loop import ERROR, OK
 from . import qos
 from .common import Health, run_node, steady_clock
@@ -103,7 +103,7 @@ class RecorderNode(Node):
                  **kwargs) -> None:
         super().__init__("recorder_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, RECORDER, RecorderConfig.from_params)
+        self.params = NodeParameters(self, "recorder_node", RecorderConfig.from_params)
         c = self.params.config
         self.counts: Dict[str, TopicCounts] = {}
         self.coverage: Dict[str, cov.Coverage] = {}

@@ -20,7 +20,6 @@ from ..config import ReferenceConfig
 from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..loop import OK, WARN
-from ..params import REFERENCE
 from . import qos
 from .common import Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .outgoing import sampled_to_trajectory
@@ -33,11 +32,12 @@ class ReferenceNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, REFERENCE, ReferenceConfig.from_params)
+        self.params = NodeParameters(self, "reference_node", ReferenceConfig.from_params)
         c = self.params.config
         self.joints = list(c.joint_names)
         self.step_ns = seconds_to_ns(c.sample_period)
         self.published = 0
+        self._said_clock = False
         self.next_index = 0  # first grid point not published yet
         span = c.horizon_s
         history = qos.reference_history(span, c.publish_rate)
@@ -100,10 +100,24 @@ class ReferenceNode(Node):
 
         return commit
 
+    def _clock_slip(self) -> Optional[str]:
+        """On wall time while /clock is published (the plant's states are on its /clock): the
+        reference would be ~1.8e9 s away from every state.  Logged once, reported while true."""
+        if self.get_parameter("use_sim_time").value or not self.count_publishers(qos.CLOCK_TOPIC):
+            return None
+        text = ("on wall time while /clock is published: the plant's states are on its /clock, so start "
+                "reference_node with use_sim_time:=true (the scenario files set it)")
+        if not self._said_clock:
+            self._said_clock = True
+            self.get_logger().warning(text)
+        return text
+
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
-        level, message = (OK, "publishing") if self._named.opened else (WARN, self._named.waiting())
+        slip = self._clock_slip()
+        level, message = ((WARN, slip) if slip else (OK, "publishing")) if self._named.opened else \
+            (WARN, self._named.waiting())
         self.health.publish(level, message, {"messages": self.published,
                                                "node time [s]": self.get_clock().now().nanoseconds * 1e-9})
 

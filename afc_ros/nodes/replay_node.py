@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 
 from ..bag import reader
 from ..config import ReplayConfig
-from ..params import REPLAY, ParameterError
+from ..params import ParameterError
 from ..loop import OK
 from . import qos
 from .common import Health, run_node, steady_clock
@@ -58,7 +58,7 @@ class ReplayNode(Node):
     def __init__(self, bag: Path, **kwargs) -> None:
         super().__init__("replay_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, REPLAY, ReplayConfig.from_params)
+        self.params = NodeParameters(self, "replay_node", ReplayConfig.from_params)
         c = self.params.config
         self.bag = Path(bag)
         try:

@@ -17,15 +17,16 @@ from __future__ import annotations
 import array
 import difflib
 import math
-from typing import Any, Callable, Dict, Generic, Iterable, List, Mapping, Optional, Tuple, TypeVar
+from typing import Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..params import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, SCHEMAS, STRING, STRING_ARRAY, TOOLS,
-                      ParameterError, ParamSpec, check_joint_sizes)
+from ..params import (ALL_NODES, BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, STRING, STRING_ARRAY,
+                      ParameterError, ParamSpec, check_joint_sizes, validate)
+from ..scenario import node_parameters, read_params_file
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -59,6 +60,19 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return d
 
 
+_command_line: List[str] = []  # the process's arguments (run_node), whose --params-file files are checked
+
+
+def use_command_line(argv: Sequence[str]) -> None:
+    """What an executable was started with (run_node calls this): NodeParameters reads the
+    ``--params-file`` files in it with the offline loader's rules."""
+    _command_line[:] = list(argv)
+
+
+def params_files(argv: Sequence[str]) -> List[str]:
+    return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
+
+
 def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, array.array) else value
 
@@ -78,9 +92,9 @@ class NodeParameters(Generic[Config]):
     enforce before this class is asked.
     """
 
-    def __init__(self, node: Node, specs: Iterable[ParamSpec], build: Callable[[Mapping[str, Any]], Config]) -> None:
-        self._node = node
-        self._specs = {s.name: s for s in specs}
+    def __init__(self, node: Node, schema: str, build: Callable[[Mapping[str, Any]], Config]) -> None:
+        self._node, self._schema = node, schema
+        self._specs = {s.name: s for s in ALL_NODES[schema]}
         self._build = build
         self._prepare: Optional[Prepare] = None
         self._pending: Optional[Tuple[Dict[str, Any], Config, Optional[Commit]]] = None  # validated, not yet stored
@@ -97,7 +111,8 @@ class NodeParameters(Generic[Config]):
                 value = _plain(given.value) if given is not None else "?"
                 raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
-        self._refuse_unknown()
+        self._refuse_misplaced()  # the files, as offline (names the file)
+        self._refuse_unknown()  # what reached rclpy otherwise (nodes built in-process)
         if "joint_names" in self.values:
             check_joint_sizes(self._specs.values(), self.values, node.get_name())
         self.config: Config = build(self.values)
@@ -109,12 +124,23 @@ class NodeParameters(Generic[Config]):
         """
         overrides = getattr(self._node, "_parameter_overrides", {})
         # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
-        known = {s.name for specs in (*SCHEMAS.values(), *TOOLS.values()) for s in specs} | set(ROS_BUILTIN)
+        known = {s.name for specs in ALL_NODES.values() for s in specs} | set(ROS_BUILTIN)
         unknown = sorted(n for n in overrides if n not in known and not n.startswith("qos_overrides."))
         if unknown:
             close = difflib.get_close_matches(unknown[0], list(self._specs), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise ParameterError(f"{self._node.get_name()}: unknown parameter '{unknown[0]}'{hint}")
+
+    def _refuse_misplaced(self) -> None:
+        """A key in this node's own section of a --params-file that this node does not declare
+        (another node's parameter, e.g. lambda_gains under plant_node) is refused, with the
+        offline loader's rule and message (scenario.node_parameters, params.validate): rclpy
+        would take it as an override nobody reads."""
+        name, fqn = self._node.get_name(), self._node.get_fully_qualified_name().strip("/")
+        for path in params_files(_command_line):
+            doc = read_params_file(path)
+            mine = {k: v for k, v in doc.items() if str(k).strip("/") in ("**", name, fqn)}
+            validate(self._schema, node_parameters(mine, name, path, schema=self._schema), path)
 
     def on_change(self, prepare: Prepare) -> None:
         """Start accepting runtime changes of the non-read-only parameters through ``prepare``."""

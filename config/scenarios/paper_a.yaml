@@ -17,6 +17,7 @@ plant_node:
 
 controller_node:
   ros__parameters:
+    use_sim_time: true             # the plant's states are on its /clock, in both modes
     joint_names: [joint1, joint2]
     controller_type: afc
     control_rate: 1000.0
@@ -45,6 +46,7 @@ controller_node:
 
 reference_node:
   ros__parameters:
+    use_sim_time: true             # the plant's states are on its /clock, in both modes
     joint_names: [joint1, joint2]
     amplitude: [1.0, 1.0]
     omega: [1.0, 1.0]
