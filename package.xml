@@ -31,6 +31,10 @@
   <exec_depend>python3-numba</exec_depend>
   <!-- MCAP bags: mcap and its ROS 2 decoder (pip); mcap brings the lz4 and zstandard codecs -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- launch/afc.launch.py -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>

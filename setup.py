@@ -20,6 +20,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        ("share/" + package_name, ["LICENSE"]),
     ],
     install_requires=["setuptools", "numpy", "numba", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
                       "zstandard", "lz4"],

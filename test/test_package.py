@@ -31,7 +31,7 @@ PROVIDER = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3
 
 def imported(folder: str) -> set:
     """Top-level modules imported anywhere under ``folder``, standard library and own excluded."""
-    own = {"afc_ros", "conftest"} | {p.stem for p in (REPO / folder).glob("*.py")}
+    own = {"afc_ros", "conftest"} | {p.name.split(".")[0] for p in (REPO / folder).glob("*.py")}
     found = set()
     for path in (REPO / folder).rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -58,7 +58,7 @@ def test_every_dependency_is_a_rosdep_key_and_every_import_is_declared():
     pkg = parse_package(str(REPO / "package.xml"))
     exec_deps, test_deps = {d.name for d in pkg.exec_depends}, {d.name for d in pkg.test_depends}
     assert not (exec_deps | test_deps) - JAZZY_PACKAGES - ROSDEP_KEYS, "not a rosdep key or Jazzy package"
-    needed = {PROVIDER.get(m, m) for m in imported("afc_ros")}
+    needed = {PROVIDER.get(m, m) for m in imported("afc_ros") | imported("launch")}
     assert needed == exec_deps, f"imported, not declared: {needed - exec_deps}; declared, not imported: " \
                                 f"{exec_deps - needed}"
     assert {PROVIDER.get(m, m) for m in imported("test")} <= exec_deps | test_deps
