@@ -279,3 +279,36 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path):
     assert clock_jumps[0] >= 10, clock_jumps[0]  # the first pass had its /clock
     assert len(clocks) <= 2 * 200.0 * wall + 10, (len(clocks), wall)
     assert all(500_000_000 <= c <= 1_001_000_000 for c in clocks)
+
+
+def test_a_best_effort_clock_is_recorded_with_its_qos(domain, processes, tmp_path):
+    """/clock as simulators and ``ros2 bag play`` publish it (best effort, rclpy's ClockQoS)
+    after the recorder subscribed the package's reliable /clock: the recorder adapts to the
+    publisher it finds, records its messages, and metadata.yaml says what was offered."""
+    import yaml
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from conftest import RosProbe
+
+    bag = tmp_path / "best_effort_clock"
+    processes.start(domain, "recorder_node", "-p", f"output:={bag}", "-p", "topics:=[/clock]", scenario=None)
+    probe = RosProbe(int(domain["ROS_DOMAIN_ID"]), "simulator")
+    try:
+        pub = probe.node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        probe.wait(lambda: pub.get_subscription_count() >= 1,
+                   lambda: "the recorder matching a best-effort /clock\n" + processes.output("recorder_node"))
+        for k in range(1, 201):
+            msg = Clock()
+            msg.clock.nanosec = k * 1_000_000
+            pub.publish(msg)
+            time.sleep(0.002)  # a pace, so that best effort has no reason to drop
+        time.sleep(0.5)
+    finally:
+        probe.close()
+    assert processes.stop_one("recorder_node") == 0
+    assert "/clock: its publishers offer best_effort/volatile: recording with that" in processes.output("recorder_node")
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    (clock,) = meta["topics_with_message_count"]
+    assert clock["topic_metadata"]["offered_qos_profiles"][0]["reliability"] == "best_effort"
+    assert 190 <= clock["message_count"] <= 200  # best effort on one host: all, or nearly

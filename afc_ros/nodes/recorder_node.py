@@ -26,7 +26,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
@@ -106,6 +106,7 @@ class RecorderNode(Node):
         self.params = NodeParameters(self, "recorder_node", RecorderConfig.from_params)
         c = self.params.config
         self.counts: Dict[str, TopicCounts] = {}
+        self.subscriptions_by_topic: Dict[str, Tuple[Any, QoSProfile]] = {}  # name -> (subscription, its QoS)
         self.coverage: Dict[str, cov.Coverage] = {}
         self._message_info = message_info
         self._pending: List[str] = []  # resolved names waiting for discovery
@@ -127,7 +128,11 @@ class RecorderNode(Node):
         self.health = Health(self, "recorder")
         known = {self.resolve_topic_name(name): spec for name, spec in qos.PUBLISHED.items()}
         for resolved in topics:
-            if resolved in known:
+            publishers = [info.qos_profile for info in self.get_publishers_info_by_topic(resolved)]
+            if resolved in known and publishers:  # adapted to what they offer, as rosbag2 records
+                self._subscribe(resolved, known[resolved][0], adapted_qos(publishers),
+                                [qos_document(q) for q in publishers])
+            elif resolved in known:  # before its publishers: what the package's nodes offer
                 type_name, offered = known[resolved]
                 self._subscribe(resolved, type_name, recording_qos(offered.reliability, offered.durability),
                                 [qos_document(offered)])
@@ -142,12 +147,17 @@ class RecorderNode(Node):
 
     def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
         topic = self.writer.add_topic(name, type_name, offered)
-        counts = self.counts[name] = TopicCounts()
+        self.counts[name] = TopicCounts()
         self.coverage[name] = cov.Coverage(cov.STAMPED if starts_with_stamp(type_name) else cov.RECEIVED)
+        self._open(topic, profile)
+
+    def _open(self, topic: TopicInfo, profile: QoSProfile) -> None:
+        name, counts = topic.name, self.counts[topic.name]
         events = SubscriptionEventCallbacks(message_lost=lambda info: self._lost(name, counts, info),
                                             incompatible_qos=lambda info: self._incompatible(name, info))
-        self.create_subscription(message_class(type_name), name, self._callback(topic, counts, self.coverage[name]),
-                                 profile, raw=True, event_callbacks=events)
+        self.subscriptions_by_topic[name] = (self.create_subscription(
+            message_class(topic.type), name, self._callback(topic, counts, self.coverage[name]), profile, raw=True,
+            event_callbacks=events), profile)
 
     def _lost(self, name: str, counts: TopicCounts, info) -> None:
         """DDS says samples of ``name`` will never arrive (a publisher with a short history
@@ -156,6 +166,23 @@ class RecorderNode(Node):
         self._error(name, f"{name}: {counts.lost} messages lost before reaching the recorder")
 
     def _incompatible(self, name: str, info) -> None:
+        """A publisher this subscription cannot match (a best-effort /clock from a simulator or a
+        bag player, against the package's reliable one).  While the subscription has matched
+        nobody, nothing is in flight: it is replaced by one adapted to the publishers found,
+        whose QoS metadata.yaml then records.  Beside a matched publisher a switch could lose
+        or repeat its messages: the other publisher's are not recorded, and the error says so."""
+        sub, current = self.subscriptions_by_topic[name]
+        offered = [p.qos_profile for p in self.get_publishers_info_by_topic(name)]
+        profile = adapted_qos(offered) if offered else None
+        if sub.get_publisher_count() == 0 and profile is not None and \
+                (profile.reliability, profile.durability) != (current.reliability, current.durability):
+            topic = self.writer.summary.topics[name]
+            self.destroy_subscription(sub)
+            self._open(topic, profile)
+            topic.offered_qos_profiles = [qos_document(q) for q in offered]
+            self.get_logger().info(f"{name}: its publishers offer {profile.reliability.name.lower()}/"
+                                   f"{profile.durability.name.lower()}: recording with that")
+            return
         self._error(name, f"{name}: a publisher offers a QoS this subscription cannot match "
                           f"({info.last_policy_kind}); its messages are not recorded")
 
