@@ -53,7 +53,7 @@ class ControllerNode(LifecycleNode):
         self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params)
         self.joints = list(self.params.config.joint_names)
         self.lifecycle_state = "unconfigured"
-        self.law: Any = None  # configured: the control law, the loop, the topics (_open)
+        self.law: Any = None  # made by on_configure, with the loop and the topics
         self.loop: Optional[ControllerLoop] = None
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
