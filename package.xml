@@ -31,10 +31,11 @@
   <exec_depend>python3-numba</exec_depend>
   <!-- MCAP bags: mcap and its ROS 2 decoder (pip); mcap brings the lz4 and zstandard codecs -->
   <exec_depend>mcap-ros2-support</exec_depend>
-  <!-- launch/afc.launch.py -->
+  <!-- launch/afc.launch.py, and `ros2 launch` itself -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>

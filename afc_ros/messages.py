@@ -16,7 +16,7 @@ from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tup
 from .core.reference import SampledTrajectory, derivatives
 from .core.timing import NS_PER_S
 
-MAX_JOINTS = 64  # any message claiming more is malformed (protects the loop from huge arrays)
+MAX_JOINTS = 1000  # any message claiming more is malformed (protects the loop from huge arrays)
 
 
 class Rejected(ValueError):
@@ -112,9 +112,10 @@ def command_to_effort(msg: Any, n_joints: int) -> Tuple[float, ...]:
 def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int] = None) -> SampledTrajectory:
     """The points of a JointTrajectory as absolute-time samples (stamp + time_from_start).
 
-    ``now_ns`` given: a zero stamp means "start now", joint_trajectory_controller's rule (for
-    messages from ordinary volatile publishers; the reference node's latched messages carry
-    absolute stamps, t = 0 included).  Every point carries the positions of every joint, and
+    ``now_ns`` given, joint_trajectory_controller's rules (for messages from ordinary volatile
+    publishers): a zero stamp means "start now", and the last point is held once passed.
+    Without it (the reference node's latched horizons), stamps are absolute, t = 0 included,
+    and a state past the last point waits for the next horizon.  Every point carries the positions of every joint, and
     either velocities and accelerations too, or velocities only, or nothing more: the
     missing derivatives then come from a spline through the points (core.reference.derivatives).
     """
@@ -151,7 +152,7 @@ def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int]
         raise Rejected("point times not increasing")
     if not carries[1]:
         dq, ddq = derivatives(times, q, dq or None)
-    return SampledTrajectory(times, q, dq, ddq)
+    return SampledTrajectory(times, q, dq, ddq, hold_end=now_ns is not None)
 
 
 class LabelledArray:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .core.arm import ArmParams
 from .core.controller import AfcParams
@@ -375,24 +375,39 @@ TOOLS: Dict[str, Tuple[ParamSpec, ...]] = {
 ALL_NODES: Dict[str, Tuple[ParamSpec, ...]] = {**SCHEMAS, **TOOLS}
 
 
-def validate(node: str, values: Mapping[str, Any], source: str) -> Dict[str, Any]:
-    """Defaults overlaid with ``values``, every key known and every value within its rule.
+QOS_OVERRIDES = "qos_overrides."  # rclpy's own (e.g. of /parameter_events): accepted, not ours to check
+
+
+def check_known(node: str, keys: Iterable[str], source: str) -> None:
+    """Every key is a parameter ``node`` declares (or rclpy does); ParameterError naming
+    ``source``, the node and the key, with a "did you mean" hint, otherwise."""
+    specs = {s.name for s in ALL_NODES[node]}
+    for key in keys:
+        if key not in specs and key not in ROS_BUILTIN and not key.startswith(QOS_OVERRIDES):
+            close = difflib.get_close_matches(key, list(specs), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ParameterError(f"{source}: {node}: unknown parameter '{key}'{hint}")
+
+
+def validate(node: str, values: Mapping[str, Any], source: str, sizes: bool = True) -> Dict[str, Any]:
+    """Defaults overlaid with ``values``, every key known and every value within its rule,
+    and (``sizes``) every per-joint array one entry per joint_names: false for one of several
+    files, whose arrays fit only the joint_names of the merged files.
 
     Raises ParameterError naming ``source``, the node, the key and the rule.
     """
+    check_known(node, values, source)
     specs = {s.name: s for s in ALL_NODES[node]}
     out = {name: spec.default for name, spec in specs.items()}
     for key, value in values.items():
         spec = specs.get(key) or ROS_BUILTIN.get(key)
         if spec is None:
-            close = difflib.get_close_matches(key, list(specs), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ParameterError(f"{source}: {node}: unknown parameter '{key}'{hint}")
+            continue  # qos_overrides.*
         try:
             out[key] = spec.check(value)
         except ParameterError as exc:
             raise ParameterError(f"{source}: {node}.{key}: {exc}") from None
-    if "joint_names" in out:
+    if sizes and "joint_names" in out:
         check_joint_sizes(ALL_NODES[node], out, f"{source}: {node}")
     return out
 

@@ -156,13 +156,13 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
     docs = [(f, read_params_file(f)) for f in files]
     for node in TOOLS:  # not part of the scenario, but refused here as the tool would refuse them
         for f, doc in docs:
-            validate(node, node_parameters(doc, node, str(f)), str(f))
+            validate(node, node_parameters(doc, node, str(f)), str(f), sizes=False)
     sections = {}
     for node in NODES:
         values: Dict[str, Any] = {}
         for f, doc in docs:
             own = node_parameters(doc, node, str(f))
-            validate(node, own, str(f))  # each file's values against the rules, naming that file
+            validate(node, own, str(f), sizes=False)  # each file's values against the rules, naming that file
             values.update(own)  # file by file, as rcl does: a later file's /** beats an earlier node section
         values.update((overrides or {}).get(node, {}))
         sections[node] = validate(node, values, " + ".join(str(f) for f in files))

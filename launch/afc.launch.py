@@ -17,6 +17,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 PACKAGE = "afc_ros"
 LOOP_NODES = ("plant_node", "controller_node", "reference_node")
@@ -38,7 +39,8 @@ def _nodes(context):
              for name in LOOP_NODES]
     if record:
         nodes.insert(0, Node(package=PACKAGE, executable=RECORDER, name=RECORDER, output="screen",
-                             parameters=[{"output": LaunchConfiguration("bag").perform(context), "use_sim_time": True}]))
+                             parameters=[{"output": ParameterValue(LaunchConfiguration("bag"), value_type=str),
+                                          "use_sim_time": True}]))
     return nodes
 
 

@@ -193,3 +193,42 @@ def test_a_real_time_controller_names_a_lockstep_plant(paper):
     assert loop.on_state(MS, x0, 0.5) is None  # the lockstep plant re-sends it
     assert [(k, level) for k, level, _ in notes] == [("mode", WARN)]
     assert "give plant_node and controller_node the same mode" in notes[0][2]
+
+
+def test_real_time_states_without_a_reference_command_zero_once_and_resume(paper):
+    """The reference runs out (a planner stopped) while the robot's states keep coming: after
+    state_timeout without an update, zero torque once, and control resumes with a sample."""
+    notes = []
+    loop = make_loop(paper["b"], notes, mode="realtime")
+    loop.on_reference(reference_points(paper["b"], 0, 10), 0.0)
+    x0 = tuple(paper["b"].plant.x0)
+    assert loop.on_state(0, x0, 0.0) is not None
+    for k in range(11, 300):  # states past the reference's end, 1 ms apart, as wall time goes on
+        loop.on_state(k * MS, x0, k * 1e-3)
+        zero = loop.on_tick(k * 1e-3)
+        if zero is not None:
+            break
+    assert zero.effort == (0.0, 0.0) and loop.starved and loop.counters.starved == 1
+    assert 0.1 <= k * 1e-3 <= 0.12  # state_timeout after the last update
+    later = k + 50
+    loop.on_state(later * MS, x0, later * 1e-3)
+    assert loop.on_tick(later * 1e-3) is None  # once
+    assert loop.status(later * 1e-3, 0) == (WARN, "no reference sample for 0.1 s: commanding zero torque")
+    loop.on_reference(reference_points(paper["b"], later + 1, later + 100), later * 1e-3)
+    assert loop.on_state((later + 1) * MS, x0, later * 1e-3) is not None and not loop.starved
+    assert [n[0] for n in notes] == ["starved", "resume"]
+
+
+def test_a_hold_after_updates_answers_the_waiting_state_on_release(paper):
+    """A deactivated controller holds the loop; the plant waits at its state (lockstep).  On
+    activation retry() answers that state at once, without waiting for the plant to re-send."""
+    loop = make_loop(paper["b"])
+    loop.on_reference(reference_points(paper["b"], 0, 100), 0.0)
+    x0 = tuple(paper["b"].plant.x0)
+    assert loop.on_state(0, x0, 0.0) is not None
+    loop.hold = True
+    assert loop.on_state(MS, x0, 0.001) is None
+    loop.hold = False
+    command = loop.retry(0.002)
+    assert command is not None and command.t_ns == MS and loop.counters.updates == 2
+    assert loop.retry(0.003) is None  # nothing waits any more

@@ -137,6 +137,26 @@ def test_two_points_are_a_line_and_one_point_is_a_set_point():
     assert hold.sample(0) == ((0.3, -0.3), (0.0, 0.0), (0.0, 0.0))
 
 
+def test_a_planners_trajectory_holds_its_last_point_and_a_horizon_does_not():
+    """From a volatile publisher (``now`` given) the last point is held at rest once passed, as
+    joint_trajectory_controller holds it: a set point stays a set point.  The reference node's
+    latched horizons do not hold: a state past one waits for the next horizon."""
+    msg = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.5)])
+    held = trajectory_to_sampled(msg, JOINTS, now_ns=5 * 10**9)
+    assert held.sample(60 * 10**9) == ((1.0, 0.5), (0.0, 0.0), (0.0, 0.0))
+    assert held.sample(4 * 10**9) is None  # before it starts: nothing
+    assert trajectory_to_sampled(msg, JOINTS).sample(2 * 10**9) is None
+
+
+def test_spline_derivatives_keep_their_precision_on_wall_clock_stamps():
+    """Stamps of ~1.8e18 ns as float seconds keep only ~0.2 us: the spline works from the first point."""
+    t0 = 1_797_000_000_123_456_789
+    times = [k * 1_000_000 for k in range(200)]  # 1 ms points
+    msg = positions_only(times, [(math.sin(t * 1e-9), 0.0) for t in times], stamp_ns=t0)
+    s = trajectory_to_sampled(msg, JOINTS)
+    assert s.sample(t0 + 100_000_000).ddq[0] == pytest.approx(-math.sin(0.1), abs=1e-3)
+
+
 def test_positions_and_velocities_give_accelerations_from_the_hermite_spline():
     msg = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.0)])
     for p, v in zip(msg.points, ((0.0, 0.0), (0.0, 0.0))):

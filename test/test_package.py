@@ -18,7 +18,9 @@ from conftest import REPO
 #: here breaks `rosdep install`: check rosdistro before adding one.
 JAZZY_PACKAGES = {"rclpy", "builtin_interfaces", "rcl_interfaces", "lifecycle_msgs", "rosgraph_msgs",
                   "sensor_msgs", "std_msgs", "trajectory_msgs", "diagnostic_msgs", "std_srvs",
-                  "ament_index_python", "launch", "launch_ros"}
+                  "ament_index_python", "launch", "launch_ros", "ros2launch"}
+#: Needed to run the package but imported by none of its files: the ``ros2 launch`` command.
+COMMANDS = {"ros2launch"}
 ROSDEP_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-numba",
                "python3-pytest", "python3-catkin-pkg", "mcap-ros2-support", "python3-rosbags-pip"}
 
@@ -58,7 +60,7 @@ def test_every_dependency_is_a_rosdep_key_and_every_import_is_declared():
     pkg = parse_package(str(REPO / "package.xml"))
     exec_deps, test_deps = {d.name for d in pkg.exec_depends}, {d.name for d in pkg.test_depends}
     assert not (exec_deps | test_deps) - JAZZY_PACKAGES - ROSDEP_KEYS, "not a rosdep key or Jazzy package"
-    needed = {PROVIDER.get(m, m) for m in imported("afc_ros") | imported("launch")}
+    needed = {PROVIDER.get(m, m) for m in imported("afc_ros") | imported("launch")} | COMMANDS
     assert needed == exec_deps, f"imported, not declared: {needed - exec_deps}; declared, not imported: " \
                                 f"{exec_deps - needed}"
     assert {PROVIDER.get(m, m) for m in imported("test")} <= exec_deps | test_deps

@@ -149,7 +149,9 @@ def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processe
     clean, killed = tmp_path / "terminated", tmp_path / "killed"
     start_recorder(processes, env, clean, name="terminated")
     start_recorder(processes, env, killed, "-p", "flush_interval:=0.5", name="killed")
-    publisher = publish(env, 4000, wait=False, subscribers=2)  # both recorders from the first message
+    # both recorders from the first message; 2 s of history, so that the surviving recorder,
+    # starved of CPU when the other is killed on a loaded machine, still loses nothing
+    publisher = publish(env, 4000, wait=False, subscribers=2, depth=2000)
     # killed once its file holds 1000 messages per topic (1 s at 1 kHz; the publisher normally
     # still running): waiting for what is written, not for a time
     deadline = time.monotonic() + PROGRESS_TIMEOUT

@@ -81,3 +81,13 @@ def test_buffer_memory_is_bounded_against_a_flood():
     for k in range(200):
         buf.add(horizon(k, 1))
     assert buf.sample(149 * MS) is None and buf.sample(150 * MS) is not None
+
+
+def test_a_held_trajectory_survives_pruning_while_it_is_the_latest():
+    buffer = ReferenceBuffer()
+    buffer.add(SampledTrajectory([0, 10], [(1.0,), (2.0,)], [(0.0,)] * 2, [(0.0,)] * 2, hold_end=True))
+    buffer.prune(1_000)
+    assert buffer.sample(5_000) == ((2.0,), (0.0,), (0.0,))
+    buffer.add(SampledTrajectory([2_000, 3_000], [(5.0,), (6.0,)], [(0.0,)] * 2, [(0.0,)] * 2, hold_end=True), 2_000)
+    buffer.prune(2_500)
+    assert buffer.sample(9_000) == ((6.0,), (0.0,), (0.0,))  # the newer one holds now

@@ -89,3 +89,25 @@ def test_a_recorder_section_in_a_scenario_file_is_read_by_both(domain, tmp_path)
                            "-p", f"output:={tmp_path / 'bag'}"], env=domain, capture_output=True, text=True,
                           timeout=120)
     assert node.returncode == 2 and "recorder_node.storage.compression: must be a string" in node.stdout + node.stderr
+
+
+def test_files_that_only_make_sense_together_are_checked_together(domain, processes, tmp_path):
+    """A 3-joint robot file and a gains file beside it: each alone has arrays of the wrong
+    size for its joint_names, merged (as rcl merges them) they fit.  Offline and the node
+    accept them alike; only keys are checked file by file."""
+    robot = tmp_path / "robot.yaml"
+    robot.write_text("controller_node:\n  ros__parameters:\n    joint_names: [a, b, c]\n"
+                     "    k0_gains: [5.0, 5.0, 5.0]\n    effort_limit: [0.0, 0.0, 0.0]\n"
+                     "    afc: {xi_f_bar: [0.2, 0.2, 0.2], xi_g_bar: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]}\n"
+                     "    qos_overrides:\n      /parameter_events:\n        publisher: {depth: 1000}\n")
+    gains = tmp_path / "gains.yaml"
+    gains.write_text("controller_node:\n  ros__parameters:\n    lambda_gains: [20.0, 20.0, 20.0]\n")
+    assert load_scenario(SCENARIOS / "paper_b.yaml", layers=[robot, gains]).controller.afc.lam == (20.0,) * 3
+    processes.start(domain, "controller_node", "--params-file", str(robot), "--params-file", str(gains), scenario=None)
+    probe = States(int(domain["ROS_DOMAIN_ID"]))
+    try:
+        probe.wait(lambda: "afc law" in processes.output("controller_node"),
+                   lambda: "the controller starting\n" + processes.output("controller_node"))
+    finally:
+        probe.close()
+    assert processes.stop_one("controller_node") == 0

@@ -63,16 +63,21 @@ class SampledTrajectory:
     Sampling at a stored time returns that sample exactly (the lockstep case, where the
     reference node publishes on the control grid); between samples each quantity is
     interpolated linearly (the real-time case, where a measurement may fall between grid
-    points).  Outside [first, last] it returns None: the caller decides to wait or hold.
+    points).  Before the first sample it returns None, and after the last too (the caller
+    waits: the reference node's next horizon is on its way), unless ``hold_end``: then the
+    last position is held at rest (q' = q'' = 0) for ever after, as joint_trajectory_controller
+    holds a trajectory's last point (a planner's finite trajectory, a set point).
     """
 
-    def __init__(self, times_ns: Sequence[int], q: Sequence[Vector], dq: Sequence[Vector], ddq: Sequence[Vector]) -> None:
+    def __init__(self, times_ns: Sequence[int], q: Sequence[Vector], dq: Sequence[Vector], ddq: Sequence[Vector],
+                 hold_end: bool = False) -> None:
         if not times_ns or not (len(times_ns) == len(q) == len(dq) == len(ddq)):
             raise ValueError("a sampled trajectory needs at least one point and q, dq, ddq for every point")
         if any(b <= a for a, b in zip(times_ns, times_ns[1:])):
             raise ValueError("sample times must increase strictly")
         self.times_ns = list(times_ns)
         self._q, self._dq, self._ddq = list(q), list(dq), list(ddq)
+        self.hold_end = hold_end
 
     def points(self) -> Iterator[Tuple[int, ReferenceSample]]:
         """(time, sample) of every stored point, in time order."""
@@ -80,11 +85,14 @@ class SampledTrajectory:
             yield t, ReferenceSample(tuple(q), tuple(dq), tuple(ddq))
 
     def covers(self, t_ns: int) -> bool:
-        return self.times_ns[0] <= t_ns <= self.times_ns[-1]
+        return self.times_ns[0] <= t_ns and (self.hold_end or t_ns <= self.times_ns[-1])
 
     def sample(self, t_ns: int) -> Optional[ReferenceSample]:
         if not self.covers(t_ns):
             return None
+        if t_ns > self.times_ns[-1]:  # held
+            rest = (0.0,) * len(self._q[-1])
+            return ReferenceSample(tuple(self._q[-1]), rest, rest)
         i = bisect.bisect_left(self.times_ns, t_ns)
         if self.times_ns[i] == t_ns:
             return ReferenceSample(tuple(self._q[i]), tuple(self._dq[i]), tuple(self._ddq[i]))
@@ -113,7 +121,7 @@ def derivatives(times_ns: Sequence[int], q: Sequence[Vector],
     m = len(q[0])
     if len(q) == 1:
         return [dq[0] if dq else (0.0,) * m], [(0.0,) * m]
-    t = np.asarray(times_ns, dtype=float) * 1e-9
+    t = (np.asarray(times_ns, dtype=np.int64) - times_ns[0]) * 1e-9  # from the first: wall-clock ns lose digits
     y = np.asarray(q, dtype=float)
     if dq is not None:
         spline = CubicHermiteSpline(t, y, np.asarray(dq, dtype=float), axis=0)
@@ -169,8 +177,11 @@ class ReferenceBuffer:
         del self._items[keep:], self._starts[keep:]
 
     def prune(self, before_ns: int) -> None:
-        """Forget trajectories that end before ``before_ns`` (the controller is past them)."""
-        kept = [(s, t) for s, t in zip(self._starts, self._items) if t.times_ns[-1] >= before_ns]
+        """Forget trajectories that end before ``before_ns`` (the controller is past them),
+        but the latest-starting one if it holds its end (it still answers)."""
+        last = len(self._items) - 1
+        kept = [(s, t) for i, (s, t) in enumerate(zip(self._starts, self._items))
+                if t.times_ns[-1] >= before_ns or (i == last and t.hold_end)]
         self._starts, self._items = [s for s, _ in kept], [t for _, t in kept]
 
     def end_ns(self) -> Optional[int]:

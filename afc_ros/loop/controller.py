@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Optional, Tuple
+from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
@@ -69,6 +69,7 @@ class ControllerCounters:
     saturated: int = counter("saturated ticks")
     time_jumps: int = counter("time jumps back")
     stale_episodes: int = counter("state timeouts (zero torque)")
+    starved: int = counter("reference timeouts (zero torque)")  # real time: states, but no reference sample
     trips: int = counter("trips")
     off_period: int = counter("states off the control period")
     skipped: int = counter("periods skipped between updates")
@@ -109,9 +110,11 @@ class ControllerLoop:
         self._grid_ns = self._grid_index = self._due_ns = 0  # real time: see _advance_grid
         self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self._waiting_since: Optional[float] = None  # wall time a state began to wait for its reference
-        self._said: set = set()  # the set-up warnings given in this episode (reference_wait, mode)
+        self._said: Dict[str, str] = {}  # the set-up warnings given in this episode (reference_wait, mode)
+        self.starved = False  # real time: commanding zero torque because the reference ran out
         self._last_state_wall: Optional[float] = None
         self._last_update_wall: Optional[float] = None
+        self._last_answer_wall: Optional[float] = None  # a state answered (updated, or tripped)
         self._state_due_ns: Optional[int] = None  # stamp from which the next ~/state is due
         self._configure(config)
 
@@ -166,8 +169,10 @@ class ControllerLoop:
         return None
 
     def retry(self, now: float) -> Optional[Command]:
-        """After a hold: answer the state that waited, if it can be."""
-        return self._try_update(now) if self.last_ns is None and self.pending is not None else None
+        """After a hold (a named subscriber, an inactive controller): answer the state that
+        waited, if it can be (in lockstep the plant waits at it)."""
+        self._waiting_since = None  # a hold is not a wait for the reference
+        return self._try_update(now) if self.pending is not None else None
 
     def on_tick(self, now: float) -> Optional[Command]:
         """Real time, every few ms of wall time: no new state for state_timeout -> zero torque
@@ -181,11 +186,24 @@ class ControllerLoop:
         # the newest state, or the update it made (the first one can come long after its state: the reference was late)
         fresh = max(self._last_state_wall, self._last_update_wall or 0.0)
         if now - fresh <= timeout:
-            return None
+            return self._starving(now, timeout)
         self.safe = True
         self.counters.stale_episodes += 1
         self._notify("stale", WARN, f"no joint_states for {timeout:g} s: commanded zero torque; control resumes "
                                     "with the next state")
+        return Command((0.0,) * self.n_joints, self.last_ns)
+
+    def _starving(self, now: float, timeout: float) -> Optional[Command]:
+        """States come, but no update for state_timeout: the reference ran out (a planner's
+        trajectory that stopped, a reference node gone).  Zero torque once, as for states that
+        stop; control resumes with the next update."""
+        if self.starved or self.pending is None or self._last_answer_wall is None \
+                or now - self._last_answer_wall <= timeout:
+            return None
+        self.starved = True
+        self.counters.starved += 1
+        self._notify("starved", WARN, f"no reference sample for {timeout:g} s while joint_states come: commanded "
+                                      "zero torque; control resumes with the next reference sample")
         return Command((0.0,) * self.n_joints, self.last_ns)
 
     def on_time_jump(self, delta_ns: int, now_ns: int) -> None:
@@ -193,6 +211,7 @@ class ControllerLoop:
         loop starts over at the new time, the learned parameters kept (it is the same arm)."""
         self.counters.time_jumps += 1
         self._said.clear()
+        self._waiting_since, self.starved = None, False
         old_ns = self.last_ns
         self.last_ns, self.pending, self._last_seen_ns, self._state_due_ns = None, None, None, None
         if old_ns is not None:
@@ -226,10 +245,13 @@ class ControllerLoop:
                 self._say("reference_wait", self.why_waiting())
             return None
         self.pending, self._waiting_since = None, None
-        self._said.discard("reference_wait")
+        self._said.pop("reference_wait", None)
+        if self.starved:
+            self.starved = False
+            self._notify("resume", OK, "reference samples again: control resumes")
         if not self.config.lockstep:
             self._advance_grid(t_ns)
-        self.last_ns = t_ns
+        self.last_ns, self._last_answer_wall = t_ns, now
         c = self.config
         if self.tripped is None and self._trips_on:  # off: no cost
             reason = trip_reason(x, ref, c.lambda_gains, c.trip_max_error, c.trip_max_kappa)
@@ -303,8 +325,12 @@ class ControllerLoop:
             return ERROR, f"tripped at {self.tripped}; call ~/reset_trip"
         if self.safe:
             return WARN, f"no joint_states for {self.config.state_timeout:g} s: commanding zero torque"
+        if self.starved:
+            return WARN, f"no reference sample for {self.config.state_timeout:g} s: commanding zero torque"
         if node_warning:
             return WARN, node_warning
+        if "mode" in self._said:
+            return WARN, self._said["mode"]
         stalled = self.stalled(now)
         if self.counters.updates == 0 or stalled:
             return WARN, ("stalled: " if stalled else "") + (self.why_waiting() if self.pending else "waiting for joint_states")
@@ -329,7 +355,7 @@ class ControllerLoop:
     def _say(self, kind: str, text: str) -> None:
         """A set-up warning, once per episode (a later update or a restart may clear it)."""
         if kind not in self._said:
-            self._said.add(kind)
+            self._said[kind] = text
             self._notify(kind, WARN, text)
 
     def values(self) -> dict:

@@ -8,7 +8,10 @@ Here, when DDS reports such a publisher (an incompatible-QoS event), a second su
 is made with that policy relaxed (durability: volatile; reliability: best effort), once per
 profile, and the log names it.  A publisher compatible with both subscriptions is heard
 twice (each message is delivered to each); the controller's reference buffer takes the
-same samples twice without effect.
+same samples twice without effect.  The callback is told whether the message follows the
+latched publishers' conventions (absolute stamps): always through the preferred
+subscription, and through a relaxed one while a publisher matches the preferred one too,
+since such a publisher's messages arrive through both and a copy must read the same.
 """
 
 from __future__ import annotations
@@ -20,24 +23,24 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
-Callback = Callable[[Any, bool], None]  # (message, latched: came through a transient-local subscription)
+Callback = Callable[[Any, bool], None]  # (message, latched: a latched publisher's conventions apply)
 
 
 class AnyPublisherSubscription:
     def __init__(self, node: Node, msg_type: Any, topic: str, callback: Callback, preferred: QoSProfile) -> None:
         self._node, self._type, self._topic, self._callback = node, msg_type, topic, callback
         self.subscriptions: Dict[Tuple[int, int], Subscription] = {}
-        self._subscribe(preferred)
+        self._preferred = self._subscribe(preferred, lambda: True)
 
     @property
     def topic_name(self) -> str:
         return next(iter(self.subscriptions.values())).topic_name
 
-    def _subscribe(self, profile: QoSProfile) -> None:
-        latched = profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-        self.subscriptions[(profile.reliability, profile.durability)] = self._node.create_subscription(
-            self._type, self._topic, lambda msg: self._callback(msg, latched), profile,
+    def _subscribe(self, profile: QoSProfile, latched: Callable[[], bool]) -> Subscription:
+        sub = self.subscriptions[(profile.reliability, profile.durability)] = self._node.create_subscription(
+            self._type, self._topic, lambda msg: self._callback(msg, latched()), profile,
             event_callbacks=SubscriptionEventCallbacks(incompatible_qos=lambda e: self._relax(profile, e)))
+        return sub
 
     def _relax(self, profile: QoSProfile, event: QoSRequestedIncompatibleQoSInfo) -> None:
         """A publisher this profile cannot match: subscribe with the policy it named relaxed."""
@@ -54,7 +57,7 @@ class AnyPublisherSubscription:
             return
         if (relaxed.reliability, relaxed.durability) in self.subscriptions:
             return
-        self._subscribe(relaxed)
+        self._subscribe(relaxed, lambda: self._preferred.get_publisher_count() > 0)
         self._node.get_logger().info(
             f"a publisher on {self.topic_name} offers {kind.name.lower()} incompatible with "
             f"{profile.reliability.name.lower()}/{profile.durability.name.lower()}: also subscribed "

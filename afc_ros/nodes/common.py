@@ -235,6 +235,9 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
     sent reach its subscribers (deliver_sent), and destroys the node before the context goes
     down, so no callback ever runs on a dead context.
     """
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):  # before the node exists: a stop during start-up is clean too
+        signal.signal(sig, lambda *_: stop.set())
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     ros_params.use_command_line(sys.argv if args is None else args)
     try:
@@ -244,9 +247,6 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         rclpy.try_shutdown()
         return 2
     settle_heap()
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
     spinner = (executor or events_executor)()
     spinner.add_node(node)
     try:

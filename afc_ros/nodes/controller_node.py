@@ -76,12 +76,13 @@ class ControllerNode(LifecycleNode):
         c = self.params.config
         try:
             self.law = build_controller(c)
-        except ParameterError as exc:
-            self._why_not_configured = str(exc)
+            log_numerics(self, c.implementation)
+        except Exception as exc:  # a ParameterError, or kernels that fail: rclpy would swallow it silently
+            self._why_not_configured = str(exc) if isinstance(exc, ParameterError) else f"{type(exc).__name__}: {exc}"
             if not c.autostart:  # with autostart the start is refused, with this message
-                self.get_logger().error(f"configure failed: {exc}")
+                self.get_logger().error(f"configure failed: {self._why_not_configured}")
+            self.law = None
             return FAILURE
-        log_numerics(self, c.implementation)
         self.cmd_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
         self.state_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
         self.loop = ControllerLoop(self.law, c.loop, len(self.joints),
@@ -160,8 +161,13 @@ class ControllerNode(LifecycleNode):
 
     def stop(self) -> None:
         """SIGINT/SIGTERM (run_node's on_stop): the shutdown transition, whatever the state."""
-        if self.lifecycle_state != "finalized":
+        if self.lifecycle_state == "finalized":
+            return
+        try:
             self.trigger_shutdown()
+        except Exception as exc:  # rcl's error: not a state it shuts down from; the arm still gets its zero
+            self.get_logger().error(f"shutdown transition refused ({exc}); commanding zero torque")
+            self._command_zero("stopping")
 
     def _command_zero(self, why: str) -> None:
         if self.loop is None:

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..params import (ALL_NODES, BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, STRING, STRING_ARRAY,
-                      ParameterError, ParamSpec, check_joint_sizes, validate)
+                      QOS_OVERRIDES, ParameterError, ParamSpec, check_joint_sizes, check_known)
 from ..scenario import node_parameters, read_params_file
 
 _ROS_TYPE = {
@@ -125,7 +125,7 @@ class NodeParameters(Generic[Config]):
         overrides = getattr(self._node, "_parameter_overrides", {})
         # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
         known = {s.name for specs in ALL_NODES.values() for s in specs} | set(ROS_BUILTIN)
-        unknown = sorted(n for n in overrides if n not in known and not n.startswith("qos_overrides."))
+        unknown = sorted(n for n in overrides if n not in known and not n.startswith(QOS_OVERRIDES))
         if unknown:
             close = difflib.get_close_matches(unknown[0], list(self._specs), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
@@ -134,13 +134,14 @@ class NodeParameters(Generic[Config]):
     def _refuse_misplaced(self) -> None:
         """A key in this node's own section of a --params-file that this node does not declare
         (another node's parameter, e.g. lambda_gains under plant_node) is refused, with the
-        offline loader's rule and message (scenario.node_parameters, params.validate): rclpy
-        would take it as an override nobody reads."""
+        offline loader's rule and message (scenario.node_parameters, params.check_known): rclpy
+        would take it as an override nobody reads.  Keys only, file by file; the values are
+        the declarations' to check, on the merged files, as rcl merges them."""
         name, fqn = self._node.get_name(), self._node.get_fully_qualified_name().strip("/")
         for path in params_files(_command_line):
             doc = read_params_file(path)
             mine = {k: v for k, v in doc.items() if str(k).strip("/") in ("**", name, fqn)}
-            validate(self._schema, node_parameters(mine, name, path, schema=self._schema), path)
+            check_known(self._schema, node_parameters(mine, name, path, schema=self._schema), path)
 
     def on_change(self, prepare: Prepare) -> None:
         """Start accepting runtime changes of the non-read-only parameters through ``prepare``."""
