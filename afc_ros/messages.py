@@ -31,14 +31,14 @@ def _finite(values: Sequence[float]) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def joint_order(names: Sequence[str], expected: Sequence[str]) -> List[int]:
+def joint_order(names: Sequence[str], expected: Sequence[str]) -> Tuple[int, ...]:
     """Index in ``names`` of each expected joint; Rejected unless the names are a permutation."""
     if len(names) != len(expected):
         raise Rejected("wrong number of joints")
-    index = {n: i for i, n in enumerate(names)}
-    if len(index) != len(names) or set(index) != set(expected):
-        raise Rejected("unknown joint names")
-    return [index[n] for n in expected]
+    try:
+        return _pick(tuple(names), tuple(expected))
+    except Rejected:  # a name twice, or one of ours missing: with as many names, one is not ours
+        raise Rejected("unknown joint names") from None
 
 
 @functools.lru_cache(maxsize=64)
@@ -129,7 +129,7 @@ def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int]
         t0 = now_ns
     times, q, dq, ddq = [], [], [], []
     m = len(joints)
-    pick = (lambda v: tuple(v)) if order == list(range(m)) else (lambda v: tuple(v[i] for i in order))
+    pick = (lambda v: tuple(v)) if order == tuple(range(m)) else (lambda v: tuple(v[i] for i in order))
     carries = (len(msg.points[0].velocities), len(msg.points[0].accelerations))  # as every point must
     if carries == (0, m):
         raise Rejected("accelerations without velocities")

@@ -3,7 +3,9 @@
 ``python inject_bad_input.py ROUNDS``: waits until /joint_states shows the loop running
 (t >= 0.3 s), then sends ROUNDS rounds, 20 ms apart, of every malformed kind on
 /joint_states, /reference and /effort_controller/commands (with the QoS the nodes use), and a
-well-formed state stamped t = 0 (a stamp going backwards).  Prints the counts as JSON.
+well-formed state stamped t = 0 (a stamp going backwards).  Prints ``ready`` once its node
+exists (the test starts the pipeline then, whatever this process's start-up took), and the
+counts as JSON at the end.
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ def main() -> int:
     node.create_subscription(JointState, "/joint_states",
                              lambda m: latest.__setitem__(0, max(latest[0], m.header.stamp.sec * 10**9
                                                                  + m.header.stamp.nanosec)), qos.STATE)
+    print("ready", flush=True)
     deadline = time.monotonic() + 60.0
     while latest[0] < 300_000_000 and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.01)

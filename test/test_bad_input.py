@@ -28,6 +28,7 @@ HELPER = Path(__file__).with_name("inject_bad_input.py")
 def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_runs, tmp_path, capsys):
     injector = subprocess.Popen([sys.executable, str(HELPER), "60"], env=dict(os.environ), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
+    assert injector.stdout.readline().strip() == "ready", injector.stderr.read()
     try:
         analysis = run_pipeline(paper["b"], 10.0, tmp_path / "attacked")
         result, analysed = analysis.result, analysis.run

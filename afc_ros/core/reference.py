@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Iterator, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline  # here, not at first use: 0.5 s
 
 Vector = Tuple[float, ...]
 
@@ -116,8 +117,6 @@ def derivatives(times_ns: Sequence[int], q: Sequence[Vector],
     meet, so a publisher that wants a smooth reference across messages sends overlapping or
     complete trajectories, or the derivatives themselves.
     """
-    from scipy.interpolate import CubicHermiteSpline, CubicSpline
-
     m = len(q[0])
     if len(q) == 1:
         return [dq[0] if dq else (0.0,) * m], [(0.0,) * m]

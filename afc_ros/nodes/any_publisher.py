@@ -16,7 +16,7 @@ since such a publisher's messages arrive through both and a copy must read the s
 
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, List, Tuple
+from typing import Any, Callable, Dict, Tuple
 
 from rclpy.event_handler import QoSRequestedIncompatibleQoSInfo, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -63,5 +63,6 @@ class AnyPublisherSubscription:
             f"{profile.reliability.name.lower()}/{profile.durability.name.lower()}: also subscribed "
             f"{relaxed.reliability.name.lower()}/{relaxed.durability.name.lower()}")
 
-    def destroy(self) -> List[None]:
-        return [self._node.destroy_subscription(s) for s in self.subscriptions.values()]
+    def destroy(self) -> None:
+        for sub in self.subscriptions.values():
+            self._node.destroy_subscription(sub)

@@ -51,7 +51,7 @@ class ControllerNode(LifecycleNode):
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params)
-        self.joints = list(self.params.config.joint_names)
+        self.joints = self.params.config.joint_names  # a tuple: the key of the joint-order lookup
         self.lifecycle_state = "unconfigured"
         self.law: Any = None  # made by on_configure, with the loop and the topics
         self.loop: Optional[ControllerLoop] = None

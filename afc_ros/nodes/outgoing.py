@@ -33,10 +33,10 @@ class JointStateOut:
         self.msg = JointState(name=list(joints))
 
     def __call__(self, t_ns: int, x: Sequence[float], effort: Sequence[float]) -> JointState:
-        msg, values = self.msg, [float(v) for v in x]
+        msg = self.msg
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, NS_PER_S)
-        msg.position = array("d", values[0::2])
-        msg.velocity = array("d", values[1::2])
+        msg.position = array("d", x[0::2])  # array converts numpy floats itself: no copy to floats first
+        msg.velocity = array("d", x[1::2])
         msg.effort = array("d", effort)
         return msg
 

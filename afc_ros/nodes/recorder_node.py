@@ -64,19 +64,16 @@ def qos_document(profile: QoSProfile) -> Dict[str, Any]:
         liveliness_lease_duration=duration(profile.liveliness_lease_duration))
 
 
-def recording_qos(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
-    """The recorder's subscription QoS: the publishers' reliability and durability, and
-    KEEP_ALL, so a moment of recorder lag (a chunk being compressed) never overwrites a sample
-    in the reader's history; a reliable publisher is held back instead."""
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=reliability, durability=durability)
-
-
 def adapted_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
-    """A subscription QoS every offered profile can serve, and as strong as they all allow."""
+    """A subscription QoS every offered profile can serve, and as strong as they all allow
+    (reliable, transient-local only if all are), with KEEP_ALL: a moment of recorder lag (a
+    chunk being compressed) never overwrites a sample in the reader's history; a reliable
+    publisher is held back instead."""
     reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
     latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
-    return recording_qos(ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                         DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
 @dataclass
@@ -128,14 +125,9 @@ class RecorderNode(Node):
         self.health = Health(self, "recorder")
         known = {self.resolve_topic_name(name): spec for name, spec in qos.PUBLISHED.items()}
         for resolved in topics:
-            publishers = [info.qos_profile for info in self.get_publishers_info_by_topic(resolved)]
-            if resolved in known and publishers:  # adapted to what they offer, as rosbag2 records
-                self._subscribe(resolved, known[resolved][0], adapted_qos(publishers),
-                                [qos_document(q) for q in publishers])
-            elif resolved in known:  # before its publishers: what the package's nodes offer
-                type_name, offered = known[resolved]
-                self._subscribe(resolved, type_name, recording_qos(offered.reliability, offered.durability),
-                                [qos_document(offered)])
+            if resolved in known:  # adapted to its publishers, or before them to what the package's nodes offer
+                type_name, ours = known[resolved]
+                self._subscribe(resolved, type_name, self._offered(resolved) or [ours])
             else:
                 self._pending.append(resolved)
         if self._pending:
@@ -145,11 +137,15 @@ class RecorderNode(Node):
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self.get_logger().info(f"recording {len(c.topics)} topics into {self.writer.path}")
 
-    def _subscribe(self, name: str, type_name: str, profile: QoSProfile, offered: List[Dict[str, Any]]) -> None:
-        topic = self.writer.add_topic(name, type_name, offered)
+    def _offered(self, name: str) -> List[QoSProfile]:
+        return [info.qos_profile for info in self.get_publishers_info_by_topic(name)]
+
+    def _subscribe(self, name: str, type_name: str, offered: List[QoSProfile]) -> None:
+        """Record ``name`` with a QoS every ``offered`` profile serves, which metadata.yaml keeps."""
+        topic = self.writer.add_topic(name, type_name, [qos_document(q) for q in offered])
         self.counts[name] = TopicCounts()
         self.coverage[name] = cov.Coverage(cov.STAMPED if starts_with_stamp(type_name) else cov.RECEIVED)
-        self._open(topic, profile)
+        self._open(topic, adapted_qos(offered))
 
     def _open(self, topic: TopicInfo, profile: QoSProfile) -> None:
         name, counts = topic.name, self.counts[topic.name]
@@ -172,7 +168,7 @@ class RecorderNode(Node):
         whose QoS metadata.yaml then records.  Beside a matched publisher a switch could lose
         or repeat its messages: the other publisher's are not recorded, and the error says so."""
         sub, current = self.subscriptions_by_topic[name]
-        offered = [p.qos_profile for p in self.get_publishers_info_by_topic(name)]
+        offered = self._offered(name)
         profile = adapted_qos(offered) if offered else None
         if sub.get_publisher_count() == 0 and profile is not None and \
                 (profile.reliability, profile.durability) != (current.reliability, current.durability):
@@ -223,16 +219,15 @@ class RecorderNode(Node):
     def _discover(self) -> None:
         types = dict(self.get_topic_names_and_types())
         for name in list(self._pending):
-            publishers = self.get_publishers_info_by_topic(name)
-            if name not in types or not publishers:
+            offered = self._offered(name)
+            if name not in types or not offered:
                 continue
             if len(types[name]) != 1:
                 self.get_logger().error(f"{name}: several types on one topic ({', '.join(types[name])}): not recorded",
                                         throttle_duration_sec=5.0)
                 continue
             self._pending.remove(name)
-            offered = [info.qos_profile for info in publishers]
-            self._subscribe(name, types[name][0], adapted_qos(offered), [qos_document(q) for q in offered])
+            self._subscribe(name, types[name][0], offered)
             self.get_logger().info(f"discovered {name} ({types[name][0]}): recording it")
         if not self._pending:
             self._discovery.cancel()
