@@ -98,11 +98,14 @@ def survivors(bag: Path, scratch: Path) -> dict:
 
 
 def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, capsys):
-    """10 000 messages on each of three topics at 1 kHz from another process: all in the bag, in order."""
+    """10 000 messages on each of three topics at 1 kHz from another process: all in the bag, in order.
+    The publishers keep 2 s of history: on a loaded machine the recorder may be starved for a
+    tenth of a second, and what a shorter history overwrites then is lost upstream (counted and
+    reported: test_messages_lost_upstream...), not by the recorder this test is about."""
     bag = tmp_path / "numbered"
     start_recorder(processes, domain, bag)
     n = 10_000
-    publish(domain, n)
+    publish(domain, n, depth=2000)
     assert processes.stop_one("recorder_node", signal.SIGINT) == 0  # Ctrl-C: a clean, finalised bag
     got, times = numbers(bag)
     for topic in NUMBERED:
