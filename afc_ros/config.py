@@ -26,6 +26,7 @@ from .core.reference import SinusoidReference
 from .loop.controller import ControllerLoopConfig
 from .loop.plant import PlantLoopConfig
 from .params import ParameterError
+from .scheduling import Scheduling, parse_cpus
 
 Values = Mapping[str, Any]  # validated parameter values by dotted name (afc_ros.params.validate)
 
@@ -33,6 +34,11 @@ Values = Mapping[str, Any]  # validated parameter values by dotted name (afc_ros
 def _arm(p: Values, prefix: str) -> ArmParams:
     """[P2] from ``<prefix>.m1`` … ``<prefix>.de`` (``arm``: the plant's truth; ``model``: the CT/PD model)."""
     return ArmParams(**{f.name: p[f"{prefix}.{f.name}"] for f in fields(ArmParams)})
+
+
+def _scheduling(p: Values, node: str) -> Scheduling:
+    """thread_priority, lock_memory, cpu_affinity (afc_ros.scheduling)."""
+    return Scheduling(p["thread_priority"], p["lock_memory"], parse_cpus(p["cpu_affinity"], f"{node}.cpu_affinity"))
 
 
 @dataclass(frozen=True)
@@ -64,6 +70,7 @@ class PlantConfig:
     payload: Optional[PayloadChange]
     loop: PlantLoopConfig
     wait_for_node: str
+    scheduling: Scheduling
 
     @classmethod
     def from_params(cls, p: Values) -> "PlantConfig":
@@ -86,7 +93,7 @@ class PlantConfig:
                 clock_publish_rate=p["clock_publish_rate"], real_time_factor=p["real_time_factor"],
                 wait_for_controller=p["wait_for_controller"], command_timeout=p["command_timeout"],
                 on_command_timeout=p["on_command_timeout"], command_grace=p["command_grace"]),
-            wait_for_node=p["wait_for_node"],
+            wait_for_node=p["wait_for_node"], scheduling=_scheduling(p, "plant_node"),
         )
 
     @property
@@ -122,6 +129,7 @@ class ControllerConfig:
     loop: ControllerLoopConfig
     wait_for_node: str
     autostart: bool  # configure and activate at start-up (lifecycle)
+    scheduling: Scheduling
 
     @classmethod
     def from_params(cls, p: Values) -> "ControllerConfig":
@@ -142,6 +150,7 @@ class ControllerConfig:
                 trip_action=p["trip.action"], state_timeout=p["state_timeout"],
                 state_publish_rate=p["state_publish_rate"]),
             wait_for_node=p["wait_for_node"], autostart=p["autostart"],
+            scheduling=_scheduling(p, "controller_node"),
         )
 
     @property
@@ -187,11 +196,12 @@ class RecorderConfig:
     compression: str
     chunk_size: int
     flush_interval: float
+    scheduling: Scheduling
 
     @classmethod
     def from_params(cls, p: Values) -> "RecorderConfig":
         return cls(p["output"], tuple(p["topics"]), p["storage.compression"], p["storage.chunk_size"],
-                   p["flush_interval"])
+                   p["flush_interval"], _scheduling(p, "recorder_node"))
 
 
 @dataclass(frozen=True)

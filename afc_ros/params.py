@@ -195,6 +195,25 @@ def _wait_for_node(topics: str) -> ParamSpec:
                      "settable until then ('' to go on without it); '' = none", read_only=False, empty=True)
 
 
+def _scheduling(loop: bool = True) -> Tuple[ParamSpec, ...]:
+    """Real-time scheduling of the node's process (afc_ros.scheduling), as ros2_control's
+    controller_manager offers it: thread_priority, lock_memory, cpu_affinity.  ``loop``: a
+    node with a mode, which applies them in realtime only."""
+    when = ("Applied in realtime mode only: lockstep runs as fast as it can and would take the CPU" if loop else
+            "For recording a realtime run (config/realtime.yaml sets 40, below the loop's 50); a recorder at "
+            "SCHED_FIFO behind a lockstep loop would take a CPU")
+    return (
+        ParamSpec("thread_priority", INTEGER, 0, "SCHED_FIFO priority of every thread of the process (the "
+                  "executor and the DDS threads); 0 = normal scheduling. Where the OS refuses, one warning says how "
+                  "to allow it and the node runs on. config/realtime.yaml sets 50 for the loop (ros2_control's "
+                  "default). " + when, low=0, high=99),
+        ParamSpec("lock_memory", BOOL, False, "mlockall: keep the process's memory resident (no page faults in "
+                  "the loop)" + ("; realtime mode only" if loop else "")),
+        ParamSpec("cpu_affinity", STRING, "", "CPUs the process's threads may run on, as taskset -c writes them "
+                  "('1', '0,2', '0-3'); '' = any", empty=True),
+    )
+
+
 PLANT: Tuple[ParamSpec, ...] = (
     _joint_names(arm=True),
     _mode("advance one step per received command (deterministic)"),
@@ -228,6 +247,7 @@ PLANT: Tuple[ParamSpec, ...] = (
     ParamSpec("implementation", STRING, "compiled", "Numerics: compiled (numba kernels, loaded or compiled at "
               "start-up) or reference (the readable numpy code; same results to ~1e-12, 10-20x slower)",
               choices=("compiled", "reference")),
+    *_scheduling(),
     ParamSpec("disturbance.torque.enabled", BOOL, False, "Add d(t) = bias + amplitude sin(omega t + phase) (case b)"),
     _pair("disturbance.torque.bias", (2.0, 1.0), "Constant part of d(t) [N m]", low=-1e4, high=1e4),
     _pair("disturbance.torque.amplitude", (5.0, 2.5), "Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4),
@@ -275,6 +295,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               "time; at or above control_rate every update, 0 = never.  Every update by default: the analysis "
               "plots per-tick internals [Hz]", low=0.0, high=10000.0),
     _wait_for_node("the commands and ~/state"),
+    *_scheduling(),
     ParamSpec("state_timeout", DOUBLE, 0.1, "realtime: wall time without a new joint state after which the "
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),
@@ -338,6 +359,7 @@ RECORDER: Tuple[ParamSpec, ...] = (
     ParamSpec("flush_interval", DOUBLE, 1.0,
               "Close the open chunk after this many wall seconds, bounding what a SIGKILL can lose; 0 = never [s]",
               low=0.0, high=3600.0),
+    *_scheduling(loop=False),
 )
 
 REPLAY: Tuple[ParamSpec, ...] = (

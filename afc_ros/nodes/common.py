@@ -19,8 +19,13 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
+from .. import scheduling
 from ..params import ParameterError
-from . import qos, ros_params
+from . import dds, qos, ros_params
+
+#: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that
+#: blocks (AckWindow) checks it, so that a stop is never held up by a subscriber.
+stop_requested = threading.Event()
 
 
 def steady_clock() -> Clock:
@@ -174,6 +179,63 @@ def publisher_names(node: Node, topic: str) -> List[str]:
     return sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in node.get_publishers_info_by_topic(topic))
 
 
+class AckWindow:
+    """Back-pressure for a lockstep loop being recorded: after every ``every`` ticks, wait
+    until every reliable subscriber of ``publishers`` has acknowledged all they sent.
+
+    Lockstep is a simulation: slower is acceptable, loss is not.  A reliable writer with a
+    KEEP_LAST history of depth d overwrites, and so loses for a subscriber, a sample that
+    subscriber has not acknowledged once d newer ones were sent.  Waiting for the
+    acknowledgements every ``every`` < d ticks makes that impossible, whatever the subscriber's
+    speed: a recorder that falls behind holds the loop back instead.  An acknowledgement means
+    the sample is in the subscriber's DDS history (up to 5000 samples for a KEEP_ALL reader,
+    Fast DDS's default), so a recorder may lag that far before the wait begins to bite.  With the
+    package's Fast DDS profile (dds.py) a wait takes about one 10 ms heartbeat; with Fast DDS's
+    default 3 s it would crawl.
+
+    ``every`` = 0 turns it off (real time never waits: it cannot slow down).  The counters
+    (waits, seconds waited) go to /diagnostics.  A subscriber that never acknowledges (a
+    stopped process still matched for its lease, about 20 s) holds the loop; after 5 s the
+    wait says so, and a stop request (SIGINT) ends it.
+    """
+
+    def __init__(self, node: Node, publishers: Sequence[Publisher], every: int) -> None:
+        self._node, self._publishers, self.every = node, tuple(publishers), every
+        self._ticks = 0
+        self.waits = 0
+        self.waited_s = 0.0
+
+    def tick(self) -> None:
+        """One tick's messages were published: wait for the acknowledgements when due."""
+        if self.every <= 0:
+            return
+        self._ticks += 1
+        if self._ticks >= self.every:
+            self._ticks = 0
+            self.wait()
+
+    def wait(self) -> None:
+        start = time.monotonic()
+        slice_ = Duration(nanoseconds=50_000_000)
+        for pub in self._publishers:
+            while not pub.wait_for_all_acked(slice_):
+                if stop_requested.is_set() or not self._node.context.ok():
+                    return
+                held = time.monotonic() - start
+                if held >= 5.0:
+                    self._node.get_logger().warning(
+                        f"lockstep holds: {pub.topic_name} not acknowledged by every subscriber for {held:.0f} s "
+                        "(a stopped subscriber stays matched for its lease, about 20 s)", throttle_duration_sec=5.0)
+        self.waits += 1
+        self.waited_s += time.monotonic() - start
+
+    def values(self) -> Dict[str, object]:
+        """/diagnostics entries (none when off)."""
+        if self.every <= 0:
+            return {}
+        return {"back-pressure waits": self.waits, "back-pressure wait [s]": self.waited_s}
+
+
 def deliver_sent(node: Node, timeout_s: float = 1.0) -> None:
     """Before a node goes: wait (at most ``timeout_s`` in all) until every reliable subscriber
     acknowledged what the node's publishers sent.  A plant stopped with Ctrl-C otherwise takes
@@ -221,23 +283,49 @@ def events_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def apply_scheduling(node: Node, wanted: scheduling.Scheduling) -> None:
+    """Give the process the node's scheduling (afc_ros.scheduling) and say what it got: one
+    info line when real time is on, one warning per refusal (the node runs on)."""
+    if wanted.normal:
+        return
+    for warning in scheduling.apply(wanted):
+        node.get_logger().warning(warning)
+    got = scheduling.Scheduling(scheduling.current_priority(), wanted.lock_memory, wanted.cpus)
+    node.get_logger().info(f"process scheduling: {scheduling.describe(got)}")
+
+
+def loop_scheduling(node: Node, wanted: scheduling.Scheduling, lockstep: bool) -> scheduling.Scheduling:
+    """A loop node's scheduling: as configured in real time; in lockstep, which runs as fast as
+    it can, without SCHED_FIFO and memory locking (a lockstep pair at real-time priority would
+    take the CPU from everything else), said once."""
+    if not lockstep or (wanted.priority == 0 and not wanted.lock_memory):
+        return wanted
+    node.get_logger().warning("lockstep: thread_priority and lock_memory are for realtime mode; normal scheduling")
+    return scheduling.Scheduling(cpus=wanted.cpus)
+
+
 def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, *,
              executor: Optional[Callable[[], Any]] = None, until: Optional[Callable[[], bool]] = None,
-             on_stop: Optional[Callable[[Node, Any], None]] = None) -> int:
+             on_stop: Optional[Callable[[Node, Any], None]] = None,
+             schedule: Optional[Callable[[Node], scheduling.Scheduling]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
 
     ``executor``: a factory for another executor than the EventsExecutor (the recorder
     needs MessageInfo, which only the classic executors deliver).  ``until``: also stop
     when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
-    before the node is destroyed (the recorder drains what DDS still holds).
+    before the node is destroyed (the recorder drains what DDS still holds).  ``schedule(node)``:
+    the process's scheduling (thread_priority & co.), applied once the node and its DDS threads
+    exist and before the executor's (which inherit it).  Fast DDS gets the package's profiles
+    (dds.py) before ``rclpy.init``.
 
     SIGINT and SIGTERM only set a flag: the loop then stops the executor, lets what the node
     sent reach its subscribers (deliver_sent), and destroys the node before the context goes
     down, so no callback ever runs on a dead context.
     """
-    stop = threading.Event()
+    stop = stop_requested
     for sig in (signal.SIGINT, signal.SIGTERM):  # before the node exists: a stop during start-up is clean too
         signal.signal(sig, lambda *_: stop.set())
+    dds.configure()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     ros_params.use_command_line(sys.argv if args is None else args)
     try:
@@ -246,6 +334,8 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()
         return 2
+    if schedule is not None:
+        apply_scheduling(node, schedule(node))
     settle_heap()
     spinner = (executor or events_executor)()
     spinner.add_node(node)

@@ -35,10 +35,11 @@ from ..loop.controller import Command, ControllerLoop, StaleState
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..params import ParameterError
 from ..scenario import build_controller
+from ..scheduling import Scheduling
 from . import qos
 from .any_publisher import AnyPublisherSubscription
-from .common import (Health, MatchGate, NamedSubscriber, log_numerics, on_time_jump_back, publisher_names,
-                     run_node, steady_clock)
+from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_scheduling, on_time_jump_back,
+                     publisher_names, run_node, steady_clock)
 from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
@@ -100,6 +101,9 @@ class ControllerNode(LifecycleNode):
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
         self._gate = MatchGate(self, self.cmd_pub)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
+        # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
+        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub),
+                               qos.ACK_EVERY if c.loop.lockstep and c.wait_for_node else 0)
         self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
         self.lifecycle_state = "inactive"
         self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
@@ -246,6 +250,7 @@ class ControllerNode(LifecycleNode):
             self.unsent = command.effort  # a newer command supersedes a held one
         if command.internals is not None:
             self.state_pub.publish(self._state_out(command.t_ns, command.internals))
+        self._acks.tick()
 
     def _publish_command(self, effort: Sequence[float]) -> None:
         self._plant_matched, self.unsent = True, None
@@ -337,11 +342,18 @@ class ControllerNode(LifecycleNode):
         self.health.publish(level, message, {
             **facts, "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate, **self.loop.values(),
             "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
+            **self._acks.values(),
         })
+
+    def scheduling(self) -> Scheduling:
+        """thread_priority & co. for the process (run_node applies it): real time only."""
+        c = self.params.config
+        return loop_scheduling(self, c.scheduling, c.loop.lockstep)
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(ControllerNode, args, on_stop=lambda node, executor: node.stop()))
+    sys.exit(run_node(ControllerNode, args, on_stop=lambda node, executor: node.stop(),
+                      schedule=ControllerNode.scheduling))
 
 
 if __name__ == "__main__":

@@ -24,8 +24,10 @@ from ..loop import ERROR, WARN
 from ..loop.plant import PlantLoop, State
 from ..messages import Rejected, command_to_effort
 from ..scenario import build_plant
+from ..scheduling import Scheduling
 from . import qos
-from .common import Health, MatchGate, NamedSubscriber, log_numerics, publisher_names, run_node, steady_clock
+from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_scheduling, publisher_names,
+                     run_node, steady_clock)
 from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -54,6 +56,9 @@ class PlantNode(Node):
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
         self._named = NamedSubscriber(self, c.wait_for_node, (self.state_pub, self.clock_pub))
+        # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
+        self._acks = AckWindow(self, (self.state_pub, self.clock_pub),
+                               qos.ACK_EVERY if c.loop.lockstep and c.wait_for_node else 0)
         self._step_timer = None  # real time, once the clock runs
         self._grace_timer = None  # real time: one-shot, armed by a tick that waits for its command
         self.create_timer(POLL_S, self._poll, clock=self.steady)
@@ -137,6 +142,7 @@ class PlantNode(Node):
             if s.clock:
                 self.clock_pub.publish(Clock(clock=ns_to_stamp(s.t_ns)))
             self.state_pub.publish(self._state_out(s.t_ns, s.x, s.applied))
+            self._acks.tick()
 
     def _start_step_timer(self) -> None:
         """The real-time clock: a tick every period, and the one-shot grace timer its waits arm."""
@@ -200,12 +206,17 @@ class PlantNode(Node):
         level, message = self.loop.status(time.monotonic(), node_warning)
         self.health.publish(level, message, {
             "mode": self.params.config.mode, "numerics": self.params.config.implementation, **self.loop.values(),
-            "command publishers": self.command_publishers,
+            "command publishers": self.command_publishers, **self._acks.values(),
         })
+
+    def scheduling(self) -> Scheduling:
+        """thread_priority & co. for the process (run_node applies it): real time only."""
+        c = self.params.config
+        return loop_scheduling(self, c.scheduling, c.loop.lockstep)
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(PlantNode, args))
+    sys.exit(run_node(PlantNode, args, schedule=PlantNode.scheduling))
 
 
 if __name__ == "__main__":

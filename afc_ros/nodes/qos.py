@@ -2,16 +2,19 @@
 
 * ``STATE``: /joint_states and ~/state. Reliable, because in lockstep a lost sample stalls the
   loop and the recorder must not lose one; volatile, so ``ros2 topic echo`` and
-  robot_state_publisher (best effort) connect; a deep history (100) so a momentarily slow
-  reader (the recorder writing a chunk) is not overrun at 1 kHz.
-* ``COMMAND``: the ros2_control forward-command-controller profile (reliable, volatile,
-  depth 10: rclcpp's SystemDefaultsQoS), so a real JointGroupEffortController interoperates.
+  robot_state_publisher (best effort) connect; a writer history of ``PER_TICK_HISTORY`` (1 s
+  at 1 kHz): a sample a reader missed (its receive thread preempted) can be re-sent for that
+  long, and the lockstep back-pressure (common.AckWindow, every ``ACK_EVERY`` ticks) never
+  lets the history overwrite an unacknowledged one.
+* ``COMMAND``: the ros2_control forward-command-controller profile (reliable, volatile), so a
+  real JointGroupEffortController interoperates; the writer keeps ``PER_TICK_HISTORY`` as the
+  states do (a writer's depth is its own: it takes no part in QoS matching).
 * ``REFERENCE``: reliable and transient-local ("latched"): a controller that starts after the
   reference node still receives the current horizon. Subscribers must ask for
   transient-local too (``ros2 topic pub --qos-durability transient_local`` to publish one).
   Its history covers the whole horizon (``reference_history``): each point goes out once,
   so a late joiner needs every message of the last horizon, not only the newest.
-* ``CLOCK``: reliable, depth 100 for the recorder; rclpy's own /clock subscription is
+* ``CLOCK``: reliable, depth ``PER_TICK_HISTORY`` for the recorder; rclpy's own /clock subscription is
   best effort with depth 1, which a reliable publisher serves.
 * ``DIAGNOSTICS``: the diagnostic_aggregator default, reliable depth 10.
 """
@@ -22,13 +25,16 @@ import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+PER_TICK_HISTORY = 1000  # writer history of the per-tick topics: 1 s at 1 kHz
+ACK_EVERY = PER_TICK_HISTORY // 2  # lockstep, recorded: ticks between waits for every acknowledgement
+
+STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PER_TICK_HISTORY, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
-COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PER_TICK_HISTORY, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 REFERENCE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PER_TICK_HISTORY, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)

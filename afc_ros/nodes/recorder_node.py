@@ -44,6 +44,10 @@ from .common import Health, run_node, steady_clock
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1
+#: Messages taken from one subscription per callback: rclpy's SingleThreadedExecutor rebuilds
+#: its wait set for every message it hands over, which costs more than recording one; taking
+#: what else is queued at once makes a backlog cheaper to clear instead of dearer.
+BATCH = 256
 
 def message_class(type_name: str) -> type:
     """``sensor_msgs/msg/JointState`` -> the generated Python class."""
@@ -198,9 +202,8 @@ class RecorderNode(Node):
         clock, write, error = self.get_clock(), self.writer.write, self._error
         stamped = coverage.source == cov.STAMPED
 
-        def store(data: bytes, publish_ns: Optional[int]) -> None:
+        def store(data: bytes, publish_ns: Optional[int], now: int) -> None:
             counts.received += 1
-            now = clock.now().nanoseconds
             try:
                 write(topic, data, now, now if publish_ns is None else publish_ns)
             except (OSError, ValueError) as exc:  # disk full, closed bag: counted, logged, visible
@@ -212,9 +215,24 @@ class RecorderNode(Node):
             except (struct.error, IndexError):  # shorter than its stamp: recorded as is, not covered
                 pass
 
-        if self._message_info:
-            return lambda data, info: store(data, info["source_timestamp"])
-        return lambda data: store(data, None)
+        if not self._message_info:  # EventsExecutor: it takes each message itself, one per event
+            return lambda data: store(data, None, clock.now().nanoseconds)
+        subscriptions, name = self.subscriptions_by_topic, topic.name
+
+        def take_queued(data: bytes, info: Mapping[str, int]) -> None:
+            """The message handed over, then what else is queued; log_time is when they were
+            taken (as rosbag2 stamps them), read once per batch."""
+            now = clock.now().nanoseconds
+            store(data, info["source_timestamp"], now)
+            sub = subscriptions[name][0]
+            with sub.handle:
+                for _ in range(BATCH - 1):
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        return
+                    store(taken[0], taken[1]["source_timestamp"], now)
+
+        return take_queued
 
     def _discover(self) -> None:
         types = dict(self.get_topic_names_and_types())
@@ -294,7 +312,8 @@ def main(args: Optional[Sequence[str]] = None) -> None:
         return made[0]
 
     status = run_node(make, args, executor=SingleThreadedExecutor,
-                      on_stop=lambda node, executor: node.drain(executor.spin_once))
+                      on_stop=lambda node, executor: node.drain(executor.spin_once),
+                      schedule=lambda node: node.params.config.scheduling)
     sys.exit(status or (1 if made and made[0].lost else 0))
 
 

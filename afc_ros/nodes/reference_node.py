@@ -21,7 +21,7 @@ from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..loop import OK, WARN
 from . import qos
-from .common import Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
+from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
 
@@ -47,6 +47,8 @@ class ReferenceNode(Node):
                                       "late waits for the horizon to come round")
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, history)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.pub,))
+        # recorded: never more unacknowledged messages than the history keeps (the recorder lags, nothing lost)
+        self._acks = AckWindow(self, (self.pub,), max(1, history.depth // 2) if c.wait_for_node else 0)
         self.health = Health(self, "reference")
         self.create_timer(1.0 / c.publish_rate, self._publish)
         # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
@@ -80,6 +82,7 @@ class ReferenceNode(Node):
         self.pub.publish(sampled_to_trajectory(first * self.step_ns, self.step_ns, self.joints, samples))
         self.next_index = last
         self.published += 1
+        self._acks.tick()
 
     def _on_time_jump_back(self, delta_ns: int) -> None:
         """/clock went back (plant restart, bag loop): publish the horizon from the new time."""
@@ -119,7 +122,8 @@ class ReferenceNode(Node):
         level, message = ((WARN, slip) if slip else (OK, "publishing")) if self._named.opened else \
             (WARN, self._named.waiting())
         self.health.publish(level, message, {"messages": self.published,
-                                               "node time [s]": self.get_clock().now().nanoseconds * 1e-9})
+                                               "node time [s]": self.get_clock().now().nanoseconds * 1e-9,
+                                               **self._acks.values()})
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:

@@ -1,0 +1,33 @@
+"""The DDS settings of the package's processes, applied before ``rclpy.init``.
+
+rmw_fastrtps (Jazzy's default RMW) reads Fast DDS XML profiles from the file named by
+``FASTRTPS_DEFAULT_PROFILES_FILE``; the package ships one (``fastdds_profiles.xml``, next to
+this module) that shortens the reliability protocol's heartbeat from 3 s to 10 ms, so that a
+sample dropped between processes is repaired before the writer's history overwrites it, and
+``wait_for_all_acked`` (the lockstep back-pressure, common.AckWindow) answers in about 10 ms.
+A user's own profiles file wins (the variable is set only where it is unset), and other
+RMWs are left alone.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Optional
+
+PROFILES = Path(__file__).with_name("fastdds_profiles.xml")
+VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy); 3.x reads FASTDDS_DEFAULT_PROFILES_FILE
+
+
+def configure() -> Optional[str]:
+    """Point Fast DDS at the package's profiles unless the user chose theirs (or another RMW);
+    returns the profiles file in use (None: not Fast DDS)."""
+    if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return None
+    for name in (VARIABLE, "FASTDDS_DEFAULT_PROFILES_FILE"):
+        if os.environ.get(name):
+            return os.environ[name]
+    if not PROFILES.is_file():  # an install without its package data: Fast DDS's defaults
+        return None
+    os.environ[VARIABLE] = str(PROFILES)
+    return str(PROFILES)
