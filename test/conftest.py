@@ -143,11 +143,8 @@ def installed(tmp_path_factory):
     env = dict(os.environ)
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(filter(None, [str(prefix), env.get("AMENT_PREFIX_PATH")]))
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(site), env.get("PYTHONPATH")]))
-    # the installed copy has its own numba cache: fill it once, as make venv does for the source
-    # tree, so that three node processes do not each compile the kernels at start-up
-    p = subprocess.run([sys.executable, "-m", "afc_ros.core.kernels"], env=env, capture_output=True, text=True,
-                       timeout=600)
-    assert p.returncode == 0 and "ready" in p.stdout, p.stdout + p.stderr
+    # no kernel preparation here: the build fills the installed copy's numba cache (setup.py),
+    # test_colcon.py checks that the nodes' processes load the kernels from it
     return env
 
 
