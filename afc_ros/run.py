@@ -20,6 +20,7 @@ before any run finished.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -30,6 +31,7 @@ from typing import Optional, Sequence
 from .analyze import Analysis, BagRun
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
+from . import scheduling
 from .params import MODES, ParameterError
 from .report import write_runs
 from .scenario import Scenario, load_scenario
@@ -43,12 +45,14 @@ def _ros():
     import rclpy
     from rclpy.parameter import Parameter
 
+    from .nodes import dds
     from .nodes.common import events_executor as EventsExecutor, release_heap, settle_heap
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.recorder_node import RecorderNode
     from .nodes.reference_node import ReferenceNode
 
+    dds.configure()  # before rclpy.init: the package's Fast DDS profile, as the executables have it
     return rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, \
         RecorderNode
 
@@ -105,6 +109,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     common = dict(context=context)
     nodes, executor, recorder = [], None, None
     wall = 0.0
+    realtime = contextlib.ExitStack()  # the process's real-time scheduling while the loop runs
     try:
         # The recorder first: subscribed before anything publishes.  The plant is the clock's
         # source: its own time is the simulation's, it needs no /clock.
@@ -124,6 +129,10 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         for node in nodes:
             executor.add_node(node)
         settle_heap()
+        # The plant's thread_priority & co. for the whole process in real time (config/realtime.yaml),
+        # normal again once the loop stops
+        for warning in realtime.enter_context(scheduling.scheduled(plant.scheduling())):
+            plant.get_logger().warning(warning)
         start = time.perf_counter()
         shown = start
         watch.last_progress = time.monotonic()
@@ -140,6 +149,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
                 t = max(watch.last_tick, 0) * ns_to_seconds(step_ns)
                 print(f"  t = {t:7.2f} / {duration:g} s  ({t / (shown - start):.1f}x real time)", file=sys.stderr)
         wall = time.perf_counter() - start
+        realtime.close()
         # Stop the loop where it is: the plant leaves the executor (it steps no more), every other
         # node keeps running while the recorder takes what is still in flight.
         executor.remove_node(plant)
@@ -148,6 +158,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         recorder.drain(executor.spin_once)
         recorder.writer.custom_data["wall_time_s"] = repr(wall)
     finally:
+        realtime.close()
         if executor is not None:
             executor.shutdown()
         for node in nodes:

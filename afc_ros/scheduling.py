@@ -24,10 +24,11 @@ No rclpy import: the nodes log what :func:`apply` returns.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 from dataclasses import dataclass
-from typing import List, Sequence, Tuple
+from typing import Iterator, List, Sequence, Tuple
 
 from .params import ParameterError
 
@@ -108,6 +109,29 @@ def apply(s: Scheduling) -> List[str]:
             warnings.append(f"lock_memory: mlockall refused ({os.strerror(err)}); memory may be paged out; "
                             f"{HOW_TO_ALLOW}")
     return warnings
+
+
+def restore_normal(cpus: Sequence[int] = ()) -> None:
+    """Every thread back to SCHED_OTHER (and to ``cpus``, if given), memory unlocked."""
+    for tid in _threads():
+        _quietly(os.sched_setscheduler, tid, os.SCHED_OTHER, os.sched_param(0))
+        if cpus:
+            _quietly(os.sched_setaffinity, tid, cpus)
+    ctypes.CDLL(None).munlockall()
+
+
+@contextlib.contextmanager
+def scheduled(s: Scheduling) -> Iterator[List[str]]:
+    """``s`` for the duration of a block, then normal scheduling again: for a process that runs
+    a real-time pipeline among other work (the run tool, a test).  Yields apply's warnings."""
+    if s.normal:
+        yield []
+        return
+    before = tuple(sorted(os.sched_getaffinity(0)))
+    try:
+        yield apply(s)
+    finally:
+        restore_normal(before)
 
 
 def describe(s: Scheduling) -> str:

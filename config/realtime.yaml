@@ -8,6 +8,8 @@
 plant_node:
   ros__parameters:
     mode: realtime
+    thread_priority: 50            # SCHED_FIFO for every thread, as ros2_control's controller_manager (its default);
+                                   # refused by the OS: one warning on how to allow it, normal scheduling
     effort_limit: [200.0, 200.0]   # what the actuators deliver [N m], whatever is commanded
     command_timeout: 0.1           # no command for 0.1 s (wall): ...
     on_command_timeout: zero       # ... the actuators let go
@@ -15,6 +17,7 @@ plant_node:
 controller_node:
   ros__parameters:
     mode: realtime
+    thread_priority: 50
     effort_limit: [200.0, 200.0]   # the law clamps and stops adapting while clamped
     state_timeout: 0.1             # no joint state for 0.1 s (wall): zero torque until they return
     state_publish_rate: 100.0      # ~/state (internals for analysis) at 100 Hz: headroom for the 1 kHz loop
@@ -27,3 +30,9 @@ reference_node:
     # 5 s ahead: a reference node that hears the plant's /clock late (DDS discovery took
     # 2.2-3.3 s in 8 of 10 starts here) still covers the controller's states meanwhile
     horizon_points: 5000
+
+recorder_node:
+  ros__parameters:
+    # recording a real-time run: below the loop (it preempts the recorder), above everything else
+    #   ros2 run afc_ros recorder_node --ros-args -p output:=my_bag -p use_sim_time:=true --params-file config/realtime.yaml
+    thread_priority: 40

@@ -1,15 +1,24 @@
 """The README's multi-process recipe with recording, the way a user runs it: recorder_node as
-its own process, then plant, reference and controller as three more (lockstep, case b, with
-config/record.yaml), stopped with SIGINT; five starts in a row on one domain, every bag read
-back with rosbags (a reader we did not write).  Each bag must hold the run from t = 0: every
-state, one command per state, a reference sample for every state, nothing lost.
+its own process, then plant, reference and controller as three more (case b, with
+config/record.yaml), stopped with SIGINT; every bag read back with rosbags (a reader we did
+not write).  Each bag must hold the run from t = 0: every state, one command per state, a
+reference sample for every state, nothing lost.
+
+* five short starts in a row on one domain (start-up and shutdown, each time);
+* a user's length of run beside a busy core (a process spinning on CPU 0): 60 s of simulated
+  time in lockstep (the recorder holds the loop back, never loses), and 60 s in real time
+  with config/realtime.yaml, with the real-time priority it sets and without it.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
+from typing import Sequence
 
 import numpy as np
+import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -18,11 +27,13 @@ from afc_ros.analyze import BagRun
 from afc_ros.bag import coverage, reader
 from afc_ros.nodes import qos
 
-from conftest import CONFIG, RosProbe
+from conftest import CONFIG, RosProbe, bag_diagnostics
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 RECORD = str(CONFIG / "record.yaml")
-SIM_S = 1.0  # simulated seconds per start
+REALTIME = str(CONFIG / "realtime.yaml")
+SIM_S = 1.0  # simulated seconds per short start
+LONG_S = 60.0  # simulated seconds of a user's run
 MS = 1_000_000
 
 
@@ -55,23 +66,41 @@ def read_back(bag):
     return states, commands, points
 
 
-def one_start(domain, processes, bag, recorder_first: bool = True) -> None:
+def one_start(domain, processes, bag, recorder_first: bool = True, sim_s: float = SIM_S,
+              files: Sequence[str] = (), recorder_args: Sequence[str] = (), loop_args: Sequence[str] = ()) -> None:
+    """The recipe: the recorder, then the three loop nodes with the scenario, ``files`` and
+    config/record.yaml (and ``loop_args``), until /clock passed ``sim_s``; then SIGINT to each,
+    the recorder last."""
     def recorder():
-        processes.start(domain, "recorder_node", "-p", f"output:={bag}", "-p", "use_sim_time:=true", scenario=None)
+        processes.start(domain, "recorder_node", "-p", f"output:={bag}", "-p", "use_sim_time:=true", *recorder_args,
+                        scenario=None)
 
+    params = [a for f in (*files, RECORD) for a in ("--params-file", f)] + list(loop_args)
     if recorder_first:
         recorder()
         time.sleep(2.0)  # as in the recipe: the recorder first, the loop a moment later
-    processes.start(domain, "plant_node", "--params-file", RECORD)
-    processes.start(domain, "reference_node", "--params-file", RECORD, "-p", "use_sim_time:=true")
-    processes.start(domain, "controller_node", "--params-file", RECORD, "-p", "use_sim_time:=true")
+    processes.start(domain, "plant_node", *params)
+    processes.start(domain, "reference_node", *params, "-p", "use_sim_time:=true")
+    processes.start(domain, "controller_node", *params, "-p", "use_sim_time:=true")
     if not recorder_first:
         time.sleep(2.0)  # the loop is up and must wait
         recorder()
     probe = ClockProbe(int(domain["ROS_DOMAIN_ID"]))
     try:
-        probe.wait(lambda: probe.t_ns >= SIM_S * 1e9, lambda: "the loop running 1 s of sim time\n"
-                   + "\n".join(processes.output(n) for n in ("plant_node", "recorder_node")))
+        # progress, not a window: /clock must keep moving (a stalled loop fails after PROGRESS_TIMEOUT)
+        mark = [probe.t_ns, time.monotonic()]
+
+        def progressed() -> bool:
+            if probe.t_ns != mark[0]:
+                mark[:] = [probe.t_ns, time.monotonic()]
+            if time.monotonic() - mark[1] > 30.0:
+                pytest.fail(f"the loop stopped at t = {probe.t_ns / 1e9:.3f} s\n"
+                            + "\n".join(processes.output(n)[-3000:] for n in ("plant_node", "recorder_node")))
+            return probe.t_ns >= sim_s * 1e9
+
+        probe.wait(progressed, lambda: f"the loop running {sim_s:g} s of sim time\n"
+                   + "\n".join(processes.output(n) for n in ("plant_node", "recorder_node")),
+                   timeout=max(60.0, 20.0 * sim_s))
     finally:
         probe.close()
     codes = {name: processes.stop_one(name) for name in ("plant_node", "reference_node", "controller_node")}
@@ -79,14 +108,20 @@ def one_start(domain, processes, bag, recorder_first: bool = True) -> None:
     assert codes == dict.fromkeys(codes, 0), codes  # the recorder's 0: nothing lost
 
 
-def assert_complete(bag) -> int:
+def assert_complete(bag, sim_s: float = SIM_S, lockstep: bool = True, answered: float = 0.9) -> int:
+    """Every state from t = 0, one command per state (lockstep; real time: at most one, and at
+    least the fraction ``answered``: the controller skips a state a newer one overtook), a
+    reference sample for each, nothing lost."""
     states, commands, points = read_back(bag)
     ticks = np.unique(np.array(states)) // MS
     assert ticks[0] == 0, f"the bag starts at t = {ticks[0]} ms"
-    assert np.array_equal(ticks, np.arange(len(ticks))) and len(ticks) >= SIM_S * 1000, "states missing"
+    assert np.array_equal(ticks, np.arange(len(ticks))) and len(ticks) >= sim_s * 1000, "states missing"
     assert commands[-1] == (0.0, 0.0)  # the stopped controller's zero torque (SIGINT)
     answers = len(commands) - 1
-    assert answers in (len(ticks) - 1, len(ticks)), (answers, len(ticks))  # one per state (the last: maybe)
+    if lockstep:
+        assert answers in (len(ticks) - 1, len(ticks)), (answers, len(ticks))  # one per state (the last: maybe)
+    else:  # the plant holds the previous command for a state the controller skipped
+        assert answered * len(ticks) <= answers <= len(ticks) + 1, (answers, len(ticks))
     assert not [t for t in ticks if t * MS not in points], "states without a reference sample"
     docs = coverage.from_json(reader.BagReader(bag).custom_data["coverage"])
     assert all(d["lost"] == 0 and d["received"] == d["written"] for d in docs.values()), docs
@@ -110,3 +145,65 @@ def test_a_loop_started_before_the_recorder_waits_for_it(domain, processes, tmp_
     one_start(domain, processes, bag, recorder_first=False)
     assert_complete(bag)
     assert "waiting for recorder_node on /joint_states, /clock (wait_for_node)" in processes.output("plant_node")
+
+
+@pytest.fixture
+def busy_core():
+    """A process spinning on CPU 0 for the test (the shared machine a user runs on)."""
+    hog = subprocess.Popen(["taskset", "-c", "0", sys.executable, "-c", "while True:\n    pass\n"])
+    yield
+    hog.kill()
+    hog.wait(timeout=10)
+
+
+def test_sixty_seconds_of_lockstep_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys):
+    """The recorder, slower than the loop could run, holds it back (AckWindow) instead of losing."""
+    bag = tmp_path / "lockstep_60"
+    start = time.monotonic()
+    one_start(domain, processes, bag, sim_s=LONG_S)
+    wall = time.monotonic() - start
+    n = assert_complete(bag, LONG_S)
+    plant = bag_diagnostics(bag)["/plant_node"]
+    # the window was in force all along (the last 1 Hz report before SIGINT may lag a few windows)
+    assert int(plant["back-pressure waits"]) >= 0.9 * n // qos.ACK_EVERY
+    with capsys.disabled():
+        print(f"\n  lockstep, recorded, 4 processes beside a busy core: {n} states complete in {wall:.0f} s wall "
+              f"(with start-up); the plant waited {float(plant['back-pressure wait [s]']):.2f} s for acknowledgements")
+
+
+@pytest.mark.parametrize("priority", [50, 0], ids=["priority", "no_priority"])
+def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys,
+                                                                    priority):
+    """config/realtime.yaml (thread_priority 50 for the loop, 40 for the recorder), and the same
+    at normal scheduling: the bag is complete either way; with the priority the arm tracks."""
+    bag = tmp_path / f"realtime_60_{priority}"
+    off = [] if priority else ["-p", "thread_priority:=0"]  # after the files: over them
+    # the recorder's -p output comes before its file, which would win over a plain -p (rcl): name the node
+    one_start(domain, processes, bag, sim_s=LONG_S, files=[REALTIME], loop_args=off,
+              recorder_args=["--params-file", REALTIME, *(["-p", "recorder_node:thread_priority:=0"] if off else [])])
+    # with priority nearly every state is answered; without it, beside a busy core, what the
+    # loop keeps is reported (the bag is complete either way)
+    n = assert_complete(bag, LONG_S, lockstep=False, answered=0.9 if priority else 0.0)
+    answers = len(read_back(bag)[1]) - 1
+    granted = []
+    for name in ("plant_node", "controller_node", "recorder_node"):
+        log = processes.output(name)
+        if priority:  # on, or refused by this machine with the warning saying how to allow it
+            assert "process scheduling: SCHED_FIFO priority" in log or "SCHED_FIFO refused" in log, log[-2000:]
+            granted.append("SCHED_FIFO refused" not in log)
+        else:
+            assert "SCHED_FIFO" not in log, log[-2000:]
+    analysis = BagRun(bag).analysis()
+    e = np.abs(analysis.result.qd - analysis.result.q)[analysis.result.t >= 2.0]
+    diagnostics = bag_diagnostics(bag)
+    if priority and all(granted):  # it tracks (the bench holds the 0.02 rad target; a loaded slow machine keeps 0.1)
+        assert not analysis.result.diverged, analysis.result.message
+        assert e.max() < 0.1, e.max()
+    # without priority a busy core may starve the loop: then the trip (config/realtime.yaml) lets the
+    # arm go, which the bag shows; the record stays complete (above) and the figures are reported
+    plant = diagnostics["/plant_node"]
+    held = int(plant["held commands"]) / max(int(plant["steps"]), 1)
+    with capsys.disabled():
+        print(f"\n  real time, recorded, 4 processes beside a busy core, thread_priority {priority}: {n} states "
+              f"complete; {answers} answered ({100 * answers / n:.1f} %); held {100 * held:.1f} % of the plant's steps; "
+              f"max |e| after 2 s {e.max():.4f} rad; trips {diagnostics['/controller_node']['trips']}")
