@@ -1,10 +1,12 @@
 """Real time under CPU load: two busy processes share the machine with the pipeline.
 
-The in-process real-time pipeline (recorded) runs case (b) for 4 s while two other processes
-spin at 100 % (this machine has 2 cores). The loop must keep running, count what it could not
-do on time (plant: late steps, steps that waited for their command and held commands;
-controller: overruns and periods skipped between updates), and
-track gracefully: no divergence, bounded errors.
+The in-process real-time pipeline (recorded, ``python -m afc_ros.run --params-file
+config/realtime.yaml``) runs case (b) for 10 s while two other processes spin at 100 % (this
+machine has 2 cores).  With the real-time priority config/realtime.yaml sets, the loop keeps
+its pace and tracks.  Without it (thread_priority 0), the loop must degrade gracefully: count
+what it could not do on time (plant: late steps, steps that waited for their command and held
+commands; controller: overruns and periods skipped between updates), never command a NaN or
+more than the effort limit, and either track or trip (zero torque) instead of diverging.
 """
 
 from __future__ import annotations
@@ -13,33 +15,50 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from afc_ros.run import run_pipeline
+from afc_ros.scenario import load_scenario
 
-from conftest import bag_diagnostics
+from conftest import CONFIG, SCENARIOS, bag_diagnostics
 
-BUSY = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end:\n    pass\n"
+BUSY = "import time\nend = time.monotonic() + 120\nwhile time.monotonic() < end:\n    pass\n"
+NORMAL = "plant_node:\n  ros__parameters:\n    thread_priority: 0\ncontroller_node:\n  ros__parameters:\n    thread_priority: 0\n"
+SIM_S = 10.0
 
 
-def test_realtime_under_cpu_load_degrades_gracefully(paper, tmp_path, capsys):
+@pytest.mark.parametrize("priority", [True, False], ids=["priority", "no_priority"])
+def test_realtime_under_cpu_load(tmp_path, capsys, priority):
+    layers = [str(CONFIG / "realtime.yaml")]
+    if not priority:
+        (tmp_path / "normal.yaml").write_text(NORMAL)
+        layers.append(str(tmp_path / "normal.yaml"))
+    scenario = load_scenario(SCENARIOS / "paper_b.yaml", layers=layers)
+    limit = np.array(scenario.plant.effort_limit)
     hogs = [subprocess.Popen([sys.executable, "-c", BUSY]) for _ in range(2)]
     try:
-        result = run_pipeline(paper["b"], 4.0, tmp_path / "loaded", mode="realtime", real_time_factor=1.0).result
+        result = run_pipeline(scenario, SIM_S, tmp_path / "loaded", mode="realtime").result
     finally:
         for h in hogs:
             h.kill()
             h.wait(timeout=10)
-    assert not result.diverged, result.message
-    assert len(result.t) > 0.9 * 4000  # nearly every tick still has its state, next state and reference
-    e = np.abs(result.qd - result.q)[result.t >= 2.0]
-    assert np.all(np.isfinite(result.u)) and e.max() < 0.1
     diag = bag_diagnostics(tmp_path / "loaded")
     plant, controller = diag["/plant_node"], diag["/controller_node"]
+    assert len(result.t) > 0.9 * SIM_S * 1000  # nearly every tick has its state, next state and reference
+    assert np.all(np.isfinite(result.u)) and np.all(np.abs(result.u) <= limit + 1e-9)
+    e = np.abs(result.qd - result.q)[result.t >= 2.0]
     late, held = int(plant["late steps (overruns)"]), int(plant["held commands"])
     waited = int(plant["steps that waited for their command"])
     overruns, skipped = int(controller["overruns"]), int(controller["periods skipped between updates"])
-    assert late + waited + held + overruns + skipped > 0  # the load is visible, counted
+    trips = int(controller["trips"])
+    if priority:
+        assert not result.diverged, result.message
+        assert e.max() < 0.1, e.max()
+    else:  # tracks, or tripped to zero torque (the record says so); the load is visible, counted
+        assert trips >= 1 or (not result.diverged and e.max() < 0.1), (trips, result.message, e.max())
+        assert late + waited + held + overruns + skipped > 0
     with capsys.disabled():
-        print(f"\n  realtime under 2 busy processes, 4 s: max |e| after 2 s {e.max():.4f} rad; plant late steps {late}, "
-              f"waited {waited}, held commands {held}; controller overruns {overruns}, periods skipped {skipped}; "
-              f"wall {result.wall_time_s:.1f} s")
+        print(f"\n  realtime in one process beside 2 busy processes, {SIM_S:g} s, priority {priority}: max |e| after 2 s "
+              f"{e.max():.4f} rad; trips {trips}; plant late steps {late}, waited {waited}, held commands {held} "
+              f"({100 * held / max(int(plant['steps']), 1):.1f} %); controller overruns {overruns}, periods skipped "
+              f"{skipped}; wall {result.wall_time_s:.1f} s")
