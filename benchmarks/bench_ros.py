@@ -8,12 +8,17 @@ Prints, side by side:
 * where one in-process step goes: plant step and controller update (measured inside the
   nodes) against the messaging around them;
 * real time in one process (the run tool, recorded) and across three processes started as
-  the README starts them, with config/realtime.yaml, several starts in a row, with and
-  without a third-party listener on the loop's topics: the share of plant steps on a held
-  command, trips, the controller's update time under that load, and the tracking error;
+  the README starts them, with config/realtime.yaml, several starts in a row: with its
+  real-time priority (thread_priority 50) and without it (0), on a quiet machine and beside a
+  busy core (a process spinning on CPU 0), and with a third-party listener on the loop's
+  topics: the share of plant steps on a held command, trips, the controller's update time
+  under that load, and the tracking error;
+* the recorded recipes of the README (recorder_node + the three, config/record.yaml), 60 s of
+  simulated time per start, lockstep and real time, beside a busy core: messages lost (the
+  target is none), what the bag covers, and the lockstep pace under back-pressure;
 and ratios to real time (1 kHz control) and to the round-trip floor.
 
-Usage: python benchmarks/bench_ros.py [--starts 5] [--rt-duration 20]
+Usage: python benchmarks/bench_ros.py [--starts 5] [--rt-duration 20] [--recorded-starts 5] [--recorded-duration 60]
 """
 
 from __future__ import annotations
@@ -147,10 +152,31 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
     return out
 
 
-def _start_three(files: list[str]) -> list[subprocess.Popen]:
+RECORD = Path(__file__).resolve().parents[1] / "config" / "record.yaml"
+NORMAL = "plant_node:\n  ros__parameters:\n    thread_priority: 0\ncontroller_node:\n  ros__parameters:\n    thread_priority: 0\n"
+
+
+class BusyCore:
+    """A process spinning on CPU 0 while the block runs (the shared machine users run on)."""
+
+    def __init__(self, on: bool) -> None:
+        self.on, self.proc = on, None
+
+    def __enter__(self) -> "BusyCore":
+        if self.on:
+            self.proc = subprocess.Popen(["taskset", "-c", "0", sys.executable, "-c", "while True:\n    pass\n"])
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def _start_three(files: list[str], extra_args: tuple = ()) -> list[subprocess.Popen]:
     """plant, controller and reference as the README starts them: three executables, each with
     ``files`` as --params-file (config/realtime.yaml sets use_sim_time where it is needed)."""
-    args = ["--ros-args", *(a for f in files for a in ("--params-file", f))]
+    args = ["--ros-args", *(a for f in files for a in ("--params-file", f)), *extra_args]
     sim = [] if any(f.endswith("realtime.yaml") for f in files) else ["-p", "use_sim_time:=true"]
     bin_dir = Path(sys.executable).parent
     return [subprocess.Popen([str(bin_dir / name), *args, *extra], env=dict(os.environ),
@@ -213,10 +239,10 @@ def three_processes(sim_s: float) -> float:
     return 1e3 / rtf
 
 
-def three_processes_realtime(sim_s: float, listen_all: bool) -> dict:
-    """Real time across three processes with config/realtime.yaml: how much of the plant's
-    pace the controller keeps, and the tracking error it leaves.  ``listen_all``: the probe
-    also takes /reference (a third-party listener on every loop topic)."""
+def three_processes_realtime(sim_s: float, listen_all: bool, files: tuple = ()) -> dict:
+    """Real time across three processes with config/realtime.yaml (and ``files`` over it): how
+    much of the plant's pace the controller keeps, and the tracking error it leaves.
+    ``listen_all``: the probe also takes /reference (a third-party listener on every loop topic)."""
     errors = []
 
     def on_state(msg: JointState) -> None:
@@ -224,13 +250,37 @@ def three_processes_realtime(sim_s: float, listen_all: bool) -> dict:
         if t >= 2.0:
             errors.append(max(abs(math.sin(t) - q) for q in msg.position))
 
-    _, _, diag, rtf = _watch(_start_three([str(SCENARIO), str(REALTIME)]), sim_s, on_state, listen_all)
+    _, _, diag, rtf = _watch(_start_three([str(SCENARIO), str(REALTIME), *files]), sim_s, on_state, listen_all)
     plant, ctrl = diag.get("/plant_node", {}), diag.get("/controller_node", {})
     steps = int(plant.get("steps", 0))
     return {"rtf": rtf, "held": int(plant.get("held commands", 0)) / max(steps, 1),
             "late": int(plant.get("late steps (overruns)", 0)), "steps": steps,
             "update_us": float(ctrl.get("mean update [us]", "nan")), "trips": ctrl.get("trips", "?"),
             "max_e": max(errors, default=float("nan"))}
+
+
+def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
+    """The README's recorded recipe: recorder_node, then the three with config/record.yaml (and
+    config/realtime.yaml), for ``sim_s`` of simulated time, stopped with SIGINT; what the bag
+    holds and what was lost."""
+    from afc_ros.analyze import BagRun
+
+    bag = tmp / f"recorded_{time.monotonic_ns()}"
+    bin_dir = Path(sys.executable).parent
+    rt = [str(REALTIME)] if realtime else []
+    recorder = subprocess.Popen([str(bin_dir / "recorder_node"), "--ros-args", *(a for f in rt for a in ("--params-file", f)),
+                                 "-p", f"output:={bag}", "-p", "use_sim_time:=true"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(2.0)
+    _, wall, diag, rtf = _watch(_start_three([str(SCENARIO), *rt, str(RECORD)]), sim_s)
+    recorder.send_signal(signal.SIGINT)
+    code = recorder.wait(timeout=120)
+    run = BagRun(bag)
+    lost = sum(run.lost_messages().values())
+    checked = run.completeness()
+    plant = diag.get("/plant_node", {})
+    return {"rtf": rtf, "lost": lost, "code": code, "complete": checked.complete, "span": (checked.first_s, checked.last_s),
+            "waited": float(plant.get("back-pressure wait [s]", 0.0)), "wall": wall}
 
 
 def realtime_in_process(sim_s: float) -> dict:
@@ -250,6 +300,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--starts", type=int, default=5, help="real-time starts of the three processes (default 5)")
     ap.add_argument("--rt-duration", type=float, default=20.0, help="simulated seconds per real-time start")
+    ap.add_argument("--recorded-starts", type=int, default=5, help="starts of each recorded recipe (default 5)")
+    ap.add_argument("--recorded-duration", type=float, default=60.0, help="simulated seconds per recorded start")
     args = ap.parse_args()
     print(f"python {sys.version.split()[0]}, rclpy EventsExecutor, Fast DDS, ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
     rt_in = round_trip_us(3000, other_process=False)
@@ -279,16 +331,39 @@ def main() -> None:
     print(f"  sim s per wall s {one['rtf']:.3f}; held commands {100 * one['held']:.1f} %; max |e| after 2 s "
           f"{one['max_e']:.4f} rad")
     print(f"\nreal time, 3 processes as the README starts them (config/realtime.yaml over paper case b), "
-          f"{args.rt_duration:g} s, {args.starts} starts each (targets: held <= 2 %, no trip, max |e| <= 0.02 rad)")
-    for listen_all, who in ((False, "probe on /joint_states, /clock, /diagnostics"),
-                            (True, "third-party listener on /joint_states, /reference, /clock, /diagnostics")):
-        print(f"  {who}")
-        for i in range(args.starts):
-            rt = three_processes_realtime(args.rt_duration, listen_all)
-            ok = rt["held"] <= 0.02 and rt["trips"] == "0" and rt["max_e"] <= 0.02
-            print(f"    start {i + 1}: {'met    ' if ok else 'NOT met'} sim s per wall s {rt['rtf']:.3f}; held "
-                  f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
-                  f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
+          f"{args.rt_duration:g} s, {args.starts} starts each")
+    print("  targets: held <= 1 % with priority on a quiet machine, <= 3 % beside a busy core; no trip; "
+          "max |e| after 2 s <= 0.02 rad; without priority: reported")
+    with tempfile.TemporaryDirectory() as tmp:
+        normal = Path(tmp) / "normal.yaml"
+        normal.write_text(NORMAL)
+        cases = [(True, False, False, "thread_priority 50 (config/realtime.yaml), quiet", 0.01),
+                 (True, True, False, "thread_priority 50, beside a busy core", 0.03),
+                 (False, False, False, "normal scheduling (thread_priority 0), quiet", None),
+                 (False, True, False, "normal scheduling, beside a busy core", None),
+                 (True, False, True, "thread_priority 50, quiet, third-party listener on /joint_states, /reference, "
+                                     "/clock, /diagnostics", 0.01)]
+        for priority, busy, listen_all, who, held_target in cases:
+            print(f"  {who}")
+            with BusyCore(busy):
+                for i in range(args.starts):
+                    rt = three_processes_realtime(args.rt_duration, listen_all, () if priority else (str(normal),))
+                    ok = held_target is None or (rt["held"] <= held_target and rt["trips"] == "0" and rt["max_e"] <= 0.02)
+                    verdict = "reported" if held_target is None else ("met     " if ok else "NOT met ")
+                    print(f"    start {i + 1}: {verdict} sim s per wall s {rt['rtf']:.3f}; held "
+                          f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
+                          f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
+        print(f"\nrecorded recipes (recorder_node + the three, config/record.yaml), {args.recorded_duration:g} s each, "
+              f"beside a busy core (targets: 0 lost, complete from t = 0; lockstep >= 1x real time)")
+        with BusyCore(True):
+            for realtime in (False, True):
+                print(f"  {'real time (config/realtime.yaml)' if realtime else 'lockstep'}")
+                for i in range(args.recorded_starts):
+                    r = recorded_processes(args.recorded_duration, realtime, Path(tmp))
+                    ok = r["lost"] == 0 and r["complete"] and r["code"] == 0 and (realtime or r["rtf"] >= 1.0)
+                    print(f"    start {i + 1}: {'met    ' if ok else 'NOT met'} lost {r['lost']}; bag complete "
+                          f"{r['complete']} ({r['span'][0]:.3f}-{r['span'][1]:.3f} s); recorder exit {r['code']}; "
+                          f"sim s per wall s {r['rtf']:.3f}; the plant waited {r['waited']:.2f} s for acknowledgements")
 
 
 if __name__ == "__main__":
