@@ -317,3 +317,20 @@ def test_a_best_effort_clock_is_recorded_with_its_qos(domain, processes, tmp_pat
     (clock,) = meta["topics_with_message_count"]
     assert clock["topic_metadata"]["offered_qos_profiles"][0]["reliability"] == "best_effort"
     assert 190 <= clock["message_count"] <= 200  # best effort on one host: all, or nearly
+
+
+def test_a_gap_in_the_publishers_sequence_is_counted_as_lost_even_without_a_loss_event():
+    """With both cores saturated a recorder once received 5-6 of 10 000 messages per topic and
+    DDS reported no loss: the publisher's sequence numbers (MessageInfo) say what never came."""
+    from afc_ros.nodes.recorder_node import TopicCounts
+
+    c = TopicCounts(single=True)
+    skipped = [c.sequence(s) for s in (7, 8, 9, 12, 13, 20)]  # a late match at 7 is no loss
+    assert skipped == [0, 0, 0, 2, 0, 6] and c.missing == 8
+    c.lost = 5  # DDS's event counted some of them: the larger count stands, nothing twice
+    assert c.missing == 8
+    assert c.sequence(1) == 0 and c.sequence(2) == 0 and c.gaps == 8  # a restarted publisher starts over
+    c.single = False  # two publishers interleave their numbers: not followed
+    assert c.sequence(50) == 0 and c.sequence(3) == 0 and c.gaps == 8
+    c.single = True
+    assert c.sequence(4) == 0 and c.sequence(6) == 1 and c.missing == 9

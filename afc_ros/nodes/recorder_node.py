@@ -85,6 +85,28 @@ class TopicCounts:
     received: int = 0
     written: int = 0
     lost: int = 0  # samples DDS reports as never delivered (a publisher overwrote them unacknowledged)
+    gaps: int = 0  # samples missing from the one publisher's sequence numbers, reported or not
+    last_seq: Optional[int] = None  # the one publisher's latest publication sequence number
+    single: bool = False  # exactly one publisher matched: its sequence numbers are the topic's
+
+    @property
+    def missing(self) -> int:
+        """Never received: DDS's loss events, or the sequence's gaps where they say more (a
+        sample dropped on the way with no event, as seen with both cores saturated)."""
+        return max(self.lost, self.gaps)
+
+    def sequence(self, seq: Optional[int]) -> int:
+        """Follow the publisher's sequence number; returns how many it skipped.  Only with one
+        publisher (two interleave) and from the second message (a late match is no loss);
+        a number going back is a restarted publisher."""
+        if seq is None or not self.single:
+            self.last_seq = None
+            return 0
+        last, self.last_seq = self.last_seq, seq
+        if last is None or seq <= last:
+            return 0
+        self.gaps += seq - last - 1
+        return seq - last - 1
 
 
 def bag_path(template: str, now: Optional[datetime.datetime] = None) -> Path:
@@ -154,7 +176,8 @@ class RecorderNode(Node):
     def _open(self, topic: TopicInfo, profile: QoSProfile) -> None:
         name, counts = topic.name, self.counts[topic.name]
         events = SubscriptionEventCallbacks(message_lost=lambda info: self._lost(name, counts, info),
-                                            incompatible_qos=lambda info: self._incompatible(name, info))
+                                            incompatible_qos=lambda info: self._incompatible(name, info),
+                                            matched=lambda info: setattr(counts, "single", info.current_count == 1))
         self.subscriptions_by_topic[name] = (self.create_subscription(
             message_class(topic.type), name, self._callback(topic, counts, self.coverage[name]), profile, raw=True,
             event_callbacks=events), profile)
@@ -196,14 +219,18 @@ class RecorderNode(Node):
     @property
     def lost(self) -> int:
         """Messages that did not make it into the bag: lost upstream or not written."""
-        return sum(c.lost + c.received - c.written for c in self.counts.values())
+        return sum(c.missing + c.received - c.written for c in self.counts.values())
 
     def _callback(self, topic: TopicInfo, counts: TopicCounts, coverage: cov.Coverage) -> Callable:
         clock, write, error = self.get_clock(), self.writer.write, self._error
         stamped = coverage.source == cov.STAMPED
 
-        def store(data: bytes, publish_ns: Optional[int], now: int) -> None:
+        def store(data: bytes, publish_ns: Optional[int], seq: Optional[int] = None) -> None:
             counts.received += 1
+            now = clock.now().nanoseconds  # log_time: when it was taken, after its source timestamp
+            if counts.sequence(seq):
+                error(topic.name, f"{topic.name}: {counts.gaps} messages missing from its publisher's sequence "
+                                  "(never received)")
             try:
                 write(topic, data, now, now if publish_ns is None else publish_ns)
             except (OSError, ValueError) as exc:  # disk full, closed bag: counted, logged, visible
@@ -216,21 +243,19 @@ class RecorderNode(Node):
                 pass
 
         if not self._message_info:  # EventsExecutor: it takes each message itself, one per event
-            return lambda data: store(data, None, clock.now().nanoseconds)
+            return lambda data: store(data, None)
         subscriptions, name = self.subscriptions_by_topic, topic.name
 
         def take_queued(data: bytes, info: Mapping[str, int]) -> None:
-            """The message handed over, then what else is queued; log_time is when they were
-            taken (as rosbag2 stamps them), read once per batch."""
-            now = clock.now().nanoseconds
-            store(data, info["source_timestamp"], now)
+            """The message handed over, then what else is queued."""
+            store(data, info["source_timestamp"], info.get("publication_sequence_number"))
             sub = subscriptions[name][0]
             with sub.handle:
                 for _ in range(BATCH - 1):
                     taken = sub.handle.take_message(sub.msg_type, True)
                     if taken is None:
                         return
-                    store(taken[0], taken[1]["source_timestamp"], now)
+                    store(taken[0], taken[1]["source_timestamp"], taken[1].get("publication_sequence_number"))
 
         return take_queued
 
@@ -254,7 +279,7 @@ class RecorderNode(Node):
         lost = self.lost
         values = {f"{name} received": c.received for name, c in self.counts.items()}
         values.update({f"{name} written": c.written for name, c in self.counts.items()})
-        values.update({f"{name} lost": c.lost for name, c in self.counts.items()})
+        values.update({f"{name} lost": c.missing for name, c in self.counts.items()})
         values["waiting for"] = ", ".join(self._pending) or "-"
         self.health.publish(ERROR if lost else OK, f"{lost} messages lost or not written" if lost else "recording",
                             values)
@@ -272,14 +297,15 @@ class RecorderNode(Node):
 
     def _coverage_documents(self) -> Dict[str, Dict[str, Any]]:
         """Per topic: the times covered and the counts (bag.coverage; metadata and report)."""
-        return {name: {**self.coverage[name].document(), "received": c.received, "written": c.written, "lost": c.lost}
+        return {name: {**self.coverage[name].document(), "received": c.received, "written": c.written,
+                       "lost": c.missing}
                 for name, c in self.counts.items()}
 
     def report(self) -> str:
         """One line per topic: received and written, then the times covered (bag.coverage)."""
         width = max((len(n) for n in self.counts), default=5)
         lines = [f"  {name:<{width}}  received {c.received:>8}  written {c.written:>8}"
-                 + (f"  LOST {c.lost}" if c.lost else "")
+                 + (f"  LOST {c.missing}" if c.missing else "")
                  + f"  {cov.describe(self.coverage[name].document())}" for name, c in self.counts.items()]
         lines += [f"  {name:<{width}}  never published" for name in self._pending]
         return "\n".join(lines)
