@@ -106,6 +106,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     files = [arg for f in scenario.params_files for arg in ("--params-file", f)]
     rclpy.init(args=["--ros-args", *files, *ros_args], context=context)
     sim_time = Parameter("use_sim_time", value=True)
+    # the recorder is in this process, subscribed before anything publishes: nothing to wait for
+    # (and a lockstep back-pressure wait would block the one thread that drains the recorder)
+    no_wait = Parameter("wait_for_node", value="")
     common = dict(context=context)
     nodes, executor, recorder = [], None, None
     wall = 0.0
@@ -116,11 +119,11 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         recorder = RecorderNode(custom_data=facts, parameter_overrides=[sim_time, Parameter("output", value=str(bag))],
                                 **common)
         nodes.append(recorder)
-        plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor)]
-        ctrl_overrides = [sim_time, Parameter("mode", value=mode)]
+        plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor), no_wait]
+        ctrl_overrides = [sim_time, Parameter("mode", value=mode), no_wait]
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
-        loop = [ReferenceNode(parameter_overrides=[sim_time], **common),
+        loop = [ReferenceNode(parameter_overrides=[sim_time, no_wait], **common),
                 ControllerNode(parameter_overrides=ctrl_overrides, **common),
                 PlantNode(parameter_overrides=plant_overrides, **common)]
         reference, plant = loop[0], loop[-1]
@@ -131,7 +134,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         settle_heap()
         # The plant's thread_priority & co. for the whole process in real time (config/realtime.yaml),
         # normal again once the loop stops
-        for warning in realtime.enter_context(scheduling.scheduled(plant.scheduling())):
+        _, warnings = realtime.enter_context(scheduling.scheduled(plant.scheduling()))
+        for warning in warnings:
             plant.get_logger().warning(warning)
         start = time.perf_counter()
         shown = start

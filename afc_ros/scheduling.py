@@ -27,6 +27,9 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import re
+import resource
+import threading
 from dataclasses import dataclass
 from typing import Iterator, List, Sequence, Tuple
 
@@ -53,17 +56,22 @@ class Scheduling:
         return self.priority == 0 and not self.lock_memory and not self.cpus
 
 
+_CPU_RANGE = re.compile(r"^(\d+)(?:-(\d+))?$")
+MAX_CPU = 4095
+
+
 def parse_cpus(text: str, where: str = "cpu_affinity") -> Tuple[int, ...]:
-    """``taskset -c`` syntax: ``"1"``, ``"0,2"``, ``"0-3"``; ``""`` = every CPU."""
+    """``taskset -c`` list syntax without strides: ``"1"``, ``"0,2"``, ``"0-3"``; ``""`` = every CPU."""
     cpus: set[int] = set()
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        low, _, high = part.partition("-")
-        try:
-            first, last = int(low), int(high or low)
-        except ValueError:
-            raise ParameterError(f"{where}: {text!r} is not a CPU list such as '1', '0,2' or '0-3'") from None
-        if first < 0 or last < first:
-            raise ParameterError(f"{where}: {part!r} is not a CPU range (first <= last, both >= 0)")
+    if not text.strip():
+        return ()
+    for part in (p.strip() for p in text.split(",")):
+        match = _CPU_RANGE.match(part)
+        if match is None:
+            raise ParameterError(f"{where}: {text!r} is not a CPU list such as '1', '0,2' or '0-3'")
+        first, last = int(match.group(1)), int(match.group(2) or match.group(1))
+        if last < first or last > MAX_CPU:
+            raise ParameterError(f"{where}: {part!r} is not a CPU range (first <= last <= {MAX_CPU})")
         cpus.update(range(first, last + 1))
     return tuple(sorted(cpus))
 
@@ -76,10 +84,27 @@ def _threads() -> List[int]:
         return [0]
 
 
-def apply(s: Scheduling) -> List[str]:
-    """Apply ``s`` to every thread of this process; returns the warnings (empty: all applied)."""
+def _each_thread(fn, *args: object) -> None:
+    """``fn(tid, *args)`` for every thread; one that ended meanwhile is skipped."""
+    for tid in _threads():
+        try:
+            fn(tid, *args)
+        except ProcessLookupError:
+            continue
+
+
+def _memlock_unlimited() -> bool:
+    """mlockall(MCL_FUTURE) under a finite RLIMIT_MEMLOCK succeeds now and makes a later
+    allocation fail mid-run; only lock where the limit cannot bite (unlimited, or root)."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_MEMLOCK)
+    return soft == resource.RLIM_INFINITY or os.geteuid() == 0
+
+
+def apply(s: Scheduling) -> Tuple[Scheduling, List[str]]:
+    """Apply ``s`` to every thread of this process; returns what was applied and the warnings
+    (one per refusal; the refused part stays as it was)."""
     warnings: List[str] = []
-    threads = _threads()
+    cpus: Tuple[int, ...] = ()
     if s.cpus:
         available = os.sched_getaffinity(0)
         unknown = sorted(set(s.cpus) - available)
@@ -87,51 +112,66 @@ def apply(s: Scheduling) -> List[str]:
             warnings.append(f"cpu_affinity: CPU {', '.join(map(str, unknown))} not available to this process "
                             f"(it may use {', '.join(map(str, sorted(available)))}); affinity left as it was")
         else:
-            for tid in threads:
-                _quietly(os.sched_setaffinity, tid, s.cpus)
+            _each_thread(os.sched_setaffinity, s.cpus)
+            cpus = s.cpus
+    priority = 0
     if s.priority > 0:
         try:
-            for tid in threads:
-                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(s.priority))
+            _each_thread(os.sched_setscheduler, os.SCHED_FIFO, os.sched_param(s.priority))
+            priority = s.priority
         except PermissionError:
-            for tid in threads:  # back to normal: no process half at real-time priority
-                _quietly(os.sched_setscheduler, tid, os.SCHED_OTHER, os.sched_param(0))
+            _each_thread(os.sched_setscheduler, os.SCHED_OTHER, os.sched_param(0))  # not half real time
             warnings.append(f"thread_priority {s.priority}: SCHED_FIFO refused by the OS; running with normal "
                             f"scheduling, so other processes can delay the loop; {HOW_TO_ALLOW}")
         else:
             if _rt_runtime() == -1:
                 warnings.append(f"thread_priority {s.priority}: {RT_RUNTIME} is -1 (no RT throttling): a runaway "
                                 "SCHED_FIFO thread could take a CPU from everything else")
+    locked = False
     if s.lock_memory:
-        libc = ctypes.CDLL(None, use_errno=True)
-        if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
-            err = ctypes.get_errno()
-            warnings.append(f"lock_memory: mlockall refused ({os.strerror(err)}); memory may be paged out; "
-                            f"{HOW_TO_ALLOW}")
-    return warnings
-
-
-def restore_normal(cpus: Sequence[int] = ()) -> None:
-    """Every thread back to SCHED_OTHER (and to ``cpus``, if given), memory unlocked."""
-    for tid in _threads():
-        _quietly(os.sched_setscheduler, tid, os.SCHED_OTHER, os.sched_param(0))
-        if cpus:
-            _quietly(os.sched_setaffinity, tid, cpus)
-    ctypes.CDLL(None).munlockall()
+        if not _memlock_unlimited():
+            warnings.append(f"lock_memory: RLIMIT_MEMLOCK is finite ({resource.getrlimit(resource.RLIMIT_MEMLOCK)[0]} "
+                            f"bytes): memory not locked (a later allocation would fail); {HOW_TO_ALLOW}")
+        elif ctypes.CDLL(None, use_errno=True).mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
+            warnings.append(f"lock_memory: mlockall refused ({os.strerror(ctypes.get_errno())}); memory may be "
+                            f"paged out; {HOW_TO_ALLOW}")
+        else:
+            locked = True
+    return Scheduling(priority, locked, cpus), warnings
 
 
 @contextlib.contextmanager
-def scheduled(s: Scheduling) -> Iterator[List[str]]:
-    """``s`` for the duration of a block, then normal scheduling again: for a process that runs
-    a real-time pipeline among other work (the run tool, a test).  Yields apply's warnings."""
+def scheduled(s: Scheduling) -> Iterator[Tuple[Scheduling, List[str]]]:
+    """``s`` for the duration of a block, then every thread as it was (policy, priority,
+    affinity; memory unlocked if it was locked here): for a process that runs a real-time
+    pipeline among other work (the run tool, a test).  Yields apply's result."""
     if s.normal:
-        yield []
+        yield Scheduling(), []
         return
-    before = tuple(sorted(os.sched_getaffinity(0)))
+    before = {}
+    for tid in _threads():
+        try:
+            before[tid] = (os.sched_getscheduler(tid), os.sched_getparam(tid), os.sched_getaffinity(tid))
+        except ProcessLookupError:
+            continue
+    main = before.get(threading.get_native_id())
+    applied = Scheduling()
     try:
-        yield apply(s)
+        applied, warnings = apply(s)
+        yield applied, warnings
     finally:
-        restore_normal(before)
+        for tid in _threads():  # threads started meanwhile go back to the main thread's settings
+            saved = before.get(tid, main)
+            if saved is None:
+                continue
+            policy, param, cpus = saved
+            for fn, args in ((os.sched_setscheduler, (policy, param)), (os.sched_setaffinity, (cpus,))):
+                try:
+                    fn(tid, *args)
+                except (ProcessLookupError, PermissionError):
+                    pass
+        if applied.lock_memory:
+            ctypes.CDLL(None).munlockall()
 
 
 def describe(s: Scheduling) -> str:
@@ -144,33 +184,9 @@ def describe(s: Scheduling) -> str:
     return ", ".join(parts)
 
 
-def current_priority() -> int:
-    """SCHED_FIFO priority of the calling thread (0: not real time)."""
-    return os.sched_getparam(0).sched_priority if os.sched_getscheduler(0) == os.SCHED_FIFO else 0
-
-
 def _rt_runtime() -> int:
     try:
         with open(RT_RUNTIME) as f:
             return int(f.read())
     except (OSError, ValueError):
         return 0
-
-
-def _quietly(fn, *args: object) -> None:
-    """A thread may end between listing and setting it: that is not an error."""
-    try:
-        fn(*args)
-    except (ProcessLookupError, PermissionError):
-        pass
-
-
-def thread_policies() -> Sequence[Tuple[int, int, int]]:
-    """(tid, policy, priority) of every thread: what a test or the bench checks."""
-    out = []
-    for tid in _threads():
-        try:
-            out.append((tid, os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority))
-        except ProcessLookupError:
-            continue
-    return out

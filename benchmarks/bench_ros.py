@@ -280,7 +280,7 @@ def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
     checked = run.completeness()
     plant = diag.get("/plant_node", {})
     return {"rtf": rtf, "lost": lost, "code": code, "complete": checked.complete, "span": (checked.first_s, checked.last_s),
-            "waited": float(plant.get("back-pressure wait [s]", 0.0)), "wall": wall}
+            "waited": float(plant.get("back-pressure held [s]", 0.0)), "wall": wall}
 
 
 def realtime_in_process(sim_s: float) -> dict:

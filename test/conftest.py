@@ -40,6 +40,9 @@ _DOMAIN_LOCKS: list = []
 os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
+from afc_ros.nodes import dds  # noqa: E402
+
+dds.configure()  # the package's Fast DDS profile for the in-process nodes too, before any rclpy.init
 
 from afc_ros.bag import reader as bag_reader
 from afc_ros.scenario import Scenario, load_scenario
@@ -65,6 +68,12 @@ def pytest_collection_modifyitems(config, items):
     if soak:
         config.hook.pytest_deselected(items=soak)
         items[:] = [item for item in items if item.get_closest_marker("soak") is None]
+
+
+def fifo_allowed() -> bool:
+    """May a process of this user take SCHED_FIFO here (rtprio limit, CAP_SYS_NICE)?"""
+    code = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=60).returncode == 0
 
 
 # --- waiting on progress, not on the wall clock ---

@@ -12,6 +12,8 @@ reference sample for every state, nothing lost.
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -149,11 +151,15 @@ def test_a_loop_started_before_the_recorder_waits_for_it(domain, processes, tmp_
 
 @pytest.fixture
 def busy_core():
-    """A process spinning on CPU 0 for the test (the shared machine a user runs on)."""
-    hog = subprocess.Popen(["taskset", "-c", "0", sys.executable, "-c", "while True:\n    pass\n"])
+    """A process spinning on one of this process's CPUs for the test (the shared machine a
+    user runs on); it must still spin at the end, or the test ran without its load."""
+    cpu = min(os.sched_getaffinity(0))
+    hog = subprocess.Popen(["taskset", "-c", str(cpu), sys.executable, "-c", "while True:\n    pass\n"])
     yield
+    alive = hog.poll() is None
     hog.kill()
     hog.wait(timeout=10)
+    assert alive, f"the busy process on CPU {cpu} ended early (exit {hog.returncode})"
 
 
 def test_sixty_seconds_of_lockstep_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys):
@@ -164,39 +170,76 @@ def test_sixty_seconds_of_lockstep_beside_a_busy_core_lose_nothing(domain, proce
     wall = time.monotonic() - start
     n = assert_complete(bag, LONG_S)
     plant = bag_diagnostics(bag)["/plant_node"]
-    # the window was in force all along (the last 1 Hz report before SIGINT may lag a few windows)
-    assert int(plant["back-pressure waits"]) >= 0.9 * n // qos.ACK_EVERY
     with capsys.disabled():
         print(f"\n  lockstep, recorded, 4 processes beside a busy core: {n} states complete in {wall:.0f} s wall "
-              f"(with start-up); the plant waited {float(plant['back-pressure wait [s]']):.2f} s for acknowledgements")
+              f"(with start-up); the recorder held the plant {plant['back-pressure holds']} times, "
+              f"{float(plant['back-pressure held [s]']):.2f} s in all")
+
+
+def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, processes, tmp_path):
+    """The back-pressure itself: a recorder stopped (SIGSTOP) for 3 s acknowledges nothing, so
+    the loop stops within a window (ACK_EVERY ticks, plus what is in flight) instead of running
+    on and overwriting what the recorder lacks; continued, the run is recorded whole."""
+    bag = tmp_path / "frozen_recorder"
+    params = ["--params-file", RECORD]
+    processes.start(domain, "recorder_node", "-p", f"output:={bag}", "-p", "use_sim_time:=true", scenario=None)
+    time.sleep(2.0)
+    processes.start(domain, "plant_node", *params)
+    processes.start(domain, "reference_node", *params, "-p", "use_sim_time:=true")
+    processes.start(domain, "controller_node", *params, "-p", "use_sim_time:=true")
+    probe = ClockProbe(int(domain["ROS_DOMAIN_ID"]))
+    recorder = processes.procs["recorder_node"]
+    try:
+        probe.wait(lambda: probe.t_ns >= 1e9, "the loop running 1 s of sim time")
+        recorder.send_signal(signal.SIGSTOP)
+        frozen_at = probe.t_ns
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            probe.executor.spin_once(timeout_sec=0.05)
+        advance = (probe.t_ns - frozen_at) / 1e9
+        recorder.send_signal(signal.SIGCONT)
+        probe.wait(lambda: probe.t_ns >= frozen_at + 2e9, "the loop going on after the recorder continued")
+    finally:
+        probe.close()
+    # at most one window of ticks and what was in flight: the loop stopped, it did not run 3 s on
+    assert advance <= 2 * qos.ACK_EVERY * 1e-3, f"the loop ran {advance:.3f} s of sim time on a frozen recorder"
+    for name in ("plant_node", "reference_node", "controller_node", "recorder_node"):
+        assert processes.stop_one(name) == 0, processes.output(name)[-2000:]
+    assert_complete(bag, (frozen_at + 2e9) / 1e9)
+    # whichever node reached its window first held the loop (the reference node's comes every 5
+    # messages); the others waited for it
+    diagnostics, loop = bag_diagnostics(bag), ("/plant_node", "/controller_node", "/reference_node")
+    held = sum(float(diagnostics[n]["back-pressure held [s]"]) for n in loop)
+    assert held >= 2.0, {n: diagnostics[n] for n in loop}
 
 
 @pytest.mark.parametrize("priority", [50, 0], ids=["priority", "no_priority"])
 def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys,
                                                                     priority):
     """config/realtime.yaml (thread_priority 50 for the loop, 40 for the recorder), and the same
-    at normal scheduling: the bag is complete either way; with the priority the arm tracks."""
+    with the loop at normal scheduling: the bag is complete either way; with the priority the
+    arm tracks.  (The recorder keeps its 40 in both: what is compared is the loop.)"""
     bag = tmp_path / f"realtime_60_{priority}"
     off = [] if priority else ["-p", "thread_priority:=0"]  # after the files: over them
-    # the recorder's -p output comes before its file, which would win over a plain -p (rcl): name the node
     one_start(domain, processes, bag, sim_s=LONG_S, files=[REALTIME], loop_args=off,
-              recorder_args=["--params-file", REALTIME, *(["-p", "recorder_node:thread_priority:=0"] if off else [])])
-    # with priority nearly every state is answered; without it, beside a busy core, what the
-    # loop keeps is reported (the bag is complete either way)
-    n = assert_complete(bag, LONG_S, lockstep=False, answered=0.9 if priority else 0.0)
-    answers = len(read_back(bag)[1]) - 1
+              recorder_args=["--params-file", REALTIME])
     granted = []
-    for name in ("plant_node", "controller_node", "recorder_node"):
+    for name in ("plant_node", "controller_node"):
         log = processes.output(name)
         if priority:  # on, or refused by this machine with the warning saying how to allow it
             assert "process scheduling: SCHED_FIFO priority" in log or "SCHED_FIFO refused" in log, log[-2000:]
             granted.append("SCHED_FIFO refused" not in log)
         else:
             assert "SCHED_FIFO" not in log, log[-2000:]
+    realtime = bool(priority) and all(granted)
+    # with priority nearly every state is answered; without it, beside a busy core, what the
+    # loop keeps is reported (the bag is complete either way)
+    n = assert_complete(bag, LONG_S, lockstep=False, answered=0.9 if realtime else 0.0)
+    answers = len(read_back(bag)[1]) - 1
     analysis = BagRun(bag).analysis()
     e = np.abs(analysis.result.qd - analysis.result.q)[analysis.result.t >= 2.0]
     diagnostics = bag_diagnostics(bag)
-    if priority and all(granted):  # it tracks (the bench holds the 0.02 rad target; a loaded slow machine keeps 0.1)
+    if realtime:  # it tracks (the bench holds the 0.02 rad target; a loaded slow machine keeps 0.1)
         assert not analysis.result.diverged, analysis.result.message
         assert e.max() < 0.1, e.max()
     # without priority a busy core may starve the loop: then the trip (config/realtime.yaml) lets the

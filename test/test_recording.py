@@ -324,13 +324,14 @@ def test_a_gap_in_the_publishers_sequence_is_counted_as_lost_even_without_a_loss
     DDS reported no loss: the publisher's sequence numbers (MessageInfo) say what never came."""
     from afc_ros.nodes.recorder_node import TopicCounts
 
-    c = TopicCounts(single=True)
+    c = TopicCounts()
+    c.follow(True)  # reliable, one publisher matched
     skipped = [c.sequence(s) for s in (7, 8, 9, 12, 13, 20)]  # a late match at 7 is no loss
     assert skipped == [0, 0, 0, 2, 0, 6] and c.missing == 8
     c.lost = 5  # DDS's event counted some of them: the larger count stands, nothing twice
     assert c.missing == 8
     assert c.sequence(1) == 0 and c.sequence(2) == 0 and c.gaps == 8  # a restarted publisher starts over
-    c.single = False  # two publishers interleave their numbers: not followed
+    c.follow(False)  # two publishers interleave their numbers (or best effort): not followed
     assert c.sequence(50) == 0 and c.sequence(3) == 0 and c.gaps == 8
-    c.single = True
-    assert c.sequence(4) == 0 and c.sequence(6) == 1 and c.missing == 9
+    c.follow(True)  # one again: its next number is where it starts, not a gap
+    assert c.sequence(40) == 0 and c.sequence(42) == 1 and c.missing == 9

@@ -187,23 +187,27 @@ class AckWindow:
     KEEP_LAST history of depth d overwrites, and so loses for a subscriber, a sample that
     subscriber has not acknowledged once d newer ones were sent.  Waiting for the
     acknowledgements every ``every`` < d ticks makes that impossible, whatever the subscriber's
-    speed: a recorder that falls behind holds the loop back instead.  An acknowledgement means
-    the sample is in the subscriber's DDS history (up to 5000 samples for a KEEP_ALL reader,
-    Fast DDS's default), so a recorder may lag that far before the wait begins to bite.  With the
-    package's Fast DDS profile (dds.py) a wait takes about one 10 ms heartbeat; with Fast DDS's
-    default 3 s it would crawl.
+    speed: a recorder that falls behind holds the loop back.  An acknowledgement means the
+    sample is in the subscriber's DDS history (up to 5000 samples for a KEEP_ALL reader, Fast
+    DDS's default), so a recorder may lag that far before the wait bites.  With the package's
+    Fast DDS profile (dds.py) a wait takes about one 10 ms heartbeat; with Fast DDS's default
+    3 s it would crawl.
 
-    ``every`` = 0 turns it off (real time never waits: it cannot slow down).  The counters
-    (waits, seconds waited) go to /diagnostics.  A subscriber that never acknowledges (a
-    stopped process still matched for its lease, about 20 s) holds the loop; after 5 s the
-    wait says so, and a stop request (SIGINT) ends it.
+    ``every`` = 0 turns it off (real time: it cannot slow down).  ``max_wait_s``: give up a
+    wait after that long, with a warning (the reference node, which must never run out of
+    horizon; None: wait as long as it takes).  A subscriber that never acknowledges (a stopped
+    process still matched for its lease, about 20 s) holds the loop; after 5 s the wait says
+    so; a stop request (SIGINT) ends it.  /diagnostics gets the waits that held the node
+    (acknowledgements not already in) and the seconds they took.
     """
 
-    def __init__(self, node: Node, publishers: Sequence[Publisher], every: int) -> None:
+    def __init__(self, node: Node, publishers: Sequence[Publisher], every: int,
+                 max_wait_s: Optional[float] = None) -> None:
         self._node, self._publishers, self.every = node, tuple(publishers), every
+        self._max_wait_s = max_wait_s
         self._ticks = 0
-        self.waits = 0
-        self.waited_s = 0.0
+        self.holds = 0
+        self.held_s = 0.0
 
     def tick(self) -> None:
         """One tick's messages were published: wait for the acknowledgements when due."""
@@ -215,25 +219,34 @@ class AckWindow:
             self.wait()
 
     def wait(self) -> None:
+        """Until every publisher's samples are acknowledged (or a stop, or ``max_wait_s``)."""
         start = time.monotonic()
-        slice_ = Duration(nanoseconds=50_000_000)
-        for pub in self._publishers:
+        now, slice_ = Duration(nanoseconds=0), Duration(nanoseconds=50_000_000)
+        pending = [pub for pub in self._publishers if not pub.wait_for_all_acked(now)]
+        if not pending:
+            return
+        self.holds += 1
+        for pub in pending:
             while not pub.wait_for_all_acked(slice_):
-                if stop_requested.is_set() or not self._node.context.ok():
-                    return
                 held = time.monotonic() - start
+                if stop_requested.is_set() or not self._node.context.ok():
+                    break
+                if self._max_wait_s is not None and held >= self._max_wait_s:
+                    self._node.get_logger().warning(
+                        f"{pub.topic_name}: not acknowledged by every subscriber after {held:.1f} s; going on "
+                        "(a recorder that lags further may lose messages, and says so)", throttle_duration_sec=5.0)
+                    break
                 if held >= 5.0:
                     self._node.get_logger().warning(
                         f"lockstep holds: {pub.topic_name} not acknowledged by every subscriber for {held:.0f} s "
                         "(a stopped subscriber stays matched for its lease, about 20 s)", throttle_duration_sec=5.0)
-        self.waits += 1
-        self.waited_s += time.monotonic() - start
+        self.held_s += time.monotonic() - start
 
     def values(self) -> Dict[str, object]:
         """/diagnostics entries (none when off)."""
         if self.every <= 0:
             return {}
-        return {"back-pressure waits": self.waits, "back-pressure wait [s]": self.waited_s}
+        return {"back-pressure holds": self.holds, "back-pressure held [s]": self.held_s}
 
 
 def deliver_sent(node: Node, timeout_s: float = 1.0) -> None:
@@ -288,9 +301,9 @@ def apply_scheduling(node: Node, wanted: scheduling.Scheduling) -> None:
     info line when real time is on, one warning per refusal (the node runs on)."""
     if wanted.normal:
         return
-    for warning in scheduling.apply(wanted):
+    got, warnings = scheduling.apply(wanted)
+    for warning in warnings:
         node.get_logger().warning(warning)
-    got = scheduling.Scheduling(scheduling.current_priority(), wanted.lock_memory, wanted.cpus)
     node.get_logger().info(f"process scheduling: {scheduling.describe(got)}")
 
 
@@ -323,6 +336,7 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
     down, so no callback ever runs on a dead context.
     """
     stop = stop_requested
+    stop.clear()  # a process may run several nodes one after the other
     for sig in (signal.SIGINT, signal.SIGTERM):  # before the node exists: a stop during start-up is clean too
         signal.signal(sig, lambda *_: stop.set())
     dds.configure()
@@ -334,12 +348,13 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()
         return 2
-    if schedule is not None:
-        apply_scheduling(node, schedule(node))
-    settle_heap()
-    spinner = (executor or events_executor)()
-    spinner.add_node(node)
+    spinner = None
     try:
+        if schedule is not None:
+            apply_scheduling(node, schedule(node))
+        settle_heap()
+        spinner = (executor or events_executor)()
+        spinner.add_node(node)
         # spin_once in a loop, not spin(): rclpy 7.1's EventsExecutor.spin() starves timers.
         while not stop.is_set() and rclpy.ok() and not (until and until()):
             spinner.spin_once(timeout_sec=0.1)
@@ -348,7 +363,8 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         if rclpy.ok():
             deliver_sent(node)
     finally:
-        spinner.shutdown()
+        if spinner is not None:
+            spinner.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

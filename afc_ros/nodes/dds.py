@@ -6,7 +6,8 @@ this module) that shortens the reliability protocol's heartbeat from 3 s to 10 m
 sample dropped between processes is repaired before the writer's history overwrites it, and
 ``wait_for_all_acked`` (the lockstep back-pressure, common.AckWindow) answers in about 10 ms.
 A user's own profiles file wins (the variable is set only where it is unset), and other
-RMWs are left alone.
+RMWs are left alone.  Fast DDS reads the file once per process, at its first participant:
+so this runs before the first ``rclpy.init`` (run_node, the run tool, the test suite's conftest).
 """
 
 from __future__ import annotations
@@ -16,17 +17,17 @@ from pathlib import Path
 from typing import Optional
 
 PROFILES = Path(__file__).with_name("fastdds_profiles.xml")
-VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy); 3.x reads FASTDDS_DEFAULT_PROFILES_FILE
+VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"  # what Fast DDS 2.14 (Jazzy's) reads; 3.x renamed it FASTDDS_...
+FAST_DDS = ("", "rmw_fastrtps_cpp", "rmw_fastrtps_dynamic_cpp")  # "" or unset: Jazzy's default, Fast DDS
 
 
 def configure() -> Optional[str]:
     """Point Fast DDS at the package's profiles unless the user chose theirs (or another RMW);
-    returns the profiles file in use (None: not Fast DDS)."""
-    if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+    returns the profiles file in use (None: not Fast DDS, or the file is missing)."""
+    if os.environ.get("RMW_IMPLEMENTATION", "") not in FAST_DDS:
         return None
-    for name in (VARIABLE, "FASTDDS_DEFAULT_PROFILES_FILE"):
-        if os.environ.get(name):
-            return os.environ[name]
+    if os.environ.get(VARIABLE):
+        return os.environ[VARIABLE]
     if not PROFILES.is_file():  # an install without its package data: Fast DDS's defaults
         return None
     os.environ[VARIABLE] = str(PROFILES)

@@ -87,7 +87,7 @@ class TopicCounts:
     lost: int = 0  # samples DDS reports as never delivered (a publisher overwrote them unacknowledged)
     gaps: int = 0  # samples missing from the one publisher's sequence numbers, reported or not
     last_seq: Optional[int] = None  # the one publisher's latest publication sequence number
-    single: bool = False  # exactly one publisher matched: its sequence numbers are the topic's
+    single: bool = False  # reliable, and exactly one publisher matched: its sequence numbers are the topic's
 
     @property
     def missing(self) -> int:
@@ -95,10 +95,15 @@ class TopicCounts:
         sample dropped on the way with no event, as seen with both cores saturated)."""
         return max(self.lost, self.gaps)
 
+    def follow(self, single: bool) -> None:
+        """Whether the sequence numbers are followed (reliable, one publisher); a change of
+        publishers starts over (a new publisher's first number is not a gap)."""
+        self.single, self.last_seq = single, None
+
     def sequence(self, seq: Optional[int]) -> int:
         """Follow the publisher's sequence number; returns how many it skipped.  Only with one
-        publisher (two interleave) and from the second message (a late match is no loss);
-        a number going back is a restarted publisher."""
+        reliable publisher (two interleave; best effort may drop by design) and from the
+        second message (a late match is no loss); a number going back is a restarted publisher."""
         if seq is None or not self.single:
             self.last_seq = None
             return 0
@@ -175,9 +180,10 @@ class RecorderNode(Node):
 
     def _open(self, topic: TopicInfo, profile: QoSProfile) -> None:
         name, counts = topic.name, self.counts[topic.name]
+        reliable = profile.reliability == ReliabilityPolicy.RELIABLE
         events = SubscriptionEventCallbacks(message_lost=lambda info: self._lost(name, counts, info),
                                             incompatible_qos=lambda info: self._incompatible(name, info),
-                                            matched=lambda info: setattr(counts, "single", info.current_count == 1))
+                                            matched=lambda info: counts.follow(reliable and info.current_count == 1))
         self.subscriptions_by_topic[name] = (self.create_subscription(
             message_class(topic.type), name, self._callback(topic, counts, self.coverage[name]), profile, raw=True,
             event_callbacks=events), profile)
@@ -247,9 +253,12 @@ class RecorderNode(Node):
         subscriptions, name = self.subscriptions_by_topic, topic.name
 
         def take_queued(data: bytes, info: Mapping[str, int]) -> None:
-            """The message handed over, then what else is queued."""
-            store(data, info["source_timestamp"], info.get("publication_sequence_number"))
+            """The message handed over, then what else is queued (the executor's own take,
+            Subscription.handle.take_message, so a batch costs one wait-set round)."""
             sub = subscriptions[name][0]
+            if counts.single and sub.get_publisher_count() != 1:  # a second publisher before its matched event
+                counts.follow(False)
+            store(data, info["source_timestamp"], info.get("publication_sequence_number"))
             with sub.handle:
                 for _ in range(BATCH - 1):
                     taken = sub.handle.take_message(sub.msg_type, True)

@@ -25,6 +25,7 @@ from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_n
 from .outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
 
+REFERENCE_MAX_WAIT_S = 10.0  # wall seconds a recorded reference waits for acknowledgements at most
 CATCH_UP_S = 0.01  # wall seconds between safety-net checks for a missed publish
 
 
@@ -47,8 +48,13 @@ class ReferenceNode(Node):
                                       "late waits for the horizon to come round")
         self.pub = self.create_publisher(JointTrajectory, qos.REFERENCE_TOPIC, history)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.pub,))
-        # recorded: never more unacknowledged messages than the history keeps (the recorder lags, nothing lost)
-        self._acks = AckWindow(self, (self.pub,), max(1, history.depth // 2) if c.wait_for_node else 0)
+        # recorded: never more unacknowledged messages than the history keeps (the recorder lags, nothing
+        # lost), in both modes (this node has none), but not for ever: after REFERENCE_MAX_WAIT_S a recorder
+        # that acknowledges nothing is taken as gone (in real time the controller, short of reference,
+        # has commanded zero torque by then: config/realtime.yaml's horizon is 5 s)
+        self._half_history = history.depth // 2
+        self._acks = AckWindow(self, (self.pub,), self._half_history if c.wait_for_node else 0,
+                               max_wait_s=REFERENCE_MAX_WAIT_S)
         self.health = Health(self, "reference")
         self.create_timer(1.0 / c.publish_rate, self._publish)
         # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
@@ -98,6 +104,7 @@ class ReferenceNode(Node):
         def commit() -> None:
             if new.wait_for_node != old.wait_for_node:
                 self._named.rename(new.wait_for_node)
+                self._acks.every = self._half_history if new.wait_for_node else 0
             if new.shape != old.shape:
                 self.next_index = 0  # republish the horizon from now on with the new shape
 
