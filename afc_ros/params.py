@@ -199,14 +199,14 @@ def _scheduling(loop: bool = True) -> Tuple[ParamSpec, ...]:
     """Real-time scheduling of the node's process (afc_ros.scheduling), as ros2_control's
     controller_manager offers it: thread_priority, lock_memory, cpu_affinity.  ``loop``: a
     node with a mode, which applies them in realtime only."""
-    when = ("Applied in realtime mode only: lockstep runs as fast as it can and would take the CPU" if loop else
-            "For recording a realtime run (config/realtime.yaml sets 40, below the loop's 50); a recorder at "
+    when = ("config/realtime.yaml sets 50 (ros2_control's default). Applied in realtime mode only: lockstep runs "
+            "as fast as it can and would take the CPU" if loop else
+            "config/realtime.yaml sets 40, below the loop's 50, for recording a realtime run; a recorder at "
             "SCHED_FIFO behind a lockstep loop would take a CPU")
     return (
         ParamSpec("thread_priority", INTEGER, 0, "SCHED_FIFO priority of every thread of the process (the "
                   "executor and the DDS threads); 0 = normal scheduling. Where the OS refuses, one warning says how "
-                  "to allow it and the node runs on. config/realtime.yaml sets 50 for the loop (ros2_control's "
-                  "default). " + when, low=0, high=99),
+                  "to allow it and the node runs on. " + when, low=0, high=99),
         ParamSpec("lock_memory", BOOL, False, "mlockall: keep the process's memory resident (no page faults in "
                   "the loop)" + ("; realtime mode only" if loop else "")),
         ParamSpec("cpu_affinity", STRING, "", "CPUs the process's threads may run on, as taskset -c writes them "

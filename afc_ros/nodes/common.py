@@ -249,6 +249,12 @@ class AckWindow:
         return {"back-pressure holds": self.holds, "back-pressure held [s]": self.held_s}
 
 
+def loop_ack_every(lockstep: bool, wait_for_node: str) -> int:
+    """The plant's and the controller's back-pressure window: every ACK_EVERY ticks in
+    lockstep with a wait_for_node (recorded); none otherwise."""
+    return qos.ACK_EVERY if lockstep and wait_for_node else 0
+
+
 def deliver_sent(node: Node, timeout_s: float = 1.0) -> None:
     """Before a node goes: wait (at most ``timeout_s`` in all) until every reliable subscriber
     acknowledged what the node's publishers sent.  A plant stopped with Ctrl-C otherwise takes

@@ -38,8 +38,8 @@ from ..scenario import build_controller
 from ..scheduling import Scheduling
 from . import qos
 from .any_publisher import AnyPublisherSubscription
-from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_scheduling, on_time_jump_back,
-                     publisher_names, run_node, steady_clock)
+from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_ack_every, loop_scheduling,
+                     on_time_jump_back, publisher_names, run_node, steady_clock)
 from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
@@ -102,7 +102,7 @@ class ControllerNode(LifecycleNode):
         self._gate = MatchGate(self, self.cmd_pub)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
         # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
-        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub), self._ack_every(c))
+        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub), loop_ack_every(c.loop.lockstep, c.wait_for_node))
         self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
         self.lifecycle_state = "inactive"
         self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
@@ -286,7 +286,7 @@ class ControllerNode(LifecycleNode):
                 return  # not configured: configure reads the new values
             if new.wait_for_node != old.wait_for_node:
                 self._named.rename(new.wait_for_node)
-                self._acks.every = self._ack_every(new)
+                self._acks.every = loop_ack_every(new.loop.lockstep, new.wait_for_node)
             if new.afc != old.afc:
                 self.law.params = new.afc
             if new.loop != old.loop:
@@ -344,11 +344,6 @@ class ControllerNode(LifecycleNode):
             "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
             **self._acks.values(),
         })
-
-    @staticmethod
-    def _ack_every(c: ControllerConfig) -> int:
-        """Lockstep with a wait_for_node (recorded): back-pressure every ACK_EVERY ticks; else none."""
-        return qos.ACK_EVERY if c.loop.lockstep and c.wait_for_node else 0
 
     def scheduling(self) -> Scheduling:
         """thread_priority & co. for the process (run_node applies it): real time only."""

@@ -26,8 +26,8 @@ from ..messages import Rejected, command_to_effort
 from ..scenario import build_plant
 from ..scheduling import Scheduling
 from . import qos
-from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_scheduling, publisher_names,
-                     run_node, steady_clock)
+from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_ack_every, loop_scheduling,
+                     publisher_names, run_node, steady_clock)
 from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -57,7 +57,7 @@ class PlantNode(Node):
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
         self._named = NamedSubscriber(self, c.wait_for_node, (self.state_pub, self.clock_pub))
         # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
-        self._acks = AckWindow(self, (self.state_pub, self.clock_pub), self._ack_every(c))
+        self._acks = AckWindow(self, (self.state_pub, self.clock_pub), loop_ack_every(c.loop.lockstep, c.wait_for_node))
         self._step_timer = None  # real time, once the clock runs
         self._grace_timer = None  # real time: one-shot, armed by a tick that waits for its command
         self.create_timer(POLL_S, self._poll, clock=self.steady)
@@ -189,7 +189,7 @@ class PlantNode(Node):
         def commit() -> None:
             if new.wait_for_node != old.wait_for_node:
                 self._named.rename(new.wait_for_node)
-                self._acks.every = self._ack_every(new)
+                self._acks.every = loop_ack_every(new.loop.lockstep, new.wait_for_node)
             if new.loop != old.loop:
                 self.loop.reconfigure(new.loop)
                 if self._step_timer is not None and self.loop.running:
@@ -208,11 +208,6 @@ class PlantNode(Node):
             "mode": self.params.config.mode, "numerics": self.params.config.implementation, **self.loop.values(),
             "command publishers": self.command_publishers, **self._acks.values(),
         })
-
-    @staticmethod
-    def _ack_every(c: PlantConfig) -> int:
-        """Lockstep with a wait_for_node (recorded): back-pressure every ACK_EVERY ticks; else none."""
-        return qos.ACK_EVERY if c.loop.lockstep and c.wait_for_node else 0
 
     def scheduling(self) -> Scheduling:
         """thread_priority & co. for the process (run_node applies it): real time only."""
