@@ -231,9 +231,8 @@ class RecorderNode(Node):
         clock, write, error = self.get_clock(), self.writer.write, self._error
         stamped = coverage.source == cov.STAMPED
 
-        def store(data: bytes, publish_ns: Optional[int], seq: Optional[int] = None) -> None:
+        def store(data: bytes, publish_ns: Optional[int], now: int, seq: Optional[int] = None) -> None:
             counts.received += 1
-            now = clock.now().nanoseconds  # log_time: when it was taken, after its source timestamp
             if counts.sequence(seq):
                 error(topic.name, f"{topic.name}: {counts.gaps} messages missing from its publisher's sequence "
                                   "(never received)")
@@ -249,22 +248,26 @@ class RecorderNode(Node):
                 pass
 
         if not self._message_info:  # EventsExecutor: it takes each message itself, one per event
-            return lambda data: store(data, None)
+            return lambda data: store(data, None, clock.now().nanoseconds)
         subscriptions, name = self.subscriptions_by_topic, topic.name
 
         def take_queued(data: bytes, info: Mapping[str, int]) -> None:
             """The message handed over, then what else is queued (the executor's own take,
-            Subscription.handle.take_message, so a batch costs one wait-set round)."""
+            Subscription.handle.take_message, so a batch costs one wait-set round); log_time is
+            read once, after the batch was taken: every message in it had arrived by then."""
             sub = subscriptions[name][0]
             if counts.single and sub.get_publisher_count() != 1:  # a second publisher before its matched event
                 counts.follow(False)
-            store(data, info["source_timestamp"], info.get("publication_sequence_number"))
+            batch = [(data, info)]
             with sub.handle:
-                for _ in range(BATCH - 1):
+                while len(batch) < BATCH:
                     taken = sub.handle.take_message(sub.msg_type, True)
                     if taken is None:
-                        return
-                    store(taken[0], taken[1]["source_timestamp"], taken[1].get("publication_sequence_number"))
+                        break
+                    batch.append(taken)
+            now = clock.now().nanoseconds
+            for raw, meta in batch:
+                store(raw, meta["source_timestamp"], now, meta.get("publication_sequence_number"))
 
         return take_queued
 
