@@ -13,6 +13,8 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from afc_ros.nodes import qos
@@ -31,9 +33,14 @@ class Watcher(RosProbe):
     def __init__(self, domain_id: int) -> None:
         super().__init__(domain_id, "test_watcher")
         self.states, self.diagnostics, self.rejected = {}, [], 0
-        # the nodes' own deep inbound queue: a watcher descheduled for a moment (a loaded machine)
-        # catches up instead of losing states from its history
-        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
+        # KEEP_ALL, as the recorder: a watcher descheduled on a loaded machine keeps every state in
+        # its history, and with the plant's wait_for_node naming it (and so the lockstep
+        # back-pressure) the loop waits for it instead of outrunning it; /clock too, which the
+        # plant's wait_for_node also waits on
+        keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
+        self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, keep_all)
+        self.node.create_subscription(Clock, "/clock", lambda msg: None, keep_all)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, qos.DIAGNOSTICS)
 
     def _on_state(self, msg: JointState) -> None:
