@@ -45,22 +45,23 @@ def test_realtime_under_cpu_load(tmp_path, capsys, priority):
             h.wait(timeout=10)
     diag = bag_diagnostics(tmp_path / "loaded")
     plant, controller = diag["/plant_node"], diag["/controller_node"]
-    assert len(result.t) > 0.9 * SIM_S * 1000  # nearly every tick has its state, next state and reference
     assert np.all(np.isfinite(result.u)) and np.all(np.abs(result.u) <= limit + 1e-9)
     e = np.abs(result.qd - result.q)[result.t >= 2.0]
     late, held = int(plant["late steps (overruns)"]), int(plant["held commands"])
     waited = int(plant["steps that waited for their command"])
     overruns, skipped = int(controller["overruns"]), int(controller["periods skipped between updates"])
-    trips = int(controller["trips"])
+    trips, let_go = int(controller["trips"]), int(plant["command timeout steps"])
     if priority and fifo_allowed():
+        assert len(result.t) > 0.9 * SIM_S * 1000  # nearly every tick has its state, next state and reference
         assert not result.diverged, result.message
         assert e.max() < 0.1, e.max()
-    else:  # (priority refused by the OS: the same case) bounded, errors up to 1 rad seen, or tripped to
-        # zero torque; the load visible, counted
-        assert trips >= 1 or not result.diverged, (trips, result.message, e.max())
+    else:  # (priority refused by the OS: the same case) bounded (errors up to 1 rad seen), or a safety
+        # stop acted: the controller's trip or the plant's command timeout (zero torque: the arm falls,
+        # which the run tool then stops as diverged); the load visible, counted
+        assert not result.diverged or trips >= 1 or let_go > 0, (trips, let_go, result.message, e.max())
         assert late + waited + held + overruns + skipped > 0
     with capsys.disabled():
         print(f"\n  realtime in one process beside 2 busy processes, {SIM_S:g} s, priority {priority}: max |e| after 2 s "
-              f"{e.max():.4f} rad; trips {trips}; plant late steps {late}, waited {waited}, held commands {held} "
+              f"{e.max():.4f} rad; trips {trips}; zero-torque steps {let_go}; plant late steps {late}, waited {waited}, held commands {held} "
               f"({100 * held / max(int(plant['steps']), 1):.1f} %); controller overruns {overruns}, periods skipped "
               f"{skipped}; wall {result.wall_time_s:.1f} s")
