@@ -9,6 +9,7 @@ the law's internals.  Lockstep, so every assertion is about which messages come,
 from __future__ import annotations
 
 import signal
+import time
 
 import pytest
 from lifecycle_msgs.msg import State, Transition
@@ -19,10 +20,11 @@ from std_msgs.msg import Float64MultiArray
 from afc_ros.messages import LabelledArray, Rejected, joint_state_to_x
 from afc_ros.nodes import qos
 
-from conftest import RosProbe
+from conftest import PROGRESS_TIMEOUT, RosProbe
 
 SIM = ("-p", "use_sim_time:=true")
 ZERO = (0.0, 0.0)
+RESEND_S = 2.0  # wall seconds before a first-contact request is sent again
 
 
 class Lifecycle(RosProbe):
@@ -41,6 +43,7 @@ class Lifecycle(RosProbe):
                                       qos.inbound(qos.STATE))
         self.change = self.node.create_client(ChangeState, "/controller_node/change_state")
         self.get = self.node.create_client(GetState, "/controller_node/get_state")
+        self.answered: set = set()  # clients whose first contact was answered
 
     def _on_state(self, msg: JointState) -> None:
         try:
@@ -49,10 +52,29 @@ class Lifecycle(RosProbe):
             pass
 
     def call(self, client, request):
-        self.wait(client.service_is_ready, f"{client.srv_name} available")
+        if client not in self.answered:
+            self._first_contact(client)
         future = client.call_async(request)
         self.wait(future.done, f"an answer from {client.srv_name}")
         return future.result()
+
+    def _first_contact(self, client) -> None:
+        """Send a request that changes nothing until one is answered.  A server that has not yet
+        matched the client's response reader drops its answer: rmw_fastrtps waits 100 ms for the
+        match, then warns "failed to send response (timeout)", and the client waits for ever (a
+        fresh-clone CI run beside a busy core).  ``service_is_ready`` only says the request side
+        matched.  A get_state, or a change_state to a transition no state has, may be sent again."""
+        harmless = (GetState.Request() if client is self.get
+                    else ChangeState.Request(transition=Transition(label="first_contact")))
+        self.wait(client.service_is_ready, f"{client.srv_name} available")
+        for _ in range(int(PROGRESS_TIMEOUT / RESEND_S)):
+            future = client.call_async(harmless)
+            resend_at = time.monotonic() + RESEND_S
+            self.wait(lambda: future.done() or time.monotonic() > resend_at, "")
+            if future.done():
+                self.answered.add(client)
+                return
+        pytest.fail(f"no answer from {client.srv_name} within {PROGRESS_TIMEOUT:g} s (wall)")
 
     def state(self) -> str:
         return self.call(self.get, GetState.Request()).current_state.label
@@ -62,8 +84,6 @@ class Lifecycle(RosProbe):
 
     def spin_for(self, seconds: float) -> None:
         """A window in which something must NOT happen."""
-        import time
-
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
