@@ -35,6 +35,17 @@ def test_buffer_answers_from_the_horizon_covering_the_stamp_and_prunes_by_time()
     assert buf.sample(1_999 * MS) is None and buf.sample(2_000 * MS) is not None
 
 
+def test_pruning_keeps_an_early_trajectory_that_still_reaches_past_now():
+    """Ends need not grow with starts: a long trajectory from 0 outlives short ones after it."""
+    buf = ReferenceBuffer()
+    buf.add(horizon(0, 3_000))  # 0-2.999 s
+    for k in range(100, 110):
+        buf.add(horizon(10 * k, 10, value=7.0))  # 1.00-1.099 s, answering there
+    buf.prune(2_000 * MS)
+    assert buf.sample(1_050 * MS).q == (1.05, 1.05)  # the long one answers again: the short ones went
+    assert buf.sample(2_500 * MS).q == (2.5, 2.5)
+
+
 def test_a_republished_reference_supersedes_the_later_horizons():
     """The reference changed shape and was republished from now: from there on it answers,
     not the chunks published earlier for the same future."""

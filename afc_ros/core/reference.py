@@ -178,10 +178,13 @@ class ReferenceBuffer:
     def prune(self, before_ns: int) -> None:
         """Forget trajectories that end before ``before_ns`` (the controller is past them),
         but the latest-starting one if it holds its end (it still answers)."""
+        # only those starting by ``before_ns`` can end before it: a few, of the ~500 a 5 s
+        # horizon holds, so the 100 Hz reference costs the 1 kHz loop a bisection, not a scan
         last = len(self._items) - 1
-        kept = [(s, t) for i, (s, t) in enumerate(zip(self._starts, self._items))
-                if t.times_ns[-1] >= before_ns or (i == last and t.hold_end)]
-        self._starts, self._items = [s for s, _ in kept], [t for _, t in kept]
+        for i in reversed(range(bisect.bisect_right(self._starts, before_ns))):
+            t = self._items[i]
+            if t.times_ns[-1] < before_ns and not (i == last and t.hold_end):
+                del self._items[i], self._starts[i]
 
     def end_ns(self) -> Optional[int]:
         """Latest time any stored trajectory reaches (for "waiting for a reference" messages)."""
