@@ -14,8 +14,9 @@ Prints, side by side:
   topics: the share of plant steps on a held command, trips, the controller's update time
   under that load, and the tracking error;
 * the recorded recipes of the README (recorder_node + the three, config/record.yaml), 60 s of
-  simulated time per start, lockstep and real time, beside a busy core: messages lost (the
-  target is none), what the bag covers, and the lockstep pace under back-pressure;
+  simulated time per start, lockstep quiet and beside a busy core, real time beside a busy
+  core: messages lost (the target is none), what the bag covers, and the lockstep pace under
+  back-pressure;
 and ratios to real time (1 kHz control) and to the round-trip floor.
 
 Usage: python benchmarks/bench_ros.py [--starts 5] [--rt-duration 20] [--recorded-starts 5] [--recorded-duration 60]
@@ -353,18 +354,19 @@ def main() -> None:
                     print(f"    start {i + 1}: {verdict} sim s per wall s {rt['rtf']:.3f}; held "
                           f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
                           f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
-        print(f"\nrecorded recipes (recorder_node + the three, config/record.yaml), {args.recorded_duration:g} s each, "
-              f"beside a busy core (targets: 0 lost, complete from t = 0; lockstep >= 1x real time)")
-        with BusyCore(True):
-            for realtime in (False, True):
-                print(f"  {'real time (config/realtime.yaml)' if realtime else 'lockstep'}")
+        print(f"\nrecorded recipes (recorder_node + the three, config/record.yaml), {args.recorded_duration:g} s each "
+              "(targets: 0 lost, complete from t = 0; lockstep >= 1x real time on a quiet machine, beside a busy core "
+              "reported)")
+        for realtime, busy in ((False, False), (False, True), (True, True)):
+            print(f"  {'real time (config/realtime.yaml)' if realtime else 'lockstep'}, "
+                  f"{'beside a busy core' if busy else 'quiet'}")
+            with BusyCore(busy):
                 for i in range(args.recorded_starts):
                     r = recorded_processes(args.recorded_duration, realtime, Path(tmp))
-                    ok = r["lost"] == 0 and r["complete"] and r["code"] == 0 and (realtime or r["rtf"] >= 1.0)
+                    ok = r["lost"] == 0 and r["complete"] and r["code"] == 0 and (realtime or busy or r["rtf"] >= 1.0)
                     print(f"    start {i + 1}: {'met    ' if ok else 'NOT met'} lost {r['lost']}; bag complete "
                           f"{r['complete']} ({r['span'][0]:.3f}-{r['span'][1]:.3f} s); recorder exit {r['code']}; "
                           f"sim s per wall s {r['rtf']:.3f}; the plant waited {r['waited']:.2f} s for acknowledgements")
-
 
 if __name__ == "__main__":
     main()

@@ -19,8 +19,9 @@ import numpy as np
 
 from afc_ros.bag import reader
 from afc_ros.run import run_pipeline
+from afc_ros.scenario import load_scenario
 
-from conftest import bag_diagnostics
+from conftest import CONFIG, SCENARIOS, bag_diagnostics
 
 HELPER = Path(__file__).with_name("inject_bad_input.py")
 
@@ -68,3 +69,28 @@ def test_malformed_messages_are_refused_counted_and_change_nothing(paper, paper_
     with capsys.disabled():
         print(f"\n  bad input: sent {sent}; controller refused {rejected} (last report), "
               f"samples identical to offline")
+
+
+def test_a_flood_in_real_time_costs_none_of_the_loops_messages(tmp_path, capsys):
+    """The same flood at a real-time run (config/realtime.yaml, in one process, recorded): the
+    malformed messages share the loop's topics and the recorder's queues, yet the bag holds every
+    state from t = 0, a reference for each, and nothing lost; no bad message became a torque."""
+    injector = subprocess.Popen([sys.executable, str(HELPER), "60"], env=dict(os.environ), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    assert injector.stdout.readline().strip() == "ready", injector.stderr.read()
+    scenario = load_scenario(SCENARIOS / "paper_b.yaml", layers=[str(CONFIG / "realtime.yaml")])
+    try:
+        analysis = run_pipeline(scenario, 5.0, tmp_path / "flooded", mode="realtime")
+    finally:
+        out, err = injector.communicate(timeout=120)
+    assert injector.returncode == 0, err
+    sent = json.loads(out)
+    checked = analysis.completeness
+    assert checked.complete, checked.describe()
+    assert analysis.result.t[-1] >= 4.9 and np.all(np.isfinite(analysis.result.u))
+    controller = bag_diagnostics(tmp_path / "flooded")["/controller_node"]
+    rejected = sum(int(v) for k, v in controller.items() if k.startswith("rejected"))
+    assert rejected > 0
+    with capsys.disabled():
+        print(f"\n  bad input in real time: sent {sent}; controller refused {rejected}; bag complete "
+              f"{checked.first_s:.3f}-{checked.last_s:.3f} s, nothing lost")
