@@ -39,6 +39,8 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
+  <!-- the linter the suite runs (test/test_lint.py, setup.cfg [flake8]) -->
+  <test_depend>python3-flake8</test_depend>
   <!-- an independent reader of rosbag2 bags for the compatibility tests (pip) -->
   <test_depend>python3-rosbags-pip</test_depend>
 

@@ -151,8 +151,9 @@ def _arm_specs(prefix: str, whose: str) -> Tuple[ParamSpec, ...]:
 
 def _joint_names(arm: bool = False) -> ParamSpec:
     if arm:
-        return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"), "Names of the two-link arm's joints, in the "
-                         "order of every per-joint array", length=ARM_JOINTS, unique=True)
+        return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"),
+                         "Names of the two-link arm's joints, in the order of every per-joint array",
+                         length=ARM_JOINTS, unique=True)
     return ParamSpec("joint_names", STRING_ARRAY, ("joint1", "joint2"), "Joint names (m of them), in the order of "
                      "every per-joint array", unique=True)
 
@@ -217,7 +218,8 @@ def _scheduling(loop: bool = True) -> Tuple[ParamSpec, ...]:
 PLANT: Tuple[ParamSpec, ...] = (
     _joint_names(arm=True),
     _mode("advance one step per received command (deterministic)"),
-    ParamSpec("real_time_factor", DOUBLE, 1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
+    ParamSpec("real_time_factor", DOUBLE, 1.0,
+              "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
               low=0.0, high=1000.0, read_only=False),
     ParamSpec("wait_for_controller", BOOL, True, "Do not start the clock before a controller is connected and "
               "every known subscriber of the states and /clock is matched; in realtime, then start it with the "
@@ -280,7 +282,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               low=1.0, high=10000.0),
     _per_joint("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
     _per_joint("k0_gains", _AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)",
-          low=0.0, high=1e4, low_open=True),
+               low=0.0, high=1e4, low_open=True),
     ParamSpec("trip.max_error", DOUBLE, 0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops "
               "commanding the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
               low=0.0, high=1e3, read_only=False),
@@ -300,15 +302,17 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               "controller commands zero torque once (the plant holds it) and updates nothing until states "
               "return; 0 = never [s]", low=0.0, high=3600.0),
     _per_joint("effort_limit", (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the "
-          "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
+               "adaptive law does not adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6),
     _positive("afc.eps0", _AFC.eps0, "ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),
-    ParamSpec("afc.eta_f", DOUBLE, _AFC.eta_f, "η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3, read_only=False),
-    ParamSpec("afc.eta_g", DOUBLE, _AFC.eta_g, "η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3, read_only=False),
+    ParamSpec("afc.eta_f", DOUBLE, _AFC.eta_f, "η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3,
+              read_only=False),
+    ParamSpec("afc.eta_g", DOUBLE, _AFC.eta_g, "η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3,
+              read_only=False),
     ParamSpec("afc.eta_delta", DOUBLE, _AFC.eta_delta, "η0, adaptation gain of δ, [C14]", low=0.0, high=1e3,
               read_only=False),
     _per_joint("afc.xi_f_bar", _AFC.xi_f_bar, "ξ̄_f, bound of F's approximation error, [C9]", low=0.0, high=1e3),
-    ParamSpec("afc.xi_g_bar", DOUBLE_ARRAY, _AFC.xi_g_bar, "Ξ̄_g row-major (m×m), bound of G's approximation error, [C9]",
-              low=0.0, high=1e3, per_joint=2),
+    ParamSpec("afc.xi_g_bar", DOUBLE_ARRAY, _AFC.xi_g_bar,
+              "Ξ̄_g row-major (m×m), bound of G's approximation error, [C9]", low=0.0, high=1e3, per_joint=2),
     _positive("afc.sigma0", _AFC.sigma0, "σ0 of Assumption 1, G ≥ σ0 I, [C10] (fix 5)", high=1e3),
     ParamSpec("afc.delta0", DOUBLE, _AFC.delta0, "δ(0), [C14] (fix 2; paper: 0)", low=0.0, high=1e3),
     _positive("afc.delta_min", _AFC.delta_min, "Floor of δ: δ' = 0 at δ ≤ δ_min (fix 2)", high=1e3),
@@ -330,7 +334,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
 REFERENCE: Tuple[ParamSpec, ...] = (
     _joint_names(),
     _per_joint("amplitude", (1.0, 1.0), "A of q_d = A sin(omega t + phase) + offset [rad]", low=-100.0, high=100.0,
-          read_only=False),
+               read_only=False),
     _per_joint("omega", (1.0, 1.0), "Angular frequency of the reference [rad/s]", low=0.0, high=1e3, read_only=False),
     _per_joint("phase", (0.0, 0.0), "Phase of the reference [rad]", low=-math.pi, high=math.pi, read_only=False),
     _per_joint("offset", (0.0, 0.0), "Offset of the reference [rad]", low=-100.0, high=100.0, read_only=False),

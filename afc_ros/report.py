@@ -110,8 +110,8 @@ def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
                 d["partial"])
         finals = ", ".join(f"{n}={_fmt(d[n])}" for n in FINAL_INTERNALS if d.get(n) is not None)
         wall = d.get("wall_time_s")
-        timing = f"; wall {wall:.2f} s ({d['simulated_time'] / wall:.1f}x real time)" if wall else ""  # unknown: say nothing
+        # the wall time unknown: say nothing about speed
+        timing = f"; wall {wall:.2f} s ({d['simulated_time'] / wall:.1f}x real time)" if wall else ""
         lines.append(f"  {d['controller']}: {state}{timing}" + (f"; final {finals}" if finals else ""))
         lines += [f"    ERROR reported: {e}" for e in d.get("errors_reported", ()) if e not in d["message"]]
     return "\n".join(lines)
-

@@ -119,7 +119,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         recorder = RecorderNode(custom_data=facts, parameter_overrides=[sim_time, Parameter("output", value=str(bag))],
                                 **common)
         nodes.append(recorder)
-        plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor), no_wait]
+        plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor),
+                           no_wait]
         ctrl_overrides = [sim_time, Parameter("mode", value=mode), no_wait]
         if controller:
             ctrl_overrides.append(Parameter("controller_type", value=controller))
@@ -222,7 +223,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             failed = True
             continue
         if not analysis.completeness.complete:  # the in-process recorder should never miss anything: say so, fail
-            print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {analysis.completeness.describe()}", file=sys.stderr)
+            print(f"{scenario.name} / {kind}: PARTIAL record {bag}: {analysis.completeness.describe()}",
+                  file=sys.stderr)
         runs.append((kind, analysis.result, analysis.metrics))
     if not runs:
         return 1 if failed else 130

@@ -221,4 +221,3 @@ def _compiled(name: str) -> type:
     except ImportError as exc:
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return getattr(compiled, name)
-

@@ -31,7 +31,7 @@ import re
 import resource
 import threading
 from dataclasses import dataclass
-from typing import Iterator, List, Sequence, Tuple
+from typing import Iterator, List, Tuple
 
 from .params import ParameterError
 

@@ -31,6 +31,8 @@ def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List
     if not requested:
         return [default]
     return list(CONTROLLERS) if "all" in requested else list(dict.fromkeys(requested))
+
+
 DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
 
 
@@ -39,7 +41,8 @@ def run_offline(scenario: Scenario, kind: str, duration: float, implementation: 
     (compiled, reference) overrides the scenario's for plant and controller."""
     plant, controller = scenario.plant, scenario.controller
     if implementation is not None:
-        plant, controller = replace(plant, implementation=implementation), replace(controller, implementation=implementation)
+        plant, controller = (replace(plant, implementation=implementation),
+                             replace(controller, implementation=implementation))
     return simulate(build_plant(plant), build_controller(controller, kind), scenario.reference.shape, plant.x0,
                     duration, scenario.control_period)
 

@@ -154,7 +154,8 @@ def three_nodes_in_process(wall_s: float) -> tuple[float, float, float]:
 
 
 RECORD = Path(__file__).resolve().parents[1] / "config" / "record.yaml"
-NORMAL = "plant_node:\n  ros__parameters:\n    thread_priority: 0\ncontroller_node:\n  ros__parameters:\n    thread_priority: 0\n"
+NORMAL = ("plant_node:\n  ros__parameters:\n    thread_priority: 0\n"
+          "controller_node:\n  ros__parameters:\n    thread_priority: 0\n")
 
 
 class BusyCore:
@@ -269,7 +270,8 @@ def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
     bag = tmp / f"recorded_{time.monotonic_ns()}"
     bin_dir = Path(sys.executable).parent
     rt = [str(REALTIME)] if realtime else []
-    recorder = subprocess.Popen([str(bin_dir / "recorder_node"), "--ros-args", *(a for f in rt for a in ("--params-file", f)),
+    recorder = subprocess.Popen([str(bin_dir / "recorder_node"), "--ros-args",
+                                 *(a for f in rt for a in ("--params-file", f)),
                                  "-p", f"output:={bag}", "-p", "use_sim_time:=true"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(2.0)
@@ -280,7 +282,8 @@ def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
     lost = sum(run.lost_messages().values())
     checked = run.completeness()
     plant = diag.get("/plant_node", {})
-    return {"rtf": rtf, "lost": lost, "code": code, "complete": checked.complete, "span": (checked.first_s, checked.last_s),
+    return {"rtf": rtf, "lost": lost, "code": code, "complete": checked.complete,
+            "span": (checked.first_s, checked.last_s),
             "waited": float(plant.get("back-pressure held [s]", 0.0)), "wall": wall}
 
 
@@ -304,7 +307,8 @@ def main() -> None:
     ap.add_argument("--recorded-starts", type=int, default=5, help="starts of each recorded recipe (default 5)")
     ap.add_argument("--recorded-duration", type=float, default=60.0, help="simulated seconds per recorded start")
     args = ap.parse_args()
-    print(f"python {sys.version.split()[0]}, rclpy EventsExecutor, Fast DDS, ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
+    print(f"python {sys.version.split()[0]}, rclpy EventsExecutor, Fast DDS, "
+          f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}")
     rt_in = round_trip_us(3000, other_process=False)
     rt_mp = round_trip_us(1000, other_process=True)
     step, plant_us, ctrl_us = three_nodes_in_process(6.0)
@@ -349,11 +353,13 @@ def main() -> None:
             with BusyCore(busy):
                 for i in range(args.starts):
                     rt = three_processes_realtime(args.rt_duration, listen_all, () if priority else (str(normal),))
-                    ok = held_target is None or (rt["held"] <= held_target and rt["trips"] == "0" and rt["max_e"] <= 0.02)
+                    ok = held_target is None or (rt["held"] <= held_target and rt["trips"] == "0"
+                                                 and rt["max_e"] <= 0.02)
                     verdict = "reported" if held_target is None else ("met     " if ok else "NOT met ")
                     print(f"    start {i + 1}: {verdict} sim s per wall s {rt['rtf']:.3f}; held "
                           f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
-                          f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s {rt['max_e']:.4f} rad")
+                          f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; "
+                          f"max |e| after 2 s {rt['max_e']:.4f} rad")
         print(f"\nrecorded recipes (recorder_node + the three, config/record.yaml), {args.recorded_duration:g} s each "
               "(targets: 0 lost, complete from t = 0; lockstep >= 1x real time on a quiet machine, beside a busy core "
               "reported)")
@@ -367,6 +373,7 @@ def main() -> None:
                     print(f"    start {i + 1}: {'met    ' if ok else 'NOT met'} lost {r['lost']}; bag complete "
                           f"{r['complete']} ({r['span'][0]:.3f}-{r['span'][1]:.3f} s); recorder exit {r['code']}; "
                           f"sim s per wall s {r['rtf']:.3f}; the plant waited {r['waited']:.2f} s for acknowledgements")
+
 
 if __name__ == "__main__":
     main()

@@ -44,9 +44,10 @@ from afc_ros.nodes import dds  # noqa: E402
 
 dds.configure()  # the package's Fast DDS profile for the in-process nodes too, before any rclpy.init
 
-from afc_ros.bag import reader as bag_reader
-from afc_ros.scenario import Scenario, load_scenario
-from afc_ros.sim import run_offline
+# kept below the DDS set-up above, like the dds import: no package import may load rclpy before it
+from afc_ros.bag import reader as bag_reader  # noqa: E402
+from afc_ros.scenario import Scenario, load_scenario  # noqa: E402
+from afc_ros.sim import run_offline  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config"
@@ -228,8 +229,6 @@ def processes(tmp_path):
     yield procs
     procs.stop()
     assert all(p.poll() is not None for p in procs.procs.values())  # nothing left behind
-
-
 
 
 class RosProbe:

@@ -122,7 +122,7 @@ def test_non_finite_effort_stops_the_run_without_recording_nan(paper):
 
 def limited(case: str, controller: float, plant: float):
     return load_scenario(SCENARIOS / f"paper_{case}.yaml", {"controller_node": {"effort_limit": [controller] * 2},
-                                                           "plant_node": {"effort_limit": [plant] * 2}})
+                                                            "plant_node": {"effort_limit": [plant] * 2}})
 
 
 def test_saturated_adaptive_law_still_tracks(paper_runs):

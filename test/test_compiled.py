@@ -109,7 +109,8 @@ def test_three_joints_729_rules_with_the_general_projection():
             np.testing.assert_allclose(b.internals[name], a.internals[name], rtol=1e-9, atol=1e-9, err_msg=name)
     np.testing.assert_allclose(fast.state.theta, slow.state.theta, rtol=0.0, atol=1e-9)
     assert fast.state.delta == pytest.approx(slow.state.delta, rel=1e-12)
-    sym_min = min(np.linalg.eigvalsh(0.5 * (g + g.T)).min() for g in fast.state.theta[3:].reshape(3, 3, -1).transpose(2, 0, 1))
+    sym_min = min(np.linalg.eigvalsh(0.5 * (g + g.T)).min()
+                  for g in fast.state.theta[3:].reshape(3, 3, -1).transpose(2, 0, 1))
     assert sym_min >= 0.5 - 1e-9  # fix 3 held on every rule
 
 

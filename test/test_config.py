@@ -76,4 +76,5 @@ def test_a_layer_reaches_the_nested_configs():
     s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
     assert not s.plant.loop.lockstep and not s.controller.loop.lockstep
     assert s.plant.effort_limit == s.controller.effort_limit == (200.0, 200.0)
-    assert isinstance(s.reference, ReferenceConfig) and s.reference.horizon_s == pytest.approx(5.0)  # realtime.yaml: 5000 points
+    # realtime.yaml: 5000 points
+    assert isinstance(s.reference, ReferenceConfig) and s.reference.horizon_s == pytest.approx(5.0)

@@ -173,7 +173,8 @@ def test_adaptation_signs_are_the_stable_ones(paper):
     """[C12]-[C14] as printed; flipping the signs of the adaptive laws must track worse."""
     good = run_offline(paper["a"], "afc", 10.0)
     config = paper["a"].controller
-    flipped = build_controller(dataclasses.replace(config, afc=dataclasses.replace(config.afc, eta_f=-0.5, eta_g=-0.5)))  # out of range
+    # out of range
+    flipped = build_controller(dataclasses.replace(config, afc=dataclasses.replace(config.afc, eta_f=-0.5, eta_g=-0.5)))
     from afc_ros.core.simulate import simulate
     from afc_ros.scenario import build_plant
 

@@ -75,8 +75,9 @@ def robot(domain):
 
 @pytest.mark.parametrize("law", ["afc", "pd"])
 def test_the_controller_drives_a_larger_robot_from_a_volatile_positions_only_reference(domain, processes, robot,
-                                                                                      law):
-    processes.start(domain, "controller_node", "-p", "mode:=realtime", "-p", "use_sim_time:=false",  # a robot's wall time
+                                                                                       law):
+    processes.start(domain, "controller_node", "-p", "mode:=realtime",
+                    "-p", "use_sim_time:=false",  # a robot's wall time
                     "-p", f"controller_type:={law}", "-p", "state_publish_rate:=100.0")
     robot.wait(lambda: len(robot.kappa) >= 50,
                lambda: "50 updates from the planner's set point\n" + processes.output("controller_node"))

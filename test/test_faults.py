@@ -125,7 +125,8 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     assert before and after and before[-1] > 0.1, processes.output("controller_node") + processes.output("plant_node")
     assert after[0] > 0.5 * before[-1]  # not the initial θ_f = 0: the learned parameters were kept
     # and the second transient is no worse than the first (real time: jitter, a looser bound)
-    assert e2 < (1.2 if mode == "lockstep" else 2.0) * e1, processes.output("controller_node") + processes.output("plant_node")
+    assert e2 < (1.2 if mode == "lockstep" else 2.0) * e1, (
+        processes.output("controller_node") + processes.output("plant_node"))
     codes = processes.stop()
     assert all(code == 0 for code in codes.values()), codes
     if mode == "realtime":

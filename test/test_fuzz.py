@@ -127,7 +127,8 @@ def test_random_references_are_refused_or_finite():
     rng = random.Random(9)
 
     def parse():
-        msg = JointTrajectory(joint_names=rng.choice([["joint1", "joint2"], ["joint2", "joint1"], ["joint1"], ["x", "y"]]))
+        msg = JointTrajectory(joint_names=rng.choice([["joint1", "joint2"], ["joint2", "joint1"], ["joint1"],
+                                                      ["x", "y"]]))
         msg.header.stamp = ns_to_stamp(rng.randrange(0, 10**12))
         for k in range(rng.choice((0, 1, 3))):
             v = lambda: [rng.choice((0.5, math.nan, -math.inf, 2.0)) for _ in range(rng.choice((0, 2, 2, 2, 3)))]

@@ -56,7 +56,6 @@ def test_no_underflow_far_outside_the_centres(x):
     assert np.argmax(xi) == np.ravel_multi_index(nearest, (3, 3, 3, 3))
 
 
-
 def test_far_outside_the_outer_centre_takes_all_the_weight():
     xi = PAPER(np.array([1e3, -1e3, 1e3, -1e3]))
     corner = np.ravel_multi_index((2, 0, 2, 0), (3, 3, 3, 3))

@@ -24,7 +24,8 @@ from afc_ros.scenario import load_scenario
 from conftest import CONFIG, SCENARIOS, bag_diagnostics, fifo_allowed
 
 BUSY = "import time\nend = time.monotonic() + 120\nwhile time.monotonic() < end:\n    pass\n"
-NORMAL = "plant_node:\n  ros__parameters:\n    thread_priority: 0\ncontroller_node:\n  ros__parameters:\n    thread_priority: 0\n"
+NORMAL = ("plant_node:\n  ros__parameters:\n    thread_priority: 0\n"
+          "controller_node:\n  ros__parameters:\n    thread_priority: 0\n")
 SIM_S = 10.0
 
 
@@ -61,7 +62,8 @@ def test_realtime_under_cpu_load(tmp_path, capsys, priority):
         assert not result.diverged or trips >= 1 or let_go > 0, (trips, let_go, result.message, e.max())
         assert late + waited + held + overruns + skipped > 0
     with capsys.disabled():
-        print(f"\n  realtime in one process beside 2 busy processes, {SIM_S:g} s, priority {priority}: max |e| after 2 s "
-              f"{e.max():.4f} rad; trips {trips}; zero-torque steps {let_go}; plant late steps {late}, waited {waited}, held commands {held} "
+        print(f"\n  realtime in one process beside 2 busy processes, {SIM_S:g} s, priority {priority}: "
+              f"max |e| after 2 s {e.max():.4f} rad; trips {trips}; zero-torque steps {let_go}; "
+              f"plant late steps {late}, waited {waited}, held commands {held} "
               f"({100 * held / max(int(plant['steps']), 1):.1f} %); controller overruns {overruns}, periods skipped "
               f"{skipped}; wall {result.wall_time_s:.1f} s")

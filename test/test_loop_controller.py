@@ -57,7 +57,8 @@ def test_lockstep_counts_states_off_the_control_period(paper):
     for k in range(0, 40, 2):  # a plant stepping 2 ms
         loop.on_state(k * MS, x0, 0.0)
     assert loop.counters.off_period == 19 and loop.counters.updates == 20
-    assert loop.status(0.0, 0) == (WARN, "states 2 ms apart, control period 1 ms: plant step_size must be 1/control_rate")
+    assert loop.status(0.0, 0) == (WARN, "states 2 ms apart, control period 1 ms: "
+                                         "plant step_size must be 1/control_rate")
     assert loop.status(0.0, 19) == (OK, "running")  # none since the last report
     assert notes[0][0] == "off_period" and "give the plant step_size = 1/control_rate" in notes[0][2]
 
@@ -104,7 +105,8 @@ def test_a_trip_stops_commanding_keeps_what_was_learned_and_resets(paper):
     assert notes[-1][:2] == ("trip", ERROR)
     assert loop.on_state(MS, far, 0.0).effort == (0.0, 0.0)  # still answering: lockstep goes on
     assert loop.reset_trip().startswith("trip reset") and loop.reset_trip() == "not tripped"
-    loop.reconfigure(paper["b"].with_params("controller_node", {"trip.max_error": 0.0}).controller.loop)  # the next check uses it
+    # the next check uses it
+    loop.reconfigure(paper["b"].with_params("controller_node", {"trip.max_error": 0.0}).controller.loop)
     assert loop.on_state(2 * MS, far, 0.0).effort != (0.0, 0.0) and loop.counters.updates == 1
 
 

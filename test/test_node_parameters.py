@@ -35,18 +35,22 @@ def bad_file(tmp_path, body: str):
 
 
 @pytest.mark.parametrize("node_cls,body,match", [
-    (PlantNode, "plant_node:\n  ros__parameters:\n    step_size: 1\n", r"step_size: must be a double in \(0, 0.1\], got 1"),
+    (PlantNode, "plant_node:\n  ros__parameters:\n    step_size: 1\n",
+     r"step_size: must be a double in \(0, 0.1\], got 1"),
     (PlantNode, "plant_node:\n  ros__parameters:\n    substeps: 0\n", r"substeps: must be an integer in \[1, 1000\]"),
-    (ControllerNode, "controller_node:\n  ros__parameters:\n    afc: {eps0: -0.1}\n", r"afc.eps0: must be a double in \(0, 10\]"),
+    (ControllerNode, "controller_node:\n  ros__parameters:\n    afc: {eps0: -0.1}\n",
+     r"afc.eps0: must be a double in \(0, 10\]"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n",
      r"controller_node.lambda_gains: needs 2 entries for the 2 joint_names \(joint1, joint2\), got 1"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    joint_names: [a, b, c]\n",
      r"controller_node.lambda_gains: needs 3 entries for the 3 joint_names \(a, b, c\), got 2"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
-    (ReferenceNode, "reference_node:\n  ros__parameters:\n    horizon_points: 3\n", r"must cover at least two publish periods"),
+    (ReferenceNode, "reference_node:\n  ros__parameters:\n    horizon_points: 3\n",
+     r"must cover at least two publish periods"),
     (ControllerNode, "controller_node:\n  ros__parameters:\n    contro_rate: 500.0\n",
      r"unknown parameter 'contro_rate' \(did you mean 'control_rate'\?\)"),
-    (PlantNode, "/**:\n  ros__parameters:\n    joint_names: [a, a]\n", r"joint_names: must be a string_array of 2 elements all different"),
+    (PlantNode, "/**:\n  ros__parameters:\n    joint_names: [a, a]\n",
+     r"joint_names: must be a string_array of 2 elements all different"),
 ])
 def test_bad_parameter_file_refuses_to_start(tmp_path, node_cls, body, match):
     ctx = rclpy.Context()
@@ -60,7 +64,8 @@ def test_bad_parameter_file_refuses_to_start(tmp_path, node_cls, body, match):
 
 def test_executable_exits_with_one_clear_line(tmp_path):
     path = bad_file(tmp_path, "controller_node:\n  ros__parameters:\n    control_rate: 1000\n")
-    p = subprocess.run([sys.executable, "-m", "afc_ros.nodes.controller_node", "--ros-args", "--params-file", str(path)],
+    p = subprocess.run([sys.executable, "-m", "afc_ros.nodes.controller_node",
+                        "--ros-args", "--params-file", str(path)],
                        cwd=REPO, capture_output=True, text=True, timeout=60)
     assert p.returncode == 2
     assert "refusing to start: controller_node.control_rate: must be a double in [1, 10000], got 1000" in p.stderr
@@ -206,8 +211,8 @@ def test_a_controller_for_three_joints(context):
     for n in (node, probe):
         executor.add_node(n)
     commands = []
-    probe.create_subscription(Float64MultiArray, "/effort_controller/commands", lambda m: commands.append(tuple(m.data)),
-                              qos.inbound(qos.COMMAND))
+    probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
+                              lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
     states = probe.create_publisher(JointState, "/joint_states", qos.STATE)
     reference = probe.create_publisher(JointTrajectory, "/reference", qos.REFERENCE)
     try:

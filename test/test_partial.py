@@ -80,10 +80,11 @@ def test_a_complete_bag_is_analysed_whole(full_bag, tmp_path):
      "the record starts at t = 0.257 s: the first 257 states are missing"),
     ("gap", stamp_in("/joint_states", 0.5, 0.6), "100 states missing in 1 gaps (0.500-0.599 s)"),
     ("no reference", stamp_in("/reference", 0.3, 0.4), "states without a reference sample (the first at t = 0.3"),
-    ("missing end", stamp_in("/joint_states", 1.2, 2.0), "the record ends at t = 1.199 s, before the end of the 1.5 s run"),
+    ("missing end", stamp_in("/joint_states", 1.2, 2.0),
+     "the record ends at t = 1.199 s, before the end of the 1.5 s run"),
 ])
 def test_a_partial_bag_is_refused_in_one_line_unless_asked_for_the_part_there(full_bag, tmp_path, case, drop,
-                                                                             expected):
+                                                                              expected):
     bag = copy_bag(full_bag, tmp_path / "cut", drop)
     refused = analyze(bag, tmp_path / "refused")
     assert refused.returncode == 1
@@ -112,7 +113,8 @@ def test_messages_the_recorder_lost_make_a_partial_record(full_bag, tmp_path):
 
 
 def test_without_a_wall_time_nothing_is_said_about_speed(full_bag, tmp_path):
-    facts = {k: v for k, v in reader.BagReader(full_bag).custom_data.items() if k != "wall_time_s"}  # recorded outside the run tool
+    # recorded outside the run tool
+    facts = {k: v for k, v in reader.BagReader(full_bag).custom_data.items() if k != "wall_time_s"}
     bag = copy_bag(full_bag, tmp_path / "untimed", lambda name, data: False, facts)
     done = analyze(bag, tmp_path / "out")
     assert done.returncode == 0, done.stderr

@@ -248,5 +248,6 @@ def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, proc
     held = int(plant["held commands"]) / max(int(plant["steps"]), 1)
     with capsys.disabled():
         print(f"\n  real time, recorded, 4 processes beside a busy core, thread_priority {priority}: {n} states "
-              f"complete; {answers} answered ({100 * answers / n:.1f} %); held {100 * held:.1f} % of the plant's steps; "
+              f"complete; {answers} answered ({100 * answers / n:.1f} %); "
+              f"held {100 * held:.1f} % of the plant's steps; "
               f"max |e| after 2 s {e.max():.4f} rad; trips {diagnostics['/controller_node']['trips']}")

@@ -193,8 +193,8 @@ def test_replay_reproduces_a_recorded_run_message_for_message(domain, processes,
     replayed = tmp_path / "replayed"
     processes.start(domain, "recorder_node", "-p", f"output:={replayed}", "-p", f"topics:={listed}", scenario=None)
     wait_for_output(processes, "recorder_node", "recording")  # subscribed; the replay waits for the match
-    play = processes.start(domain, "replay_node", "-p", "rate:=1.0", "-p", "wait_for_subscribers:=1", "-p", "delay:=0.2",
-                           "-p", f"topics:={listed}",
+    play = processes.start(domain, "replay_node", "-p", "rate:=1.0", "-p", "wait_for_subscribers:=1",
+                           "-p", "delay:=0.2", "-p", f"topics:={listed}",
                            scenario=None, argv=[str(original)])
     assert play.wait(timeout=2 * PROGRESS_TIMEOUT) == 0, processes.output("replay_node")  # exits at the end of the bag
     assert processes.stop_one("recorder_node") == 0
@@ -300,7 +300,8 @@ def test_a_best_effort_clock_is_recorded_with_its_qos(domain, processes, tmp_pat
     processes.start(domain, "recorder_node", "-p", f"output:={bag}", "-p", "topics:=[/clock]", scenario=None)
     probe = RosProbe(int(domain["ROS_DOMAIN_ID"]), "simulator")
     try:
-        pub = probe.node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        pub = probe.node.create_publisher(Clock, "/clock",
+                                          QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         probe.wait(lambda: pub.get_subscription_count() >= 1,
                    lambda: "the recorder matching a best-effort /clock\n" + processes.output("recorder_node"))
         for k in range(1, 201):

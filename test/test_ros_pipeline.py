@@ -68,7 +68,8 @@ def test_realtime_mode_tracks_with_held_commands_counted(paper, capsys, tmp_path
 def test_namespace_and_remapping(paper, tmp_path):
     """-r __ns:=/arm1 moves every topic (the recorder's too); a remapped joint_states topic still
     closes the loop and is recorded under its new name."""
-    analysis = run_pipeline(paper["a"], 0.5, tmp_path / "ns", ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
+    analysis = run_pipeline(paper["a"], 0.5, tmp_path / "ns",
+                            ros_args=["-r", "__ns:=/arm1", "-r", "joint_states:=measured"])
     r, analysed = analysis.result, analysis.run
     assert not r.diverged and len(r.t) == 500
     assert analysed.state_topic == "/arm1/measured"

@@ -191,7 +191,8 @@ def test_divergence_trip_stops_commanding_keeps_parameters_and_resets(harness):
     client = harness.probe.create_client(Trigger, "/controller_node/reset_trip")
     assert client.wait_for_service(timeout_sec=PROGRESS_TIMEOUT)
     future = client.call_async(Trigger.Request())
-    updates = lambda: f"the reset answered ({future.done()}) and 100 updates after it ({controller.loop.counters.updates})"
+    updates = lambda: (f"the reset answered ({future.done()}) "
+                       f"and 100 updates after it ({controller.loop.counters.updates})")
     harness.spin_until(lambda: future.done() and controller.loop.counters.updates > 100
                        and any(e != (0.0, 0.0) for e in efforts[-50:]), updates)
     assert future.done() and future.result().success and "trip reset" in future.result().message
@@ -281,14 +282,17 @@ def test_real_time_plant_waits_for_a_controller_with_a_reference(harness):
     commands = []
     harness.probe.create_subscription(Float64MultiArray, "/effort_controller/commands",
                                       lambda m: commands.append(tuple(m.data)), qos.inbound(qos.COMMAND))
-    harness.spin_until(lambda: plant.loop.started and plant.loop.counters.resent >= 1 and controller.loop.pending is not None,
+    harness.spin_until(lambda: (plant.loop.started and plant.loop.counters.resent >= 1
+                                and controller.loop.pending is not None),
                        "the plant started, state 0 re-sent, the controller holding it")
     harness.spin(0.5)  # nothing to track: no command may come
-    assert plant.loop.started and plant.loop.k == 0 and plant.loop.counters.resent >= 1  # state 0 out (and re-sent), clock stopped
+    # state 0 out (and re-sent), clock stopped
+    assert plant.loop.started and plant.loop.k == 0 and plant.loop.counters.resent >= 1
     assert controller.loop.counters.updates == 0 and controller.loop.pending is not None and not commands
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
     harness.spin_until(lambda: controller.loop.counters.updates > 500 and plant.loop.k > 500 and commands,
-                       lambda: f"500 updates and steps once the reference came ({controller.loop.counters.updates}, {plant.loop.k})")
+                       lambda: f"500 updates and steps once the reference came "
+                               f"({controller.loop.counters.updates}, {plant.loop.k})")
     assert controller.loop.counters.updates > 500 and plant.loop.k > 500 and commands
     assert controller.loop.counters.stale_episodes == 0
 
@@ -303,9 +307,10 @@ def test_real_time_updates_follow_the_control_grid_whatever_the_plant_step(harne
     harness.add(ReferenceNode(context=harness.ctx, parameter_overrides=[sim]))
     controller = harness.add(ControllerNode(context=harness.ctx, parameter_overrides=[sim, realtime]))
     plant = harness.add(PlantNode(context=harness.ctx, parameter_overrides=[realtime,
-                                                                           Parameter("step_size", value=0.00075)]))
+                                                                            Parameter("step_size", value=0.00075)]))
     harness.spin_until(lambda: controller.loop.last_ns is not None and controller.loop.last_ns >= 1_500_000_000,
-                       lambda: f"1.5 s of states answered (controller at {controller.loop.last_ns}, plant step {plant.loop.k})")
+                       lambda: f"1.5 s of states answered (controller at {controller.loop.last_ns}, "
+                               f"plant step {plant.loop.k})")
     grid_times = controller.loop.last_ns // 1_000_000 + 1  # the grid starts at the first update, t = 0
     assert controller.loop.counters.updates + controller.loop.counters.skipped == grid_times
     assert controller.loop.counters.updates > 0.2 * grid_times  # the law ran (a loaded machine skips more, counted)

@@ -37,8 +37,10 @@ def test_paper_files_write_every_float_as_a_float():
 @pytest.mark.parametrize(
     "body,match",
     [
-        ("plant_node:\n  ros__parameters:\n    step_size: 1\n", r"plant_node\.step_size: must be a double .* got 1 \(integer\)"),
-        ("controller_node:\n  ros__parameters:\n    afc: {eps: 0.1}\n", r"unknown parameter 'afc\.eps' \(did you mean 'afc\.eps0'\?\)"),
+        ("plant_node:\n  ros__parameters:\n    step_size: 1\n",
+         r"plant_node\.step_size: must be a double .* got 1 \(integer\)"),
+        ("controller_node:\n  ros__parameters:\n    afc: {eps: 0.1}\n",
+         r"unknown parameter 'afc\.eps' \(did you mean 'afc\.eps0'\?\)"),
         ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n",
          r"controller_node\.lambda_gains: needs 2 entries for the 2 joint_names \(joint1, joint2\), got 1"),
         ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0, -1.0]\n", r"each in \(0, 10000\]"),

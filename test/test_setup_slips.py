@@ -54,14 +54,15 @@ def test_a_reference_node_on_wall_time_is_named(domain, processes, states):
                 and "on wall time while /clock is published" in processes.output("reference_node"),
                 lambda: "both nodes naming the slip\n" + processes.output("controller_node")
                 + processes.output("reference_node"))
-    line = next(l for l in processes.output("controller_node").splitlines() if "different clocks" in l)
+    line = next(logged for logged in processes.output("controller_node").splitlines() if "different clocks" in logged)
     assert "[WARN]" in line and "use_sim_time:=true" in line
     assert states.latest <= 0  # nothing commanded: the plant waits at t = 0
 
 
 @pytest.mark.parametrize("section,key,message", [
     ("plant_node", "lambda_gains: [30.0, 30.0]", r"plant_node: unknown parameter 'lambda_gains'"),
-    ("controller_node", "contro_rate: 500.0", r"controller_node: unknown parameter 'contro_rate' \(did you mean 'control_rate'\?\)"),
+    ("controller_node", "contro_rate: 500.0",
+     r"controller_node: unknown parameter 'contro_rate' \(did you mean 'control_rate'\?\)"),
 ])
 def test_a_misplaced_key_is_refused_offline_and_by_the_node_alike(domain, tmp_path, section, key, message):
     bad = tmp_path / "bad.yaml"

@@ -2,8 +2,9 @@
 
 ``info`` prints what ``ros2 bag info`` prints, in its layout (files, size, duration, start and
 end, messages, topics with type, count and serialization format), plus what the recorder
-saw each topic cover (first and last time, gaps: afc_ros.bag.coverage) and the custom data.  ``recover`` makes the bag of a killed recorder
-readable again (see ``reader.recover``).  Exit status 0, or 2 with one line naming the bag.
+saw each topic cover (first and last time, gaps: afc_ros.bag.coverage) and the custom data.
+``recover`` makes the bag of a killed recorder readable again (see ``reader.recover``).
+Exit status 0, or 2 with one line naming the bag.
 """
 
 from __future__ import annotations

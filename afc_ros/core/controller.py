@@ -65,7 +65,8 @@ class AfcParams:
             raise ValueError("lam, k0, xi_f_bar need m entries and xi_g_bar m*m entries")
         if self.delta_floor and self.delta0 < self.delta_min:
             # δ0 = 0 with a floor would make u_r = κΦ/(σ0‖κ‖²): discontinuous at κ = 0, it chatters.
-            raise ValueError(f"delta0 ({self.delta0:g}) must be >= delta_min ({self.delta_min:g}) with the delta floor on")
+            raise ValueError(f"delta0 ({self.delta0:g}) must be >= delta_min ({self.delta_min:g}) "
+                             "with the delta floor on")
 
 
 #: The seed's parameters as printed (THEORY §6): shows why the fixes exist.

@@ -106,7 +106,8 @@ def simulate(
         return np.array([pick(row[i]) for row in log], dtype=float).reshape(len(log), width)
 
     rows = [row[3] for row in log]
-    internals = {name: np.array([row.get(name, np.nan) for row in rows], dtype=float) for name in (rows[0] if rows else ())}
+    internals = {name: np.array([row.get(name, np.nan) for row in rows], dtype=float)
+                 for name in (rows[0] if rows else ())}
     return SimResult(
         t=ts[:n],
         x=column(0, 2 * m),

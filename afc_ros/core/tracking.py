@@ -49,4 +49,3 @@ def tracking_errors(x: Sequence[float], ref: ReferenceSample, lam: Sequence[floa
     kappa = tuple(d + l * v for d, l, v in zip(de, lam, e))
     chi = tuple(a + l * d for a, l, d in zip(ref.ddq, lam, de))
     return TrackingErrors(e, de, kappa, chi)
-

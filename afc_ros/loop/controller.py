@@ -333,7 +333,8 @@ class ControllerLoop:
             return WARN, self._said["mode"]
         stalled = self.stalled(now)
         if self.counters.updates == 0 or stalled:
-            return WARN, ("stalled: " if stalled else "") + (self.why_waiting() if self.pending else "waiting for joint_states")
+            return WARN, (("stalled: " if stalled else "")
+                          + (self.why_waiting() if self.pending else "waiting for joint_states"))
         if self.counters.off_period > off_period_since:
             return WARN, (f"states {self.off_gap_s * 1e3:g} ms apart, control period {self._period_ns / 1e6:g} ms: "
                           "plant step_size must be 1/control_rate")
@@ -346,10 +347,13 @@ class ControllerLoop:
             return (f"no reference for the state at t = {ns_to_seconds(t_ns):.3f} s: is reference_node running, "
                     "on the same ROS_DOMAIN_ID?")
         if abs(t_ns - end) > CLOCKS_APART_NS:
-            return (f"the state is at t = {ns_to_seconds(t_ns):.3f} s but the reference at t = {ns_to_seconds(end):.3f} s: "
+            return (f"the state is at t = {ns_to_seconds(t_ns):.3f} s "
+                    f"but the reference at t = {ns_to_seconds(end):.3f} s: "
                     "they are on different clocks (sim time and wall time); the plant's states are on its /clock, "
-                    "so reference_node and controller_node need use_sim_time:=true (the scenario files set it)")
-        return (f"no reference sample for t = {ns_to_seconds(t_ns):.3f} s (references reach {ns_to_seconds(end):.3f} s; "
+                    "so reference_node and controller_node need use_sim_time:=true "
+                    "(the scenario files set it)")
+        return (f"no reference sample for t = {ns_to_seconds(t_ns):.3f} s "
+                f"(references reach {ns_to_seconds(end):.3f} s; "
                 "is reference_node running, with the same use_sim_time?)")
 
     def _say(self, kind: str, text: str) -> None:
@@ -365,4 +369,3 @@ class ControllerLoop:
 
 class StaleState(ValueError):
     """A state the loop refuses (the text is the rejection counter's key)."""
-

@@ -102,8 +102,10 @@ class ControllerNode(LifecycleNode):
         self._gate = MatchGate(self, self.cmd_pub)
         self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
         # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
-        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub), loop_ack_every(c.loop.lockstep, c.wait_for_node))
-        self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)  # wall: sim time stops with the plant
+        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub),
+                               loop_ack_every(c.loop.lockstep, c.wait_for_node))
+        # wall: sim time stops with the plant
+        self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)
         self.lifecycle_state = "inactive"
         self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
                                + ("" if c.autostart else "; configured, inactive until activated"))
@@ -203,7 +205,8 @@ class ControllerNode(LifecycleNode):
         """Latched (the reference node's convention): absolute stamps.  From a volatile
         publisher: joint_trajectory_controller's, a zero stamp starts the trajectory now."""
         try:
-            trajectory = trajectory_to_sampled(msg, self.joints, None if latched else self.get_clock().now().nanoseconds)
+            trajectory = trajectory_to_sampled(msg, self.joints,
+                                               None if latched else self.get_clock().now().nanoseconds)
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
@@ -260,7 +263,8 @@ class ControllerNode(LifecycleNode):
         short run may end before the next one); states off the control period at most every
         5 s (they can come at every tick); the others each time (they come once per event)."""
         if level == ERROR:
-            self.get_logger().error(text.replace("call reset_trip", f"call {self.get_fully_qualified_name()}/reset_trip"))
+            self.get_logger().error(text.replace("call reset_trip",
+                                                 f"call {self.get_fully_qualified_name()}/reset_trip"))
             self.publish_diagnostics()
             return
         if kind == "off_period":
@@ -317,7 +321,8 @@ class ControllerNode(LifecycleNode):
             self._check_single_plant()
         self.publish_diagnostics()
         last = self.loop.last_ns
-        self._rate_mark = (time.monotonic(), self.loop.counters.updates, ns_to_seconds(last) if last is not None else None)
+        self._rate_mark = (time.monotonic(), self.loop.counters.updates,
+                           ns_to_seconds(last) if last is not None else None)
         self._off_reported = self.loop.counters.off_period
 
     def publish_diagnostics(self) -> None:
@@ -334,13 +339,15 @@ class ControllerNode(LifecycleNode):
         updates = self.loop.counters.updates
         t = ns_to_seconds(self.loop.last_ns) if self.loop.last_ns is not None else None
         wall_rate = (updates - mark_updates) / max(now - mark_wall, 1e-9)
-        sim_rate = (updates - mark_updates) / (t - mark_t) if (t is not None and mark_t is not None and t > mark_t) else 0.0
+        sim_rate = ((updates - mark_updates) / (t - mark_t)
+                    if (t is not None and mark_t is not None and t > mark_t) else 0.0)
         node_warning = (self._named.waiting() if not self._named.opened else
                         f"{len(self.state_publishers)} joint_states publishers ({', '.join(self.state_publishers)}): "
                         "lockstep needs exactly one plant" if self.state_publishers else None)
         level, message = self.loop.status(now, self._off_reported, node_warning)
         self.health.publish(level, message, {
-            **facts, "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate, **self.loop.values(),
+            **facts, "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
+            **self.loop.values(),
             "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
             **self._acks.values(),
         })

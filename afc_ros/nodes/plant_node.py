@@ -83,8 +83,8 @@ class PlantNode(Node):
             if self._ready():
                 waits = self.loop.config.wait_for_controller
                 self.get_logger().info(("controller connected; " if waits else "")
-                                       + ("the clock starts with its first command" if waits and not self.loop.config.lockstep
-                                          else "clock running"))
+                                       + ("the clock starts with its first command"
+                                          if waits and not self.loop.config.lockstep else "clock running"))
                 self._publish([self.loop.start(now)])
                 if self.loop.running:  # real time without wait_for_controller: the clock runs now
                     self._start_step_timer()
@@ -202,7 +202,8 @@ class PlantNode(Node):
         from the run tool at the end of a run, so that a bag holds the final counters."""
         several = self.loop.config.lockstep and self.command_publishers > 1
         node_warning = (self._named.waiting() if not self._named.opened else
-                        f"{self.command_publishers} command publishers: lockstep needs exactly one" if several else None)
+                        f"{self.command_publishers} command publishers: lockstep needs exactly one"
+                        if several else None)
         level, message = self.loop.status(time.monotonic(), node_warning)
         self.health.publish(level, message, {
             "mode": self.params.config.mode, "numerics": self.params.config.implementation, **self.loop.values(),

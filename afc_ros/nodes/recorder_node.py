@@ -49,6 +49,7 @@ DISCOVERY_PERIOD_S = 0.1
 #: what else is queued at once makes a backlog cheaper to clear instead of dearer.
 BATCH = 256
 
+
 def message_class(type_name: str) -> type:
     """``sensor_msgs/msg/JointState`` -> the generated Python class."""
     pkg, kind, name = type_name.split("/")

@@ -129,8 +129,8 @@ class ReferenceNode(Node):
         level, message = ((WARN, slip) if slip else (OK, "publishing")) if self._named.opened else \
             (WARN, self._named.waiting())
         self.health.publish(level, message, {"messages": self.published,
-                                               "node time [s]": self.get_clock().now().nanoseconds * 1e-9,
-                                               **self._acks.values()})
+                                             "node time [s]": self.get_clock().now().nanoseconds * 1e-9,
+                                             **self._acks.values()})
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:

@@ -181,4 +181,3 @@ class NodeParameters(Generic[Config]):
         (self.values, self.config, commit), self._pending = self._pending, None
         if commit is not None:
             commit()
-

@@ -57,8 +57,9 @@ class Readiness:
 
     def describe(self) -> str:
         how = (f"{self.loaded} loaded from the cache" if not self.compiled else
-               f"{self.compiled} compiled" + (" and cached" if self.cached else " (no writable cache: "
-                                               "set NUMBA_CACHE_DIR)") + (f", {self.loaded} loaded" if self.loaded else ""))
+               f"{self.compiled} compiled"
+               + (" and cached" if self.cached else " (no writable cache: set NUMBA_CACHE_DIR)")
+               + (f", {self.loaded} loaded" if self.loaded else ""))
         return f"numerical kernels ready in {self.seconds:.2f} s ({how})"
 
 
