@@ -183,6 +183,22 @@ def test_a_reference_on_another_clock_is_named_with_what_to_change(paper):
     assert loop.status(3.0, 0) == (WARN, loop.why_waiting())
 
 
+def test_a_reference_on_another_clock_that_comes_late_is_named_too(paper):
+    """A loaded machine: the reference node is discovered after the state waited 2 s, so the
+    loop first names the reference as missing; when it comes, stamped on wall time, the other
+    clock is named as well (a CI run beside a busy core saw only the first)."""
+    notes = []
+    loop = make_loop(paper["b"], notes)
+    x0 = tuple(paper["b"].plant.x0)
+    loop.on_state(0, x0, 0.0)
+    loop.on_state(0, x0, 2.5)
+    wall_ms = 1_797_000_000_000
+    loop.on_reference(reference_points(paper["b"], wall_ms, wall_ms + 20), 3.0)
+    loop.on_state(0, x0, 3.5)
+    assert [k for k, _, _ in notes] == ["reference_missing", "reference_wait"]
+    assert "is reference_node running" in notes[0][2] and "different clocks" in notes[1][2]
+
+
 def test_a_real_time_controller_names_a_lockstep_plant(paper):
     """A plant in lockstep re-sends the state it waits at; a real-time controller at 500 Hz
     does not answer a state between its grid times, so the loop would stall: named once."""

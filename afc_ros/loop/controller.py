@@ -110,7 +110,7 @@ class ControllerLoop:
         self._grid_ns = self._grid_index = self._due_ns = 0  # real time: see _advance_grid
         self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self._waiting_since: Optional[float] = None  # wall time a state began to wait for its reference
-        self._said: Dict[str, str] = {}  # the set-up warnings given in this episode (reference_wait, mode)
+        self._said: Dict[str, str] = {}  # set-up warnings given this episode (reference_missing, _wait, mode)
         self.starved = False  # real time: commanding zero torque because the reference ran out
         self._last_state_wall: Optional[float] = None
         self._last_update_wall: Optional[float] = None
@@ -242,9 +242,13 @@ class ControllerLoop:
             self.counters.reference_waits += 1  # a reference check that found no sample for the state yet
             self._waiting_since = self._waiting_since if self._waiting_since is not None else now
             if now - self._waiting_since > REFERENCE_WAIT_S:
-                self._say("reference_wait", self.why_waiting())
+                # two kinds: a reference node slow to be discovered is named as missing first, and
+                # when its reference then comes on another clock, that is named too
+                missing = self.references.end_ns() is None
+                self._say("reference_missing" if missing else "reference_wait", self.why_waiting())
             return None
         self.pending, self._waiting_since = None, None
+        self._said.pop("reference_missing", None)
         self._said.pop("reference_wait", None)
         if self.starved:
             self.starved = False
