@@ -17,6 +17,7 @@ from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple
 
 from .core.arm import ArmParams
 from .core.controller import AfcParams
+from .laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
 
 DOUBLE, INTEGER, BOOL, STRING = "double", "integer", "bool", "string"
 DOUBLE_ARRAY, STRING_ARRAY = "double_array", "string_array"
@@ -248,7 +249,7 @@ PLANT: Tuple[ParamSpec, ...] = (
     ParamSpec("substeps", INTEGER, 10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000),
     ParamSpec("implementation", STRING, "compiled", "Numerics: compiled (numba kernels, loaded or compiled at "
               "start-up) or reference (the readable numpy code; same results to ~1e-12, 10-20x slower)",
-              choices=("compiled", "reference")),
+              choices=IMPLEMENTATIONS),
     *_scheduling(),
     ParamSpec("disturbance.torque.enabled", BOOL, False, "Add d(t) = bias + amplitude sin(omega t + phase) (case b)"),
     _pair("disturbance.torque.bias", (2.0, 1.0), "Constant part of d(t) [N m]", low=-1e4, high=1e4),
@@ -276,8 +277,9 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
     ParamSpec("autostart", BOOL, True, "Configure and activate at start-up, so that ros2 run alone runs the loop; "
               "false: start unconfigured and wait for the lifecycle services (ros2 lifecycle set "
               "/controller_node configure, then activate), as a manager drives a ros2_control controller"),
-    ParamSpec("controller_type", STRING, "afc", "Control law: robust adaptive fuzzy, PD or computed torque",
-              choices=("afc", "pd", "ct")),
+    ParamSpec("controller_type", STRING, "afc", "Control law: " + ", ".join(f"{law.name} ({law.title})"
+                                                                            for law in LAWS.values()),
+              choices=LAW_NAMES),
     ParamSpec("control_rate", DOUBLE, 1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)",
               low=1.0, high=10000.0),
     _per_joint("lambda_gains", _AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4, low_open=True),
@@ -292,7 +294,7 @@ CONTROLLER: Tuple[ParamSpec, ...] = (
               choices=("zero", "hold")),
     ParamSpec("implementation", STRING, "compiled", "Numerics: compiled (numba kernels, loaded or compiled at "
               "start-up) or reference (the readable numpy code; same results to ~1e-12, 10-20x slower)",
-              choices=("compiled", "reference")),
+              choices=IMPLEMENTATIONS),
     ParamSpec("state_publish_rate", DOUBLE, 1000.0, "Rate of ~/state (the law's internals), on the states' "
               "time; at or above control_rate every update, 0 = never.  Every update by default: the analysis "
               "plots per-tick internals [Hz]", low=0.0, high=10000.0),

@@ -31,11 +31,12 @@ from typing import Optional, Sequence
 from .analyze import Analysis, BagRun
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
+from .laws import LAW_NAMES
 from . import scheduling
 from .params import MODES, ParameterError
 from .report import write_runs
 from .scenario import Scenario, load_scenario
-from .sim import CONTROLLERS, DEFAULT_DURATION, controllers_to_run
+from .sim import DEFAULT_DURATION, controllers_to_run
 
 STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled
 
@@ -183,7 +184,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=MODES, help="time mode of plant and controller (default: the files' plant mode)")
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
     p.add_argument("--real-time-factor", type=float, default=1.0, help="realtime mode: sim s per wall s (0 = max)")
-    p.add_argument("--controller", nargs="+", choices=CONTROLLERS + ("all",),
+    p.add_argument("--controller", nargs="+", choices=LAW_NAMES + ("all",),
                    help="control law(s), one pipeline run each (default: the file's controller_type)")
     return p
 

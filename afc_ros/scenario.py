@@ -23,12 +23,12 @@ import yaml
 
 from .config import CONFIGS, ControllerConfig, PlantConfig, ReferenceConfig
 from .core.arm import TwoLinkArm
-from .core.baselines import ComputedTorqueController, PdController
-from .core.controller import PAPER_LITERAL, AdaptiveFuzzyController
+from .core.controller import PAPER_LITERAL
 from .core.disturbance import RandomTorqueNoise, SumOfDisturbances
 from .core.fuzzy import FuzzyBasis
 from .core.plant import Plant
 from .core.tracking import Controller
+from .laws import LAW_NAMES, LAWS, PLANT
 from .params import ALL_NODES, ROS_BUILTIN, SCHEMAS, TOOLS, ParameterError, validate
 
 NODES = tuple(SCHEMAS)
@@ -187,37 +187,20 @@ def build_plant(c: PlantConfig) -> Plant:
     if c.noise is not None:
         parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
-    plant = _compiled("CompiledPlant") if c.implementation == "compiled" else Plant
-    return plant(c.arm, c.step_size, c.substeps, disturbance, c.payload, c.effort_limit)
+    return PLANT.cls(c.implementation)(c.arm, c.step_size, c.substeps, disturbance, c.payload, c.effort_limit)
 
 
 def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Controller:
     """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
     kind = kind or c.controller_type
-    compiled = c.implementation == "compiled"
-    lam, k0 = c.afc.lam, c.afc.k0
-    if kind == "afc":
+    if kind not in LAWS:
+        raise ParameterError(f"controller_type must be one of {', '.join(LAW_NAMES)}, got {kind!r}")
+    law, lam, k0 = LAWS[kind], c.afc.lam, c.afc.k0
+    cls = law.numerics.cls(c.implementation)
+    if not law.model_based:  # afc: the rule base from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * len(lam), c.fuzzy.centers, c.fuzzy.width)
-        law = _compiled("CompiledAdaptiveFuzzyController") if compiled else AdaptiveFuzzyController
-        return law(c.afc, basis, c.control_period, c.effort_limit)
+        return cls(c.afc, basis, c.control_period, c.effort_limit)
     if len(lam) != 2:
         raise ParameterError(f"controller_node.controller_type: {kind} uses the two-link arm's model (model.*), so "
                              f"joint_names must name 2 joints, not {len(lam)}; afc works for any number")
-    model = TwoLinkArm(c.model)
-    if kind == "ct":
-        law = _compiled("CompiledComputedTorqueController") if compiled else ComputedTorqueController
-        return law(model, lam, k0, c.effort_limit)
-    if kind == "pd":
-        law = _compiled("CompiledPdController") if compiled else PdController
-        return law(model, lam, k0, c.effort_limit)
-    raise ParameterError(f"controller_type must be one of afc, pd, ct, got {kind!r}")
-
-
-def _compiled(name: str) -> type:
-    """A class of core.compiled, imported only when asked for (it imports numba and prepares
-    the kernels); a missing numba is a configuration error naming the parameter."""
-    try:
-        from .core import compiled
-    except ImportError as exc:
-        raise ParameterError(f"implementation: compiled: {exc}") from None
-    return getattr(compiled, name)
+    return cls(TwoLinkArm(c.model), lam, k0, c.effort_limit)

@@ -19,18 +19,17 @@ from pathlib import Path
 from typing import List, Optional, Sequence
 
 from .core.simulate import SimResult, simulate
+from .laws import LAW_NAMES
 from .params import ParameterError
 from .report import run_metrics, write_runs
 from .scenario import PAPER_LITERAL_OVERRIDES, Scenario, build_controller, build_plant, load_scenario
-
-CONTROLLERS = ("afc", "pd", "ct")
 
 
 def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:
     """--controller values ('all' = every law), or the scenario's controller_type."""
     if not requested:
         return [default]
-    return list(CONTROLLERS) if "all" in requested else list(dict.fromkeys(requested))
+    return list(LAW_NAMES) if "all" in requested else list(dict.fromkeys(requested))
 
 
 DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
@@ -50,8 +49,9 @@ def run_offline(scenario: Scenario, kind: str, duration: float, implementation: 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m afc_ros.sim", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario", type=Path, help="scenario file (a ROS 2 parameter file, config/scenarios/*.yaml)")
-    p.add_argument("--controller", nargs="+", choices=CONTROLLERS + ("all",),
-                   help="control law(s) to run (default: the file's controller_type; 'all' = afc pd ct)")
+    p.add_argument("--controller", nargs="+", choices=LAW_NAMES + ("all",),
+                   help="control law(s) to run (default: the file's controller_type; 'all' = "
+                        + " ".join(LAW_NAMES) + ")")
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="simulated time [s] (default 20)")
     p.add_argument("--out", type=Path, help="run directory for metrics.json and figures")
     p.add_argument("--params-file", action="append", default=[], metavar="FILE", dest="layers",

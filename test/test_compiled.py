@@ -20,6 +20,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.reference import ReferenceSample
+from afc_ros.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS, PLANT
 from afc_ros.scenario import build_controller, build_plant, load_scenario
 
 from conftest import SCENARIOS
@@ -34,6 +35,21 @@ def _pair(scenario, kind: str):
         plant = replace(scenario.plant, implementation=impl)
         loops[impl] = (build_plant(plant), build_controller(controller, kind), plant.x0)
     return loops
+
+
+def test_every_registered_law_builds_in_both_implementations(paper):
+    """The registry the declarations, builders and CLIs share: each law's compiled twin exists
+    and is what the builder makes; controller_type's choices are the registry's."""
+    for implementation in IMPLEMENTATIONS:
+        assert build_plant(replace(paper["b"].plant, implementation=implementation)).__class__ is \
+            PLANT.cls(implementation)
+        for name in LAW_NAMES:
+            law = build_controller(replace(paper["b"].controller, implementation=implementation), name)
+            expected = LAWS[name].numerics.cls(implementation)
+            assert type(law) is expected and expected.__name__.startswith(
+                "Compiled" if implementation == "compiled" else expected.__name__)
+    assert LAWS["afc"].numerics.cls("compiled") is CompiledAdaptiveFuzzyController
+    assert LAWS["afc"].numerics.cls("reference") is AdaptiveFuzzyController
 
 
 @pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])

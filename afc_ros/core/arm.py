@@ -9,7 +9,7 @@ general solvers, and the integrator is called 10 times per control period.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
@@ -35,9 +35,6 @@ class ArmParams:
     i1: float = 0.11
     ie: float = 0.23
     de: float = math.pi / 6.0
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 class TwoLinkArm:

@@ -28,8 +28,6 @@ from .plant import Plant, not_finite
 from .reference import ReferenceSample
 from .tracking import ControlOutput
 
-IMPLEMENTATIONS = ("compiled", "reference")
-
 
 def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
     return np.zeros(m) if effort_limit is None else np.array(effort_limit, dtype=np.float64)

@@ -1,0 +1,68 @@
+"""The control laws and the two numerics, registered once.
+
+The parameter declarations (``controller_type`` and ``implementation`` choices, params.py),
+the builders (scenario.build_controller, build_plant) and the command-line tools
+(``--controller`` of afc_ros.sim and afc_ros.run) read this table, so a law is added in one
+place.  Each law has its readable numpy class (core) and its numba twin (core.compiled),
+which must agree to ~1e-12 (test/test_compiled.py).
+
+No rclpy and no numba at import: core.compiled, which loads the kernels, is imported only
+when a compiled class is asked for, and a missing numba is then a configuration error
+naming the parameter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Callable, Dict, Tuple
+
+from .core.baselines import ComputedTorqueController, PdController
+from .core.controller import AdaptiveFuzzyController
+from .core.plant import Plant
+
+IMPLEMENTATIONS: Tuple[str, ...] = ("compiled", "reference")
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """One component in both implementations: the reference class, and how to find its
+    compiled twin in core.compiled."""
+
+    reference: type
+    compiled: Callable[[ModuleType], type]
+
+    def cls(self, implementation: str) -> type:
+        return self.compiled(compiled_module()) if implementation == "compiled" else self.reference
+
+
+@dataclass(frozen=True)
+class Law:
+    name: str  # the controller_type value
+    title: str  # for parameter descriptions and help texts
+    numerics: Numerics
+    model_based: bool  # uses the two-link arm's model (model.*): 2 joints only
+
+
+LAWS: Dict[str, Law] = {law.name: law for law in (
+    Law("afc", "robust adaptive fuzzy",
+        Numerics(AdaptiveFuzzyController, lambda m: m.CompiledAdaptiveFuzzyController), model_based=False),
+    Law("pd", "PD, gains matched on the model at q2 = 0", Numerics(PdController, lambda m: m.CompiledPdController),
+        model_based=True),
+    Law("ct", "computed torque", Numerics(ComputedTorqueController, lambda m: m.CompiledComputedTorqueController),
+        model_based=True),
+)}
+LAW_NAMES: Tuple[str, ...] = tuple(LAWS)
+
+PLANT = Numerics(Plant, lambda m: m.CompiledPlant)
+
+
+def compiled_module() -> ModuleType:
+    """core.compiled, imported on first use (it imports numba and prepares the kernels)."""
+    try:
+        from .core import compiled
+    except ImportError as exc:
+        from .params import ParameterError
+
+        raise ParameterError(f"implementation: compiled: {exc}") from None
+    return compiled
