@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import gc
+import math
 import signal
 import sys
 import threading
@@ -20,6 +21,7 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 
 from .. import scheduling
+from ..loop import WARN
 from ..params import ParameterError
 from . import dds, qos, ros_params
 
@@ -44,6 +46,30 @@ def log_numerics(node: Node, implementation: str) -> None:
         node.get_logger().info(kernels.ready().describe())
     else:
         node.get_logger().info("numerics: the reference implementation (numpy)")
+
+
+class LoopLog:
+    """A loop's notifications (``notify(kind, level, text)``) in a node's log: each kind of
+    ``throttled`` (None: every kind) at most every ``period_s`` wall seconds, for what can come
+    at every tick; the others each time.  Warnings and information only: an ERROR is the
+    node's to act on (it stops the clock, reports at once)."""
+
+    def __init__(self, node: Node, throttled: Optional[Sequence[str]] = None, period_s: float = 5.0) -> None:
+        self._logger = node.get_logger()
+        self._throttled = None if throttled is None else frozenset(throttled)
+        self._period_s = period_s
+        self._said: Dict[str, float] = {}  # kind -> wall time it was last logged
+
+    def __call__(self, kind: str, level: int, text: str) -> None:
+        if self._throttled is None or kind in self._throttled:
+            now = time.monotonic()
+            if now - self._said.get(kind, -math.inf) < self._period_s:
+                return
+            self._said[kind] = now
+        if level == WARN:  # one call site per severity: rclpy's logger refuses a site changing it
+            self._logger.warning(text)
+        else:
+            self._logger.info(text)
 
 
 class Health:

@@ -30,7 +30,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..config import ControllerConfig
 from ..core.timing import ns_to_seconds
-from ..loop import ERROR, OK, WARN
+from ..loop import ERROR, OK
 from ..loop.controller import Command, ControllerLoop, StaleState
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
 from ..params import ParameterError
@@ -38,8 +38,8 @@ from ..scenario import build_controller
 from ..scheduling import Scheduling
 from . import qos
 from .any_publisher import AnyPublisherSubscription
-from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_ack_every, loop_scheduling,
-                     on_time_jump_back, publisher_names, run_node, steady_clock)
+from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
+                     loop_scheduling, on_time_jump_back, publisher_names, run_node, steady_clock)
 from .outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
@@ -58,7 +58,7 @@ class ControllerNode(LifecycleNode):
         self.loop: Optional[ControllerLoop] = None
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
-        self._said_off_period = -1e9  # wall time the off-period warning was last logged
+        self._log = LoopLog(self, throttled=("off_period",))  # states off the period can come at every tick
         self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
         self._why_not_configured = ""
         self.health = Health(self, "control loop")  # in every lifecycle state: says which one
@@ -267,15 +267,7 @@ class ControllerNode(LifecycleNode):
                                                  f"call {self.get_fully_qualified_name()}/reset_trip"))
             self.publish_diagnostics()
             return
-        if kind == "off_period":
-            now = time.monotonic()
-            if now - self._said_off_period < 5.0:
-                return
-            self._said_off_period = now
-        if level == WARN:  # one call site per severity: rclpy's logger refuses a site changing it
-            self.get_logger().warning(text)
-        else:
-            self.get_logger().info(text)
+        self._log(kind, level, text)
 
     # ------------------------------------------------------------------ parameters
     def _prepare_params(self, new: ControllerConfig) -> Callable[[], None]:

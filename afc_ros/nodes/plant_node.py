@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, Dict, Iterable, Optional, Sequence
+from typing import Callable, Iterable, Optional, Sequence
 
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -20,14 +20,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from ..config import PlantConfig
-from ..loop import ERROR, WARN
+from ..loop import ERROR
 from ..loop.plant import PlantLoop, State
 from ..messages import Rejected, command_to_effort
 from ..scenario import build_plant
 from ..scheduling import Scheduling
 from . import qos
-from .common import (AckWindow, Health, MatchGate, NamedSubscriber, log_numerics, loop_ack_every, loop_scheduling,
-                     publisher_names, run_node, steady_clock)
+from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
+                     loop_scheduling, publisher_names, run_node, steady_clock)
 from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -45,7 +45,7 @@ class PlantNode(Node):
         log_numerics(self, c.implementation)
         self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
-        self._said: Dict[str, float] = {}  # notification kind -> wall time it was last logged
+        self._log = LoopLog(self)  # every kind at most every 5 s
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self._state_out = JointStateOut(self.joints)
@@ -162,7 +162,7 @@ class PlantNode(Node):
 
     def _notify(self, kind: str, level: int, text: str) -> None:
         """The loop's notifications in the log: a divergence at once, with the clock stopped and
-        a /diagnostics report; warnings at most every 5 s per kind."""
+        a /diagnostics report; the others at most every 5 s per kind."""
         if level == ERROR:
             for timer in (self._step_timer, self._grace_timer):
                 if timer is not None:
@@ -170,14 +170,7 @@ class PlantNode(Node):
             self.get_logger().error(text)
             self.publish_diagnostics()
             return
-        now = time.monotonic()
-        if now - self._said.get(kind, -1e9) < 5.0:
-            return
-        self._said[kind] = now
-        if level == WARN:  # one call site per severity: rclpy's logger refuses a site changing it
-            self.get_logger().warning(text)
-        else:
-            self.get_logger().info(text)
+        self._log(kind, level, text)
 
     # ------------------------------------------------------------------ parameters
     def _prepare_params(self, new: PlantConfig) -> Callable[[], None]:
