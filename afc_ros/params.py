@@ -406,15 +406,24 @@ ALL_NODES: Dict[str, Tuple[ParamSpec, ...]] = {**SCHEMAS, **TOOLS}
 QOS_OVERRIDES = "qos_overrides."  # rclpy's own (e.g. of /parameter_events): accepted, not ours to check
 
 
-def check_known(node: str, keys: Iterable[str], source: str) -> None:
-    """Every key is a parameter ``node`` declares (or rclpy does); ParameterError naming
-    ``source``, the node and the key, with a "did you mean" hint, otherwise."""
-    specs = {s.name for s in ALL_NODES[node]}
+def check_known(node: str, keys: Iterable[str], source: Optional[str] = None, *, any_node: bool = False,
+                name: Optional[str] = None) -> None:
+    """Every key is a parameter ``node`` declares or, with ``any_node``, one that some node of
+    the package declares (the rule for a /** section, which reaches every node); rclpy's own
+    are always allowed.  Otherwise ParameterError "[source: ]name: unknown parameter 'key'"
+    (``name`` defaults to ``node``) with the closest of ``node``'s names (and rclpy's) as a hint.
+
+    The one check of unknown keys: of scenario files offline (scenario.py), of a node's own
+    sections of its --params-file and of whatever else reached rclpy (nodes/ros_params.py).
+    """
+    own = [s.name for s in ALL_NODES[node]]
+    known = {s.name for specs in ALL_NODES.values() for s in specs} if any_node else set(own)
     for key in keys:
-        if key not in specs and key not in ROS_BUILTIN and not key.startswith(QOS_OVERRIDES):
-            close = difflib.get_close_matches(key, list(specs), n=1)
+        if key not in known and key not in ROS_BUILTIN and not key.startswith(QOS_OVERRIDES):
+            close = difflib.get_close_matches(key, own + list(ROS_BUILTIN), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ParameterError(f"{source}: {node}: unknown parameter '{key}'{hint}")
+            prefix = f"{source}: " if source else ""
+            raise ParameterError(f"{prefix}{name or node}: unknown parameter '{key}'{hint}")
 
 
 def validate(node: str, values: Mapping[str, Any], source: str, sizes: bool = True) -> Dict[str, Any]:

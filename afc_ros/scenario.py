@@ -29,7 +29,7 @@ from .core.fuzzy import FuzzyBasis
 from .core.plant import Plant
 from .core.tracking import Controller
 from .laws import LAW_NAMES, LAWS, PLANT
-from .params import ALL_NODES, ROS_BUILTIN, SCHEMAS, TOOLS, ParameterError, validate
+from .params import ALL_NODES, ROS_BUILTIN, SCHEMAS, TOOLS, ParameterError, check_known, validate
 
 NODES = tuple(SCHEMAS)
 
@@ -90,9 +90,7 @@ def node_parameters(doc: Mapping[str, Any], node: str, source: str, schema: Opti
     if len(own) > 1:
         raise ParameterError(f"{source}: several sections for {node}: {', '.join(str(k) for k, _ in own)}")
     declared = {s.name for s in ALL_NODES[schema]} | set(ROS_BUILTIN)
-    for key in wildcard:
-        if not any(key in {s.name for s in specs} for specs in ALL_NODES.values()) and key not in ROS_BUILTIN:
-            validate(schema, {key: wildcard[key]}, source)  # raises: unknown parameter, with a hint
+    check_known(schema, wildcard, source, any_node=True)
     return {**{k: v for k, v in wildcard.items() if k in declared}, **(own[0][1] if own else {})}
 
 

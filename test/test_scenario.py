@@ -51,6 +51,8 @@ def test_paper_files_write_every_float_as_a_float():
         ("plant_node:\n  step_size: 0.001\n", r"plant_node: expected a 'ros__parameters:' mapping"),
         ("plant_node:\n  ros__parameters:\n    step_size: [0.001\n", r"line \d+: not valid YAML"),
         ("- just a list\n", r"expected a mapping of node names"),
+        ("/**:\n  ros__parameters:\n    use_sim_tme: true\n",
+         r"unknown parameter 'use_sim_tme' \(did you mean 'use_sim_time'\?\)"),
     ],
 )
 def test_invalid_files_name_the_file_key_and_rule(tmp_path, body, match):

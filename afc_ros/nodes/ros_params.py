@@ -15,7 +15,6 @@ parameters refuses a start and a runtime change alike.
 from __future__ import annotations
 
 import array
-import difflib
 import math
 from typing import Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple, TypeVar
 
@@ -24,8 +23,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..params import (ALL_NODES, BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, ROS_BUILTIN, STRING, STRING_ARRAY,
-                      QOS_OVERRIDES, ParameterError, ParamSpec, check_joint_sizes, check_known)
+from ..params import (ALL_NODES, BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError,
+                      ParamSpec, check_joint_sizes, check_known)
 from ..scenario import node_parameters, read_params_file
 
 _ROS_TYPE = {
@@ -124,12 +123,7 @@ class NodeParameters(Generic[Config]):
         """
         overrides = getattr(self._node, "_parameter_overrides", {})
         # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
-        known = {s.name for specs in ALL_NODES.values() for s in specs} | set(ROS_BUILTIN)
-        unknown = sorted(n for n in overrides if n not in known and not n.startswith(QOS_OVERRIDES))
-        if unknown:
-            close = difflib.get_close_matches(unknown[0], list(self._specs), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ParameterError(f"{self._node.get_name()}: unknown parameter '{unknown[0]}'{hint}")
+        check_known(self._schema, sorted(overrides), any_node=True, name=self._node.get_name())
 
     def _refuse_misplaced(self) -> None:
         """A key in this node's own section of a --params-file that this node does not declare
