@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from afc_ros.core import kernels
+from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
 from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
@@ -91,7 +91,7 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     args = ap.parse_args()
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.processor() or platform.machine()}")
-    ready = kernels.ready()
+    ready = compiled.ready()
     print(ready.describe())
     a, b = load_scenario(SCENARIOS / "paper_a.yaml"), load_scenario(SCENARIOS / "paper_b.yaml")
     period_us = b.control_period * 1e6

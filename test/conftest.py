@@ -100,9 +100,9 @@ def spin_until(spin_once: Callable[[], None], done: Callable[[], bool], what: Un
 def numba_cache():
     """Compile (or load) the kernels once before any test: node processes started by the
     tests then load them from the cache instead of each compiling for seconds."""
-    from afc_ros.core import kernels
+    from afc_ros.core import compiled
 
-    return kernels.ready()
+    return compiled.ready()
 
 
 def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:

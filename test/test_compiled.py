@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from afc_ros.core import kernels
+from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
@@ -147,7 +147,7 @@ def test_record_false_changes_nothing_but_the_internals(paper, implementation, k
 
 def test_no_compilation_after_ready():
     """Arguments of another type raise instead of compiling inside the loop."""
-    assert kernels.ready().compiled + kernels.ready().loaded >= 4
+    assert compiled.ready().compiled + compiled.ready().loaded >= 4
     with pytest.raises(TypeError):
         afc_kernel.afc_update(np.zeros(10, dtype=np.float32), np.zeros(1), np.zeros((6, 1)), np.zeros(1))
 

@@ -16,7 +16,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import kernels
-from .arm import TwoLinkArm
+from .arm import ArmParams, TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams
 from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
@@ -27,6 +27,27 @@ from .kernels import baselines as baseline_kernels
 from .plant import Plant, not_finite
 from .reference import ReferenceSample
 from .tracking import ControlOutput
+
+
+def ready() -> kernels.Readiness:
+    """The kernels compiled or loaded from numba's cache, once per process (kernels.ready)."""
+    return kernels.ready(_warm_up)
+
+
+def _warm_up() -> None:
+    """One call of every kernel with the argument types the loop uses, its arguments built by
+    this module's own layout functions from small real design objects."""
+    m = 2
+    basis = FuzzyBasis.uniform(2 * m, [-1.25, 0.0, 1.25], 0.5)
+    design = afc_design(AfcParams(), basis, 1e-3, np.zeros(m), internals=True)
+    work = np.zeros(1 + afc_kernel.out_size(m) + basis.n_rules)
+    work[0] = 0.01
+    afc_kernel.afc_update(np.zeros(5 * m), design, np.zeros((m + m * m, basis.n_rules)), work)
+    out, k2, lim = np.zeros(5), np.eye(2), np.zeros(2)
+    baseline_kernels.pd_update(np.zeros(10), k2, k2, lim, lim, out)
+    baseline_kernels.ct_update(np.zeros(10), np.ones(4), lim, lim, lim, out)
+    arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, plant_config(Plant(ArmParams(), 1e-3, 1)), np.zeros((2, 2)),
+                            np.zeros(4))
 
 
 def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
@@ -62,7 +83,7 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
 
     def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float,
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        kernels.ready()
+        ready()
         m = params.n_joints
         self._limit = _limits(effort_limit, m)
         self._inp = np.empty(5 * m)
@@ -99,7 +120,7 @@ class _CompiledBaseline:
     limit, and one kernel call per update (layout in afc_ros.core.kernels.baselines)."""
 
     def _buffers(self, effort_limit: Optional[Sequence[float]]) -> None:
-        kernels.ready()
+        ready()
         self._limit = _limits(effort_limit, 2)
         self._inp, self._out = np.empty(10), np.zeros(5)
 
@@ -178,7 +199,7 @@ class CompiledPlant(Plant):
     """Plant whose period runs in one kernel call (arm_kernel.plant_period)."""
 
     def __init__(self, *args, **kwargs) -> None:
-        kernels.ready()
+        ready()
         super().__init__(*args, **kwargs)
         self._cfg = plant_config(self)
         self._noise = next((p for p in _disturbance_parts(self) if isinstance(p, RandomTorqueNoise)), None)

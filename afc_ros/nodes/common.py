@@ -41,9 +41,9 @@ def log_numerics(node: Node, implementation: str) -> None:
     """Say which numerics the node runs and, compiled, how long the kernels took to be ready
     (compiled now, or loaded from numba's cache)."""
     if implementation == "compiled":
-        from ..core import kernels
+        from ..core import compiled
 
-        node.get_logger().info(kernels.ready().describe())
+        node.get_logger().info(compiled.ready().describe())
     else:
         node.get_logger().info("numerics: the reference implementation (numpy)")
 

@@ -5,7 +5,8 @@ The readable numpy/Python classes of afc_ros.core stay the reference implementat
 document the equations); afc_ros.core.compiled wraps these kernels behind the same
 interfaces and test/test_compiled.py holds the two together over whole runs.
 
-Kernels compile lazily, once, in :func:`ready`: the first call of a process compiles them or
+Kernels compile lazily, once, in :func:`ready` (afc_ros.core.compiled.ready supplies the
+warm-up): the first call of a process compiles them or
 loads them from numba's cache (``NUMBA_CACHE_DIR`` if set, else next to these files, else
 ``~/.cache/numba``; with no writable place they compile in memory at every start).  After
 ``ready`` no kernel compiles again: a call with other argument types raises TypeError
@@ -67,16 +68,16 @@ _lock = threading.Lock()
 _readiness: Optional[Readiness] = None
 
 
-def ready() -> Readiness:
-    """Compile or load every kernel (once per process) by running each on a small case of
-    the exact argument types the loop uses, then forbid further compilation."""
+def ready(warm_up: Callable[[], None]) -> Readiness:
+    """Compile or load every kernel (once per process) by running ``warm_up``, which calls
+    each on a small case of the exact argument types the loop uses, then forbid further
+    compilation.  The caller supplies it (afc_ros.core.compiled.ready, the kernels' only
+    caller, which owns their argument layouts), so this package imports nothing above it."""
     global _readiness
     with _lock:
         if _readiness is None:
-            from . import warmup
-
             start = time.perf_counter()
-            warmup.run_all()
+            warm_up()
             loaded = sum(sum(k.stats.cache_hits.values()) for k in _KERNELS)
             compiled = sum(sum(k.stats.cache_misses.values()) for k in _KERNELS)
             for k in _KERNELS:

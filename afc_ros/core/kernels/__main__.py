@@ -1,5 +1,6 @@
-"""python -m afc_ros.core.kernels: compile the kernels into numba's cache (make venv runs it)."""
+"""python -m afc_ros.core.kernels: compile the kernels into numba's cache (make venv and
+setup.py install/develop run it)."""
 
-from . import ready
+from ..compiled import ready
 
 print(ready().describe())
