@@ -349,14 +349,16 @@ def loop_scheduling(node: Node, wanted: scheduling.Scheduling, lockstep: bool) -
     return scheduling.Scheduling(cpus=wanted.cpus)
 
 
-def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, *,
+def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None, *,
              executor: Optional[Callable[[], Any]] = None, until: Optional[Callable[[], bool]] = None,
              on_stop: Optional[Callable[[Node, Any], None]] = None,
              schedule: Optional[Callable[[Node], scheduling.Scheduling]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
 
-    ``executor``: a factory for another executor than the EventsExecutor (the recorder
-    needs MessageInfo, which only the classic executors deliver).  ``until``: also stop
+    ``factory(params_files=...)`` makes the node, given the command line's --params-file files
+    (its NodeParameters checks their sections for misplaced keys).  ``executor``: a factory for
+    another executor than the EventsExecutor (the recorder needs MessageInfo, which only the
+    classic executors deliver).  ``until``: also stop
     when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
     before the node is destroyed (the recorder drains what DDS still holds).  ``schedule(node)``:
     the process's scheduling (thread_priority & co.), applied once the node and its DDS threads
@@ -373,9 +375,9 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None, 
         signal.signal(sig, lambda *_: stop.set())
     dds.configure()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    ros_params.use_command_line(sys.argv if args is None else args)
+    files = ros_params.params_files(sys.argv if args is None else args)
     try:
-        node = factory()
+        node = factory(params_files=files)
     except ParameterError as exc:
         rclpy.logging.get_logger("afc_ros").fatal(f"refusing to start: {exc}")
         rclpy.try_shutdown()

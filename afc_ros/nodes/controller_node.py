@@ -48,10 +48,10 @@ TICK_S = 0.005  # wall seconds between checks for the first command/update held 
 
 
 class ControllerNode(LifecycleNode):
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params)
+        self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params, params_files)
         self.joints = self.params.config.joint_names  # a tuple: the key of the joint-order lookup
         self.lifecycle_state = "unconfigured"
         self.law: Any = None  # made by on_configure, with the loop and the topics

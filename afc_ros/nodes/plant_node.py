@@ -35,10 +35,10 @@ POLL_S = 0.02
 
 
 class PlantNode(Node):
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("plant_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "plant_node", PlantConfig.from_params)
+        self.params = NodeParameters(self, "plant_node", PlantConfig.from_params, params_files)
         c = self.params.config
         self.joints = list(c.joint_names)
         plant = build_plant(c)  # compiled: the kernels are ready before any message

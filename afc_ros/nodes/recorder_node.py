@@ -129,10 +129,10 @@ class RecorderNode(Node):
     """
 
     def __init__(self, *, message_info: bool = False, custom_data: Optional[Mapping[str, str]] = None,
-                 **kwargs) -> None:
+                 params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("recorder_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "recorder_node", RecorderConfig.from_params)
+        self.params = NodeParameters(self, "recorder_node", RecorderConfig.from_params, params_files)
         c = self.params.config
         self.counts: Dict[str, TopicCounts] = {}
         self.subscriptions_by_topic: Dict[str, Tuple[Any, QoSProfile]] = {}  # name -> (subscription, its QoS)
@@ -346,8 +346,8 @@ def main(args: Optional[Sequence[str]] = None) -> None:
     """Exit status 0, 2 on a refused start, 1 when messages were lost (the bag is still finalised)."""
     made: List[RecorderNode] = []
 
-    def make() -> RecorderNode:
-        made.append(RecorderNode(message_info=True))
+    def make(params_files: Sequence[str]) -> RecorderNode:
+        made.append(RecorderNode(message_info=True, params_files=params_files))
         return made[0]
 
     status = run_node(make, args, executor=SingleThreadedExecutor,

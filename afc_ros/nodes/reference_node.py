@@ -30,10 +30,10 @@ CATCH_UP_S = 0.01  # wall seconds between safety-net checks for a missed publish
 
 
 class ReferenceNode(Node):
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "reference_node", ReferenceConfig.from_params)
+        self.params = NodeParameters(self, "reference_node", ReferenceConfig.from_params, params_files)
         c = self.params.config
         self.joints = list(c.joint_names)
         self.step_ns = seconds_to_ns(c.sample_period)

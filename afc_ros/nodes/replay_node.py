@@ -55,10 +55,10 @@ def recorded_qos(offered: List[Dict]) -> QoSProfile:
 
 
 class ReplayNode(Node):
-    def __init__(self, bag: Path, **kwargs) -> None:
+    def __init__(self, bag: Path, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("replay_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "replay_node", ReplayConfig.from_params)
+        self.params = NodeParameters(self, "replay_node", ReplayConfig.from_params, params_files)
         c = self.params.config
         self.bag = Path(bag)
         try:
@@ -164,8 +164,8 @@ def main(args: Optional[Sequence[str]] = None) -> None:
         sys.exit(2)
     holder: List[ReplayNode] = []
 
-    def make() -> ReplayNode:
-        holder.append(ReplayNode(Path(argv[0])))
+    def make(params_files: Sequence[str]) -> ReplayNode:
+        holder.append(ReplayNode(Path(argv[0]), params_files=params_files))
         return holder[0]
 
     sys.exit(run_node(make, args, until=lambda: bool(holder) and holder[0].finished.is_set()))

@@ -59,16 +59,8 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return d
 
 
-_command_line: List[str] = []  # the process's arguments (run_node), whose --params-file files are checked
-
-
-def use_command_line(argv: Sequence[str]) -> None:
-    """What an executable was started with (run_node calls this): NodeParameters reads the
-    ``--params-file`` files in it with the offline loader's rules."""
-    _command_line[:] = list(argv)
-
-
 def params_files(argv: Sequence[str]) -> List[str]:
+    """The ``--params-file`` files of a command line (run_node gives them to the node)."""
     return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
 
 
@@ -91,8 +83,10 @@ class NodeParameters(Generic[Config]):
     enforce before this class is asked.
     """
 
-    def __init__(self, node: Node, schema: str, build: Callable[[Mapping[str, Any]], Config]) -> None:
+    def __init__(self, node: Node, schema: str, build: Callable[[Mapping[str, Any]], Config],
+                 params_files: Sequence[str] = ()) -> None:
         self._node, self._schema = node, schema
+        self._params_files = tuple(params_files)  # the executable's --params-file files, checked for misplaced keys
         self._specs = {s.name: s for s in ALL_NODES[schema]}
         self._build = build
         self._prepare: Optional[Prepare] = None
@@ -132,7 +126,7 @@ class NodeParameters(Generic[Config]):
         would take it as an override nobody reads.  Keys only, file by file; the values are
         the declarations' to check, on the merged files, as rcl merges them."""
         name, fqn = self._node.get_name(), self._node.get_fully_qualified_name().strip("/")
-        for path in params_files(_command_line):
+        for path in self._params_files:
             doc = read_params_file(path)
             mine = {k: v for k, v in doc.items() if str(k).strip("/") in ("**", name, fqn)}
             check_known(self._schema, node_parameters(mine, name, path, schema=self._schema), path)
