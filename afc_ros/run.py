@@ -41,23 +41,6 @@ from .sim import DEFAULT_DURATION, controllers_to_run
 STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled
 
 
-def _ros():
-    """rclpy and the nodes, imported late so that --help and argument errors need no ROS."""
-    import rclpy
-    from rclpy.parameter import Parameter
-
-    from .nodes import dds
-    from .nodes.common import events_executor as EventsExecutor, release_heap, settle_heap
-    from .nodes.controller_node import ControllerNode
-    from .nodes.plant_node import PlantNode
-    from .nodes.recorder_node import RecorderNode
-    from .nodes.reference_node import ReferenceNode
-
-    dds.configure()  # before rclpy.init: the package's Fast DDS profile, as the executables have it
-    return rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode, \
-        RecorderNode
-
-
 class Watch:
     """Progress of a run, read off the plant node between spins: done, diverged, stalled?"""
 
@@ -93,8 +76,18 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
 
     ``ros_args`` are extra ``--ros-args`` for every node (remappings, ``-r __ns:=/arm1``).
     """
-    (rclpy, EventsExecutor, settle_heap, release_heap, Parameter, PlantNode, ControllerNode, ReferenceNode,
-     RecorderNode) = _ros()
+    # rclpy and the nodes imported here, so that --help and argument errors need no ROS
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from .nodes import dds
+    from .nodes.common import events_executor, release_heap, settle_heap
+    from .nodes.controller_node import ControllerNode
+    from .nodes.plant_node import PlantNode
+    from .nodes.recorder_node import RecorderNode
+    from .nodes.reference_node import ReferenceNode
+
+    dds.configure()  # before rclpy.init: the package's Fast DDS profile, as the executables have it
     step_ns = seconds_to_ns(scenario.plant.step_size)
     if mode == "lockstep":
         check_lockstep_periods(scenario.control_period, scenario.plant.step_size)
@@ -110,7 +103,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     # the recorder is in this process, subscribed before anything publishes: nothing to wait for
     # (and a lockstep back-pressure wait would block the one thread that drains the recorder)
     no_wait = Parameter("wait_for_node", value="")
-    common = dict(context=context)
+    common = dict(context=context, params_files=scenario.params_files)  # checked as the executables check theirs
     nodes, executor, recorder = [], None, None
     wall = 0.0
     realtime = contextlib.ExitStack()  # the process's real-time scheduling while the loop runs
@@ -130,7 +123,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
                 PlantNode(parameter_overrides=plant_overrides, **common)]
         reference, plant = loop[0], loop[-1]
         nodes += loop
-        executor = EventsExecutor(context=context)
+        executor = events_executor(context=context)
         for node in nodes:
             executor.add_node(node)
         settle_heap()

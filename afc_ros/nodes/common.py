@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import gc
+import importlib
 import math
 import signal
 import sys
@@ -46,6 +47,13 @@ def log_numerics(node: Node, implementation: str) -> None:
         node.get_logger().info(compiled.ready().describe())
     else:
         node.get_logger().info("numerics: the reference implementation (numpy)")
+
+
+def message_class(type_name: str) -> type:
+    """``sensor_msgs/msg/JointState`` -> the generated Python class (what a bag's topic names:
+    the recorder subscribes, the replay publishes by it)."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 class LoopLog:

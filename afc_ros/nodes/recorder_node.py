@@ -20,7 +20,6 @@
 from __future__ import annotations
 
 import datetime
-import importlib
 import struct
 import sys
 import time
@@ -40,7 +39,7 @@ from ..config import RecorderConfig
 from ..params import ParameterError
 from ..loop import ERROR, OK
 from . import qos
-from .common import Health, run_node, steady_clock
+from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1
@@ -48,12 +47,6 @@ DISCOVERY_PERIOD_S = 0.1
 #: its wait set for every message it hands over, which costs more than recording one; taking
 #: what else is queued at once makes a backlog cheaper to clear instead of dearer.
 BATCH = 256
-
-
-def message_class(type_name: str) -> type:
-    """``sensor_msgs/msg/JointState`` -> the generated Python class."""
-    pkg, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 def qos_document(profile: QoSProfile) -> Dict[str, Any]:

@@ -32,9 +32,8 @@ from ..config import ReplayConfig
 from ..params import ParameterError
 from ..loop import OK
 from . import qos
-from .common import Health, run_node, steady_clock
+from .common import Health, message_class, run_node, steady_clock
 from .outgoing import ns_to_stamp
-from .recorder_node import message_class
 from .ros_params import NodeParameters
 
 MATCH_TIMEOUT_S = 30.0
