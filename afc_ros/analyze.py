@@ -38,7 +38,7 @@ import sys
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -54,6 +54,53 @@ ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 LOOP_STATUSES = (": control loop", ": plant")  # the status names of controller_node and plant_node
+
+
+@dataclass(frozen=True)
+class RunFacts:
+    """What the run tool knows of a run, recorded in the bag's custom data (metadata.yaml).
+
+    Typed here, strings there (rosbag2's custom_data maps str to str), written and read only
+    through this class, so a field read under a wrong name fails at import, not as a NaN in
+    metrics.json.  A bag recorded without the run tool (recorder_node alone, ros2 bag record)
+    has none: the analysis then infers the joints and the step from the messages.
+    """
+
+    scenario: str
+    controller: str
+    mode: str
+    duration: float  # simulated seconds the run was to last
+    step_size: float  # the plant's step [s]
+    joint_names: Tuple[str, ...]
+    scenario_file: str = ""
+    params_files: Tuple[str, ...] = ()
+    wall_time_s: Optional[float] = None  # how long the run took, written when it ended
+
+    def to_custom_data(self) -> Dict[str, str]:
+        data = {"scenario": self.scenario, "controller": self.controller, "mode": self.mode,
+                "duration": repr(self.duration), "step_size": repr(self.step_size),
+                "joint_names": ",".join(self.joint_names), "scenario_file": self.scenario_file,
+                "params_files": ",".join(self.params_files)}
+        if self.wall_time_s is not None:
+            data["wall_time_s"] = repr(self.wall_time_s)
+        return data
+
+    @classmethod
+    def from_custom_data(cls, data: Mapping[str, str], bag: Path) -> Optional["RunFacts"]:
+        """None for a bag without the run tool's facts; BagError for facts that are there but
+        incomplete or malformed (a bag written by another version, or edited)."""
+        if "duration" not in data:
+            return None
+        try:
+            wall = data.get("wall_time_s")
+            return cls(scenario=data["scenario"], controller=data["controller"], mode=data["mode"],
+                       duration=float(data["duration"]), step_size=float(data["step_size"]),
+                       joint_names=tuple(j for j in data["joint_names"].split(",") if j),
+                       scenario_file=data.get("scenario_file", ""),
+                       params_files=tuple(f for f in data.get("params_files", "").split(",") if f),
+                       wall_time_s=None if wall is None else float(wall))
+        except (KeyError, ValueError) as exc:
+            raise reader.BagError(f"{bag}: the run facts in metadata.yaml are incomplete or malformed: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -97,13 +144,14 @@ class BagRun:
     def __init__(self, bag: Path) -> None:
         self.bag = Path(bag)
         with reader.BagReader(self.bag) as recorded:
-            self.facts = dict(recorded.custom_data)
+            self.facts = RunFacts.from_custom_data(recorded.custom_data, self.bag)
+            self._coverage = recorded.custom_data.get("coverage")  # the recorder's, written at close
             topics = {name: t.type for name, t in recorded.topics.items()}
             self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
             self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
             self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
             self.diagnostics_topic = _pick(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag, required=False)
-            self.joints: List[str] = [j for j in self.facts.get("joint_names", "").split(",") if j]
+            self.joints: List[str] = list(self.facts.joint_names) if self.facts else []
             self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
             self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
             self.internals: Dict[int, Dict[str, float]] = {}
@@ -165,8 +213,8 @@ class BagRun:
 
     def step_ns(self) -> int:
         """The control period: from the recorder's facts, else the most common stamp spacing."""
-        if "step_size" in self.facts:
-            return seconds_to_ns(float(self.facts["step_size"]))
+        if self.facts:
+            return seconds_to_ns(self.facts.step_size)
         stamps = np.array(sorted(self.states), dtype=np.int64)
         if len(stamps) < 2:
             raise reader.BagError(f"{self.bag}: fewer than two states, no step to infer")
@@ -178,7 +226,7 @@ class BagRun:
         are left out, a divergence cuts the run as offline.  ``wall_time_s``: how long the
         run took, if known (the run tool records it)."""
         step = self.step_ns()
-        n = int(round(float(self.facts["duration"]) * NS_PER_S / step)) if "duration" in self.facts else None
+        n = int(round(self.facts.duration * NS_PER_S / step)) if self.facts else None
         ticks = sorted(t // step for t in self.states if t % step == 0)
         ticks = [k for k in ticks if (k + 1) * step in self.states and k * step in self.references
                  and (n is None or k < n)]
@@ -229,11 +277,11 @@ class BagRun:
         if holes:
             missing = sum(b - a + 1 for a, b in holes)
             problems.append(f"{missing} states missing in {len(holes)} gaps ({_spans(holes, step)})")
-        if "duration" in self.facts and not self._loop_errors():
-            end = int(round(float(self.facts["duration"]) * NS_PER_S / step))
+        if self.facts and not self._loop_errors():
+            end = int(round(self.facts.duration * NS_PER_S / step))
             if ticks[-1] < end:  # a run that stopped early on a fault says so on /diagnostics: not this
                 problems.append(f"the record ends at t = {ticks[-1] * step / NS_PER_S:.3f} s, before the end of the "
-                                f"{float(self.facts['duration']):g} s run")
+                                f"{self.facts.duration:g} s run")
         unreferenced = [k for k in ticks if k * step not in self.references]
         if unreferenced:
             problems.append(f"{len(unreferenced)} states without a reference sample (the first at t = "
@@ -251,8 +299,8 @@ class BagRun:
     def lost_messages(self) -> Dict[str, int]:
         """Per topic, messages the recorder counted as lost upstream or as received but not
         written: from the coverage it wrote at close, else from its last /diagnostics report."""
-        if "coverage" in self.facts:
-            docs = coverage.from_json(self.facts["coverage"])
+        if self._coverage is not None:
+            docs = coverage.from_json(self._coverage)
             counts = {name: int(d.get("lost", 0)) + int(d.get("received", 0)) - int(d.get("written", 0))
                       for name, d in docs.items()}
         else:
@@ -266,14 +314,14 @@ class BagRun:
         return {name: n for name, n in counts.items() if n}
 
     def label(self) -> str:
-        return self.facts.get("controller") or self.bag.name
+        return self.facts.controller if self.facts else self.bag.name
 
     def analysis(self, stopped: Optional[str] = None) -> "Analysis":
         """The run as every reader of a bag reports it: what the bag covers, the per-tick
         result (timed when the recorder wrote the run's wall time), and the metrics of both.
         ``stopped``: why the run tool ended a run that the bag cannot explain (stalled)."""
         checked = self.completeness()
-        result = self.result(float(self.facts["wall_time_s"]) if "wall_time_s" in self.facts else None)
+        result = self.result(self.facts.wall_time_s if self.facts else None)
         if stopped and not result.diverged:
             result.diverged, result.message = True, stopped
         return Analysis(result, self.metrics(result, checked), checked, self)
@@ -281,10 +329,11 @@ class BagRun:
     def metrics(self, result: SimResult, completeness: Optional[Completeness] = None) -> Dict[str, Any]:
         """metrics.json; with ``completeness``, the span the states cover and what is missing
         (``partial``: the problems, empty for a complete record)."""
-        duration = float(self.facts.get("duration", result.t[-1] if len(result.t) else 0.0))
-        doc = run_metrics(result, controller=self.label(), scenario=self.facts.get("scenario", self.bag.name),
-                          duration=duration, joint_names=self.joints)
-        doc["mode"] = self.facts.get("mode", "unknown")
+        duration = self.facts.duration if self.facts else (float(result.t[-1]) if len(result.t) else 0.0)
+        scenario = self.facts.scenario if self.facts else self.bag.name
+        doc = run_metrics(result, controller=self.label(), scenario=scenario, duration=duration,
+                          joint_names=self.joints)
+        doc["mode"] = self.facts.mode if self.facts else "unknown"
         doc["bag"] = str(self.bag)
         doc["conflicting_states"] = self.conflicts
         doc["rejected_messages"] = dict(self.rejected)

@@ -25,10 +25,11 @@ import os
 import sys
 import time
 import traceback
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .analyze import Analysis, BagRun
+from .analyze import Analysis, BagRun, RunFacts
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .laws import LAW_NAMES
@@ -93,9 +94,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         check_lockstep_periods(scenario.control_period, scenario.plant.step_size)
     watch = Watch(step_ns, int(round(duration / ns_to_seconds(step_ns))))
     kind = controller or scenario.controller.controller_type
-    facts = {"scenario": scenario.name, "controller": kind, "mode": mode, "duration": repr(duration),
-             "step_size": repr(scenario.plant.step_size), "joint_names": ",".join(scenario.plant.joint_names),
-             "scenario_file": str(scenario.source), "params_files": ",".join(scenario.params_files)}
+    facts = RunFacts(scenario=scenario.name, controller=kind, mode=mode, duration=duration,
+                     step_size=scenario.plant.step_size, joint_names=tuple(scenario.plant.joint_names),
+                     scenario_file=str(scenario.source), params_files=tuple(scenario.params_files))
     context = rclpy.Context()
     files = [arg for f in scenario.params_files for arg in ("--params-file", f)]
     rclpy.init(args=["--ros-args", *files, *ros_args], context=context)
@@ -110,7 +111,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     try:
         # The recorder first: subscribed before anything publishes.  The plant is the clock's
         # source: its own time is the simulation's, it needs no /clock.
-        recorder = RecorderNode(custom_data=facts, parameter_overrides=[sim_time, Parameter("output", value=str(bag))],
+        recorder = RecorderNode(custom_data=facts.to_custom_data(),
+                                parameter_overrides=[sim_time, Parameter("output", value=str(bag))],
                                 **common)
         nodes.append(recorder)
         plant_overrides = [Parameter("mode", value=mode), Parameter("real_time_factor", value=real_time_factor),
@@ -155,7 +157,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         for node in loop:  # their final counters into the bag
             node.publish_diagnostics()
         recorder.drain(executor.spin_once)
-        recorder.writer.custom_data["wall_time_s"] = repr(wall)
+        recorder.writer.custom_data.update(replace(facts, wall_time_s=wall).to_custom_data())
     finally:
         realtime.close()
         if executor is not None:

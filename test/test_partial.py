@@ -17,7 +17,7 @@ from typing import Callable, Optional
 
 import pytest
 
-from afc_ros.analyze import BagRun
+from afc_ros.analyze import BagRun, RunFacts
 from afc_ros.bag import coverage, reader
 from afc_ros.bag.writer import BagWriter
 from afc_ros.run import run_pipeline
@@ -121,3 +121,17 @@ def test_without_a_wall_time_nothing_is_said_about_speed(full_bag, tmp_path):
     summary = next(line for line in done.stdout.splitlines() if line.startswith("  afc:"))
     assert "wall" not in summary and "real time" not in summary and "nan" not in done.stdout, summary
     assert json.loads((tmp_path / "out" / "metrics.json").read_text())["wall_time_s"] is None
+
+
+def test_the_run_facts_round_trip_and_malformed_ones_are_refused(full_bag, tmp_path):
+    """The run tool's facts go through metadata.yaml as strings and come back typed; facts
+    that are there but malformed are an error naming the bag, not a NaN in metrics.json."""
+    facts = RunFacts.from_custom_data(reader.BagReader(full_bag).custom_data, full_bag)
+    assert facts is not None and facts.joint_names == ("joint1", "joint2") and facts.mode == "lockstep"
+    assert RunFacts.from_custom_data(facts.to_custom_data(), full_bag) == facts
+    assert RunFacts.from_custom_data({"coverage": "{}"}, full_bag) is None  # not recorded by the run tool
+    broken = {**reader.BagReader(full_bag).custom_data, "step_size": "1 ms"}
+    bag = copy_bag(full_bag, tmp_path / "broken", lambda name, data: False, broken)
+    refused = analyze(bag, tmp_path / "out")
+    assert refused.returncode == 2
+    assert "the run facts in metadata.yaml are incomplete or malformed" in refused.stderr
