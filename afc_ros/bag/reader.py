@@ -20,6 +20,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
+from .metadata import BagFileInformation
 from .writer import (CUSTOM_DATA_RECORD, PROFILE, BagSummary, CrashSafeFile, TopicInfo, dump_yaml,
                      metadata_document)
 
@@ -43,7 +44,7 @@ class DecodedMessage(NamedTuple):
     msg: Any  # attribute access like the ROS message (msg.header.stamp.sec)
 
 
-def read_metadata(bag: Path) -> Optional[Dict[str, Any]]:
+def read_metadata(bag: Path) -> Optional[BagFileInformation]:
     """metadata.yaml's ``rosbag2_bagfile_information``, or None without one."""
     path = Path(bag) / "metadata.yaml"
     if not path.is_file():

@@ -24,6 +24,7 @@ import yaml
 from mcap.writer import CompressionType, IndexType, Writer
 
 from . import msgdef
+from .metadata import Duration, Metadata, QosProfile
 
 METADATA_VERSION = 9  # what rosbag2 on Jazzy writes (rosbags reads up to 9)
 ROS_DISTRO = "jazzy"
@@ -36,20 +37,21 @@ CUSTOM_DATA_RECORD = "custom_data"  # MCAP metadata record holding metadata.yaml
 COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 #: rmw's "infinite" duration as rosbag2 writes it (RMW_DURATION_INFINITE).
-INFINITE = {"sec": 9223372036, "nsec": 854775807}
+INFINITE = Duration(sec=9223372036, nsec=854775807)
 
 
 def qos_profile(reliability: str, durability: str, history: str = "keep_last", depth: int = 0,
-                deadline: Optional[Mapping[str, int]] = None, lifespan: Optional[Mapping[str, int]] = None,
-                liveliness: str = "automatic", liveliness_lease_duration: Optional[Mapping[str, int]] = None
-                ) -> Dict[str, Any]:
-    """One entry of ``offered_qos_profiles`` in rosbag2's YAML form (lower-case policy names)."""
-    return {
-        "history": history, "depth": int(depth), "reliability": reliability, "durability": durability,
-        "deadline": dict(deadline or INFINITE), "lifespan": dict(lifespan or INFINITE),
-        "liveliness": liveliness, "liveliness_lease_duration": dict(liveliness_lease_duration or INFINITE),
-        "avoid_ros_namespace_conventions": False,
-    }
+                deadline: Optional[Duration] = None, lifespan: Optional[Duration] = None,
+                liveliness: str = "automatic", liveliness_lease_duration: Optional[Duration] = None
+                ) -> QosProfile:
+    """One entry of ``offered_qos_profiles`` in rosbag2's YAML form (lower-case policy names;
+    a duration not given is infinite)."""
+    return QosProfile(
+        history=history, depth=int(depth), reliability=reliability, durability=durability,
+        deadline=Duration(**(deadline or INFINITE)), lifespan=Duration(**(lifespan or INFINITE)),
+        liveliness=liveliness, liveliness_lease_duration=Duration(**(liveliness_lease_duration or INFINITE)),
+        avoid_ros_namespace_conventions=False,
+    )
 
 
 def dump_yaml(doc: Any) -> str:
@@ -62,7 +64,7 @@ class TopicInfo:
 
     name: str
     type: str
-    offered_qos_profiles: List[Dict[str, Any]]
+    offered_qos_profiles: List[QosProfile]
     type_description_hash: str
     channel_id: int = 0
     message_count: int = 0
@@ -87,7 +89,7 @@ class BagSummary:
 
 
 def metadata_document(summary: BagSummary, file_name: str, custom_data: Optional[Mapping[str, str]] = None
-                      ) -> Dict[str, Any]:
+                      ) -> Metadata:
     """metadata.yaml (version 9) for a one-file bag."""
     start = summary.start_ns or 0
     duration = (summary.end_ns - start) if summary.end_ns is not None else 0
@@ -176,7 +178,7 @@ class BagWriter:
     def __exit__(self, *exc: object) -> None:
         self.close()  # finalised whatever happened: a bag is readable up to its last message
 
-    def add_topic(self, name: str, type_name: str, offered_qos_profiles: Sequence[Mapping[str, Any]],
+    def add_topic(self, name: str, type_name: str, offered_qos_profiles: Sequence[QosProfile],
                   type_description_hash: Optional[str] = None) -> TopicInfo:
         """Register a topic (a channel, and its type's schema the first time)."""
         if name in self.summary.topics:
@@ -184,7 +186,7 @@ class BagWriter:
         if type_name not in self._schemas:
             self._schemas[type_name] = self._mcap.register_schema(
                 type_name, SCHEMA_ENCODING, msgdef.full_text(type_name).encode())
-        info = TopicInfo(name, type_name, [dict(p) for p in offered_qos_profiles],
+        info = TopicInfo(name, type_name, [QosProfile(**p) for p in offered_qos_profiles],
                          type_description_hash or msgdef.type_hash(type_name))
         info.channel_id = self._mcap.register_channel(
             name, SERIALIZATION, self._schemas[type_name],

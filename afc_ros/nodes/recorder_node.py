@@ -33,6 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..bag import coverage as cov
+from ..bag.metadata import Duration, QosProfile
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..config import RecorderConfig
@@ -49,11 +50,11 @@ DISCOVERY_PERIOD_S = 0.1
 BATCH = 256
 
 
-def qos_document(profile: QoSProfile) -> Dict[str, Any]:
+def qos_document(profile: QoSProfile) -> QosProfile:
     """An rclpy QoS profile in rosbag2's metadata form."""
-    def duration(d) -> Optional[Dict[str, int]]:
+    def duration(d) -> Optional[Duration]:
         ns = d.nanoseconds
-        return None if ns == 0 or ns >= 9223372036854775807 else {"sec": ns // 10**9, "nsec": ns % 10**9}
+        return None if ns == 0 or ns >= 9223372036854775807 else Duration(sec=ns // 10**9, nsec=ns % 10**9)
 
     return qos_profile(
         reliability=profile.reliability.name.lower(), durability=profile.durability.name.lower(),
