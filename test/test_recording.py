@@ -144,7 +144,11 @@ def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_
         line = next(line for line in log.splitlines() if line.strip().startswith(topic + " "))
         lost = int(line.split("LOST")[1].split()[0])
         assert len(seq) + lost == 3000, line  # every missing message is accounted for
-    assert "lost before reaching the recorder" in log
+        # said as it happened, by whichever saw it first (one error a second per topic): DDS's
+        # loss event, or the gap in the publisher's sequence numbers
+        assert any(f"{topic}: " in said and ("lost before reaching the recorder" in said
+                                             or "missing from its publisher's sequence" in said)
+                   for said in log.splitlines() if "[ERROR]" in said), log
 
 
 def test_sigterm_finalises_and_sigkill_leaves_a_recoverable_bag(domain, processes, tmp_path):
