@@ -199,6 +199,10 @@ def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, pro
         advance = (probe.t_ns - frozen_at) / 1e9
         recorder.send_signal(signal.SIGCONT)
         probe.wait(lambda: probe.t_ns >= frozen_at + 2e9, "the loop going on after the recorder continued")
+        # the nodes report at 1 Hz (wall): let each report the hold it counted before the stop
+        end = time.monotonic() + 2.5
+        while time.monotonic() < end:
+            probe.executor.spin_once(timeout_sec=0.05)
     finally:
         probe.close()
     # at most one window of ticks and what was in flight: the loop stopped, it did not run 3 s on
