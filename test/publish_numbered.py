@@ -5,7 +5,8 @@ effort_controller/commands (Float64MultiArray [i]) and /clock (Clock i ms), in t
 tick, with the QoS this package's nodes offer (or that reliability and durability with a
 history of DEPTH (0: as the nodes), to provoke losses).  Starts only once every topic's
 publisher has SUBSCRIBERS (default 1) matched readers (as the plant waits for its
-subscribers), so every message has every reader.  Prints ``publishing`` when it starts and a
+subscribers), so every message has every reader.  Prints ``publishing`` when it starts, ``sent K``
+after every 500th tick (a test can act on the publisher's progress rather than on a time), and a
 summary line when done.
 """
 
@@ -15,6 +16,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -51,11 +53,15 @@ def main() -> int:
         pubs[0].publish(js)
         pubs[1].publish(Float64MultiArray(data=[float(i)]))
         pubs[2].publish(Clock(clock=ns_to_stamp(i * 1_000_000)))
+        if (i + 1) % 500 == 0:
+            print(f"sent {i + 1}", flush=True)
         delay = start + (i + 1) / rate - time.monotonic()
         if delay > 0:
             time.sleep(delay)
     print(f"published {n} per topic in {time.monotonic() - start:.2f} s", flush=True)
-    time.sleep(0.5)  # reliable: let the last samples be acknowledged before the writers go
+    # reliable: the last samples acknowledged before the writers go (a bound, not a pace)
+    acked = all(p.wait_for_all_acked(Duration(seconds=10)) for p in pubs)
+    print("acknowledged" if acked else "not all acknowledged within 10 s", flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

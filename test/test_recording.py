@@ -6,6 +6,7 @@ resolves them; bags are checked with rosbags (Ternaris), a reader we did not wri
 
 from __future__ import annotations
 
+import os
 import selectors
 import shutil
 import signal
@@ -61,19 +62,28 @@ def publish(env, n: int, rate: float = 1000.0, wait: bool = True, depth: int = 0
     return p
 
 
-def wait_until_publishing(p: subprocess.Popen, timeout: float = PROGRESS_TIMEOUT) -> None:
-    """Wait for the helper's ``publishing`` line: its subscribers are matched, the numbers go out."""
+def wait_for_line(p: subprocess.Popen, text: str, timeout: float = PROGRESS_TIMEOUT) -> None:
+    """Wait for the helper to print the line ``text`` (``publishing``: its subscribers are matched,
+    the numbers go out; ``sent K``: K ticks published).  Reads the pipe's bytes itself, one at a
+    time from the raw descriptor, so that no line waits unseen in a Python buffer and
+    ``communicate`` later gets the rest."""
     deadline = time.monotonic() + timeout
+    fd, line = p.stdout.fileno(), b""
     with selectors.DefaultSelector() as sel:
-        sel.register(p.stdout, selectors.EVENT_READ)
+        sel.register(fd, selectors.EVENT_READ)
         while time.monotonic() < deadline:
-            if sel.select(timeout=max(0.0, deadline - time.monotonic())):
-                line = p.stdout.readline()
-                if line.strip() == "publishing":
-                    return
-                if not line:  # the helper ended without publishing
-                    break
-    pytest.fail(f"the publisher did not start publishing within {timeout:g} s (exit status {p.poll()})")
+            if not sel.select(timeout=max(0.0, deadline - time.monotonic())):
+                continue
+            byte = os.read(fd, 1)
+            if not byte:  # the helper ended without printing it
+                break
+            if byte != b"\n":
+                line += byte
+            elif line.decode().strip() == text:
+                return
+            else:
+                line = b""
+    pytest.fail(f"the publisher did not print {text!r} within {timeout:g} s (exit status {p.poll()})")
 
 
 def wait_for_output(processes, name: str, text: str, timeout: float = PROGRESS_TIMEOUT) -> None:
@@ -123,15 +133,18 @@ def test_recorder_loses_nothing_at_1khz_for_10_s(domain, processes, tmp_path, ca
 
 
 def test_messages_lost_upstream_are_counted_and_reported(domain, processes, tmp_path):
-    """A recorder frozen for 1 s (SIGSTOP) behind publishers that keep a history of one: DDS
+    """A recorder frozen (SIGSTOP) for 1500 ticks of publishers that keep a history of one: DDS
     drops what they overwrite, and the recorder must say how many, per topic, not just go on."""
     bag = tmp_path / "frozen"
     recorder = start_recorder(processes, domain, bag)
     publisher = publish(domain, 3000, wait=False, depth=1)
-    wait_until_publishing(publisher)  # matched: 3000 per topic at 1 kHz from now on
-    time.sleep(0.5)  # recording (a pause within the publishing, not a pace)
+    wait_for_line(publisher, "publishing")  # matched: 3000 per topic at 1 kHz from now on
+    wait_for_line(publisher, "sent 500")  # recording
     recorder.send_signal(signal.SIGSTOP)
-    time.sleep(1.0)
+    # frozen while 1500 ticks (4500 messages) go out: more than the transports buffer for a
+    # stopped reader, however fast or starved the publisher is (a fresh-clone CI run froze the
+    # recorder for 1 s of wall time, and the publisher, starved too, sent what the buffers held)
+    wait_for_line(publisher, "sent 2000")
     recorder.send_signal(signal.SIGCONT)
     out, _ = publisher.communicate(timeout=60)
     assert publisher.returncode == 0, out
