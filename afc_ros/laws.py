@@ -62,7 +62,6 @@ def compiled_module() -> ModuleType:
     try:
         from .core import compiled
     except ImportError as exc:
-        from .params import ParameterError
-
+        from .configuration.spec import ParameterError
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return compiled

@@ -29,14 +29,15 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
+from . import scheduling
 from .analyze import Analysis, BagRun, RunFacts
+from .configuration.files import Scenario, load_scenario
+from .configuration.schema import MODES
+from .configuration.spec import ParameterError
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .laws import LAW_NAMES
-from . import scheduling
-from .params import MODES, ParameterError
 from .report import write_runs
-from .scenario import Scenario, load_scenario
 from .sim import DEFAULT_DURATION, controllers_to_run
 
 STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled

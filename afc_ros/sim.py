@@ -18,11 +18,12 @@ from dataclasses import replace
 from pathlib import Path
 from typing import List, Optional, Sequence
 
+from .configuration.build import build_controller, build_plant
+from .configuration.files import PAPER_LITERAL_OVERRIDES, Scenario, load_scenario
+from .configuration.spec import ParameterError
 from .core.simulate import SimResult, simulate
 from .laws import LAW_NAMES
-from .params import ParameterError
 from .report import run_metrics, write_runs
-from .scenario import PAPER_LITERAL_OVERRIDES, Scenario, build_controller, build_plant, load_scenario
 
 
 def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:

@@ -23,12 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
+from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.files import load_scenario
 from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
 from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.scenario import build_controller, build_plant, load_scenario
 from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"

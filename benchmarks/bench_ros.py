@@ -52,8 +52,7 @@ from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402
 from afc_ros.nodes.plant_node import PlantNode  # noqa: E402
 from afc_ros.nodes.reference_node import ReferenceNode  # noqa: E402
 from afc_ros.run import run_pipeline  # noqa: E402
-from afc_ros.scenario import load_scenario  # noqa: E402
-
+from afc_ros.configuration.files import load_scenario  # noqa: E402
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
 REALTIME = Path(__file__).resolve().parents[1] / "config" / "realtime.yaml"
 ECHO = """
@@ -62,6 +61,7 @@ from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
 from afc_ros.nodes import qos
 from afc_ros.nodes.common import events_executor
+
 rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
 stop = threading.Event()
 signal.signal(signal.SIGTERM, lambda *_: stop.set())

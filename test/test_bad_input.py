@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from afc_ros.bag import reader
+from afc_ros.configuration.files import load_scenario
 from afc_ros.run import run_pipeline
-from afc_ros.scenario import load_scenario
 
 from conftest import CONFIG, SCENARIOS, bag_diagnostics
 

@@ -13,6 +13,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.files import load_scenario
 from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
@@ -21,7 +23,6 @@ from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS, PLANT
-from afc_ros.scenario import build_controller, build_plant, load_scenario
 
 from conftest import SCENARIOS
 

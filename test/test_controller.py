@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
+from afc_ros.configuration.build import build_controller
 from afc_ros.core import linalg
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.reference import ReferenceSample, SinusoidReference
 from afc_ros.core.tracking import tracking_errors
-from afc_ros.scenario import build_controller
 from afc_ros.sim import run_offline
 
 DT = 1e-3
@@ -176,8 +176,7 @@ def test_adaptation_signs_are_the_stable_ones(paper):
     # out of range
     flipped = build_controller(dataclasses.replace(config, afc=dataclasses.replace(config.afc, eta_f=-0.5, eta_g=-0.5)))
     from afc_ros.core.simulate import simulate
-    from afc_ros.scenario import build_plant
-
+    from afc_ros.configuration.build import build_plant
     bad = simulate(build_plant(paper["a"].plant), flipped, paper["a"].reference.shape, paper["a"].plant.x0, 10.0, 1e-3)
     e_good = np.abs(good.qd - good.q)[good.t >= 5.0].max()
     e_bad = np.abs(bad.qd - bad.q)[bad.t >= 5.0].max() if not bad.diverged else np.inf

@@ -16,10 +16,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from afc_ros.configuration.files import load_scenario
+from afc_ros.configuration.schema import SCHEMAS
+from afc_ros.configuration.spec import ParameterError
 from afc_ros.messages import Rejected, command_to_effort, joint_state_to_x, trajectory_to_sampled
 from afc_ros.nodes.outgoing import ns_to_stamp
-from afc_ros.params import SCHEMAS, ParameterError
-from afc_ros.scenario import load_scenario
 
 from conftest import SCENARIOS
 

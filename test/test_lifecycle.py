@@ -24,14 +24,15 @@ from conftest import PROGRESS_TIMEOUT, RosProbe
 
 SIM = ("-p", "use_sim_time:=true")
 ZERO = (0.0, 0.0)
-RESEND_S = 2.0  # wall seconds before a first-contact request is sent again
+RESEND_S = 2.0  # wall seconds before a request that changes nothing is sent again
 
 
 class Lifecycle(RosProbe):
     """The test's node: a lifecycle client of controller_node, and a listener of what it commands."""
 
-    def __init__(self, domain_id: int) -> None:
+    def __init__(self, domain_id: int, log) -> None:
         super().__init__(domain_id, "lifecycle_client")
+        self.log = log  # () -> the controller process's output so far, for a failure's message
         self.commands: list = []
         self.stamps: list = []  # state stamps, in arrival order
         self.theta_f: list = []  # ‖θ_f‖ of each update, from ~/state
@@ -54,9 +55,22 @@ class Lifecycle(RosProbe):
     def call(self, client, request):
         if client not in self.answered:
             self._first_contact(client)
+        if client is self.get:  # changes nothing: sent again while unanswered
+            return self._until_answered(client, request)
         future = client.call_async(request)
-        self.wait(future.done, f"an answer from {client.srv_name}")
+        self.wait(future.done, lambda: f"an answer from {client.srv_name}; controller_node said:\n{self.log()}")
         return future.result()
+
+    def _until_answered(self, client, request):
+        """Send ``request`` (one that changes nothing) every RESEND_S until one is answered."""
+        for _ in range(int(PROGRESS_TIMEOUT / RESEND_S)):
+            future = client.call_async(request)
+            resend_at = time.monotonic() + RESEND_S
+            self.wait(lambda: future.done() or time.monotonic() > resend_at, "")
+            if future.done():
+                return future.result()
+        pytest.fail(f"no answer from {client.srv_name} within {PROGRESS_TIMEOUT:g} s (wall); controller_node "
+                    f"said:\n{self.log()}")
 
     def _first_contact(self, client) -> None:
         """Send a request that changes nothing until one is answered.  A server that has not yet
@@ -67,14 +81,8 @@ class Lifecycle(RosProbe):
         harmless = (GetState.Request() if client is self.get
                     else ChangeState.Request(transition=Transition(label="first_contact")))
         self.wait(client.service_is_ready, f"{client.srv_name} available")
-        for _ in range(int(PROGRESS_TIMEOUT / RESEND_S)):
-            future = client.call_async(harmless)
-            resend_at = time.monotonic() + RESEND_S
-            self.wait(lambda: future.done() or time.monotonic() > resend_at, "")
-            if future.done():
-                self.answered.add(client)
-                return
-        pytest.fail(f"no answer from {client.srv_name} within {PROGRESS_TIMEOUT:g} s (wall)")
+        self._until_answered(client, harmless)
+        self.answered.add(client)
 
     def state(self) -> str:
         return self.call(self.get, GetState.Request()).current_state.label
@@ -90,8 +98,8 @@ class Lifecycle(RosProbe):
 
 
 @pytest.fixture
-def lifecycle(domain):
-    probe = Lifecycle(int(domain["ROS_DOMAIN_ID"]))
+def lifecycle(domain, processes):
+    probe = Lifecycle(int(domain["ROS_DOMAIN_ID"]), lambda: processes.output("controller_node")[-3000:])
     yield probe
     probe.close()
 

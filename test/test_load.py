@@ -18,8 +18,8 @@ import sys
 import numpy as np
 import pytest
 
+from afc_ros.configuration.files import load_scenario
 from afc_ros.run import run_pipeline
-from afc_ros.scenario import load_scenario
 
 from conftest import CONFIG, SCENARIOS, bag_diagnostics, fifo_allowed
 

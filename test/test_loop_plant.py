@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from afc_ros.configuration.build import build_plant
 from afc_ros.loop import ERROR, OK, WARN
 from afc_ros.loop.plant import PlantLoop
-from afc_ros.scenario import build_plant
 
 MS = 1_000_000
 

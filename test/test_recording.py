@@ -21,8 +21,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from afc_ros.bag import reader
+from afc_ros.configuration.files import load_scenario
 from afc_ros.run import run_pipeline
-from afc_ros.scenario import load_scenario
 
 from conftest import PROGRESS_TIMEOUT, SCENARIOS
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.run import run_pipeline
-from afc_ros.scenario import load_scenario
 
 from conftest import SCENARIOS, bag_diagnostics
 

@@ -7,8 +7,13 @@ from dataclasses import replace
 
 import pytest
 
-from afc_ros.params import SCHEMAS, ParameterError, validate
-from afc_ros.scenario import build_controller, build_plant, load_scenario
+from afc_ros.configuration.checks import validate
+
+from afc_ros.configuration.schema import SCHEMAS
+
+from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.files import load_scenario
+from afc_ros.configuration.spec import ParameterError
 
 from conftest import CONFIG, SCENARIOS
 
@@ -109,9 +114,8 @@ def test_every_default_satisfies_its_own_rule():
 
 
 def test_parameter_reference_is_up_to_date():
-    """doc/parameters.md is generated from the declarations; regenerate with python -m afc_ros.params."""
-    from afc_ros.params import markdown
-
+    """doc/parameters.md is generated from the declarations; regenerate with python -m afc_ros.configuration."""
+    from afc_ros.configuration.__main__ import markdown
     from conftest import REPO
 
     assert (REPO / "doc" / "parameters.md").read_text() == markdown()

@@ -9,10 +9,10 @@ import subprocess
 import pytest
 from sensor_msgs.msg import JointState
 
+from afc_ros.configuration.files import load_scenario
+from afc_ros.configuration.spec import ParameterError
 from afc_ros.messages import Rejected, joint_state_to_x
 from afc_ros.nodes import qos
-from afc_ros.params import ParameterError
-from afc_ros.scenario import load_scenario
 
 from conftest import SCENARIOS, RosProbe, ros2_run_path
 

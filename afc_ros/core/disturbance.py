@@ -3,7 +3,7 @@
 Every model is a callable ``d(t, q, dq) -> (d1, d2)`` evaluated at each RK4 stage, so it
 must be a smooth (at least continuous) function of time for the integrator to keep its
 order: that is why the random noise is interpolated rather than piecewise constant.
-Instances are built from the plant's ``disturbance.*`` parameters (afc_ros.config).
+Instances are built from the plant's ``disturbance.*`` parameters (afc_ros.configuration.schema).
 """
 
 from __future__ import annotations

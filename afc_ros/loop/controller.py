@@ -42,7 +42,7 @@ CLOCKS_APART_NS = 10**12  # 1000 s between a state and the references: two clock
 
 @dataclass(frozen=True)
 class ControllerLoopConfig:
-    """The parameters the protocol reads (built by afc_ros.config.ControllerConfig)."""
+    """The parameters the protocol reads (built by afc_ros.configuration.schema.ControllerConfig)."""
 
     lockstep: bool
     control_rate: float

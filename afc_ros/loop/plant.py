@@ -30,7 +30,7 @@ RESEND_S = 0.5  # lockstep, and real time before the first command: re-send the 
 
 @dataclass(frozen=True)
 class PlantLoopConfig:
-    """The parameters the protocol reads (built by afc_ros.config.PlantConfig)."""
+    """The parameters the protocol reads (built by afc_ros.configuration.schema.PlantConfig)."""
 
     lockstep: bool
     step_size: float

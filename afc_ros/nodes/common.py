@@ -21,10 +21,10 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
-from .. import scheduling
-from ..loop import WARN
-from ..params import ParameterError
 from . import dds, qos, ros_params
+from .. import scheduling
+from ..configuration.spec import ParameterError
+from ..loop import WARN
 
 #: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that
 #: blocks (AckWindow) checks it, so that a stop is never held up by a subscriber.

@@ -28,15 +28,15 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from ..config import ControllerConfig
+from . import qos
+from ..configuration.build import build_controller
+from ..configuration.schema import ControllerConfig
+from ..configuration.spec import ParameterError
 from ..core.timing import ns_to_seconds
 from ..loop import ERROR, OK
 from ..loop.controller import Command, ControllerLoop, StaleState
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
-from ..params import ParameterError
-from ..scenario import build_controller
 from ..scheduling import Scheduling
-from . import qos
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
                      loop_scheduling, on_time_jump_back, publisher_names, run_node, steady_clock)
@@ -51,7 +51,7 @@ class ControllerNode(LifecycleNode):
     def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "controller_node", ControllerConfig.from_params, params_files)
+        self.params = NodeParameters(self, ControllerConfig, params_files)
         self.joints = self.params.config.joint_names  # a tuple: the key of the joint-order lookup
         self.lifecycle_state = "unconfigured"
         self.law: Any = None  # made by on_configure, with the loop and the topics

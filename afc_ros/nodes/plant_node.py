@@ -19,13 +19,13 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from ..config import PlantConfig
+from . import qos
+from ..configuration.build import build_plant
+from ..configuration.schema import PlantConfig
 from ..loop import ERROR
 from ..loop.plant import PlantLoop, State
 from ..messages import Rejected, command_to_effort
-from ..scenario import build_plant
 from ..scheduling import Scheduling
-from . import qos
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
                      loop_scheduling, publisher_names, run_node, steady_clock)
 from .outgoing import JointStateOut, ns_to_stamp
@@ -38,7 +38,7 @@ class PlantNode(Node):
     def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("plant_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "plant_node", PlantConfig.from_params, params_files)
+        self.params = NodeParameters(self, PlantConfig, params_files)
         c = self.params.config
         self.joints = list(c.joint_names)
         plant = build_plant(c)  # compiled: the kernels are ready before any message

@@ -32,14 +32,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from . import qos
 from ..bag import coverage as cov
 from ..bag.metadata import Duration, QosProfile
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
-from ..config import RecorderConfig
-from ..params import ParameterError
+from ..configuration.schema import RecorderConfig
+from ..configuration.spec import ParameterError
 from ..loop import ERROR, OK
-from . import qos
 from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters
 
@@ -126,7 +126,7 @@ class RecorderNode(Node):
                  params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("recorder_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "recorder_node", RecorderConfig.from_params, params_files)
+        self.params = NodeParameters(self, RecorderConfig, params_files)
         c = self.params.config
         self.counts: Dict[str, TopicCounts] = {}
         self.subscriptions_by_topic: Dict[str, Tuple[Any, QoSProfile]] = {}  # name -> (subscription, its QoS)

@@ -16,11 +16,11 @@ from typing import Callable, Optional, Sequence
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
-from ..config import ReferenceConfig
+from . import qos
+from ..configuration.schema import ReferenceConfig
 from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..loop import OK, WARN
-from . import qos
 from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
@@ -33,7 +33,7 @@ class ReferenceNode(Node):
     def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("reference_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "reference_node", ReferenceConfig.from_params, params_files)
+        self.params = NodeParameters(self, ReferenceConfig, params_files)
         c = self.params.config
         self.joints = list(c.joint_names)
         self.step_ns = seconds_to_ns(c.sample_period)

@@ -27,11 +27,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
-from ..bag import reader
-from ..config import ReplayConfig
-from ..params import ParameterError
-from ..loop import OK
 from . import qos
+from ..bag import reader
+from ..configuration.schema import ReplayConfig
+from ..configuration.spec import ParameterError
+from ..loop import OK
 from .common import Health, message_class, run_node, steady_clock
 from .outgoing import ns_to_stamp
 from .ros_params import NodeParameters
@@ -57,7 +57,7 @@ class ReplayNode(Node):
     def __init__(self, bag: Path, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("replay_node", **kwargs)
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
-        self.params = NodeParameters(self, "replay_node", ReplayConfig.from_params, params_files)
+        self.params = NodeParameters(self, ReplayConfig, params_files)
         c = self.params.config
         self.bag = Path(bag)
         try:

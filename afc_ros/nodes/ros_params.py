@@ -1,4 +1,4 @@
-"""Declare a node's parameters from the table in afc_ros.params, and validate every change.
+"""Declare a node's parameters from its schema (afc_ros.configuration), and validate every change.
 
 One validation path serves start-up and run time: a set-parameters callback, registered
 before the declarations, checks each value against its ParamSpec; after the declarations a
@@ -8,7 +8,7 @@ to start with a message naming the parameter and the rule; a runtime ``ros2 para
 breaks it is rejected with the same reason.  Each set request (one parameter for
 ``set_parameters``, all of them for ``set_parameters_atomically``) is validated whole before
 the node applies any of it, so a node never holds a half-applied change.  The values become
-the node's typed configuration (afc_ros.config) in the same step, so a rule between several
+the node's typed configuration (afc_ros.configuration.schema) in the same step, so a rule between several
 parameters refuses a start and a runtime change alike.
 """
 
@@ -16,16 +16,18 @@ from __future__ import annotations
 
 import array
 import math
-from typing import Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple, TypeVar
+from typing import Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple, Type, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..params import (ALL_NODES, BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError,
-                      ParamSpec, check_joint_sizes, check_known)
-from ..scenario import node_parameters, read_params_file
+from ..configuration.checks import check_known, make_config
+from ..configuration.files import node_parameters, read_params_file
+from ..configuration.schema import ALL_NODES
+from ..configuration.spec import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError,
+                                  ParamSpec, check_joint_sizes)
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -71,9 +73,9 @@ def _plain(value: Any) -> Any:
 class NodeParameters(Generic[Config]):
     """The validated parameters of one node as its typed ``config``, kept in sync with ROS.
 
-    ``build`` makes the configuration from the values (``ConfigClass.from_params``; its
-    ParameterError refuses).  A runtime change goes in two steps.  rclpy's on-set callback
-    validates it: each value against its ParamSpec, then ``build``, then the node's
+    The configuration is ``config_class`` built from the values (configuration.checks.make_config;
+    its ParameterError refuses).  A runtime change goes in two steps.  rclpy's on-set callback
+    validates it: each value against its ParamSpec, then the build, then the node's
     ``prepare(new_config)`` (``config`` is still the old one) makes whatever the change needs
     and returns the commit, a function without arguments that only swaps (or None); raising
     ParameterError rejects the change and leaves the node as it was.  Once rclpy has stored
@@ -83,12 +85,12 @@ class NodeParameters(Generic[Config]):
     enforce before this class is asked.
     """
 
-    def __init__(self, node: Node, schema: str, build: Callable[[Mapping[str, Any]], Config],
-                 params_files: Sequence[str] = ()) -> None:
+    def __init__(self, node: Node, config_class: Type[Config], params_files: Sequence[str] = ()) -> None:
+        schema = config_class.NODE  # type: ignore[attr-defined]
         self._node, self._schema = node, schema
         self._params_files = tuple(params_files)  # the executable's --params-file files, checked for misplaced keys
         self._specs = {s.name: s for s in ALL_NODES[schema]}
-        self._build = build
+        self._build: Callable[[Mapping[str, Any]], Config] = lambda values: make_config(schema, values)
         self._prepare: Optional[Prepare] = None
         self._pending: Optional[Tuple[Dict[str, Any], Config, Optional[Commit]]] = None  # validated, not yet stored
         self.values: Dict[str, Any] = {}
@@ -108,7 +110,7 @@ class NodeParameters(Generic[Config]):
         self._refuse_unknown()  # what reached rclpy otherwise (nodes built in-process)
         if "joint_names" in self.values:
             check_joint_sizes(self._specs.values(), self.values, node.get_name())
-        self.config: Config = build(self.values)
+        self.config: Config = self._build(self.values)
 
     def _refuse_unknown(self) -> None:
         """A value in the node's --params-file section that no parameter uses is a typo: refuse.

@@ -1,4 +1,4 @@
-"""Scenario files: ROS 2 parameter files read without ROS, and the core objects they describe.
+"""Scenario files: ROS 2 parameter files read without ROS.
 
 A scenario (``config/scenarios/*.yaml``) has one section per node, ``plant_node:``,
 ``controller_node:``, ``reference_node:``, each with ``ros__parameters:``; the very same
@@ -7,9 +7,8 @@ Sections are matched as ROS matches them: the wildcard ``/**`` first, then the n
 section (``plant_node``, ``/plant_node`` or ``/<namespace>/plant_node``).  Nested mappings
 flatten to dotted names (``arm: {m1: 2.0}`` is ``arm.m1``).
 
-``load_scenario`` validates each file and builds the typed configurations of afc_ros.config;
-the builders here make the core objects from those, for the offline simulation and the
-nodes alike.
+``load_scenario`` validates each file and builds the typed configurations of the schema;
+afc_ros.configuration.build makes the core objects from those.
 """
 
 from __future__ import annotations
@@ -21,17 +20,12 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import yaml
 
-from .config import CONFIGS, ControllerConfig, PlantConfig, ReferenceConfig
-from .core.arm import TwoLinkArm
-from .core.controller import PAPER_LITERAL
-from .core.disturbance import RandomTorqueNoise, SumOfDisturbances
-from .core.fuzzy import FuzzyBasis
-from .core.plant import Plant
-from .core.tracking import Controller
-from .laws import LAW_NAMES, LAWS, PLANT
-from .params import ALL_NODES, ROS_BUILTIN, SCHEMAS, TOOLS, ParameterError, check_known, validate
+from ..core.controller import PAPER_LITERAL
+from .checks import check_known, make_config, validate
+from .schema import ALL_NODES, LOOP_CONFIGS, ROS_BUILTIN, TOOL_CONFIGS, ControllerConfig, PlantConfig, ReferenceConfig
+from .spec import ParameterError
 
-NODES = tuple(SCHEMAS)
+NODES = tuple(LOOP_CONFIGS)
 
 #: Controller parameters that reproduce the seed as printed (THEORY §6), for --paper-literal.
 PAPER_LITERAL_OVERRIDES: Dict[str, Any] = {f"afc.{k}": v for k, v in PAPER_LITERAL.items()}
@@ -152,7 +146,7 @@ def load_scenario(path: str | Path, overrides: Optional[Mapping[str, Mapping[str
     path = Path(path)
     files = [path, *(Path(p) for p in layers)]
     docs = [(f, read_params_file(f)) for f in files]
-    for node in TOOLS:  # not part of the scenario, but refused here as the tool would refuse them
+    for node in TOOL_CONFIGS:  # not part of the scenario, but refused here as the tool would refuse them
         for f, doc in docs:
             validate(node, node_parameters(doc, node, str(f)), str(f), sizes=False)
     sections = {}
@@ -172,33 +166,6 @@ def _configs(values: Mapping[str, Mapping[str, Any]], source: str) -> list:
     """The typed configuration of each node (in NODES order); a rule across parameters that
     fails raises ParameterError naming ``source``."""
     try:
-        return [CONFIGS[node].from_params(values[node]) for node in NODES]
+        return [make_config(node, values[node]) for node in NODES]
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
-
-
-# ---------------------------------------------------------------------- builders
-def build_plant(c: PlantConfig) -> Plant:
-    """The plant of [P1] with the disturbances the configuration enables (in the compiled
-    kernel's order: torque, friction, noise)."""
-    parts = [d for d in (c.torque, c.friction) if d is not None]
-    if c.noise is not None:
-        parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
-    disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
-    return PLANT.cls(c.implementation)(c.arm, c.step_size, c.substeps, disturbance, c.payload, c.effort_limit)
-
-
-def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Controller:
-    """The control law ``kind`` (default: ``controller_type``) at the period 1/control_rate."""
-    kind = kind or c.controller_type
-    if kind not in LAWS:
-        raise ParameterError(f"controller_type must be one of {', '.join(LAW_NAMES)}, got {kind!r}")
-    law, lam, k0 = LAWS[kind], c.afc.lam, c.afc.k0
-    cls = law.numerics.cls(c.implementation)
-    if not law.model_based:  # afc: the rule base from fuzzy.*, for any number of joints
-        basis = FuzzyBasis.uniform(2 * len(lam), c.fuzzy.centers, c.fuzzy.width)
-        return cls(c.afc, basis, c.control_period, c.effort_limit)
-    if len(lam) != 2:
-        raise ParameterError(f"controller_node.controller_type: {kind} uses the two-link arm's model (model.*), so "
-                             f"joint_names must name 2 joints, not {len(lam)}; afc works for any number")
-    return cls(TwoLinkArm(c.model), lam, k0, c.effort_limit)

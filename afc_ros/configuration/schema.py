@@ -1,0 +1,406 @@
+"""Every parameter of the package's nodes, declared once, as the typed configuration itself.
+
+One frozen dataclass per node (PlantConfig, ControllerConfig, ReferenceConfig,
+RecorderConfig, ReplayConfig).  Each field is a parameter (``param``) or a group of them
+(``group``; afc_ros.configuration.spec explains both); what a node needs beyond its
+parameters (the loop protocol's config, x(0), the scheduling) is a property computed from
+them.  From these classes come, by :func:`afc_ros.configuration.spec.specs`, the ROS
+declarations and descriptors (nodes/ros_params.py), the offline checks (checks.py, files.py)
+and doc/parameters.md (``python -m afc_ros.configuration``, kept current by a test); by
+:func:`afc_ros.configuration.spec.build`, the configuration a node or the offline simulation
+runs on.  A rule between several parameters is the class's ``__post_init__``: it holds
+offline, at a node's start and for every runtime change alike.
+
+Why dataclasses rather than a YAML file as generate_parameter_library has: the declaration and
+the type a node reads are then the same object, with no generated code to keep in step, and
+the core's own dataclasses (ArmParams, AfcParams, the disturbances, the reference) are groups
+as they are, with their fields' rules here (doc/decisions.md, "One declaration per parameter").
+
+No rclpy import: the offline tools and the unit tests run without ROS.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, ClassVar, Dict, Mapping, Optional, Tuple
+
+import numpy as np
+
+from ..core.arm import ArmParams
+from ..core.controller import AfcParams
+from ..core.disturbance import Friction, SinusoidalTorque
+from ..core.plant import PayloadChange
+from ..core.reference import SinusoidReference
+from ..laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
+from ..loop.controller import ControllerLoopConfig
+from ..loop.plant import PlantLoopConfig
+from ..scheduling import Scheduling, parse_cpus
+from .spec import BOOL, ParamSpec, group, param, positive, rule, specs
+
+ARM_JOINTS = 2  # the package's plant is the two-link arm; the controller and the reference are general in m
+MODES = ("lockstep", "realtime")
+Floats = Tuple[float, ...]
+Names = Tuple[str, ...]
+
+_config = dataclass(frozen=True, kw_only=True)
+
+#: [P2] the two-link arm's parameters, for the plant's truth and the controller's model.
+ARM_RULES = {
+    "m1": positive("Mass of link 1 [kg]"),
+    "me": positive("Mass of link 2 with end effector [kg]"),
+    "l1": positive("Length of link 1 [m]"),
+    "lc1": positive("Distance joint 1 to the centre of mass of link 1 [m]"),
+    "lce": positive("Distance joint 2 to the centre of mass of link 2 [m]"),
+    "i1": positive("Inertia of link 1 about its centre of mass [kg m^2]"),
+    "ie": positive("Inertia of link 2 about its centre of mass [kg m^2]"),
+    "de": rule("Angle of link 2's centre of mass from its axis [rad]", low=-math.pi, high=math.pi),
+}
+
+
+def _mode(what: str) -> Any:
+    return param("lockstep", f"lockstep: {what}; realtime: paced by the clock", choices=MODES)
+
+
+def _wait_for_node(topics: str) -> Any:
+    return param("", f"A node (e.g. recorder_node; /ns/name for one namespace) that must subscribe to {topics}, "
+                 "matched, before this node sends its first message there, so that a recorder started as its own "
+                 "process records the run from t = 0 (config/record.yaml); settable until then ('' to go on "
+                 "without it); '' = none", read_only=False, empty=True)
+
+
+def _implementation() -> Any:
+    return param("compiled", "Numerics: compiled (numba kernels, loaded or compiled at start-up) or reference (the "
+                 "readable numpy code; same results to ~1e-12, 10-20x slower)", choices=IMPLEMENTATIONS)
+
+
+def _pair(default: Floats, description: str, **rule_: Any) -> Any:
+    """A per-joint array of the two-link arm (the plant's)."""
+    return param(default, description, length=ARM_JOINTS, **rule_)
+
+
+def _per_joint(default: Floats, description: str, **rule_: Any) -> Any:
+    """A per-joint array of the controller or the reference: one entry per joint_names."""
+    return param(default, description, per_joint=1, **rule_)
+
+
+@_config
+class SchedulingParams:
+    """Real-time scheduling of the node's process (afc_ros.scheduling), as ros2_control's
+    controller_manager offers it; the loop nodes apply it in realtime mode only."""
+
+    thread_priority: int = param(
+        0, "SCHED_FIFO priority of every thread of the process (the executor and the DDS threads); 0 = normal "
+        "scheduling. Where the OS refuses, one warning says how to allow it and the node runs on. "
+        "config/realtime.yaml sets 50 for the loop nodes (ros2_control's default), applied in realtime mode only: "
+        "lockstep runs as fast as it can and would take the CPU; and 40 for recorder_node, below the loop's",
+        low=0, high=99)
+    lock_memory: bool = param(False, "mlockall: keep the process's memory resident (no page faults in the loop); "
+                              "the loop nodes apply it in realtime mode only")
+    cpu_affinity: str = param("", "CPUs the process's threads may run on, as taskset -c writes them ('1', '0,2', "
+                              "'0-3'); '' = any", empty=True)
+
+    def __post_init__(self) -> None:
+        parse_cpus(self.cpu_affinity)  # its ParameterError names cpu_affinity
+
+    @cached_property
+    def scheduling(self) -> Scheduling:
+        return Scheduling(self.thread_priority, self.lock_memory, parse_cpus(self.cpu_affinity))
+
+
+@_config
+class NoiseConfig:
+    """Seeded Gaussian torque noise (core.disturbance.RandomTorqueNoise, which holds its draws:
+    each plant gets its own, built from this)."""
+
+    std: Floats = _pair((0.5, 0.5), "Standard deviation of the noise [N m]", low=0.0, high=1e3)
+    sample_period: float = param(0.01, "Noise sample period; linear in between [s]", low=0.0, high=10.0,
+                                 low_open=True)
+    seed: int = param(0, "Seed of the noise generator", low=0, high=2**31 - 1)
+
+
+@_config
+class PlantConfig:
+    """plant_node: the two-link arm [P1], integrated in lockstep with the controller or in real time."""
+
+    NODE: ClassVar[str] = "plant_node"
+
+    joint_names: Names = param(("joint1", "joint2"), "Names of the two-link arm's joints, in the order of every "
+                               "per-joint array", length=ARM_JOINTS, unique=True)
+    mode: str = _mode("advance one step per received command (deterministic)")
+    real_time_factor: float = param(1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
+                                    low=0.0, high=1000.0, read_only=False)
+    wait_for_controller: bool = param(
+        True, "Do not start the clock before a controller is connected and every known subscriber of the states and "
+        "/clock is matched; in realtime, then start it with the first command")
+    wait_for_node: str = _wait_for_node("/joint_states and /clock")
+    command_timeout: float = param(
+        1.0, "Wall time without a command after which the plant warns (lockstep: it waits) or applies "
+        "on_command_timeout (realtime) [s]", low=0.0, high=3600.0, low_open=True)
+    command_grace: float = param(
+        0.5, "realtime: fraction of a step period the plant waits past its tick for the command answering its "
+        "latest state before it steps with the previous command (a held command); 0 = never waits",
+        low=0.0, high=0.9)
+    on_command_timeout: str = param("zero", "realtime: the torque once commands stopped for command_timeout: zero "
+                                    "(safe) or hold the last command", choices=("zero", "hold"))
+    arm: ArmParams = group(ArmParams, rules=ARM_RULES, whose="plant")
+    initial_positions: Floats = _pair((0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, "
+                                      "0.25, 0])", low=-100.0, high=100.0)
+    initial_velocities: Floats = _pair((0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0)
+    step_size: float = param(0.001, "Plant step: time advanced per step with the torque held [s]",
+                             low=0.0, high=0.1, low_open=True)
+    clock_publish_rate: float = param(
+        100.0, "Rate of /clock on simulated time, at most one per step [Hz]. The loop runs on the states' stamps; "
+        "/clock paces the sim-time nodes' timers and stamps, and every /clock message costs each sim-time node a "
+        "callback. In lockstep keep 1/rate below the reference horizon (reference_node: horizon_points x "
+        "sample_period, 20 ms by default), or the loop waits for the reference at every gap until the plant's "
+        "0.5 s re-send moves the clock", low=1.0, high=100000.0)
+    effort_limit: Floats = _pair((0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; "
+                                 "0 = unlimited (the paper) [N m]", low=0.0, high=1e6)
+    substeps: int = param(10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000)
+    implementation: str = _implementation()
+    threads: SchedulingParams = group(SchedulingParams, prefix="")
+    torque: Optional[SinusoidalTorque] = group(
+        SinusoidalTorque, prefix="disturbance.torque", enabled="Add d(t) = bias + amplitude sin(omega t + phase) "
+        "(case b)", rules={
+            "bias": rule("Constant part of d(t) [N m]", low=-1e4, high=1e4, length=ARM_JOINTS, default=(2.0, 1.0)),
+            "amplitude": rule("Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4, length=ARM_JOINTS,
+                              default=(5.0, 2.5)),
+            "omega": rule("Angular frequency of d(t) [rad/s]", low=0.0, high=1e4, default=2.0),
+            "phase": rule("Phase of d(t) [rad]", low=-math.pi, high=math.pi)})
+    friction: Optional[Friction] = group(
+        Friction, prefix="disturbance.friction", enabled="Add viscous + Coulomb joint friction", rules={
+            "viscous": rule("Viscous friction coefficients [N m s/rad]", low=0.0, high=1e3, length=ARM_JOINTS,
+                            default=(0.5, 0.5)),
+            "coulomb": rule("Coulomb friction torques [N m]", low=0.0, high=1e3, length=ARM_JOINTS,
+                            default=(0.3, 0.3)),
+            "smoothing": positive("Velocity scale of the tanh that smooths sign(q') [rad/s]", high=10.0)})
+    noise: Optional[NoiseConfig] = group(NoiseConfig, prefix="disturbance.noise",
+                                         enabled="Add seeded Gaussian torque noise")
+    payload: Optional[PayloadChange] = group(
+        PayloadChange, prefix="disturbance.payload", enabled="Change link 2's mass and inertia at a given time",
+        rules={"time": rule("Time of the payload change [s]", low=0.0, high=1e6, default=10.0),
+               "mass": positive("Mass of link 2 with its payload after the change [kg]", default=4.0),
+               "inertia": positive("Inertia of link 2 with its payload after the change [kg m^2]", default=0.3)})
+
+    @cached_property
+    def loop(self) -> PlantLoopConfig:
+        return PlantLoopConfig(
+            lockstep=self.mode == "lockstep", step_size=self.step_size, clock_publish_rate=self.clock_publish_rate,
+            real_time_factor=self.real_time_factor, wait_for_controller=self.wait_for_controller,
+            command_timeout=self.command_timeout, on_command_timeout=self.on_command_timeout,
+            command_grace=self.command_grace)
+
+    @property
+    def scheduling(self) -> Scheduling:
+        return self.threads.scheduling
+
+    @property
+    def x0(self) -> np.ndarray:
+        """x(0) = [q1, q1', q2, q2', …] (THEORY §7: [0.5, 0, 0.25, 0])."""
+        x0 = np.empty(2 * len(self.initial_positions))
+        x0[0::2], x0[1::2] = self.initial_positions, self.initial_velocities
+        return x0
+
+
+@_config
+class FuzzyConfig:
+    """The same Gaussian memberships on every input (eq. 55)."""
+
+    centers: Floats = param((-1.25, 0.0, 1.25), "Gaussian membership centres, every input (eq. 55)",
+                            low=-1e3, high=1e3)
+    width: float = param(0.5, "Gaussian membership standard deviation σ, every input (eq. 55)", low=0.0, high=1e3,
+                         low_open=True)
+
+
+@_config
+class TripConfig:
+    """The divergence trip (loop.controller): what stops the controller commanding the arm."""
+
+    max_error: float = param(0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops commanding "
+                             "the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
+                             low=0.0, high=1e3, read_only=False)
+    max_kappa: float = param(0.0, "Divergence trip on the filtered error ‖κ‖ [C2]; 0 = off [rad/s]", low=0.0,
+                             high=1e6, read_only=False)
+    action: str = param("zero", "What a tripped controller commands: zero torque or hold the last one",
+                        choices=("zero", "hold"))
+
+
+_AFC = AfcParams()
+
+#: [C5]-[C14] and the §6 fixes; Λ and K0 are the controller's lambda_gains and k0_gains.
+AFC_RULES = {
+    "eps0": positive("ε0 of the regularised inverse, [C6] (fix 4; paper: 0.1)", high=10.0),
+    "eta_f": rule("η_f, adaptation gain of θ_f, [C12]", low=0.0, high=1e3, read_only=False),
+    "eta_g": rule("η_g, adaptation gain of θ_g, [C13]", low=0.0, high=1e3, read_only=False),
+    "eta_delta": rule("η0, adaptation gain of δ, [C14]", low=0.0, high=1e3, read_only=False),
+    "xi_f_bar": rule("ξ̄_f, bound of F's approximation error, [C9]", low=0.0, high=1e3, per_joint=1),
+    "xi_g_bar": rule("Ξ̄_g row-major (m×m), bound of G's approximation error, [C9]", low=0.0, high=1e3,
+                     per_joint=2),
+    "sigma0": positive("σ0 of Assumption 1, G ≥ σ0 I, [C10] (fix 5)", high=1e3),
+    "delta0": rule("δ(0), [C14] (fix 2; paper: 0)", low=0.0, high=1e3),
+    "delta_min": positive("Floor of δ: δ' = 0 at δ ≤ δ_min (fix 2)", high=1e3),
+    "delta_floor": rule("Enforce the δ floor (fix 2; paper: no)"),
+    "g0": rule("Ĝ(x, 0) = g0 I (fix 1; paper: 0)", low=0.0, high=1e3),
+    "g_min": positive("Projection bound sym(Ĝ) ≥ g_min I (fix 3)", high=1e3),
+    "projection": rule("Project Ĝ's rule consequents (fix 3; paper: no)"),
+    "theta_f_max": rule("Bound on ‖θ_f‖ (projection onto the ball, fix 6); 0 = none (paper)", low=0.0, high=1e9),
+    "theta_g_max": rule("Bound on ‖θ_g‖ (projection onto the ball, fix 6); 0 = none (paper)", low=0.0, high=1e9),
+    "robust": rule("Add the robust term u_r, [C11] (case a: off, case b: on)"),
+}
+
+
+@_config
+class ControllerConfig:
+    """controller_node: one of the control laws of afc_ros.laws, at control_rate.
+
+    ``afc`` holds Λ and K0 as well (given from lambda_gains and k0_gains): every law reads them there."""
+
+    NODE: ClassVar[str] = "controller_node"
+
+    joint_names: Names = param(("joint1", "joint2"), "Joint names (m of them), in the order of every per-joint "
+                               "array", unique=True)
+    mode: str = _mode("one update per received joint state")
+    autostart: bool = param(
+        True, "Configure and activate at start-up, so that ros2 run alone runs the loop; false: start unconfigured "
+        "and wait for the lifecycle services (ros2 lifecycle set /controller_node configure, then activate), as a "
+        "manager drives a ros2_control controller")
+    controller_type: str = param("afc", "Control law: " + ", ".join(f"{law.name} ({law.title})"
+                                                                    for law in LAWS.values()), choices=LAW_NAMES)
+    control_rate: float = param(1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)", low=1.0,
+                                high=10000.0)
+    lambda_gains: Floats = _per_joint(_AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4,
+                                      low_open=True)
+    k0_gains: Floats = _per_joint(_AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)", low=0.0,
+                                  high=1e4, low_open=True)
+    trip: TripConfig = group(TripConfig)
+    implementation: str = _implementation()
+    state_publish_rate: float = param(
+        1000.0, "Rate of ~/state (the law's internals), on the states' time; at or above control_rate every update, "
+        "0 = never.  Every update by default: the analysis plots per-tick internals [Hz]", low=0.0, high=10000.0)
+    wait_for_node: str = _wait_for_node("the commands and ~/state")
+    threads: SchedulingParams = group(SchedulingParams, prefix="")
+    state_timeout: float = param(
+        0.1, "realtime: wall time without a new joint state after which the controller commands zero torque once "
+        "(the plant holds it) and updates nothing until states return; 0 = never [s]", low=0.0, high=3600.0)
+    effort_limit: Floats = _per_joint(
+        (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the adaptive law does not "
+        "adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6)
+    afc: AfcParams = group(AfcParams, rules=AFC_RULES, given={"lam": "lambda_gains", "k0": "k0_gains"})
+    fuzzy: FuzzyConfig = group(FuzzyConfig)
+    model: ArmParams = group(ArmParams, rules=ARM_RULES, whose="controller's model (ct, pd)")
+
+    @cached_property
+    def loop(self) -> ControllerLoopConfig:
+        return ControllerLoopConfig(
+            lockstep=self.mode == "lockstep", control_rate=self.control_rate, lambda_gains=self.afc.lam,
+            trip_max_error=self.trip.max_error, trip_max_kappa=self.trip.max_kappa, trip_action=self.trip.action,
+            state_timeout=self.state_timeout, state_publish_rate=self.state_publish_rate)
+
+    @property
+    def scheduling(self) -> Scheduling:
+        return self.threads.scheduling
+
+    @property
+    def control_period(self) -> float:
+        return 1.0 / self.control_rate
+
+
+@_config
+class ReferenceConfig:
+    """reference_node: the sinusoids of the paper's scenarios, published ahead of time."""
+
+    NODE: ClassVar[str] = "reference_node"
+
+    joint_names: Names = param(("joint1", "joint2"), "Joint names (m of them), in the order of every per-joint "
+                               "array", unique=True)
+    shape: SinusoidReference = group(SinusoidReference, prefix="", rules={
+        "amplitude": rule("A of q_d = A sin(omega t + phase) + offset [rad]", low=-100.0, high=100.0, read_only=False,
+                          per_joint=1, default=(1.0, 1.0)),
+        "omega": rule("Angular frequency of the reference [rad/s]", low=0.0, high=1e3, read_only=False, per_joint=1,
+                      default=(1.0, 1.0)),
+        "phase": rule("Phase of the reference [rad]", low=-math.pi, high=math.pi, read_only=False, per_joint=1,
+                      default=(0.0, 0.0)),
+        "offset": rule("Offset of the reference [rad]", low=-100.0, high=100.0, read_only=False, per_joint=1,
+                       default=(0.0, 0.0))})
+    publish_rate: float = param(100.0, "Rate of /reference messages, on the node's clock [Hz]", low=0.1,
+                                high=10000.0)
+    horizon_points: int = param(20, "How far ahead of now /reference reaches, in points", low=2, high=100000)
+    sample_period: float = param(0.001, "Time between points: the control period, so lockstep samples are exact [s]",
+                                 low=0.0, high=10.0, low_open=True)
+    wait_for_node: str = _wait_for_node("/reference")
+
+    def __post_init__(self) -> None:
+        """The horizon covers two publish periods, or the controller runs out of samples between two messages."""
+        if self.horizon_s < 2.0 / self.publish_rate:
+            raise ValueError(f"horizon_points * sample_period ({self.horizon_s:g} s) must cover at least two publish "
+                             f"periods ({2.0 / self.publish_rate:g} s), or the controller starves")
+
+    @property
+    def horizon_s(self) -> float:
+        return self.horizon_points * self.sample_period
+
+
+#: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).
+RECORDED_TOPICS = ("joint_states", "reference", "effort_controller/commands", "controller_node/state",
+                   "/clock", "/diagnostics")
+COMPRESSIONS = ("zstd", "lz4", "none")
+
+
+@_config
+class RecorderConfig:
+    """recorder_node: topics to MCAP, nothing lost silently."""
+
+    NODE: ClassVar[str] = "recorder_node"
+
+    output: str = param("rosbag2_{stamp}", "Bag directory to create; {stamp} becomes the start time "
+                        "(YYYY_MM_DD-HH_MM_SS), as rosbag2 names it")
+    topics: Names = param(RECORDED_TOPICS, "Topics to record; known ones are subscribed at once, others when first "
+                          "discovered", unique=True)
+    compression: str = param("zstd", "Compression of each MCAP chunk", choices=COMPRESSIONS,
+                             name="storage.compression")
+    chunk_size: int = param(768 * 1024, "MCAP chunk size before compression [bytes]", low=4096, high=2**30,
+                            name="storage.chunk_size")
+    flush_interval: float = param(1.0, "Close the open chunk after this many wall seconds, bounding what a SIGKILL "
+                                  "can lose; 0 = never [s]", low=0.0, high=3600.0)
+    threads: SchedulingParams = group(SchedulingParams, prefix="")
+
+    @property
+    def scheduling(self) -> Scheduling:
+        return self.threads.scheduling
+
+
+@_config
+class ReplayConfig:
+    """replay_node: a bag played back on its topics, as ros2 bag play."""
+
+    NODE: ClassVar[str] = "replay_node"
+
+    rate: float = param(1.0, "Playback speed: recorded seconds per wall second", low=0.01, high=1000.0)
+    start_offset: float = param(0.0, "Skip this much of the bag's beginning [s]", low=0.0, high=1e9)
+    topics: Names = param(("*",), "Topics to play: names or fnmatch patterns of the recorded names")
+    loop: bool = param(False, "Start over at the end (time jumps back; /clock too)")
+    clock: bool = param(False, "Publish /clock from the recorded times, as ros2 bag play --clock (recorded /clock "
+                        "is then not played)")
+    clock_rate: float = param(100.0, "Rate of the published /clock [Hz, wall]", low=1.0, high=10000.0)
+    delay: float = param(0.0, "Wall seconds to wait before playing, for subscribers to connect [s]", low=0.0,
+                         high=3600.0)
+    wait_for_subscribers: int = param(0, "Before playing, wait (at most 30 s, then play anyway with a warning) "
+                                      "until every played topic has this many matched subscribers", low=0,
+                                      high=1000)
+
+
+#: The configuration of each node of a scenario file, by node name.
+LOOP_CONFIGS: Dict[str, type] = {c.NODE: c for c in (PlantConfig, ControllerConfig, ReferenceConfig)}
+#: The bag tools' nodes: not part of a scenario file, declared and documented the same way.
+TOOL_CONFIGS: Dict[str, type] = {c.NODE: c for c in (RecorderConfig, ReplayConfig)}
+CONFIGS: Dict[str, type] = {**LOOP_CONFIGS, **TOOL_CONFIGS}
+
+#: Every node's parameters, by node name.
+ALL_NODES: Mapping[str, Tuple[ParamSpec, ...]] = {node: specs(cls) for node, cls in CONFIGS.items()}
+SCHEMAS = {node: ALL_NODES[node] for node in LOOP_CONFIGS}
+TOOLS = {node: ALL_NODES[node] for node in TOOL_CONFIGS}
+
+#: Parameters every rclpy node declares itself; accepted in a file, never declared by us.
+ROS_BUILTIN = {"use_sim_time": ParamSpec("use_sim_time", BOOL, False, "Use /clock as the time source")}
