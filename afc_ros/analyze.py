@@ -44,6 +44,7 @@ import numpy as np
 
 from .bag import coverage, reader
 from .messages import LabelledArray, Rejected, joint_state_sample, trajectory_to_sampled
+from .core.internals import label_problem
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
 from .report import run_metrics, write_runs
@@ -197,6 +198,9 @@ class BagRun:
     def _internal(self, msg: Any) -> None:
         try:
             values = LabelledArray.parse(msg)
+            problem = next(filter(None, (label_problem(k) for k in values if k != "t")), "")
+            if problem:  # a misspelt or foreign label would become a NaN series: refused, counted
+                raise Rejected(problem)
         except Rejected as exc:
             self.rejected[f"internals: {exc}"] += 1
             return

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Callable, Dict, Tuple
 
+from .core import internals
 from .core.baselines import ComputedTorqueController, PdController
 from .core.controller import AdaptiveFuzzyController
 from .core.plant import Plant
@@ -42,15 +43,17 @@ class Law:
     title: str  # for parameter descriptions and help texts
     numerics: Numerics
     model_based: bool  # uses the two-link arm's model (model.*): 2 joints only
+    internals: Tuple[str, ...]  # what update() reports beside the torque (core.internals)
 
 
 LAWS: Dict[str, Law] = {law.name: law for law in (
     Law("afc", "robust adaptive fuzzy",
-        Numerics(AdaptiveFuzzyController, lambda m: m.CompiledAdaptiveFuzzyController), model_based=False),
+        Numerics(AdaptiveFuzzyController, lambda m: m.CompiledAdaptiveFuzzyController), model_based=False,
+        internals=internals.AFC),
     Law("pd", "PD, gains matched on the model at q2 = 0", Numerics(PdController, lambda m: m.CompiledPdController),
-        model_based=True),
+        model_based=True, internals=internals.BASELINE),
     Law("ct", "computed torque", Numerics(ComputedTorqueController, lambda m: m.CompiledComputedTorqueController),
-        model_based=True),
+        model_based=True, internals=internals.BASELINE),
 )}
 LAW_NAMES: Tuple[str, ...] = tuple(LAWS)
 

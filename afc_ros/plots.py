@@ -21,6 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
+from .core.internals import known  # noqa: E402
 from .core.simulate import SimResult  # noqa: E402
 
 Run = Tuple[str, SimResult]  # (label, samples)
@@ -39,7 +40,7 @@ def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: S
         _two_column(runs, out_dir / "errors.png", f"{title}: tracking errors", joint_names,
                     lambda r: r.qd - r.q, "e = q_d − q [rad]"),
     ]
-    adaptive = [(label, r) for label, r in runs if "theta_f_norm" in r.internals]
+    adaptive = [(label, r) for label, r in runs if ADAPTIVE in r.internals]
     if adaptive:
         labels = ", ".join(label for label, _ in adaptive)
         paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: internals of {labels}"))
@@ -84,17 +85,15 @@ def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[st
     return _save(fig, path, title)
 
 
+#: The internals figure's panels: the adaptive law's internal (core.internals), its label, log scale.
+PANELS = tuple(zip(known(("delta", "phi", "theta_f_norm", "theta_g_norm", "min_sigma_g_hat", "u_r")),
+                   ("δ", "Φ", "‖θ_f‖", "‖θ_g‖", "σ_min(Ĝ)", "‖u_r‖ [N m]"), (True, True, False, False, False, True)))
+ADAPTIVE = known(("theta_f_norm",))[0]  # a run that has it is an adaptive law's
+
+
 def _internals(runs: Sequence[Run], path: Path, title: str) -> Path:
-    panels = (
-        ("delta", "δ", True),
-        ("phi", "Φ", True),
-        ("theta_f_norm", "‖θ_f‖", False),
-        ("theta_g_norm", "‖θ_g‖", False),
-        ("min_sigma_g_hat", "σ_min(Ĝ)", False),
-        ("u_r", "‖u_r‖ [N m]", True),
-    )
     fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
-    for ax, (key, label, log) in zip(axes.ravel(), panels):
+    for ax, (key, label, log) in zip(axes.ravel(), PANELS):
         for run_label, r in runs:
             y = r.internals[key]
             y = np.linalg.norm(y, axis=1) if y.ndim == 2 else y

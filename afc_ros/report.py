@@ -10,12 +10,13 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .core.internals import SATURATED, known
 from .core.metrics import tracking_metrics
 from .core.simulate import SimResult
 from .plots import write_figures
 
 #: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).
-FINAL_INTERNALS = ("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat")
+FINAL_INTERNALS = known(("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat"))
 
 _ROWS = (
     ("rms_error", "RMS e [rad]"),
@@ -43,7 +44,7 @@ def run_metrics(
     }
     per_joint = tracking_metrics(result.t, result.q, result.dq, result.qd, result.dqd, result.u)
     doc.update({k: [v if math.isfinite(v) else None for v in vs] for k, vs in per_joint.items()})
-    saturated = result.internals.get("saturated")
+    saturated = result.internals.get(SATURATED)
     # ~/state may come at a lower rate than the states (state_publish_rate): counts are over the
     # ticks that carry internals (internals_ticks), finals are the last value published
     doc["internals_ticks"] = int(np.isfinite(saturated).sum()) if saturated is not None else 0

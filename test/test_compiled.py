@@ -22,6 +22,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.reference import ReferenceSample
+from afc_ros.core import internals
 from afc_ros.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS, PLANT
 
 from conftest import SCENARIOS
@@ -140,9 +141,14 @@ def test_record_false_changes_nothing_but_the_internals(paper, implementation, k
     ref = ReferenceSample((0.1, 0.2), (1.0, 0.5), (0.0, -0.3))
     for k in range(5):
         full, lean = law.update(k * 1e-3, x, ref), twin.update(k * 1e-3, x, ref, record=False)
-        assert lean.effort == full.effort and "saturated" in lean.internals
+        assert lean.effort == full.effort and set(internals.ALWAYS) <= set(lean.internals)
+    # exactly the law's declared internals, each of its declared shape (core.internals)
+    assert tuple(full.internals) == LAWS[kind].internals
+    for name, value in full.internals.items():
+        assert isinstance(value, tuple) and len(value) == 2 if internals.INTERNALS[name].per_joint \
+            else isinstance(value, float), name
     if kind == "afc":
-        assert set(lean.internals) == {"saturated"} and "theta_f_norm" in full.internals
+        assert set(lean.internals) == set(internals.ALWAYS)
         np.testing.assert_array_equal(law.state.theta, twin.state.theta)
 
 

@@ -15,7 +15,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from . import kernels
+from . import internals, kernels
 from .arm import ArmParams, TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams
@@ -87,7 +87,11 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         m = params.n_joints
         self._limit = _limits(effort_limit, m)
         self._inp = np.empty(5 * m)
-        self._work = np.zeros(1 + afc_kernel.out_size(m) + basis.n_rules)  # [δ, out, ξ]
+        self._internals = internals.Layout(internals.AFC, m)  # the kernel's output after u
+        if afc_kernel.out_size(m) != m + self._internals.size:
+            raise AssertionError("the afc kernel's output layout differs from core.internals.AFC")
+        self._n_out = 1 + afc_kernel.out_size(m)  # [δ, u, internals]
+        self._work = np.zeros(self._n_out + basis.n_rules)  # [δ, u, internals, ξ]
         super().__init__(params, basis, dt, effort_limit)
 
     @AdaptiveFuzzyController.params.setter
@@ -101,18 +105,15 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         _pack(self._inp, x, ref)
         work[0] = state.delta
         afc_kernel.afc_update(self._inp, self._design[record], state.theta, work)
-        values = work[:5 * m + 7].tolist()
+        values = work[:self._n_out].tolist()
         state.delta = values[0]
-        u, saturated = tuple(values[1:m + 1]), values[5 * m + 6]
+        u, saturated = tuple(values[1:m + 1]), values[-1]  # "saturated" is the last internal
         if not record:
             return ControlOutput(u, {"saturated": saturated})
-        o = 5 * m + 1
-        return ControlOutput(u, {
-            "kappa": tuple(values[m + 1:2 * m + 1]), "u_c": tuple(values[2 * m + 1:3 * m + 1]),
-            "u_0": tuple(values[3 * m + 1:4 * m + 1]), "u_r": tuple(values[4 * m + 1:o]), "delta": values[o],
-            "phi": values[o + 1], "theta_f_norm": values[o + 2], "theta_g_norm": values[o + 3],
-            "min_sigma_g_hat": values[o + 4], "saturated": saturated,
-        })
+        return ControlOutput(u, self._internals.unpack(values[m + 1:]))
+
+
+_BASELINE = internals.Layout(internals.BASELINE, 2)  # the baseline kernels' output after u (2 joints)
 
 
 class _CompiledBaseline:
@@ -128,7 +129,7 @@ class _CompiledBaseline:
         _pack(self._inp, x, ref)
         kernel(self._inp, *gains, self._limit, self._out)
         values = self._out.tolist()
-        return ControlOutput(tuple(values[:2]), {"kappa": tuple(values[2:4]), "saturated": values[4]})
+        return ControlOutput(tuple(values[:2]), _BASELINE.unpack(values[2:]))
 
 
 class CompiledPdController(_CompiledBaseline, PdController):

@@ -29,6 +29,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
+from ..core.internals import SATURATED
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
 from ..core.timing import ns_to_seconds, seconds_to_ns
@@ -273,7 +274,7 @@ class ControllerLoop:
         self.counters.overruns += elapsed > self._period_s
         self._last_update_wall = now
         self.counters.updates += 1
-        self.counters.saturated += bool(out.internals.get("saturated"))
+        self.counters.saturated += bool(out.internals.get(SATURATED))
         self.last_effort = out.effort
         if not publish:
             return Command(out.effort, t_ns)
