@@ -4,14 +4,14 @@ Each update uses the state sample and the reference sample of the same instant (
 stamp), which is what makes a lockstep run reproduce the offline simulation: DDS does not
 order messages across topics, so a state whose reference has not arrived yet waits for it.
 
-* Lockstep: one update per new state, answered by one command; a state already answered (a
-  re-sent one) is ignored, one older than it refused; states not one control period apart
-  are counted (the law would adapt at the wrong speed).
-* Real time: an update as soon as a state arrives whose stamp is at or past (within 1 %) the
-  next time of the control grid (1/control_rate apart on the states' time, anchored at the
-  first update), so the law runs at control_rate on average whatever the plant's step; grid
-  times passed without an update are counted as skipped.  ``on_tick`` commands zero torque
-  once when the states stop for ``state_timeout`` (wall time).
+* Lockstep (LockstepPace): one update per new state, answered by one command; a state
+  already answered (a re-sent one) is ignored, one older than it refused; states not one
+  control period apart are counted (the law would adapt at the wrong speed).
+* Real time (RealTimePace): an update as soon as a state arrives whose stamp is at or past
+  (within 1 %) the next time of the control grid (1/control_rate apart on the states' time,
+  anchored at the first update), so the law runs at control_rate on average whatever the
+  plant's step; grid times passed without an update are counted as skipped.  ``on_tick`` (StateWatch) commands
+  zero torque once when the states stop for ``state_timeout`` (wall time).
 * The first update after a start or a time jump is made as soon as state and reference are
   there: a waiting plant starts its clock with that first command.
 * A divergence trip stops commanding the arm (zero or the last torque, trip.action), keeps
@@ -85,8 +85,146 @@ class Command(NamedTuple):
     internals: Optional[Internals] = None
 
 
+class LockstepPace:
+    """When a lockstep loop updates: at every new state, and at a reference that answers a state
+    waiting for it.  Consecutive states must be one control period apart, since each is
+    answered and the law integrates over 1/control_rate; a plant stepping at another
+    step_size would make it adapt at the wrong speed: counted and warned, not refused."""
+
+    def __init__(self, config: ControllerLoopConfig, counters: ControllerCounters, notify: Notify) -> None:
+        self._period_ns, self._rate = config.period_ns, config.control_rate
+        self._counters, self._notify = counters, notify
+        self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
+        self.off_gap_s = 0.0  # the last spacing off the control period
+
+    def on_state(self, t_ns: int, resent: bool) -> None:
+        last, self._last_seen_ns = self._last_seen_ns, t_ns
+        if last is None or t_ns == last or t_ns - last == self._period_ns:
+            return
+        self._counters.off_period += 1
+        self.off_gap_s = ns_to_seconds(t_ns - last)
+        self._notify("off_period", WARN,
+                     f"joint_states {self.off_gap_s * 1e3:g} ms apart, but control_rate {self._rate:g} Hz expects "
+                     f"{self._period_ns / 1e6:g} ms: give the plant step_size = 1/control_rate "
+                     f"({self._counters.off_period} so far)")
+
+    def due(self, t_ns: int, first: bool) -> bool:
+        return True
+
+    def answers_on_reference(self, first: bool) -> bool:
+        return True
+
+    def updated(self, t_ns: int, first: bool) -> None:
+        pass
+
+    def restart(self) -> None:
+        self._last_seen_ns = None
+
+
+class RealTimePace:
+    """When a real-time loop updates: at the first state at (within 1 %) or past the next time of
+    the control grid (anchor + j / control_rate on the states' time, anchored at the first
+    update after a start or a time jump); grid times passed without an update count as
+    skipped.  A reference answers a waiting state only before the first update.  A state
+    re-sent while it waits is a lockstep plant's: named once, with what to change."""
+
+    def __init__(self, config: ControllerLoopConfig, counters: ControllerCounters,
+                 say: Callable[[str, str], None]) -> None:
+        self._period_ns, self._counters, self._say = config.period_ns, counters, say
+        self._tol = self._period_ns // 100
+        self._grid_ns = self._grid_index = self._due_ns = 0
+        self.off_gap_s = 0.0  # lockstep only
+
+    def on_state(self, t_ns: int, resent: bool) -> None:
+        if resent:
+            self._say("mode", f"joint_states re-sent t = {ns_to_seconds(t_ns):.3f} s, a state this real-time "
+                              "controller does not answer (it falls between two times of its control grid): the "
+                              "plant waits for an answer, so it runs in lockstep; give plant_node and "
+                              "controller_node the same mode (config/realtime.yaml to both, or to neither)")
+
+    def due(self, t_ns: int, first: bool) -> bool:
+        return first or t_ns >= self._due_ns - self._tol
+
+    def answers_on_reference(self, first: bool) -> bool:
+        return first
+
+    def updated(self, t_ns: int, first: bool) -> None:
+        """``_due_ns`` becomes the first grid time after this update."""
+        if first:
+            self._grid_ns, consumed = t_ns, 0
+        else:
+            consumed = (t_ns + self._tol - self._grid_ns) // self._period_ns
+            self._counters.skipped += max(consumed - self._grid_index - 1, 0)
+        self._grid_index = consumed
+        self._due_ns = self._grid_ns + (consumed + 1) * self._period_ns
+
+    def restart(self) -> None:
+        pass  # the next update is a first one: it anchors the grid again
+
+
+class StateWatch:
+    """Real time: when the states stop for state_timeout (wall), or they come but the reference
+    ran out, zero torque once, and nothing more until control resumes.  Once, not
+    repeatedly: the plant holds it, and a restarted plant must start its clock on an answer
+    to its state, not on a stream of zeros.  (In lockstep the plant waits instead, and a
+    command would advance it: the watch is off.)"""
+
+    def __init__(self, timeout: float, counters: ControllerCounters, notify: Notify, n_joints: int) -> None:
+        self.timeout, self._counters, self._notify = timeout, counters, notify
+        self._zero = (0.0,) * n_joints
+        self.safe = False  # commanding zero torque because the states stopped
+        self.starved = False  # commanding zero torque because the reference ran out
+        self._last_state_wall: Optional[float] = None
+        self._last_update_wall: Optional[float] = None
+        self._last_answer_wall: Optional[float] = None  # a state answered (updated, or tripped)
+
+    def state(self, now: float) -> None:
+        self._last_state_wall = now
+        if self.safe:
+            self.safe = False
+            self._notify("resume", OK, "joint_states are back: control resumes")
+
+    def answered(self, now: float) -> None:
+        self._last_answer_wall = now
+        if self.starved:
+            self.starved = False
+            self._notify("resume", OK, "reference samples again: control resumes")
+
+    def updated(self, now: float) -> None:
+        self._last_update_wall = now
+
+    def restart(self) -> None:
+        self.starved = False
+
+    def stalled(self, now: float) -> bool:
+        """Updated once, and not for a second of wall time."""
+        return self._last_update_wall is not None and now - self._last_update_wall > 1.0
+
+    def tick(self, now: float, last_ns: Optional[int], waiting: bool) -> Optional[Command]:
+        if self.timeout <= 0.0 or self.safe or self._last_state_wall is None or last_ns is None:
+            return None  # before the first update nothing was commanded: a zero would only start the plant's clock
+        # the newest state, or the update it made (the first one can come long after its state: the reference was late)
+        fresh = max(self._last_state_wall, self._last_update_wall or 0.0)
+        if now - fresh > self.timeout:
+            self.safe = True
+            self._counters.stale_episodes += 1
+            self._notify("stale", WARN, f"no joint_states for {self.timeout:g} s: commanded zero torque; control "
+                                        "resumes with the next state")
+            return Command(self._zero, last_ns)
+        answered = self._last_answer_wall
+        if self.starved or not waiting or answered is None or now - answered <= self.timeout:
+            return None
+        self.starved = True
+        self._counters.starved += 1
+        self._notify("starved", WARN, f"no reference sample for {self.timeout:g} s while joint_states come: commanded "
+                                      "zero torque; control resumes with the next reference sample")
+        return Command(self._zero, last_ns)
+
+
 class ControllerLoop:
-    """The protocol around one control law (see the module docstring).
+    """The protocol around one control law (see the module docstring): the inputs, the trip
+    and the update are here; when to update is the pace's (LockstepPace, RealTimePace), the
+    real-time watch of stopped states or references the StateWatch's.
 
     ``internals_wanted()``: does anyone read ``~/state`` (the node asks its publisher)?
     ``notify(kind, level, text)``: what the node should log.  ``hold``: while true the loop
@@ -104,24 +242,18 @@ class ControllerLoop:
         self.pending: Optional[Tuple[int, Tuple[float, ...]]] = None  # newest state not yet used
         self.last_ns: Optional[int] = None  # stamp of the state used last
         self.tripped: Optional[str] = None  # why the loop stopped commanding the arm
-        self.safe = False  # real time: commanding zero torque because the states stopped
         self.update_s = 0.0  # wall seconds in the law's updates
         self.last_effort: Tuple[float, ...] = (0.0,) * n_joints
-        self.off_gap_s = 0.0  # lockstep: the last spacing off the control period
-        self._grid_ns = self._grid_index = self._due_ns = 0  # real time: see _advance_grid
-        self._last_seen_ns: Optional[int] = None  # stamp of the newest state accepted
         self._waiting_since: Optional[float] = None  # wall time a state began to wait for its reference
         self._said: Dict[str, str] = {}  # set-up warnings given this episode (reference_missing, _wait, mode)
-        self.starved = False  # real time: commanding zero torque because the reference ran out
-        self._last_state_wall: Optional[float] = None
-        self._last_update_wall: Optional[float] = None
-        self._last_answer_wall: Optional[float] = None  # a state answered (updated, or tripped)
         self._state_due_ns: Optional[int] = None  # stamp from which the next ~/state is due
+        self.pace = LockstepPace(config, self.counters, notify) if config.lockstep else \
+            RealTimePace(config, self.counters, self._say)
+        self.watch = StateWatch(0.0 if config.lockstep else config.state_timeout, self.counters, notify, n_joints)
         self._configure(config)
 
     def _configure(self, config: ControllerLoopConfig) -> None:
         self.config = config
-        self._period_ns = config.period_ns
         self._period_s = 1.0 / config.control_rate
         rate = config.state_publish_rate
         self._state_every_ns = seconds_to_ns(1.0 / rate) if rate > 0.0 else None  # None: never
@@ -130,6 +262,16 @@ class ControllerLoop:
     def reconfigure(self, config: ControllerLoopConfig) -> None:
         """Runtime changes (the trip bounds): the next check uses them."""
         self._configure(config)
+
+    @property
+    def safe(self) -> bool:
+        """Real time: commanding zero torque because the states stopped."""
+        return self.watch.safe
+
+    @property
+    def starved(self) -> bool:
+        """Real time: commanding zero torque because the reference ran out."""
+        return self.watch.starved
 
     # ------------------------------------------------------------------ inputs
     def on_state(self, t_ns: int, x: Tuple[float, ...], now: float) -> Optional[Command]:
@@ -142,20 +284,12 @@ class ControllerLoop:
             # Older than the state answered last, and the clock did not jump back (that resets
             # last_ns): a stale or foreign message, never a reason to command the arm.
             raise StaleState("stamp going backwards")
-        if self.config.lockstep:
-            self._check_period(t_ns)
-        elif self.last_ns is not None and self.pending is not None and self.pending[0] == t_ns:
-            self._say("mode", f"joint_states re-sent t = {ns_to_seconds(t_ns):.3f} s, a state this real-time "
-                              "controller does not answer (it falls between two times of its control grid): the "
-                              "plant waits for an answer, so it runs in lockstep; give plant_node and "
-                              "controller_node the same mode (config/realtime.yaml to both, or to neither)")
+        self.pace.on_state(t_ns, resent=self.last_ns is not None and self.pending is not None
+                           and self.pending[0] == t_ns)
         self.pending = (t_ns, x)
-        self._last_state_wall = now
-        if self.safe:
-            self.safe = False
-            self._notify("resume", OK, "joint_states are back: control resumes")
-        if self.config.lockstep or self.last_ns is None or t_ns >= self._due_ns - self._period_ns // 100:
-            return self._try_update(now)  # real time: the first state at (within 1 %) or past the next grid time
+        self.watch.state(now)
+        if self.pace.due(t_ns, first=self.last_ns is None):
+            return self._try_update(now)
         return None
 
     def on_reference(self, trajectory: SampledTrajectory, now: float) -> Optional[Command]:
@@ -165,7 +299,7 @@ class ControllerLoop:
             # callback has not run yet, and pruning by the old time would drop it
             self.references.prune(self.last_ns)
         self.references.add(trajectory, self.last_ns)
-        if self.config.lockstep or self.last_ns is None:
+        if self.pace.answers_on_reference(first=self.last_ns is None):
             return self._try_update(now)
         return None
 
@@ -176,45 +310,19 @@ class ControllerLoop:
         return self._try_update(now) if self.pending is not None else None
 
     def on_tick(self, now: float) -> Optional[Command]:
-        """Real time, every few ms of wall time: no new state for state_timeout -> zero torque
-        once, and nothing more until a state comes; the plant would otherwise hold the last
-        torque on an arm nobody watches.  Once, not repeatedly: the plant holds it, and a
-        restarted plant must start its clock on an answer to its state, not on a stream of
-        zeros.  (In lockstep the plant waits instead, and a command would advance it.)"""
-        timeout = self.config.state_timeout
-        if self.config.lockstep or timeout <= 0.0 or self.safe or self._last_state_wall is None or self.last_ns is None:
-            return None  # before the first update nothing was commanded: a zero would only start the plant's clock
-        # the newest state, or the update it made (the first one can come long after its state: the reference was late)
-        fresh = max(self._last_state_wall, self._last_update_wall or 0.0)
-        if now - fresh <= timeout:
-            return self._starving(now, timeout)
-        self.safe = True
-        self.counters.stale_episodes += 1
-        self._notify("stale", WARN, f"no joint_states for {timeout:g} s: commanded zero torque; control resumes "
-                                    "with the next state")
-        return Command((0.0,) * self.n_joints, self.last_ns)
-
-    def _starving(self, now: float, timeout: float) -> Optional[Command]:
-        """States come, but no update for state_timeout: the reference ran out (a planner's
-        trajectory that stopped, a reference node gone).  Zero torque once, as for states that
-        stop; control resumes with the next update."""
-        if self.starved or self.pending is None or self._last_answer_wall is None \
-                or now - self._last_answer_wall <= timeout:
-            return None
-        self.starved = True
-        self.counters.starved += 1
-        self._notify("starved", WARN, f"no reference sample for {timeout:g} s while joint_states come: commanded "
-                                      "zero torque; control resumes with the next reference sample")
-        return Command((0.0,) * self.n_joints, self.last_ns)
+        """Real time, every few ms of wall time: the StateWatch's zero command, if one is due."""
+        return self.watch.tick(now, self.last_ns, waiting=self.pending is not None)
 
     def on_time_jump(self, delta_ns: int, now_ns: int) -> None:
         """The clock went back by ``delta_ns`` (< 0) to ``now_ns`` (plant restart, bag loop): the
         loop starts over at the new time, the learned parameters kept (it is the same arm)."""
         self.counters.time_jumps += 1
         self._said.clear()
-        self._waiting_since, self.starved = None, False
+        self._waiting_since = None
+        self.watch.restart()
+        self.pace.restart()
         old_ns = self.last_ns
-        self.last_ns, self.pending, self._last_seen_ns, self._state_due_ns = None, None, None, None
+        self.last_ns, self.pending, self._state_due_ns = None, None, None
         if old_ns is not None:
             # Drop the horizons of the old future, keep the new time's (the reference node may
             # have heard the jump first: its new horizon starts at or after now_ns).  Old ones
@@ -251,12 +359,9 @@ class ControllerLoop:
         self.pending, self._waiting_since = None, None
         self._said.pop("reference_missing", None)
         self._said.pop("reference_wait", None)
-        if self.starved:
-            self.starved = False
-            self._notify("resume", OK, "reference samples again: control resumes")
-        if not self.config.lockstep:
-            self._advance_grid(t_ns)
-        self.last_ns, self._last_answer_wall = t_ns, now
+        self.watch.answered(now)
+        self.pace.updated(t_ns, first=self.last_ns is None)
+        self.last_ns = t_ns
         c = self.config
         if self.tripped is None and self._trips_on:  # off: no cost
             reason = trip_reason(x, ref, c.lambda_gains, c.trip_max_error, c.trip_max_kappa)
@@ -272,7 +377,7 @@ class ControllerLoop:
         elapsed = time.perf_counter() - start
         self.update_s += elapsed
         self.counters.overruns += elapsed > self._period_s
-        self._last_update_wall = now
+        self.watch.updated(now)
         self.counters.updates += 1
         self.counters.saturated += bool(out.internals.get(SATURATED))
         self.last_effort = out.effort
@@ -288,38 +393,10 @@ class ControllerLoop:
         self._notify("trip", ERROR, f"divergence trip at {self.tripped}; commanding {action}, parameters kept; "
                                     "call reset_trip to resume")
 
-    def _check_period(self, t_ns: int) -> None:
-        """Lockstep: consecutive states must be one control period apart, since each is
-        answered and the law integrates over 1/control_rate; a plant stepping at another
-        step_size would make it adapt at the wrong speed.  Counted and warned, not refused."""
-        last, self._last_seen_ns = self._last_seen_ns, t_ns
-        if last is None or t_ns == last or t_ns - last == self._period_ns:
-            return
-        self.counters.off_period += 1
-        self.off_gap_s = ns_to_seconds(t_ns - last)
-        self._notify("off_period", WARN,
-                     f"joint_states {self.off_gap_s * 1e3:g} ms apart, but control_rate {self.config.control_rate:g} "
-                     f"Hz expects {self._period_ns / 1e6:g} ms: give the plant step_size = 1/control_rate "
-                     f"({self.counters.off_period} so far)")
-
-    def _advance_grid(self, t_ns: int) -> None:
-        """Real time: the control grid (anchor + j / control_rate, anchored at the first update
-        after a start or a time jump) whose times the updates follow; ``_due_ns`` becomes the
-        first grid time after this update, and grid times passed without an update count as
-        skipped."""
-        tol = self._period_ns // 100
-        if self.last_ns is None:
-            self._grid_ns, consumed = t_ns, 0
-        else:
-            consumed = (t_ns + tol - self._grid_ns) // self._period_ns
-            self.counters.skipped += max(consumed - self._grid_index - 1, 0)
-        self._grid_index = consumed
-        self._due_ns = self._grid_ns + (consumed + 1) * self._period_ns
-
     # ------------------------------------------------------------------ status
     def stalled(self, now: float) -> bool:
         """Updated once, and not for a second of wall time."""
-        return self._last_update_wall is not None and now - self._last_update_wall > 1.0
+        return self.watch.stalled(now)
 
     def status(self, now: float, off_period_since: int, node_warning: Optional[str] = None) -> Tuple[int, str]:
         """(level, message) for /diagnostics, the most urgent first: tripped, commanding zero
@@ -341,8 +418,8 @@ class ControllerLoop:
             return WARN, (("stalled: " if stalled else "")
                           + (self.why_waiting() if self.pending else "waiting for joint_states"))
         if self.counters.off_period > off_period_since:
-            return WARN, (f"states {self.off_gap_s * 1e3:g} ms apart, control period {self._period_ns / 1e6:g} ms: "
-                          "plant step_size must be 1/control_rate")
+            return WARN, (f"states {self.pace.off_gap_s * 1e3:g} ms apart, control period "
+                          f"{self.config.period_ns / 1e6:g} ms: plant step_size must be 1/control_rate")
         return OK, "running"
 
     def why_waiting(self) -> str:
