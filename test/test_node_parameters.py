@@ -217,8 +217,9 @@ def test_a_controller_for_three_joints(context):
     reference = probe.create_publisher(JointTrajectory, "/reference", qos.REFERENCE)
     try:
         spin_until(lambda: executor.spin_once(timeout_sec=0.01),
-                   lambda: node.cmd_pub.get_subscription_count() >= 1 and states.get_subscription_count() >= 1
-                   and reference.get_subscription_count() >= 1, "the probe matched", PROGRESS_TIMEOUT)
+                   lambda: node.configured.cmd_pub.get_subscription_count() >= 1
+                   and states.get_subscription_count() >= 1 and reference.get_subscription_count() >= 1,
+                   "the probe matched", PROGRESS_TIMEOUT)
         flat = ReferenceSample((0.0,) * 3, (1.0,) * 3, (0.0,) * 3)
         reference.publish(sampled_to_trajectory(0, 1_000_000, joints, [flat] * 20))
         for k in range(10):

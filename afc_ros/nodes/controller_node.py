@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any, Callable, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 from lifecycle_msgs.srv import ChangeState
 from rclpy.lifecycle import LifecycleNode, LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
@@ -33,6 +33,7 @@ from ..configuration.build import build_controller
 from ..configuration.schema import ControllerConfig
 from ..configuration.spec import ParameterError
 from ..core.timing import ns_to_seconds
+from ..core.tracking import Controller
 from ..loop import ERROR, OK
 from ..loop.controller import Command, ControllerLoop, StaleState
 from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
@@ -47,6 +48,48 @@ SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FA
 TICK_S = 0.005  # wall seconds between checks for the first command/update held back and for states that stopped
 
 
+class Configured:
+    """What configure makes, as one object that cleanup (or an error) destroys whole: the law,
+    its loop, the topics, the gates that hold back what DDS could lose, and the tick timer.
+    An unconfigured node has none, so no callback of these can run without them."""
+
+    def __init__(self, node: "ControllerNode", c: ControllerConfig, law: Controller) -> None:
+        self._node, self.law = node, law
+        self.cmd_pub = node.create_lifecycle_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
+        self.state_pub = node.create_lifecycle_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
+        self.loop = ControllerLoop(law, c.loop, len(c.joint_names),
+                                   internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
+                                   notify=node.notify)
+        self.loop.hold = True  # until activate (and the named subscriber)
+        self.unsent: Optional[Sequence[float]] = None  # first command awaiting a matched plant
+        self.plant_matched = False
+        self.state_out, self.command_out = LabelledArrayOut(), CommandOut()
+        self.state_sub = node.create_subscription(JointState, qos.JOINT_STATES, node.on_state,
+                                                  qos.per_tick(qos.STATE, c.loop.lockstep))
+        self.reference_sub = AnyPublisherSubscription(node, JointTrajectory, qos.REFERENCE_TOPIC, node.on_reference,
+                                                      qos.inbound(qos.REFERENCE))
+        self.jump_handle = on_time_jump_back(node, lambda delta_ns: self.loop.on_time_jump(
+            delta_ns, node.get_clock().now().nanoseconds))
+        self.gate = MatchGate(node, self.cmd_pub)
+        self.named = NamedSubscriber(node, c.wait_for_node, (self.cmd_pub, self.state_pub))
+        # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
+        self.acks = AckWindow(node, (self.cmd_pub, self.state_pub), loop_ack_every(c.loop.lockstep, c.wait_for_node))
+        self.tick_timer = node.create_timer(TICK_S, node.tick, clock=node.steady)  # wall: sim time stops with the plant
+
+    def close(self) -> None:
+        node = self._node
+        node.destroy_subscription(self.state_sub)
+        self.reference_sub.destroy()
+        node.destroy_timer(self.tick_timer)
+        node.destroy_lifecycle_publisher(self.cmd_pub)
+        node.destroy_lifecycle_publisher(self.state_pub)
+        self.jump_handle.unregister()
+
+    def publish_command(self, effort: Sequence[float]) -> None:
+        self.plant_matched, self.unsent = True, None
+        self.cmd_pub.publish(self.command_out(effort))
+
+
 class ControllerNode(LifecycleNode):
     def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
@@ -54,8 +97,7 @@ class ControllerNode(LifecycleNode):
         self.params = NodeParameters(self, ControllerConfig, params_files)
         self.joints = self.params.config.joint_names  # a tuple: the key of the joint-order lookup
         self.lifecycle_state = "unconfigured"
-        self.law: Any = None  # made by on_configure, with the loop and the topics
-        self.loop: Optional[ControllerLoop] = None
+        self.configured: Optional[Configured] = None  # made by on_configure, dropped by on_cleanup
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
         self._log = LoopLog(self, throttled=("off_period",))  # states off the period can come at every tick
@@ -76,36 +118,14 @@ class ControllerNode(LifecycleNode):
         inputs are taken from now on, commands wait for activate."""
         c = self.params.config
         try:
-            self.law = build_controller(c)
+            law = build_controller(c)
             log_numerics(self, c.implementation)
         except Exception as exc:  # a ParameterError, or kernels that fail: rclpy would swallow it silently
             self._why_not_configured = str(exc) if isinstance(exc, ParameterError) else f"{type(exc).__name__}: {exc}"
             if not c.autostart:  # with autostart the start is refused, with this message
                 self.get_logger().error(f"configure failed: {self._why_not_configured}")
-            self.law = None
             return FAILURE
-        self.cmd_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.COMMANDS, qos.COMMAND)
-        self.state_pub = self.create_lifecycle_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
-        self.loop = ControllerLoop(self.law, c.loop, len(self.joints),
-                                   internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
-                                   notify=self._notify)
-        self.loop.hold = True  # until activate (and the named subscriber)
-        self.unsent: Optional[tuple] = None  # first command awaiting a matched plant
-        self._plant_matched = False
-        self._state_out = LabelledArrayOut()
-        self._command_out = CommandOut()
-        self.state_sub = self.create_subscription(JointState, qos.JOINT_STATES, self._on_state,
-                                                  qos.per_tick(qos.STATE, c.loop.lockstep))
-        self.reference_sub = AnyPublisherSubscription(self, JointTrajectory, qos.REFERENCE_TOPIC, self._on_reference,
-                                                      qos.inbound(qos.REFERENCE))
-        self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)
-        self._gate = MatchGate(self, self.cmd_pub)
-        self._named = NamedSubscriber(self, c.wait_for_node, (self.cmd_pub, self.state_pub))
-        # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
-        self._acks = AckWindow(self, (self.cmd_pub, self.state_pub),
-                               loop_ack_every(c.loop.lockstep, c.wait_for_node))
-        # wall: sim time stops with the plant
-        self._tick_timer = self.create_timer(TICK_S, self._tick, clock=self.steady)
+        self.configured = Configured(self, c, law)
         self.lifecycle_state = "inactive"
         self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
                                + ("" if c.autostart else "; configured, inactive until activated"))
@@ -115,7 +135,7 @@ class ControllerNode(LifecycleNode):
         """Commands from now on: the held state (if any) is answered at the next tick."""
         self.lifecycle_state = "active"
         result = super().on_activate(state)  # enables the lifecycle publishers
-        self._tick_timer.reset()  # lockstep cancels it once running
+        self.configured.tick_timer.reset()  # lockstep cancels it once running
         if not self.params.config.autostart:
             self.get_logger().info("activated: commanding")
         return result
@@ -175,33 +195,37 @@ class ControllerNode(LifecycleNode):
             self._command_zero("stopping")
 
     def _command_zero(self, why: str) -> None:
-        if self.loop is None:
+        k = self.configured
+        if k is None:
             return
-        self.loop.hold, self.unsent = True, None
-        self.cmd_pub.publish(self._command_out((0.0,) * len(self.joints)))
+        k.loop.hold, k.unsent = True, None
+        k.cmd_pub.publish(k.command_out((0.0,) * len(self.joints)))
         self.get_logger().info(f"{why}: zero torque commanded once")
 
     def _close(self) -> None:
         """Destroy what configure made."""
-        if self.loop is None:
-            return
-        self.destroy_subscription(self.state_sub)
-        self.reference_sub.destroy()
-        self.destroy_timer(self._tick_timer)
-        self.destroy_lifecycle_publisher(self.cmd_pub)
-        self.destroy_lifecycle_publisher(self.state_pub)
-        self._jump_handle.unregister()
-        self.loop, self.law = None, None
+        if self.configured is not None:
+            self.configured.close()
+            self.configured = None
+
+    @property
+    def loop(self) -> Optional[ControllerLoop]:
+        """The loop protocol while configured (tests and the run tool read its counters)."""
+        return self.configured.loop if self.configured is not None else None
+
+    @property
+    def law(self) -> Optional[Controller]:
+        return self.configured.law if self.configured is not None else None
 
     # ------------------------------------------------------------------ inputs
-    def _on_state(self, msg: JointState) -> None:
+    def on_state(self, msg: JointState) -> None:
         try:
             t_ns, x = joint_state_to_x(msg, self.joints)
-            self._send(self.loop.on_state(t_ns, x, time.monotonic()))
+            self._send(self.configured.loop.on_state(t_ns, x, time.monotonic()))
         except (Rejected, StaleState) as exc:
             self.health.reject("joint_states", str(exc))
 
-    def _on_reference(self, msg: JointTrajectory, latched: bool) -> None:
+    def on_reference(self, msg: JointTrajectory, latched: bool) -> None:
         """Latched (the reference node's convention): absolute stamps.  From a volatile
         publisher: joint_trajectory_controller's, a zero stamp starts the trajectory now."""
         try:
@@ -210,10 +234,7 @@ class ControllerNode(LifecycleNode):
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
-        self._send(self.loop.on_reference(trajectory, time.monotonic()))
-
-    def _on_time_jump_back(self, delta_ns: int) -> None:
-        self.loop.on_time_jump(delta_ns, self.get_clock().now().nanoseconds)
+        self._send(self.configured.loop.on_reference(trajectory, time.monotonic()))
 
     def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self.loop is None:
@@ -222,23 +243,22 @@ class ControllerNode(LifecycleNode):
             response.success, response.message = True, self.loop.reset_trip()
         return response
 
-    def _tick(self) -> None:
+    def tick(self) -> None:
         """What the loop waits for besides messages: the named subscriber (then the held
         update), the plant's match (then the held first command), states that stopped."""
-        now = time.monotonic()
-        if self.loop.hold and self.lifecycle_state == "active" and self._named.open():
-            self.loop.hold = False
-            self._send(self.loop.retry(now))
-        if self.unsent is not None and self._gate.open():
-            effort, self.unsent = self.unsent, None
-            self._publish_command(effort)
-        if self.loop.config.lockstep:
-            if self._plant_matched and not self.loop.hold:
-                self._tick_timer.cancel()  # lockstep: nothing more to wait for (states do not time out)
+        now, k = time.monotonic(), self.configured
+        if k.loop.hold and self.lifecycle_state == "active" and k.named.open():
+            k.loop.hold = False
+            self._send(k.loop.retry(now))
+        if k.unsent is not None and k.gate.open():
+            k.publish_command(k.unsent)
+        if k.loop.config.lockstep:
+            if k.plant_matched and not k.loop.hold:
+                k.tick_timer.cancel()  # lockstep: nothing more to wait for (states do not time out)
             return
         if self.lifecycle_state != "active":
             return
-        self._send(self.loop.on_tick(now))
+        self._send(k.loop.on_tick(now))
 
     # ------------------------------------------------------------------ outputs
     def _send(self, command: Optional[Command]) -> None:
@@ -246,19 +266,16 @@ class ControllerNode(LifecycleNode):
         the plant's subscription is matched: lost, it would stall the lockstep loop for good."""
         if command is None:
             return
-        if self._plant_matched or self._gate.open():
-            self._publish_command(command.effort)  # first: the plant waits for it
+        k = self.configured
+        if k.plant_matched or k.gate.open():
+            k.publish_command(command.effort)  # first: the plant waits for it
         else:
-            self.unsent = command.effort  # a newer command supersedes a held one
+            k.unsent = command.effort  # a newer command supersedes a held one
         if command.internals is not None:
-            self.state_pub.publish(self._state_out(command.t_ns, command.internals))
-        self._acks.tick()
+            k.state_pub.publish(k.state_out(command.t_ns, command.internals))
+        k.acks.tick()
 
-    def _publish_command(self, effort: Sequence[float]) -> None:
-        self._plant_matched, self.unsent = True, None
-        self.cmd_pub.publish(self._command_out(effort))
-
-    def _notify(self, kind: str, level: int, text: str) -> None:
+    def notify(self, kind: str, level: int, text: str) -> None:
         """The loop's notifications in the log: a trip at once with a /diagnostics report (a
         short run may end before the next one); states off the control period at most every
         5 s (they can come at every tick); the others each time (they come once per event)."""
@@ -278,15 +295,16 @@ class ControllerNode(LifecycleNode):
             raise ParameterError(f"afc.* parameters have no effect on the {new.controller_type} law")
 
         def commit() -> None:
-            if self.loop is None:
+            k = self.configured
+            if k is None:
                 return  # not configured: configure reads the new values
             if new.wait_for_node != old.wait_for_node:
-                self._named.rename(new.wait_for_node)
-                self._acks.every = loop_ack_every(new.loop.lockstep, new.wait_for_node)
+                k.named.rename(new.wait_for_node)
+                k.acks.every = loop_ack_every(new.loop.lockstep, new.wait_for_node)
             if new.afc != old.afc:
-                self.law.params = new.afc
+                k.law.params = new.afc
             if new.loop != old.loop:
-                self.loop.reconfigure(new.loop)
+                k.loop.reconfigure(new.loop)
 
         return commit
 
@@ -295,11 +313,12 @@ class ControllerNode(LifecycleNode):
         """Lockstep answers every state: a second plant on the domain (a stray process, a
         replayed bag) makes the law follow two arms at once, seen as time jumps back and forth.
         Named in a warning and on /diagnostics, as the plant names a second controller."""
-        names = publisher_names(self, self.state_sub.topic_name)
+        topic = self.configured.state_sub.topic_name
+        names = publisher_names(self, topic)
         self.state_publishers = names if len(names) > 1 else []
         if self.state_publishers:
             self.get_logger().warning(
-                f"lockstep: {len(names)} publishers on {self.state_sub.topic_name} ({', '.join(names)}; "
+                f"lockstep: {len(names)} publishers on {topic} ({', '.join(names)}; "
                 "a dead one stays listed for about 20 s); every state is answered, so exactly one plant may publish",
                 throttle_duration_sec=5.0)
 
@@ -333,15 +352,16 @@ class ControllerNode(LifecycleNode):
         wall_rate = (updates - mark_updates) / max(now - mark_wall, 1e-9)
         sim_rate = ((updates - mark_updates) / (t - mark_t)
                     if (t is not None and mark_t is not None and t > mark_t) else 0.0)
-        node_warning = (self._named.waiting() if not self._named.opened else
+        k = self.configured
+        node_warning = (k.named.waiting() if not k.named.opened else
                         f"{len(self.state_publishers)} joint_states publishers ({', '.join(self.state_publishers)}): "
                         "lockstep needs exactly one plant" if self.state_publishers else None)
         level, message = self.loop.status(now, self._off_reported, node_warning)
         self.health.publish(level, message, {
             **facts, "achieved rate [Hz, state time]": sim_rate, "updates per wall second": wall_rate,
             **self.loop.values(),
-            "joint_states publishers": len(self.state_publishers) or self.state_sub.get_publisher_count(),
-            **self._acks.values(),
+            "joint_states publishers": len(self.state_publishers) or k.state_sub.get_publisher_count(),
+            **k.acks.values(),
         })
 
     def scheduling(self) -> Scheduling:
