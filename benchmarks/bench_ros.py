@@ -46,13 +46,17 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
+from afc_ros.configuration.files import load_scenario  # noqa: E402
+from afc_ros.loop import label  # noqa: E402
+from afc_ros.loop.plant import PlantCounters  # noqa: E402
 from afc_ros.nodes import qos  # noqa: E402
 from afc_ros.nodes.common import events_executor  # noqa: E402
 from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402
 from afc_ros.nodes.plant_node import PlantNode  # noqa: E402
 from afc_ros.nodes.reference_node import ReferenceNode  # noqa: E402
 from afc_ros.run import run_pipeline  # noqa: E402
-from afc_ros.configuration.files import load_scenario  # noqa: E402
+
+HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
 REALTIME = Path(__file__).resolve().parents[1] / "config" / "realtime.yaml"
 ECHO = """
@@ -255,7 +259,7 @@ def three_processes_realtime(sim_s: float, listen_all: bool, files: tuple = ()) 
     _, _, diag, rtf = _watch(_start_three([str(SCENARIO), str(REALTIME), *files]), sim_s, on_state, listen_all)
     plant, ctrl = diag.get("/plant_node", {}), diag.get("/controller_node", {})
     steps = int(plant.get("steps", 0))
-    return {"rtf": rtf, "held": int(plant.get("held commands", 0)) / max(steps, 1),
+    return {"rtf": rtf, "held": int(plant.get(HELD, 0)) / max(steps, 1),
             "late": int(plant.get("late steps (overruns)", 0)), "steps": steps,
             "update_us": float(ctrl.get("mean update [us]", "nan")), "trips": ctrl.get("trips", "?"),
             "max_e": max(errors, default=float("nan"))}
@@ -296,7 +300,7 @@ def realtime_in_process(sim_s: float) -> dict:
         plant = next((v for k, v in analysed.health.items() if k.startswith("/plant_node:")), {})
     steps = int(plant.get("steps", 0))
     e = abs(result.qd - result.q)[result.t >= 2.0]
-    return {"rtf": sim_s / result.wall_time_s, "held": int(plant.get("held commands", 0)) / max(steps, 1),
+    return {"rtf": sim_s / result.wall_time_s, "held": int(plant.get(HELD, 0)) / max(steps, 1),
             "max_e": float(e.max()) if e.size else float("nan")}
 
 

@@ -4,10 +4,11 @@ arguments, every rule deterministic."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from afc_ros.configuration.build import build_plant
-from afc_ros.loop import ERROR, OK, WARN
-from afc_ros.loop.plant import PlantLoop
+from afc_ros.loop import ERROR, OK, WARN, label
+from afc_ros.loop.plant import PlantCounters, PlantLoop
 
 MS = 1_000_000
 
@@ -106,4 +107,6 @@ def test_status_puts_the_node_warning_after_a_divergence_only(paper):
     loop = make_loop(paper["b"])
     assert loop.status(0.0) == (WARN, "waiting for a controller")
     assert loop.status(0.0, "waiting for recorder_node on /clock (wait_for_node)")[1].startswith("waiting for rec")
-    assert loop.values()["steps"] == 0 and "held commands" in loop.values()
+    assert loop.values()["steps"] == 0 and label(PlantCounters, "held") in loop.values()
+    with pytest.raises(KeyError, match="no counter 'hold'"):
+        label(PlantCounters, "hold")

@@ -27,6 +27,8 @@ from rosgraph_msgs.msg import Clock
 
 from afc_ros.analyze import BagRun
 from afc_ros.bag import coverage, reader
+from afc_ros.loop import label
+from afc_ros.loop.plant import PlantCounters
 from afc_ros.nodes import qos
 
 from conftest import CONFIG, RosProbe, bag_diagnostics
@@ -37,6 +39,7 @@ REALTIME = str(CONFIG / "realtime.yaml")
 SIM_S = 1.0  # simulated seconds per short start
 LONG_S = 60.0  # simulated seconds of a user's run
 MS = 1_000_000
+HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 
 
 class ClockProbe(RosProbe):
@@ -249,7 +252,7 @@ def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, proc
     # without priority a busy core may starve the loop: then the trip (config/realtime.yaml) lets the
     # arm go, which the bag shows; the record stays complete (above) and the figures are reported
     plant = diagnostics["/plant_node"]
-    held = int(plant["held commands"]) / max(int(plant["steps"]), 1)
+    held = int(plant[HELD]) / max(int(plant["steps"]), 1)
     with capsys.disabled():
         print(f"\n  real time, recorded, 4 processes beside a busy core, thread_priority {priority}: {n} states "
               f"complete; {answers} answered ({100 * answers / n:.1f} %); "

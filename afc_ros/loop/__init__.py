@@ -28,5 +28,14 @@ def labelled(counters: Any) -> Dict[str, int]:
     return {f.metadata["label"]: getattr(counters, f.name) for f in fields(counters) if "label" in f.metadata}
 
 
+def label(counters_class: type, name: str) -> str:
+    """The /diagnostics label of counter ``name`` of a counters dataclass, for a reader of the
+    reports (the analysis, the benchmarks, the tests); a misspelt name is a KeyError."""
+    labels = {f.name: f.metadata["label"] for f in fields(counters_class) if "label" in f.metadata}
+    if name not in labels:
+        raise KeyError(f"{counters_class.__name__} has no counter {name!r} ({', '.join(labels)})")
+    return labels[name]
+
+
 def quiet(kind: str, level: int, text: str) -> None:
     """The default Notify: nothing (tests that do not look at the log)."""
