@@ -43,11 +43,11 @@ from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tup
 import numpy as np
 
 from .bag import coverage, reader
-from .messages import LabelledArray, Rejected, joint_state_sample, trajectory_to_sampled
 from .core.internals import label_problem
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
-from .report import run_metrics, write_runs
+from .messages import LabelledArray, Rejected, joint_state_sample, trajectory_to_sampled
+from .results.report import run_metrics, write_runs
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
 REFERENCE_TYPE = "trajectory_msgs/msg/JointTrajectory"

@@ -37,7 +37,7 @@ from .configuration.spec import ParameterError
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .laws import LAW_NAMES
-from .report import write_runs
+from .results.report import write_runs
 from .sim import DEFAULT_DURATION, controllers_to_run
 
 STALL_S = 10.0  # wall seconds without a new state before a run is declared stalled

@@ -23,7 +23,7 @@ from .configuration.files import PAPER_LITERAL_OVERRIDES, Scenario, load_scenari
 from .configuration.spec import ParameterError
 from .core.simulate import SimResult, simulate
 from .laws import LAW_NAMES
-from .report import run_metrics, write_runs
+from .results.report import run_metrics, write_runs
 
 
 def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:

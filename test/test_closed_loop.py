@@ -23,7 +23,7 @@ from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.simulate import simulate
 from afc_ros.core.tracking import ControlOutput
-from afc_ros.report import run_metrics
+from afc_ros.results.report import run_metrics
 from afc_ros.sim import run_offline
 
 from conftest import CONFIG, SCENARIOS

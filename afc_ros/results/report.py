@@ -10,9 +10,9 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .core.internals import SATURATED, known
-from .core.metrics import tracking_metrics
-from .core.simulate import SimResult
+from ..core.internals import SATURATED, known
+from ..core.metrics import tracking_metrics
+from ..core.simulate import SimResult
 from .plots import write_figures
 
 #: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).

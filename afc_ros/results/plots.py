@@ -21,8 +21,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-from .core.internals import known  # noqa: E402
-from .core.simulate import SimResult  # noqa: E402
+from ..core.internals import known  # noqa: E402
+from ..core.simulate import SimResult  # noqa: E402
 
 Run = Tuple[str, SimResult]  # (label, samples)
 
