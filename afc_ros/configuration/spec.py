@@ -261,10 +261,10 @@ def _members(cls: type, g: Optional[_Group] = None) -> List[_Member]:
     return out
 
 
-def specs(cls: type, prefix: str = "", g: Optional[_Group] = None) -> Tuple[ParamSpec, ...]:
+def specs(cls: type) -> Tuple[ParamSpec, ...]:
     """Every parameter of configuration ``cls``, by full dotted name, in declaration order; a
     name declared twice is an error at import."""
-    out = _specs(cls, prefix, g)
+    out = _specs(cls, "", None)
     names = [s.name for s in out]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
@@ -285,11 +285,15 @@ def _specs(cls: type, prefix: str, g: Optional[_Group]) -> Tuple[ParamSpec, ...]
     return tuple(out)
 
 
-def build(cls: type, values: Mapping[str, Any], node: str, prefix: str = "", g: Optional[_Group] = None,
-          outer: str = "") -> Any:
-    """The configuration ``cls`` from checked values (every declared name present); ``outer``
-    is the enclosing group's prefix, where ``given`` names are.  A rule the core dataclass
-    checks (its ValueError) becomes ParameterError "<node>: <prefix>.<message>"."""
+def build(cls: type, values: Mapping[str, Any], node: str) -> Any:
+    """The configuration ``cls`` of ``node`` from checked values (every declared name present).
+    A rule across parameters that a dataclass checks (its ValueError) becomes ParameterError
+    "<node>: <prefix>.<message>"."""
+    return _build(cls, values, node, "", None, "")
+
+
+def _build(cls: type, values: Mapping[str, Any], node: str, prefix: str, g: Optional[_Group], outer: str) -> Any:
+    """``cls`` under ``prefix``; ``outer`` is the enclosing group's prefix, where ``given`` names are."""
     kwargs: Dict[str, Any] = {}
     for m in _members(cls, g):
         full = _join(prefix, m.name)
@@ -298,7 +302,7 @@ def build(cls: type, values: Mapping[str, Any], node: str, prefix: str = "", g: 
         elif m.group.enabled is not None and not values[_join(full, "enabled")]:
             kwargs[m.attr] = None
         else:
-            kwargs[m.attr] = build(m.group.cls, values, node, full, m.group, prefix)
+            kwargs[m.attr] = _build(m.group.cls, values, node, full, m.group, prefix)
     if g is not None:
         kwargs.update({attr: values[_join(outer, name)]
                        for attr, name in g.given.items()})
