@@ -132,6 +132,10 @@ def assert_complete(bag, sim_s: float = SIM_S, lockstep: bool = True, answered: 
     assert all(d["lost"] == 0 and d["received"] == d["written"] for d in docs.values()), docs
     assert docs["/joint_states"]["first_ns"] == 0 and docs["/joint_states"]["gaps"] == 0
     assert BagRun(bag).completeness().complete
+    # each loop node's last report is its final one (run_node reports at the stop), so the
+    # bag's counters are the run's: the plant stepped once per state after the first
+    steps = int(bag_diagnostics(bag)["/plant_node"]["steps"])
+    assert len(ticks) - 2 <= steps <= len(ticks), (steps, len(ticks))
     return len(ticks)
 
 

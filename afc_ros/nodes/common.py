@@ -360,7 +360,8 @@ def loop_scheduling(node: Node, wanted: scheduling.Scheduling, lockstep: bool) -
 def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None, *,
              executor: Optional[Callable[[], Any]] = None, until: Optional[Callable[[], bool]] = None,
              on_stop: Optional[Callable[[Node, Any], None]] = None,
-             schedule: Optional[Callable[[Node], scheduling.Scheduling]] = None) -> int:
+             schedule: Optional[Callable[[Node], scheduling.Scheduling]] = None,
+             report: Optional[Callable[[Node], None]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
 
     ``factory(params_files=...)`` makes the node, given the command line's --params-file files
@@ -370,11 +371,13 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
     when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
     before the node is destroyed (the recorder drains what DDS still holds).  ``schedule(node)``:
     the process's scheduling (thread_priority & co.), applied once the node and its DDS threads
-    exist and before the executor's (which inherit it).  Fast DDS gets the package's profiles
-    (dds.py) before ``rclpy.init``.
+    exist and before the executor's (which inherit it).  ``report(node)``: the node's last
+    /diagnostics, after ``on_stop``, so that a recorder still running records the final counters
+    (the 1 Hz report can be a second old).  Fast DDS gets the package's profiles (dds.py) before
+    ``rclpy.init``.
 
-    SIGINT and SIGTERM only set a flag: the loop then stops the executor, lets what the node
-    sent reach its subscribers (deliver_sent), and destroys the node before the context goes
+    SIGINT and SIGTERM only set a flag: the loop then stops the executor, reports, lets what
+    the node sent reach its subscribers (deliver_sent), and destroys the node before the context goes
     down, so no callback ever runs on a dead context.
     """
     stop = stop_requested
@@ -402,6 +405,8 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
             spinner.spin_once(timeout_sec=0.1)
         if on_stop is not None and rclpy.ok():
             on_stop(node, spinner)
+        if report is not None and rclpy.ok():
+            report(node)
         if rclpy.ok():
             deliver_sent(node)
     finally:

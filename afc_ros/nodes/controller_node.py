@@ -372,6 +372,7 @@ class ControllerNode(LifecycleNode):
 
 def main(args: Optional[Sequence[str]] = None) -> None:
     sys.exit(run_node(ControllerNode, args, on_stop=lambda node, executor: node.stop(),
+                      report=ControllerNode.publish_diagnostics,
                       schedule=ControllerNode.scheduling))
 
 

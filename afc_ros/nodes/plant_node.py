@@ -210,7 +210,7 @@ class PlantNode(Node):
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(PlantNode, args, schedule=PlantNode.scheduling))
+    sys.exit(run_node(PlantNode, args, schedule=PlantNode.scheduling, report=PlantNode.publish_diagnostics))
 
 
 if __name__ == "__main__":

@@ -134,7 +134,7 @@ class ReferenceNode(Node):
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(ReferenceNode, args))
+    sys.exit(run_node(ReferenceNode, args, report=ReferenceNode.publish_diagnostics))
 
 
 if __name__ == "__main__":
