@@ -29,6 +29,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- the compiled per-tick kernels; without numba, set implementation:=reference -->
   <exec_depend>python3-numba</exec_depend>
+  <!-- arms from their URDF (afc_ros/core/urdf.py): Pinocchio, released for Jazzy (pip: pin) -->
+  <exec_depend>pinocchio</exec_depend>
   <!-- MCAP bags: mcap and its ROS 2 decoder (pip); mcap brings the lz4 and zstandard codecs -->
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- launch/afc.launch.py, and `ros2 launch` itself -->

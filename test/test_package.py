@@ -18,7 +18,7 @@ from conftest import REPO
 #: here breaks `rosdep install`: check rosdistro before adding one.
 JAZZY_PACKAGES = {"rclpy", "builtin_interfaces", "rcl_interfaces", "lifecycle_msgs", "rosgraph_msgs",
                   "sensor_msgs", "std_msgs", "trajectory_msgs", "diagnostic_msgs", "std_srvs",
-                  "ament_index_python", "launch", "launch_ros", "ros2launch"}
+                  "ament_index_python", "launch", "launch_ros", "ros2launch", "pinocchio"}
 #: Needed to run the package but imported by none of its files: the ``ros2 launch`` command.
 COMMANDS = {"ros2launch"}
 ROSDEP_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-numba",
