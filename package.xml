@@ -43,6 +43,9 @@
   <test_depend>python3-catkin-pkg</test_depend>
   <!-- the linter the suite runs (test/test_lint.py, setup.cfg [flake8]) -->
   <test_depend>python3-flake8</test_depend>
+  <!-- an independent engine for the URDF arms' dynamics (pip; the test arms' URDFs come from the
+       example-robot-data wheel, which has no rosdep key: requirements/base.txt installs both) -->
+  <test_depend>python3-mujoco-pip</test_depend>
   <!-- an independent reader of rosbag2 bags for the compatibility tests (pip) -->
   <test_depend>python3-rosbags-pip</test_depend>
 

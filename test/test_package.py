@@ -22,13 +22,14 @@ JAZZY_PACKAGES = {"rclpy", "builtin_interfaces", "rcl_interfaces", "lifecycle_ms
 #: Needed to run the package but imported by none of its files: the ``ros2 launch`` command.
 COMMANDS = {"ros2launch"}
 ROSDEP_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-numba",
-               "python3-pytest", "python3-catkin-pkg", "python3-flake8", "mcap-ros2-support", "python3-rosbags-pip"}
+               "python3-pytest", "python3-catkin-pkg", "python3-flake8", "mcap-ros2-support", "python3-rosbags-pip",
+               "python3-mujoco-pip"}
 
 #: Which key provides an imported top-level module (a message package is its own key).
 PROVIDER = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
             "matplotlib": "python3-matplotlib", "numba": "python3-numba", "mcap": "mcap-ros2-support",
             "mcap_ros2": "mcap-ros2-support", "pytest": "python3-pytest", "catkin_pkg": "python3-catkin-pkg",
-            "rosbags": "python3-rosbags-pip"}
+            "rosbags": "python3-rosbags-pip", "mujoco": "python3-mujoco-pip"}
 
 
 def imported(folder: str) -> set:

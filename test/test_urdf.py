@@ -1,20 +1,25 @@
 """The arm from a URDF (afc_ros.core.urdf, Pinocchio) against the paper's closed-form arm.
 
 config/urdf/paper_two_link.urdf describes the paper's arm; both models must give the same
-accelerations everywhere and the same states at every tick of a whole run.
+accelerations everywhere and the same states at every tick of a whole run.  On real arms'
+URDFs (example-robot-data) Pinocchio is checked against MuJoCo, an independent engine.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
+from importlib.metadata import distribution
+from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.core.arm import ArmParams, TwoLinkArm
 from afc_ros.core.simulate import simulate
-from afc_ros.core.urdf import UrdfArm, UrdfError
+from afc_ros.core.urdf import GRAVITY, UrdfArm, UrdfError
 
 from conftest import CONFIG
 
@@ -64,3 +69,46 @@ def test_a_urdf_it_cannot_use_is_refused_with_the_reason(tmp_path):
         UrdfArm(continuous)
     with pytest.raises(UrdfError, match="cannot read"):
         UrdfArm.from_file(tmp_path / "missing.urdf")
+
+
+def robots() -> Path:
+    """The URDFs of the example-robot-data wheel (a cmeel package: files, no Python module)."""
+    return Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+def inertial_only(urdf: str) -> str:
+    """The URDF without its visual and collision elements (their meshes are not MuJoCo's formats
+    and do not enter the dynamics), with MuJoCo's compiler told to keep every body and the
+    URDF's inertias as they are."""
+    urdf = re.sub(r"<(visual|collision)\b.*?</\1>", "", urdf, flags=re.S)
+    keep = ('<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="false" '
+            'inertiafromgeom="false" angle="radian"/></mujoco>')
+    return re.sub(r"(<robot\b[^>]*>)", r"\1" + keep, urdf, count=1)
+
+
+@pytest.mark.parametrize("path", ["ur_description/urdf/ur5_robot.urdf", "panda_description/urdf/panda.urdf",
+                                  "so_arm_description/urdf/so101.urdf"])
+def test_pinocchio_and_mujoco_agree_on_real_arms(path):
+    """Forward dynamics of the UR5 (6 joints), the Panda (7 + 2 fingers) and the SO-101 (6):
+    UrdfArm (Pinocchio's ABA) against MuJoCo, an independent engine, on the same URDF, with
+    gravity, at 200 random states inside the joint limits (relative to the largest q'')."""
+    urdf = inertial_only((robots() / path).read_text())
+    arm = UrdfArm(urdf, source=path)
+    engine = mujoco.MjModel.from_xml_string(urdf)
+    engine.opt.gravity[:] = GRAVITY
+    engine.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT | mujoco.mjtDisableBit.mjDSBL_CONTACT
+    engine.dof_damping[:] = engine.dof_armature[:] = engine.dof_frictionloss[:] = 0.0  # the URDF's ABA has none
+    data = mujoco.MjData(engine)
+    joints = [engine.joint(name) for name in arm.joint_names]
+    qpos, dof = [int(j.qposadr[0]) for j in joints], [int(j.dofadr[0]) for j in joints]
+    low, high = arm.model.lowerPositionLimit, arm.model.upperPositionLimit
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for _ in range(200):
+        q = rng.uniform(low, high)
+        dq, tau = rng.uniform(-1.0, 1.0, arm.n_joints), rng.uniform(-5.0, 5.0, arm.n_joints)
+        data.qpos[qpos], data.qvel[dof], data.qfrc_applied[dof] = q, dq, tau
+        mujoco.mj_forward(engine, data)
+        ours = arm.forward_dynamics(q, dq, tau)
+        worst = max(worst, float(np.max(np.abs(ours - data.qacc[dof])) / max(1.0, float(np.max(np.abs(ours))))))
+    assert worst < 1e-9, worst
