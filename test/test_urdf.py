@@ -18,6 +18,8 @@ import pytest
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.core.arm import ArmParams, TwoLinkArm
+from afc_ros.core.baselines import ComputedTorqueController, PdController
+from afc_ros.core.reference import SinusoidReference
 from afc_ros.core.simulate import simulate
 from afc_ros.core.urdf import GRAVITY, UrdfArm, UrdfError
 
@@ -112,3 +114,61 @@ def test_pinocchio_and_mujoco_agree_on_real_arms(path):
         ours = arm.forward_dynamics(q, dq, tau)
         worst = max(worst, float(np.max(np.abs(ours - data.qacc[dof])) / max(1.0, float(np.max(np.abs(ours))))))
     assert worst < 1e-9, worst
+
+
+@pytest.fixture(scope="module")
+def ur5() -> UrdfArm:
+    return UrdfArm(inertial_only((robots() / "ur_description/urdf/ur5_robot.urdf").read_text()), source="ur5")
+
+
+def closed_loop(arm: UrdfArm, law, reference: SinusoidReference, seconds: float) -> float:
+    """The law on the arm at 1 kHz (10 RK4 sub-steps), from the reference's state at t = 0;
+    the largest |e| over the run."""
+    start = reference.sample(0.0)
+    x = np.empty(2 * arm.n_joints)
+    x[0::2], x[1::2] = start.q, start.dq
+    worst = 0.0
+    for k in range(int(round(seconds * 1000))):
+        t = k * 1e-3
+        ref = reference.sample(t)
+        worst = max(worst, float(np.max(np.abs(np.asarray(ref.q) - x[0::2]))))
+        x = arm.step(t, x, law.update(t, x, ref).effort, 1e-3, 10)
+    return worst
+
+
+class WithoutGravity:
+    """A model of ``arm`` that knows everything but g(q)."""
+
+    def __init__(self, arm: UrdfArm) -> None:
+        self.arm, self.n_joints = arm, arm.n_joints
+
+    def mass_matrix(self, q):
+        return self.arm.mass_matrix(q)
+
+    def inverse_dynamics(self, q, dq, ddq):
+        return self.arm.inverse_dynamics(q, dq, ddq) - self.arm.gravity(q)
+
+    def gravity(self, q):
+        return np.zeros(self.n_joints)
+
+
+def test_computed_torque_with_the_exact_urdf_model_tracks_the_ur5(ur5):
+    """[C5] with Pinocchio's inverse dynamics (gravity included) on the UR5 itself, every joint
+    moving: the error is only the zero-order hold's (the torque is exact at the ticks, held
+    over the 1 ms between); the same law without g(q) loses the arm by a hundred times more."""
+    q0 = (0.0, -1.2, 1.5, -1.8, -1.57, 0.0)
+    reference = SinusoidReference((0.3,) * 6, (1.0,) * 6, tuple(0.5 * i for i in range(6)), q0)
+    assert np.max(np.abs(ur5.gravity(q0))) > 10.0  # gravity matters here
+    exact = closed_loop(ur5, ComputedTorqueController(ur5, (30.0,) * 6, (5.0,) * 6), reference, 1.0)
+    blind = closed_loop(ur5, ComputedTorqueController(WithoutGravity(ur5), (30.0,) * 6, (5.0,) * 6), reference, 1.0)
+    assert exact < 1e-4 and blind > 100 * exact, (exact, blind)
+
+
+def test_pd_with_gravity_compensation_holds_the_ur5_still(ur5):
+    """THEORY §2's PD with g(q) from the URDF model holds a pose exactly; the same gains without
+    it sag (the gains, matched at q = 0, are stiff, but a steady error remains)."""
+    q0 = (0.0, -1.2, 1.5, -1.8, -1.57, 0.0)
+    still = SinusoidReference((0.0,) * 6, (1.0,) * 6, (0.0,) * 6, q0)
+    law = PdController(ur5, (30.0,) * 6, (5.0,) * 6)
+    assert closed_loop(ur5, law, still, 0.5) < 1e-9
+    assert closed_loop(ur5, PdController(WithoutGravity(ur5), (30.0,) * 6, (5.0,) * 6), still, 0.5) > 1e-3

@@ -69,6 +69,15 @@ class TwoLinkArm:
         h = self.a3 * math.sin(q[1]) - self.a4 * math.cos(q[1])
         return np.array([[-h * dq[1], -h * (dq[0] + dq[1])], [h * dq[0], 0.0]])
 
+    def inverse_dynamics(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float]) -> np.ndarray:
+        """The torque that gives ``ddq``: ``M(q) q'' + C(q, q') q'``, [P1] (no gravity)."""
+        return self.mass_matrix(q) @ np.asarray(ddq, dtype=float) + self.coriolis_matrix(q, dq) @ np.asarray(
+            dq, dtype=float)
+
+    def gravity(self, q: Sequence[float]) -> np.ndarray:
+        """g(q) of [P1]: none, the paper's arm moves in a horizontal plane."""
+        return np.zeros(2)
+
     def kinetic_energy(self, q: Sequence[float], dq: Sequence[float]) -> float:
         """``½ q'ᵀ M q'``, conserved when u = d = 0 (THEORY §1 check)."""
         dq_arr = np.asarray(dq, dtype=float)

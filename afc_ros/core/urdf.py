@@ -66,6 +66,15 @@ class UrdfArm:
         m = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
         return np.triu(m) + np.triu(m, 1).T
 
+    def inverse_dynamics(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float]) -> np.ndarray:
+        """The torque that gives ``ddq``: ``M q'' + C q' + g``, [P1] generalised (RNEA)."""
+        return pin.rnea(self.model, self.data, np.asarray(q, dtype=float), np.asarray(dq, dtype=float),
+                        np.asarray(ddq, dtype=float)).copy()
+
+    def gravity(self, q: Sequence[float]) -> np.ndarray:
+        """g(q), the torque that holds the arm still at ``q``."""
+        return pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)).copy()
+
     def forward_dynamics(self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> np.ndarray:
         """q'' = M⁻¹ (tau − C q' − g), [P5] generalised (ABA; tau includes any disturbance)."""
         return pin.aba(self.model, self.data, np.asarray(q, dtype=float), np.asarray(dq, dtype=float),
