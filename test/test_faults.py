@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -32,6 +33,8 @@ class Timeline(RosProbe):
         self.diagnostics: dict = {}
         self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos.DIAGNOSTICS)
+        # /clock too, as a recorder would: a plant told to wait for this watcher waits for both topics
+        self.node.create_subscription(Clock, "/clock", lambda msg: None, qos.inbound(qos.CLOCK))
         self.theta_f: list = []  # (arrival index in states, ‖θ_f‖) from the controller's ~/state
         self.node.create_subscription(Float64MultiArray, "/controller_node/state", self._on_internals,
                                       qos.inbound(qos.STATE))
@@ -86,7 +89,11 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     In real time (config/realtime.yaml) the controller meanwhile commands zero torque (its
     state timeout), and the new plant's clock starts with the first command."""
     extra = ("--params-file", str(CONFIG / "realtime.yaml")) if mode == "realtime" else ()
-    processes.start(domain, "plant_node", *extra)
+    # the watcher named as the plant's recorder: in lockstep the plant then waits for its
+    # acknowledgements, so a watcher starved on a loaded machine misses no state (a fresh-clone
+    # run beside a busy core saw gaps at the end of the restarted run: the watcher's, not the loop's)
+    plant = (*extra, "-p", "wait_for_node:=fault_watcher")
+    processes.start(domain, "plant_node", *plant)
     timeline.wait_matched()
     processes.start(domain, "reference_node", *SIM, *extra)
     processes.start(domain, "controller_node", *SIM, *extra)
@@ -97,7 +104,7 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
                           + processes.output("plant_node"))
     first = list(timeline.states)
     assert processes.stop_one("plant_node", signal.SIGKILL) == -signal.SIGKILL
-    processes.start(domain, "plant_node", *extra)
+    processes.start(domain, "plant_node", *plant)
     restarted = lambda: [s for s in timeline.states[len(first):]]
     timeline.wait(lambda: len(restarted()) > 0,
                   lambda: "a state of the restarted plant\n" + processes.output("controller_node")

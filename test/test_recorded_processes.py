@@ -205,7 +205,11 @@ def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, pro
             probe.executor.spin_once(timeout_sec=0.05)
         advance = (probe.t_ns - frozen_at) / 1e9
         recorder.send_signal(signal.SIGCONT)
-        probe.wait(lambda: probe.t_ns >= frozen_at + 2e9, "the loop going on after the recorder continued")
+        names = ("plant_node", "controller_node", "reference_node", "recorder_node")
+        logs = lambda: "\n".join(f"--- {n}\n" + processes.output(n)[-2000:] for n in names)  # noqa: E731
+        probe.wait(lambda: probe.t_ns >= frozen_at + 2e9,
+                   lambda: f"the loop going on after the recorder continued (at t = {probe.t_ns / 1e9:.3f} s)\n"
+                   + logs())
         # the nodes report at 1 Hz (wall): let each report the hold it counted before the stop
         end = time.monotonic() + 2.5
         while time.monotonic() < end:
