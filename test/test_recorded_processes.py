@@ -261,8 +261,13 @@ def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, proc
     # arm go, which the bag shows; the record stays complete (above) and the figures are reported
     plant = diagnostics["/plant_node"]
     held = int(plant[HELD]) / max(int(plant["steps"]), 1)
+    # a run that tripped before t = 2 s ends there in the analysis (a fresh-clone run beside a busy
+    # core without priority did): then that is what is reported
+    end = float(analysis.result.t[-1]) if len(analysis.result.t) else 0.0
+    worst = (f"{e.max():.4f} rad" if e.size
+             else f"none (the analysis ends at t = {end:.3f} s: {analysis.result.message})")
     with capsys.disabled():
         print(f"\n  real time, recorded, 4 processes beside a busy core, thread_priority {priority}: {n} states "
               f"complete; {answers} answered ({100 * answers / n:.1f} %); "
               f"held {100 * held:.1f} % of the plant's steps; "
-              f"max |e| after 2 s {e.max():.4f} rad; trips {diagnostics['/controller_node']['trips']}")
+              f"max |e| after 2 s {worst}; trips {diagnostics['/controller_node']['trips']}")
