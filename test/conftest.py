@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence, Union
 
+import numpy as np
 import pytest
 
 
@@ -103,6 +104,16 @@ def numba_cache():
     from afc_ros.core import compiled
 
     return compiled.ready()
+
+
+def max_error_after(result, t0: float) -> str:
+    """``max |e|`` of a run after ``t0`` for a report line, or why there is none: a run that
+    diverged or tripped before ``t0`` ends there (a loop starved beside a busy core can)."""
+    e = np.abs(result.qd - result.q)[result.t >= t0]
+    if e.size:
+        return f"{e.max():.4f} rad"
+    end = float(result.t[-1]) if len(result.t) else 0.0
+    return f"none (the run ends at t = {end:.3f} s: {result.message})"
 
 
 def bag_diagnostics(bag: Path) -> dict[str, dict[str, str]]:

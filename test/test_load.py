@@ -21,7 +21,7 @@ import pytest
 from afc_ros.configuration.files import load_scenario
 from afc_ros.run import run_pipeline
 
-from conftest import CONFIG, SCENARIOS, bag_diagnostics, fifo_allowed
+from conftest import CONFIG, SCENARIOS, bag_diagnostics, fifo_allowed, max_error_after
 
 BUSY = "import time\nend = time.monotonic() + 120\nwhile time.monotonic() < end:\n    pass\n"
 NORMAL = ("plant_node:\n  ros__parameters:\n    thread_priority: 0\n"
@@ -63,7 +63,7 @@ def test_realtime_under_cpu_load(tmp_path, capsys, priority):
         assert late + waited + held + overruns + skipped > 0
     with capsys.disabled():
         print(f"\n  realtime in one process beside 2 busy processes, {SIM_S:g} s, priority {priority}: "
-              f"max |e| after 2 s {e.max():.4f} rad; trips {trips}; zero-torque steps {let_go}; "
+              f"max |e| after 2 s {max_error_after(result, 2.0)}; trips {trips}; zero-torque steps {let_go}; "
               f"plant late steps {late}, waited {waited}, held commands {held} "
               f"({100 * held / max(int(plant['steps']), 1):.1f} %); controller overruns {overruns}, periods skipped "
               f"{skipped}; wall {result.wall_time_s:.1f} s")

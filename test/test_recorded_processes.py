@@ -31,7 +31,7 @@ from afc_ros.loop import label
 from afc_ros.loop.plant import PlantCounters
 from afc_ros.nodes import qos
 
-from conftest import CONFIG, RosProbe, bag_diagnostics
+from conftest import CONFIG, RosProbe, bag_diagnostics, max_error_after
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 RECORD = str(CONFIG / "record.yaml")
@@ -261,11 +261,7 @@ def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, proc
     # arm go, which the bag shows; the record stays complete (above) and the figures are reported
     plant = diagnostics["/plant_node"]
     held = int(plant[HELD]) / max(int(plant["steps"]), 1)
-    # a run that tripped before t = 2 s ends there in the analysis (a fresh-clone run beside a busy
-    # core without priority did): then that is what is reported
-    end = float(analysis.result.t[-1]) if len(analysis.result.t) else 0.0
-    worst = (f"{e.max():.4f} rad" if e.size
-             else f"none (the analysis ends at t = {end:.3f} s: {analysis.result.message})")
+    worst = max_error_after(analysis.result, 2.0)  # a run that tripped before 2 s ends there
     with capsys.disabled():
         print(f"\n  real time, recorded, 4 processes beside a busy core, thread_priority {priority}: {n} states "
               f"complete; {answers} answered ({100 * answers / n:.1f} %); "
