@@ -20,8 +20,13 @@ import pytest
 
 def claim_domain() -> int:
     """A ROS domain no other test run on this machine holds: an exclusive lock per domain id,
-    kept for the life of this process (the kernel drops it when the process ends)."""
-    ids = list(range(1, 101))
+    kept for the life of this process (the kernel drops it when the process ends) and passed to
+    the nodes a test starts, so that a node outliving its run still holds its domain.  The pool
+    is 2..101 (the ids safe from Linux's ephemeral ports) without the domain this shell uses and
+    the one after it: ``make run`` runs its two cases there (0 and 1 by default), and a test that
+    shared a domain with it would see its nodes (a lifecycle test's get_state answered "active")."""
+    user = int(os.environ.get("ROS_DOMAIN_ID") or 0)
+    ids = [d for d in range(2, 102) if d not in (user, user + 1)]
     random.Random(os.getpid()).shuffle(ids)
     for domain in ids:
         handle = open(os.path.join(tempfile.gettempdir(), f"afc_ros_test_domain_{domain}.lock"), "w")
@@ -30,12 +35,12 @@ def claim_domain() -> int:
         except OSError:
             handle.close()
             continue
-        _DOMAIN_LOCKS.append(handle)
+        _DOMAIN_LOCKS[domain] = handle
         return domain
     raise RuntimeError("no free ROS domain id for the tests (100 test runs at once?)")
 
 
-_DOMAIN_LOCKS: list = []
+_DOMAIN_LOCKS: dict = {}  # domain id -> its locked file
 # DDS isolation: every test run gets its own domain, discovery stays on this host, so
 # parallel runs (and anything else on the machine) never cross-talk.  Set before rclpy loads.
 os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
@@ -179,6 +184,13 @@ def ros2_run_path(env: dict, executable: str) -> Path:
     return path
 
 
+def domain_lock(env: dict) -> tuple:
+    """The file descriptor that locks ``env``'s domain, for a child to inherit (none for a domain
+    this run did not claim)."""
+    handle = _DOMAIN_LOCKS.get(int(env.get("ROS_DOMAIN_ID") or 0))
+    return (handle.fileno(),) if handle else ()
+
+
 class Processes:
     """The started nodes; stopped with SIGINT (then SIGKILL) whatever happens in the test."""
 
@@ -193,7 +205,8 @@ class Processes:
         params = ["--params-file", str(SCENARIOS / f"{scenario}.yaml")] if scenario else []
         self.procs[name] = subprocess.Popen(
             [str(ros2_run_path(env, executable or name)), *argv, "--ros-args", *params, *ros_args],
-            env=env, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+            env=env, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+            pass_fds=domain_lock(env))
         log.close()
         return self.procs[name]
 
