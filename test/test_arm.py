@@ -100,7 +100,7 @@ def test_a_diverging_integration_is_told_from_a_bug_by_what_happened_not_by_a_me
     domain error", is a bug and propagates as one."""
     from afc_ros.core.plant import Plant, SimulationDiverged
 
-    plant = Plant(ArmParams(), 0.001, 10)
+    plant = Plant(TwoLinkArm(), 0.001, 10)
     with pytest.raises(SimulationDiverged, match="state not finite after t = 0.500 s"):
         plant.step(0.5, (0.0, 0.0, math.inf, 0.0), (0.0, 0.0))
 
@@ -108,4 +108,4 @@ def test_a_diverging_integration_is_told_from_a_bug_by_what_happened_not_by_a_me
         raise ValueError("math domain error")
 
     with pytest.raises(ValueError, match="math domain error"):
-        Plant(ArmParams(), 0.001, 10, disturbance=broken).step(0.0, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0))
+        Plant(TwoLinkArm(), 0.001, 10, disturbance=broken).step(0.0, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0))

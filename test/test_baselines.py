@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from afc_ros.core.arm import ArmParams, TwoLinkArm
+from afc_ros.core.arm import TwoLinkArm
 from afc_ros.core.baselines import ComputedTorqueController, PdController
 from afc_ros.core.plant import Plant
 from afc_ros.core.reference import SinusoidReference
@@ -21,7 +21,7 @@ def test_computed_torque_on_the_exact_model_gives_exponential_kappa():
     """[C5] ⇒ κ' = −K0 κ, so κ(t) = κ(0) e^{−K0 t} (eq. 17 without its spurious minus)."""
     arm = TwoLinkArm()
     ref = SinusoidReference((1.0, 1.0), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0))
-    r = simulate(Plant(ArmParams(), 1e-3, 10), ComputedTorqueController(arm, LAM, K0), ref,
+    r = simulate(Plant(TwoLinkArm(), 1e-3, 10), ComputedTorqueController(arm, LAM, K0), ref,
                  np.array([0.5, 0.0, 0.25, 0.0]), 1.0, 1e-3)
     kappa = np.array(r.internals["kappa"])
     predicted = kappa[0] * np.exp(-5.0 * r.t)[:, None]

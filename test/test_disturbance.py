@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from afc_ros.core.arm import ArmParams
+from afc_ros.core.arm import TwoLinkArm
 from afc_ros.core.disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
 from afc_ros.core.plant import PayloadChange, Plant
 
@@ -52,11 +52,11 @@ def test_sum_adds_parts():
 
 
 def test_payload_change_switches_link_2_at_tc():
-    plant = Plant(ArmParams(), 1e-3, 10, payload=PayloadChange(time=0.5, mass=5.0, inertia=0.4))
+    plant = Plant(TwoLinkArm(), 1e-3, 10, payload=PayloadChange(time=0.5, mass=5.0, inertia=0.4))
     assert plant.arm_at(0.499).params.me == 3.0
     assert plant.arm_at(0.5).params.me == 5.0 and plant.arm_at(0.5).params.ie == 0.4
     x, u = np.array([0.1, 0.0, 0.2, 0.0]), (1.0, 1.0)
-    nominal = Plant(ArmParams(), 1e-3, 10)
+    nominal = Plant(TwoLinkArm(), 1e-3, 10)
     np.testing.assert_array_equal(plant.step(0.2, x, u), nominal.step(0.2, x, u))
     # After t_c the heavier link accelerates less under the same torque.
     assert abs(plant.step(0.6, x, u)[3]) < abs(nominal.step(0.6, x, u)[3])

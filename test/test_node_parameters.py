@@ -50,7 +50,7 @@ def bad_file(tmp_path, body: str):
     (ControllerNode, "controller_node:\n  ros__parameters:\n    contro_rate: 500.0\n",
      r"unknown parameter 'contro_rate' \(did you mean 'control_rate'\?\)"),
     (PlantNode, "/**:\n  ros__parameters:\n    joint_names: [a, a]\n",
-     r"joint_names: must be a string_array of 2 elements all different"),
+     r"joint_names: must be a string_array all different"),
 ])
 def test_bad_parameter_file_refuses_to_start(tmp_path, node_cls, body, match):
     ctx = rclpy.Context()
@@ -121,7 +121,7 @@ def test_descriptors_carry_description_range_and_read_only(context):
         assert d.read_only and "Plant step" in d.description
         assert d.floating_point_range[0].to_value == pytest.approx(0.1)
         assert not node.describe_parameter("real_time_factor").read_only
-        assert "of 2 elements" in node.describe_parameter("initial_positions").additional_constraints
+        assert "one per joint" in node.describe_parameter("initial_positions").additional_constraints
     finally:
         node.destroy_node()
 

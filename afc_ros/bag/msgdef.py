@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 import re
-import sys
 from pathlib import Path
-from typing import Iterator, List, Set, Tuple
+from typing import List, Set, Tuple
+
+from ..share import share_roots
 
 DELIMITER = "=" * 80 + "\n"
 
@@ -28,16 +28,6 @@ _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 
 class DefinitionNotFound(LookupError):
     """No ``share/<pkg>/msg/<Type>.msg`` on the search path."""
-
-
-def _share_roots() -> Iterator[Path]:
-    """``share/`` of every ament prefix, then of this interpreter's prefix (a venv with the
-    ROS wheels from PyPI has no AMENT_PREFIX_PATH)."""
-    seen: Set[Path] = set()
-    for prefix in [*os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep), sys.prefix]:
-        if prefix and (root := Path(prefix) / "share") not in seen:
-            seen.add(root)
-            yield root
 
 
 def split_type(type_name: str) -> Tuple[str, str, str]:
@@ -53,12 +43,12 @@ def split_type(type_name: str) -> Tuple[str, str, str]:
 @functools.lru_cache(maxsize=None)
 def _interface_file(type_name: str, suffix: str) -> Path:
     pkg, kind, name = split_type(type_name)
-    for root in _share_roots():
+    for root in share_roots():
         path = root / pkg / kind / f"{name}{suffix}"
         if path.is_file():
             return path
     raise DefinitionNotFound(f"{pkg}/{kind}/{name}{suffix} not found under "
-                             + ", ".join(str(r) for r in _share_roots()))
+                             + ", ".join(str(r) for r in share_roots()))
 
 
 def dependencies(text: str, package: str) -> List[str]:

@@ -39,7 +39,7 @@ from ..loop.plant import PlantLoopConfig
 from ..scheduling import Scheduling, parse_cpus
 from .spec import BOOL, ParamSpec, group, param, positive, rule, specs
 
-ARM_JOINTS = 2  # the package's plant is the two-link arm; the controller and the reference are general in m
+TWO_LINK_JOINTS = 2  # the paper's closed-form arm; a URDF arm has as many as its joint_names
 MODES = ("lockstep", "realtime")
 Floats = Tuple[float, ...]
 Names = Tuple[str, ...]
@@ -73,11 +73,6 @@ def _wait_for_node(topics: str) -> Any:
 def _implementation() -> Any:
     return param("compiled", "Numerics: compiled (numba kernels, loaded or compiled at start-up) or reference (the "
                  "readable numpy code; same results to ~1e-12, 10-20x slower)", choices=IMPLEMENTATIONS)
-
-
-def _pair(default: Floats, description: str, **rule_: Any) -> Any:
-    """A per-joint array of the two-link arm (the plant's)."""
-    return param(default, description, length=ARM_JOINTS, **rule_)
 
 
 def _per_joint(default: Floats, description: str, **rule_: Any) -> Any:
@@ -114,7 +109,7 @@ class NoiseConfig:
     """Seeded Gaussian torque noise (core.disturbance.RandomTorqueNoise, which holds its draws:
     each plant gets its own, built from this)."""
 
-    std: Floats = _pair((0.5, 0.5), "Standard deviation of the noise [N m]", low=0.0, high=1e3)
+    std: Floats = _per_joint((0.5, 0.5), "Standard deviation of the noise [N m]", low=0.0, high=1e3)
     sample_period: float = param(0.01, "Noise sample period; linear in between [s]", low=0.0, high=10.0,
                                  low_open=True)
     seed: int = param(0, "Seed of the noise generator", low=0, high=2**31 - 1)
@@ -126,8 +121,20 @@ class PlantConfig:
 
     NODE: ClassVar[str] = "plant_node"
 
-    joint_names: Names = param(("joint1", "joint2"), "Names of the two-link arm's joints, in the order of every "
-                               "per-joint array", length=ARM_JOINTS, unique=True)
+    joint_names: Names = param(
+        ("joint1", "joint2"), "Names of the arm's joints, in the order of every per-joint array: the two-link arm's "
+        "two, or the URDF's movable joints that are not held, in the URDF's order", unique=True)
+    robot_description: str = param(
+        "", "The arm as URDF text, as ROS passes a robot's description (robot_description:=\"$(xacro arm.xacro)\"); "
+        "'' = urdf_file, or the paper's closed-form two-link arm (arm.*) if that is '' too", empty=True)
+    urdf_file: str = param(
+        "", "The arm's URDF file: a path, or package://<package>/<path> (found in the share directories of the ROS "
+        "install and of this Python's packages); '' = robot_description, or the two-link arm", empty=True)
+    held_joints: str = param(
+        "", "URDF arm: movable joints that do not move, each locked at a position, as 'name=position, ...' [rad or m] "
+        "(a Panda's fingers: 'panda_finger_joint1=0.02, panda_finger_joint2=0.02'); '' = none", empty=True)
+    gravity: Floats = param((0.0, 0.0, -9.81), "URDF arm: gravity in the URDF's base frame [m/s^2] (the two-link "
+                            "arm moves in a horizontal plane: none)", length=3, low=-100.0, high=100.0)
     mode: str = _mode("advance one step per received command (deterministic)")
     real_time_factor: float = param(1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
                                     low=0.0, high=1000.0, read_only=False)
@@ -144,10 +151,10 @@ class PlantConfig:
         low=0.0, high=0.9)
     on_command_timeout: str = param("zero", "realtime: the torque once commands stopped for command_timeout: zero "
                                     "(safe) or hold the last command", choices=("zero", "hold"))
-    arm: ArmParams = group(ArmParams, rules=ARM_RULES, whose="plant")
-    initial_positions: Floats = _pair((0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, "
-                                      "0.25, 0])", low=-100.0, high=100.0)
-    initial_velocities: Floats = _pair((0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0)
+    arm: ArmParams = group(ArmParams, rules=ARM_RULES, whose="plant (the two-link arm: without a URDF)")
+    initial_positions: Floats = _per_joint((0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, "
+                                           "0.25, 0])", low=-100.0, high=100.0)
+    initial_velocities: Floats = _per_joint((0.0, 0.0), "Joint velocities at t = 0 [rad/s]", low=-100.0, high=100.0)
     step_size: float = param(0.001, "Plant step: time advanced per step with the torque held [s]",
                              low=0.0, high=0.1, low_open=True)
     clock_publish_rate: float = param(
@@ -156,33 +163,64 @@ class PlantConfig:
         "callback. In lockstep keep 1/rate below the reference horizon (reference_node: horizon_points x "
         "sample_period, 20 ms by default), or the loop waits for the reference at every gap until the plant's "
         "0.5 s re-send moves the clock", low=1.0, high=100000.0)
-    effort_limit: Floats = _pair((0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; "
-                                 "0 = unlimited (the paper) [N m]", low=0.0, high=1e6)
+    effort_limit: Floats = _per_joint(
+        (0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; 0 = the URDF's <limit "
+        "effort> (none for the two-link arm: the paper) [N m or N]", low=0.0, high=1e6)
     substeps: int = param(10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000)
     implementation: str = _implementation()
     threads: SchedulingParams = group(SchedulingParams, prefix="")
     torque: Optional[SinusoidalTorque] = group(
         SinusoidalTorque, prefix="disturbance.torque", enabled="Add d(t) = bias + amplitude sin(omega t + phase) "
         "(case b)", rules={
-            "bias": rule("Constant part of d(t) [N m]", low=-1e4, high=1e4, length=ARM_JOINTS, default=(2.0, 1.0)),
-            "amplitude": rule("Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4, length=ARM_JOINTS,
+            "bias": rule("Constant part of d(t) [N m]", low=-1e4, high=1e4, per_joint=1, default=(2.0, 1.0)),
+            "amplitude": rule("Amplitude of the sinusoid of d(t) [N m]", low=-1e4, high=1e4, per_joint=1,
                               default=(5.0, 2.5)),
             "omega": rule("Angular frequency of d(t) [rad/s]", low=0.0, high=1e4, default=2.0),
             "phase": rule("Phase of d(t) [rad]", low=-math.pi, high=math.pi)})
     friction: Optional[Friction] = group(
         Friction, prefix="disturbance.friction", enabled="Add viscous + Coulomb joint friction", rules={
-            "viscous": rule("Viscous friction coefficients [N m s/rad]", low=0.0, high=1e3, length=ARM_JOINTS,
+            "viscous": rule("Viscous friction coefficients [N m s/rad]", low=0.0, high=1e3, per_joint=1,
                             default=(0.5, 0.5)),
-            "coulomb": rule("Coulomb friction torques [N m]", low=0.0, high=1e3, length=ARM_JOINTS,
+            "coulomb": rule("Coulomb friction torques [N m]", low=0.0, high=1e3, per_joint=1,
                             default=(0.3, 0.3)),
             "smoothing": positive("Velocity scale of the tanh that smooths sign(q') [rad/s]", high=10.0)})
     noise: Optional[NoiseConfig] = group(NoiseConfig, prefix="disturbance.noise",
                                          enabled="Add seeded Gaussian torque noise")
     payload: Optional[PayloadChange] = group(
-        PayloadChange, prefix="disturbance.payload", enabled="Change link 2's mass and inertia at a given time",
+        PayloadChange, prefix="disturbance.payload", enabled="Pick up a payload at a given time (two-link arm: link "
+        "2's mass and inertia change; URDF arm: a body is fixed at a frame)",
         rules={"time": rule("Time of the payload change [s]", low=0.0, high=1e6, default=10.0),
-               "mass": positive("Mass of link 2 with its payload after the change [kg]", default=4.0),
-               "inertia": positive("Inertia of link 2 with its payload after the change [kg m^2]", default=0.3)})
+               "mass": positive("Two-link arm: mass of link 2 with its payload after the change; URDF arm: the "
+                                "payload's mass [kg]", default=4.0),
+               "inertia": positive("Two-link arm: inertia of link 2 with its payload after the change; URDF arm: the "
+                                   "payload's inertia about each axis through its centre [kg m^2]", default=0.3),
+               "frame": rule("URDF arm: the link (or frame) whose origin carries the payload; '' for the two-link arm",
+                             empty=True)})
+
+    def __post_init__(self) -> None:
+        """The rules between the arm's description and the other parameters."""
+        if self.robot_description and self.urdf_file:
+            raise ValueError("robot_description: give the URDF as text or as urdf_file, not both")
+        held = parse_held_joints(self.held_joints)  # its ValueError names held_joints
+        if not self.urdf:
+            if len(self.joint_names) != TWO_LINK_JOINTS:
+                raise ValueError(f"joint_names: the two-link arm (no robot_description, no urdf_file) has "
+                                 f"{TWO_LINK_JOINTS} joints, got {len(self.joint_names)}")
+            if held:
+                raise ValueError("held_joints: only a URDF arm holds joints")
+        if self.payload is not None and bool(self.payload.frame) != self.urdf:
+            raise ValueError("disturbance.payload.frame: " + ("a URDF arm carries its payload at a frame: name one"
+                             if self.urdf else "the two-link arm carries its payload in link 2: leave it ''"))
+
+    @property
+    def urdf(self) -> bool:
+        """Whether the arm comes from a URDF (robot_description or urdf_file)."""
+        return bool(self.robot_description or self.urdf_file)
+
+    @property
+    def held(self) -> Dict[str, float]:
+        """held_joints as {name: position}."""
+        return parse_held_joints(self.held_joints)
 
     @cached_property
     def loop(self) -> PlantLoopConfig:
@@ -202,6 +240,24 @@ class PlantConfig:
         x0 = np.empty(2 * len(self.initial_positions))
         x0[0::2], x0[1::2] = self.initial_positions, self.initial_velocities
         return x0
+
+
+def parse_held_joints(text: str) -> Dict[str, float]:
+    """``'name=position, name=position'`` -> {name: position}; ValueError naming held_joints.
+    One string, because a ROS array parameter cannot be empty (an empty YAML list leaves it
+    unset), and no joints held is the common case."""
+    held: Dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        try:
+            position = float(value) if sep and name.strip() else math.nan
+        except ValueError:
+            position = math.nan
+        if not math.isfinite(position) or name.strip() in held:
+            raise ValueError(f"held_joints: {item!r} is not 'name=position' with a finite position and a name not "
+                             f"given before (in {text!r})")
+        held[name.strip()] = position
+    return held
 
 
 @_config

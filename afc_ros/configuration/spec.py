@@ -312,12 +312,20 @@ def _build(cls: type, values: Mapping[str, Any], node: str, prefix: str, g: Opti
         raise ParameterError(f"{node}: {_join(prefix, str(exc))}") from None
 
 
+def _switched_off(name: str, values: Mapping[str, Any]) -> bool:
+    """Whether ``name`` lies in a group whose ``enabled`` switch is false."""
+    parts = name.split(".")
+    return any(values.get(".".join(parts[:i] + ["enabled"])) is False for i in range(1, len(parts)))
+
+
 def check_joint_sizes(specs_: Sequence[ParamSpec], values: Mapping[str, Any], where: str) -> None:
     """The per-joint rule, one for every node: each array declared ``per_joint`` has one entry
-    per joint_names (m² for a matrix); ParameterError ``<where>.<name>: needs ...`` otherwise."""
+    per joint_names (m² for a matrix); ParameterError ``<where>.<name>: needs ...`` otherwise.
+    The arrays of a group switched off (``<prefix>.enabled`` false) are not read, and not checked:
+    a six-joint arm without a torque disturbance keeps its two-entry defaults."""
     m = len(values["joint_names"])
     for spec in specs_:
-        if spec.per_joint:
+        if spec.per_joint and not _switched_off(spec.name, values):
             want, got = m ** spec.per_joint, len(values[spec.name])
             if got != want:
                 raise ParameterError(f"{where}.{spec.name}: needs {want} entries for the {m} joint_names "

@@ -143,6 +143,27 @@ class TwoLinkArm:
             dq2 += h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
         return np.array((q1, dq1, q2, dq2))
 
+    def to_urdf(self) -> str:
+        """The arm as a URDF (config/urdf/paper_two_link.urdf holds the default one, with the
+        reasons): what plant_node publishes as /robot_description, so that a viewer draws the
+        paper's arm and a URDF plant can be checked against this one.  Both joints turn about
+        z; link 2's centre of mass lies at lce from joint 2 at the angle −de from its axis,
+        which gives [P2]'s a3 cos q2 + a4 sin q2 cross term.  Limits are wide: the paper's arm
+        has none."""
+        p = self.params
+        link = ('  <link name="link{i}">\n    <inertial>\n      <origin xyz="{x!r} {y!r} 0"/>\n'
+                '      <mass value="{m!r}"/>\n'
+                '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="{izz!r}"/>\n    </inertial>\n  </link>\n')
+        joint = ('  <joint name="joint{i}" type="revolute">\n    <parent link="{parent}"/>\n'
+                 '    <child link="link{i}"/>\n{origin}    <axis xyz="0 0 1"/>\n'
+                 '    <limit lower="-100" upper="100" effort="1000000" velocity="1000"/>\n  </joint>\n')
+        return ('<?xml version="1.0"?>\n<robot name="paper_two_link">\n  <link name="base_link"/>\n'
+                + link.format(i=1, x=p.lc1, y=0, m=p.m1, izz=p.i1)
+                + link.format(i=2, x=p.lce * math.cos(p.de), y=-p.lce * math.sin(p.de), m=p.me, izz=p.ie)
+                + joint.format(i=1, parent="base_link", origin="")
+                + joint.format(i=2, parent="link1", origin=f'    <origin xyz="{p.l1!r} 0 0"/>\n')
+                + "</robot>\n")
+
     def min_eig_inverse_mass(self, samples: int = 721) -> float:
         """σ0 of THEORY §1: min over q2 of λ_min(M⁻¹) = 1 / max over q2 of λ_max(M)."""
         q2 = np.linspace(-math.pi, math.pi, samples)

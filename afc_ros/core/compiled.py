@@ -16,7 +16,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import internals, kernels
-from .arm import ArmParams, TwoLinkArm
+from .arm import TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams
 from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
@@ -46,7 +46,7 @@ def _warm_up() -> None:
     out, k2, lim = np.zeros(5), np.eye(2), np.zeros(2)
     baseline_kernels.pd_update(np.zeros(10), k2, k2, lim, lim, out)
     baseline_kernels.ct_update(np.zeros(10), np.ones(4), lim, lim, lim, out)
-    arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, plant_config(Plant(ArmParams(), 1e-3, 1)), np.zeros((2, 2)),
+    arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, plant_config(Plant(TwoLinkArm(), 1e-3, 1)), np.zeros((2, 2)),
                             np.zeros(4))
 
 
@@ -197,11 +197,13 @@ def plant_config(plant: Plant) -> np.ndarray:
 
 
 class CompiledPlant(Plant):
-    """Plant whose period runs in one kernel call (arm_kernel.plant_period)."""
+    """Plant of the two-link arm whose period runs in one kernel call (arm_kernel.plant_period)."""
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, arm: TwoLinkArm, *args, **kwargs) -> None:
+        if not isinstance(arm, TwoLinkArm):
+            raise TypeError(f"the compiled plant is the two-link arm's, not a {type(arm).__name__}'s")
         ready()
-        super().__init__(*args, **kwargs)
+        super().__init__(arm, *args, **kwargs)
         self._cfg = plant_config(self)
         self._noise = next((p for p in _disturbance_parts(self) if isinstance(p, RandomTorqueNoise)), None)
         self._no_noise = np.zeros((2, 2))

@@ -1,6 +1,7 @@
 """Torque disturbances d(t, q, q') of THEORY [P1] and §7, each a small composable object.
 
-Every model is a callable ``d(t, q, dq) -> (d1, d2)`` evaluated at each RK4 stage, so it
+Every model is a callable ``d(t, q, dq) -> (d_1, …, d_m)``, one torque per joint, for any
+number of joints (its per-joint arrays say how many), evaluated at each RK4 stage, so it
 must be a smooth (at least continuous) function of time for the integrator to keep its
 order: that is why the random noise is interpolated rather than piecewise constant.
 Instances are built from the plant's ``disturbance.*`` parameters (afc_ros.configuration.schema).
@@ -14,7 +15,7 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
-Pair = Tuple[float, float]
+Vector = Tuple[float, ...]  # one value per joint
 
 
 @dataclass(frozen=True)
@@ -24,14 +25,14 @@ class SinusoidalTorque:
     With the defaults of ``paper_b.yaml`` this is ``[2 + 5 sin 2t, 1 + 2.5 sin 2t]`` N·m.
     """
 
-    bias: Pair
-    amplitude: Pair
+    bias: Vector
+    amplitude: Vector
     omega: float
     phase: float = 0.0
 
-    def __call__(self, t: float, q: Pair, dq: Pair) -> Pair:
+    def __call__(self, t: float, q: Vector, dq: Vector) -> Vector:
         s = math.sin(self.omega * t + self.phase)
-        return self.bias[0] + self.amplitude[0] * s, self.bias[1] + self.amplitude[1] * s
+        return tuple(b + a * s for b, a in zip(self.bias, self.amplitude))
 
 
 @dataclass(frozen=True)
@@ -42,16 +43,13 @@ class Friction:
     (rad/s) is the velocity below which Coulomb friction fades out linearly.
     """
 
-    viscous: Pair
-    coulomb: Pair
+    viscous: Vector
+    coulomb: Vector
     smoothing: float = 0.01
 
-    def __call__(self, t: float, q: Pair, dq: Pair) -> Pair:
+    def __call__(self, t: float, q: Vector, dq: Vector) -> Vector:
         vs = self.smoothing
-        return (
-            -(self.viscous[0] * dq[0] + self.coulomb[0] * math.tanh(dq[0] / vs)),
-            -(self.viscous[1] * dq[1] + self.coulomb[1] * math.tanh(dq[1] / vs)),
-        )
+        return tuple(-(b * v + c * math.tanh(v / vs)) for b, c, v in zip(self.viscous, self.coulomb, dq))
 
 
 @dataclass
@@ -63,7 +61,7 @@ class RandomTorqueNoise:
     drawn lazily in blocks as simulated time advances.
     """
 
-    std: Pair
+    std: Vector
     sample_period: float = 0.01
     seed: int = 0
     _samples: np.ndarray = field(init=False, repr=False)
@@ -73,25 +71,25 @@ class RandomTorqueNoise:
 
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
-        self._samples = np.empty((0, 2))
+        self._samples = np.empty((0, len(self.std)))
 
     def _ensure(self, k: int) -> None:
         while k + 1 >= len(self._samples):
-            block = self._rng.standard_normal((self._BLOCK, 2)) * np.asarray(self.std)
+            block = self._rng.standard_normal((self._BLOCK, len(self.std))) * np.asarray(self.std)
             self._samples = np.vstack((self._samples, block))
 
     def samples_until(self, t: float) -> np.ndarray:
-        """The samples (rows of 2) drawn so far, at least up to the one after time ``t``."""
+        """The samples (one row of m per sample time) drawn so far, at least up to the one after time ``t``."""
         self._ensure(int(max(t, 0.0) / self.sample_period))
         return self._samples
 
-    def __call__(self, t: float, q: Pair, dq: Pair) -> Pair:
+    def __call__(self, t: float, q: Vector, dq: Vector) -> Vector:
         s = max(t, 0.0) / self.sample_period
         k = int(s)
         self._ensure(k)
         a = s - k
         lo, hi = self._samples[k], self._samples[k + 1]
-        return float(lo[0] + a * (hi[0] - lo[0])), float(lo[1] + a * (hi[1] - lo[1]))
+        return tuple(float(v) for v in lo + a * (hi - lo))
 
 
 @dataclass(frozen=True)
@@ -100,10 +98,9 @@ class SumOfDisturbances:
 
     parts: Sequence
 
-    def __call__(self, t: float, q: Pair, dq: Pair) -> Pair:
-        d1 = d2 = 0.0
+    def __call__(self, t: float, q: Vector, dq: Vector) -> Vector:
+        total = [0.0] * len(q)
         for part in self.parts:
-            a, b = part(t, q, dq)
-            d1 += a
-            d2 += b
-        return d1, d2
+            for j, d in enumerate(part(t, q, dq)):
+                total[j] += d
+        return tuple(total)

@@ -1,5 +1,8 @@
 """The simulated plant: arm + disturbances + an optional payload change, stepped per period.
 
+The arm is the paper's closed-form two-link arm (core/arm.py) or any arm from its URDF
+(core/urdf.py); both step a period the same way (RK4 sub-steps, torque held).
+
 One class owns "what the plant does in one period" so that the offline simulation and the
 ROS plant_node integrate identically (a requirement for the lockstep equality test).
 """
@@ -7,11 +10,11 @@ ROS plant_node integrate identically (a requirement for the lockstep equality te
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional, Sequence, Tuple
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .arm import ArmParams, TorqueDisturbance, TwoLinkArm
+from .arm import TorqueDisturbance, TwoLinkArm
 from .safety import saturate
 
 
@@ -22,15 +25,28 @@ class SimulationDiverged(ArithmeticError):
 
 @dataclass(frozen=True)
 class PayloadChange:
-    """At ``time`` the mass and inertia of link 2 (with its load) become ``mass``, ``inertia``.
+    """A load the arm picks up at ``time``.
 
-    The change takes effect at the first plant step that starts at or after ``time``
-    (a step never straddles two models), like grasping an object between two samples.
+    The paper's two-link arm (``frame`` empty): the mass and inertia of link 2 with its load
+    become ``mass`` and ``inertia``.  An arm from a URDF: a body of ``mass`` and ``inertia``
+    (about each axis through its centre) is fixed at the origin of ``frame``.  The change
+    takes effect at the first plant step that starts at or after ``time`` (a step never
+    straddles two models), like grasping an object between two samples.
     """
 
     time: float
     mass: float
     inertia: float
+    frame: str = ""
+
+
+def loaded(arm: Any, payload: PayloadChange) -> Any:
+    """``arm`` after the payload change."""
+    if isinstance(arm, TwoLinkArm):
+        if payload.frame:
+            raise ValueError(f"the two-link arm carries its payload in link 2, not at a frame ({payload.frame!r})")
+        return TwoLinkArm(replace(arm.params, me=payload.mass, ie=payload.inertia))
+    return arm.with_payload(payload.frame, payload.mass, payload.inertia)
 
 
 class Plant:
@@ -38,26 +54,26 @@ class Plant:
 
     def __init__(
         self,
-        params: ArmParams,
+        arm: Any,
         step_size: float,
         substeps: int,
         disturbance: Optional[TorqueDisturbance] = None,
         payload: Optional[PayloadChange] = None,
         effort_limit: Optional[Sequence[float]] = None,
     ) -> None:
-        """``effort_limit``: what the actuators deliver, |u_j| ≤ limit_j (0 = unlimited),
+        """``arm``: a TwoLinkArm or a UrdfArm (anything with ``step`` and ``n_joints``).
+        ``effort_limit``: what the actuators deliver, |u_j| ≤ limit_j (0 = unlimited),
         independent of any limit in the controller."""
         self.step_size = step_size
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
         self.substeps = substeps
         self.disturbance = disturbance
         self.payload = payload
-        self.nominal_arm = TwoLinkArm(params)
-        self.loaded_arm = (
-            TwoLinkArm(replace(params, me=payload.mass, ie=payload.inertia)) if payload else None
-        )
+        self.nominal_arm = arm
+        self.loaded_arm = loaded(arm, payload) if payload else None
+        self.n_joints: int = arm.n_joints
 
-    def arm_at(self, t: float) -> TwoLinkArm:
+    def arm_at(self, t: float) -> Any:
         """The arm model in force for a step starting at ``t``."""
         if self.loaded_arm is not None and t >= self.payload.time - 1e-12:
             return self.loaded_arm
