@@ -151,23 +151,29 @@ class TwoLinkArm:
         which gives [P2]'s a3 cos q2 + a4 sin q2 cross term.  Limits are wide: the paper's arm
         has none."""
         p = self.params
-        link = ('  <link name="link{i}">\n    <inertial>\n      <origin xyz="{x!r} {y!r} 0"/>\n'
-                '      <mass value="{m!r}"/>\n'
-                '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="{izz!r}"/>\n    </inertial>\n  </link>\n')
+        link = ('  <link name="link{i}">\n    <inertial>\n      <origin xyz="{x} {y} 0"/>\n'
+                '      <mass value="{m}"/>\n'
+                '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="{izz}"/>\n    </inertial>\n  </link>\n')
         joint = ('  <joint name="joint{i}" type="revolute">\n    <parent link="{parent}"/>\n'
                  '    <child link="link{i}"/>\n{origin}    <axis xyz="0 0 1"/>\n'
                  '    <limit lower="-100" upper="100" effort="1000000" velocity="1000"/>\n  </joint>\n')
         return ('<?xml version="1.0"?>\n<robot name="paper_two_link">\n  <link name="base_link"/>\n'
-                + link.format(i=1, x=p.lc1, y=0, m=p.m1, izz=p.i1)
-                + link.format(i=2, x=p.lce * math.cos(p.de), y=-p.lce * math.sin(p.de), m=p.me, izz=p.ie)
+                + link.format(i=1, x=_num(p.lc1), y=0, m=_num(p.m1), izz=_num(p.i1))
+                + link.format(i=2, x=_num(p.lce * math.cos(p.de)), y=_num(-p.lce * math.sin(p.de)), m=_num(p.me),
+                              izz=_num(p.ie))
                 + joint.format(i=1, parent="base_link", origin="")
-                + joint.format(i=2, parent="link1", origin=f'    <origin xyz="{p.l1!r} 0 0"/>\n')
+                + joint.format(i=2, parent="link1", origin=f'    <origin xyz="{_num(p.l1)} 0 0"/>\n')
                 + "</robot>\n")
 
     def min_eig_inverse_mass(self, samples: int = 721) -> float:
         """σ0 of THEORY §1: min over q2 of λ_min(M⁻¹) = 1 / max over q2 of λ_max(M)."""
         q2 = np.linspace(-math.pi, math.pi, samples)
         return float(1.0 / max(np.linalg.eigvalsh(self.mass_matrix((0.0, v))).max() for v in q2))
+
+
+def _num(v: float) -> str:
+    """A number as XML text, every digit kept (repr of the float, whatever its numpy type)."""
+    return repr(float(v))
 
 
 def _accel_function(a1: float, a2: float, a3: float, a4: float) -> Callable[..., Tuple[float, float]]:

@@ -1,4 +1,6 @@
-"""plant_node: integrates the two-link arm and publishes /joint_states and /clock.
+"""plant_node: integrates the arm (the paper's two-link arm, or a URDF's) and publishes
+/joint_states, /clock and, once, latched, the arm's URDF on robot_description, as
+robot_state_publisher does (a viewer draws the arm from it and /joint_states).
 
 The protocol (lockstep alternation, real-time ticks with the command grace and the
 zero-order hold, re-sends, command timeout, divergence) is afc_ros.loop.plant.PlantLoop;
@@ -17,10 +19,10 @@ from typing import Callable, Iterable, Optional, Sequence
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
 from . import qos
-from ..configuration.build import build_plant
+from ..configuration.build import build_plant, robot_description
 from ..configuration.schema import PlantConfig
 from ..loop import ERROR
 from ..loop.plant import PlantLoop, State
@@ -42,7 +44,11 @@ class PlantNode(Node):
         c = self.params.config
         self.joints = list(c.joint_names)
         plant = build_plant(c)  # compiled: the kernels are ready before any message
-        log_numerics(self, c.implementation)
+        if c.urdf:
+            self.get_logger().info(f"arm from {c.urdf_file or 'robot_description'}: {len(self.joints)} joints "
+                                   f"({', '.join(self.joints)}), dynamics by Pinocchio")
+        else:
+            log_numerics(self, c.implementation)
         self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
         self._log = LoopLog(self)  # every kind at most every 5 s
@@ -50,6 +56,8 @@ class PlantNode(Node):
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self._state_out = JointStateOut(self.joints)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
+        self.description_pub = self.create_publisher(String, qos.ROBOT_DESCRIPTION_TOPIC, qos.ROBOT_DESCRIPTION)
+        self.description_pub.publish(String(data=robot_description(c)))
         self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command,
                                                 qos.per_tick(qos.COMMAND, self.loop.config.lockstep))
         self.health = Health(self, "plant")

@@ -17,6 +17,9 @@
 * ``CLOCK``: reliable, depth ``PER_TICK_HISTORY`` for the recorder; rclpy's own /clock subscription is
   best effort with depth 1, which a reliable publisher serves.
 * ``DIAGNOSTICS``: the diagnostic_aggregator default, reliable depth 10.
+* ``ROBOT_DESCRIPTION``: robot_state_publisher's: reliable, transient-local, depth 1. The
+  URDF is published once; a viewer, a controller manager or a recorder that starts later
+  still receives it.
 """
 
 from __future__ import annotations
@@ -38,6 +41,9 @@ CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PER_TICK_HISTORY, reli
                    durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+
+ROBOT_DESCRIPTION = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 INBOUND_DEPTH = 1000
 
@@ -83,6 +89,7 @@ REFERENCE_TOPIC = "reference"
 CONTROLLER_STATE = "~/state"
 CLOCK_TOPIC = "/clock"
 DIAGNOSTICS_TOPIC = "/diagnostics"
+ROBOT_DESCRIPTION_TOPIC = "robot_description"
 
 #: What this package's nodes publish: topic (as the nodes name it) -> (type, offered QoS).
 #: The recorder subscribes to these at once, before any publisher exists.
@@ -93,4 +100,5 @@ PUBLISHED = {
     "controller_node/state": ("std_msgs/msg/Float64MultiArray", STATE),  # the controller's ~/state
     CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", CLOCK),
     DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS),
+    ROBOT_DESCRIPTION_TOPIC: ("std_msgs/msg/String", ROBOT_DESCRIPTION),
 }
