@@ -28,6 +28,10 @@ UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist
 FINGERS = "panda_finger_joint1=0.03, panda_finger_joint2=0.03"
 
 
+def description(config) -> str:
+    return robot_description(config.robot, config.arm, config.NODE)
+
+
 def plant_config(**values):
     """plant_node's configuration from ``values``; the per-joint arrays not given are zeros."""
     m = len(values.get("joint_names", "ab"))
@@ -62,7 +66,7 @@ def test_the_paper_urdf_plant_from_its_parameters_follows_the_closed_form_run(pa
     closed = build_plant(closed_config)
     result = simulate(closed, build_controller(scenario.controller), scenario.reference.shape, closed_config.x0,
                       20.0, scenario.control_period)
-    urdf_config = replace(closed_config, urdf_file=PAPER)
+    urdf_config = replace(closed_config, robot=replace(closed_config.robot, urdf_file=PAPER))
     plant = build_plant(urdf_config)
     assert isinstance(plant.nominal_arm, UrdfArm) and not result.diverged
     x, worst = urdf_config.x0, 0.0
@@ -75,7 +79,8 @@ def test_the_paper_urdf_plant_from_its_parameters_follows_the_closed_form_run(pa
 def test_a_panda_with_its_fingers_held_is_the_seven_joint_arm_of_the_full_model():
     """held_joints locks the fingers (Pinocchio's reduced model): the arm's joints are the
     seven, and M(q) and g(q) are the full model's seven-joint block at the held positions."""
-    arm = build_arm(plant_config(urdf_file=PANDA, joint_names=list(PANDA_ARM), held_joints=FINGERS))
+    config = plant_config(urdf_file=PANDA, joint_names=list(PANDA_ARM), held_joints=FINGERS)
+    arm = build_arm(config.robot, config.arm, config.joint_names, config.NODE)
     assert arm.joint_names == PANDA_ARM and arm.n_joints == 7 and arm.held == {"panda_finger_joint1": 0.03,
                                                                                "panda_finger_joint2": 0.03}
     full = UrdfArm(inertial_only((robots() / "panda_description/urdf/panda.urdf").read_text()))
@@ -105,7 +110,7 @@ def test_a_payload_at_a_frame_weighs_as_a_point_mass_there():
     for _ in range(20):
         q = rng.uniform(-3.0, 3.0, 6)
         jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        expected = -jacobian.T @ (2.0 * np.asarray(config.gravity))
+        expected = -jacobian.T @ (2.0 * np.asarray(config.robot.gravity))
         np.testing.assert_allclose(loaded.gravity(q) - empty.gravity(q), expected, rtol=1e-10, atol=1e-10)
 
 
@@ -129,9 +134,9 @@ def test_limits_and_joint_friction_come_from_the_urdf_unless_given():
 
 def test_the_description_a_plant_publishes():
     """robot_description: the text given, the file's, or the two-link arm's own URDF."""
-    assert robot_description(plant_config(robot_description="<robot name='x'/>")) == "<robot name='x'/>"
-    assert "ur5" in robot_description(plant_config(urdf_file=UR5, joint_names=list(UR5_JOINTS)))
-    own = robot_description(plant_config(**{"arm.me": 4.5}))
+    assert description(plant_config(robot_description="<robot name='x'/>")) == "<robot name='x'/>"
+    assert "ur5" in description(plant_config(urdf_file=UR5, joint_names=list(UR5_JOINTS)))
+    own = description(plant_config(**{"arm.me": 4.5}))
     assert UrdfArm(own).mass_matrix((0.0, 0.3)) == pytest.approx(TwoLinkArm(ArmParams(me=4.5)).mass_matrix((0.0, 0.3)))
 
 

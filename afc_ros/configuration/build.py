@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional, Union
+from dataclasses import replace
+from typing import Any, Optional, Sequence, Union
 
-from ..core.arm import TwoLinkArm
+from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
 from ..core.plant import Plant
@@ -12,40 +13,41 @@ from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, UrdfError, read_urdf
 from ..laws import LAW_NAMES, LAWS, PLANT
 from ..share import NotFound, resolve
-from .schema import ControllerConfig, PlantConfig
+from .schema import ControllerConfig, PlantConfig, RobotDescriptionParams, check_arm_joints
 from .spec import ParameterError
 
 Arm = Union[TwoLinkArm, UrdfArm]
 
 
-def robot_description(c: PlantConfig) -> str:
+def robot_description(robot: RobotDescriptionParams, arm: ArmParams, node: str) -> str:
     """The arm's URDF text: robot_description, the file urdf_file names, or the two-link arm's
-    own (TwoLinkArm.to_urdf), which plant_node publishes as /robot_description."""
-    if c.robot_description:
-        return c.robot_description
-    if c.urdf_file:
+    own (TwoLinkArm.to_urdf of ``arm``), which plant_node publishes as /robot_description."""
+    if robot.robot_description:
+        return robot.robot_description
+    if robot.urdf_file:
         try:
-            return read_urdf(resolve(c.urdf_file))
+            return read_urdf(resolve(robot.urdf_file))
         except (NotFound, UrdfError) as exc:
-            raise ParameterError(f"{c.NODE}.urdf_file: {exc}") from None
-    return TwoLinkArm(c.arm).to_urdf()
+            raise ParameterError(f"{node}.urdf_file: {exc}") from None
+    return TwoLinkArm(arm).to_urdf()
 
 
-def build_arm(c: PlantConfig) -> Arm:
-    """The arm the configuration describes: the closed-form two-link arm (arm.*), or the URDF's
-    joints named by joint_names, the held ones locked; ParameterError naming the parameter if
-    the URDF cannot be used or its joints are not joint_names."""
-    if not c.urdf:
-        return TwoLinkArm(c.arm)
-    where = f"{c.NODE}.{'urdf_file' if c.urdf_file else 'robot_description'}"
+def build_arm(robot: RobotDescriptionParams, arm: ArmParams, joint_names: Sequence[str], node: str) -> Arm:
+    """The arm ``robot`` describes: the closed-form two-link arm of ``arm`` without a URDF, or
+    the URDF's joints named by joint_names, the held ones locked; ParameterError naming the
+    parameter if the URDF cannot be used or its joints are not joint_names."""
+    if not robot.urdf:
+        return TwoLinkArm(arm)
+    where = f"{node}.{'urdf_file' if robot.urdf_file else 'robot_description'}"
     try:
-        arm = UrdfArm(robot_description(c), c.gravity, c.urdf_file or "robot_description", c.held)
+        model = UrdfArm(robot_description(robot, arm, node), robot.gravity, robot.urdf_file or "robot_description",
+                        robot.held)
     except UrdfError as exc:
         raise ParameterError(f"{where}: {exc}") from None
-    if arm.joint_names != c.joint_names:
-        raise ParameterError(f"{c.NODE}.joint_names: must be the URDF's movable joints that are not held, in its "
-                             f"order: {list(arm.joint_names)}, got {list(c.joint_names)}")
-    return arm
+    if model.joint_names != tuple(joint_names):
+        raise ParameterError(f"{node}.joint_names: must be the URDF's movable joints that are not held, in its "
+                             f"order: {list(model.joint_names)}, got {list(joint_names)}")
+    return model
 
 
 def build_plant(c: PlantConfig) -> Plant:
@@ -53,7 +55,7 @@ def build_plant(c: PlantConfig) -> Plant:
     kernel's order: torque, friction, noise), then a URDF's own joint friction (its
     ``<dynamics damping friction>``, which Pinocchio's ABA leaves out).  The two-link arm runs
     on the chosen implementation; a URDF arm on Pinocchio (compiled C++) either way."""
-    arm = build_arm(c)
+    arm = build_arm(c.robot, c.arm, c.joint_names, c.NODE)
     parts: list[Any] = [d for d in (c.torque, c.friction) if d is not None]
     if c.noise is not None:
         parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
@@ -81,7 +83,20 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     if not law.model_based:  # afc: the rule base from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
         return cls(c.afc, basis, c.control_period, c.effort_limit)
-    if m != 2:
-        raise ParameterError(f"controller_node.controller_type: {kind} uses the two-link arm's model (model.*), so "
-                             f"joint_names must name 2 joints, not {m}; afc works for any number")
-    return cls(TwoLinkArm(c.model), c.afc.lam, c.afc.k0, c.effort_limit)
+    try:
+        check_arm_joints(c.robot, c.joint_names)
+    except ValueError as exc:
+        raise ParameterError(f"{c.NODE}: {kind} uses a model of the arm (robot_description, urdf_file or model.*): "
+                             f"{exc}; afc works for any number without one") from None
+    return cls(model_of_the_arm(c), c.afc.lam, c.afc.k0, c.effort_limit)
+
+
+def model_of_the_arm(c: ControllerConfig) -> Arm:
+    """The model-based laws' model: the arm ``c.robot`` describes, its masses and inertias
+    times model_mass_scale (the declared model error)."""
+    s = c.model_mass_scale
+    if not c.robot.urdf:
+        return TwoLinkArm(replace(c.model, m1=c.model.m1 * s, me=c.model.me * s, i1=c.model.i1 * s,
+                                  ie=c.model.ie * s))
+    arm = build_arm(c.robot, c.model, c.joint_names, c.NODE)
+    return arm.scaled(s) if s != 1.0 else arm

@@ -115,6 +115,68 @@ class NoiseConfig:
     seed: int = param(0, "Seed of the noise generator", low=0, high=2**31 - 1)
 
 
+def parse_held_joints(text: str) -> Dict[str, float]:
+    """``'name=position, name=position'`` -> {name: position}; ValueError naming held_joints.
+    One string, because a ROS array parameter cannot be empty (an empty YAML list leaves it
+    unset), and no joints held is the common case."""
+    held: Dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        try:
+            position = float(value) if sep and name.strip() else math.nan
+        except ValueError:
+            position = math.nan
+        if not math.isfinite(position) or name.strip() in held:
+            raise ValueError(f"held_joints: {item!r} is not 'name=position' with a finite position and a name not "
+                             f"given before (in {text!r})")
+        held[name.strip()] = position
+    return held
+
+
+@_config
+class RobotDescriptionParams:
+    """The arm, as ROS describes a robot: its URDF (text or file), the joints held still, and
+    gravity; none of them given, the paper's closed-form two-link arm.  The plant simulates
+    this arm; the controller's model-based laws (pd, ct) take it as their model.  One group
+    for both nodes: a scenario's ``/**`` section gives it to both."""
+
+    robot_description: str = param(
+        "", "The arm as URDF text, as ROS passes a robot's description (robot_description:=\"$(xacro arm.xacro)\"); "
+        "'' = urdf_file, or the paper's closed-form two-link arm if that is '' too (plant_node: arm.*, "
+        "controller_node: model.*)", empty=True)
+    urdf_file: str = param(
+        "", "The arm's URDF file: a path, or package://<package>/<path> (found in the share directories of the ROS "
+        "install and of this Python's packages); '' = robot_description, or the two-link arm", empty=True)
+    held_joints: str = param(
+        "", "URDF arm: movable joints that do not move, each locked at a position, as 'name=position, ...' [rad or m] "
+        "(a Panda's fingers: 'panda_finger_joint1=0.02, panda_finger_joint2=0.02'); '' = none", empty=True)
+    gravity: Floats = param((0.0, 0.0, -9.81), "URDF arm: gravity in the URDF's base frame [m/s^2] (the two-link "
+                            "arm moves in a horizontal plane: none)", length=3, low=-100.0, high=100.0)
+
+    def __post_init__(self) -> None:
+        if self.robot_description and self.urdf_file:
+            raise ValueError("robot_description: give the URDF as text or as urdf_file, not both")
+        if parse_held_joints(self.held_joints) and not self.urdf:  # its ValueError names held_joints
+            raise ValueError("held_joints: only a URDF arm holds joints")
+
+    @property
+    def urdf(self) -> bool:
+        """Whether the arm comes from a URDF (robot_description or urdf_file)."""
+        return bool(self.robot_description or self.urdf_file)
+
+    @property
+    def held(self) -> Dict[str, float]:
+        """held_joints as {name: position}."""
+        return parse_held_joints(self.held_joints)
+
+
+def check_arm_joints(robot: RobotDescriptionParams, joint_names: Names) -> None:
+    """The two-link arm has two joints (a URDF's are checked against its file when it is read)."""
+    if not robot.urdf and len(joint_names) != TWO_LINK_JOINTS:
+        raise ValueError(f"joint_names: the two-link arm (no robot_description, no urdf_file) has {TWO_LINK_JOINTS} "
+                         f"joints, got {len(joint_names)}")
+
+
 @_config
 class PlantConfig:
     """plant_node: the two-link arm [P1], integrated in lockstep with the controller or in real time."""
@@ -124,17 +186,7 @@ class PlantConfig:
     joint_names: Names = param(
         ("joint1", "joint2"), "Names of the arm's joints, in the order of every per-joint array: the two-link arm's "
         "two, or the URDF's movable joints that are not held, in the URDF's order", unique=True)
-    robot_description: str = param(
-        "", "The arm as URDF text, as ROS passes a robot's description (robot_description:=\"$(xacro arm.xacro)\"); "
-        "'' = urdf_file, or the paper's closed-form two-link arm (arm.*) if that is '' too", empty=True)
-    urdf_file: str = param(
-        "", "The arm's URDF file: a path, or package://<package>/<path> (found in the share directories of the ROS "
-        "install and of this Python's packages); '' = robot_description, or the two-link arm", empty=True)
-    held_joints: str = param(
-        "", "URDF arm: movable joints that do not move, each locked at a position, as 'name=position, ...' [rad or m] "
-        "(a Panda's fingers: 'panda_finger_joint1=0.02, panda_finger_joint2=0.02'); '' = none", empty=True)
-    gravity: Floats = param((0.0, 0.0, -9.81), "URDF arm: gravity in the URDF's base frame [m/s^2] (the two-link "
-                            "arm moves in a horizontal plane: none)", length=3, low=-100.0, high=100.0)
+    robot: RobotDescriptionParams = group(RobotDescriptionParams, prefix="")
     mode: str = _mode("advance one step per received command (deterministic)")
     real_time_factor: float = param(1.0, "realtime mode: simulated seconds per wall second; 0 = as fast as possible",
                                     low=0.0, high=1000.0, read_only=False)
@@ -199,28 +251,10 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         """The rules between the arm's description and the other parameters."""
-        if self.robot_description and self.urdf_file:
-            raise ValueError("robot_description: give the URDF as text or as urdf_file, not both")
-        held = parse_held_joints(self.held_joints)  # its ValueError names held_joints
-        if not self.urdf:
-            if len(self.joint_names) != TWO_LINK_JOINTS:
-                raise ValueError(f"joint_names: the two-link arm (no robot_description, no urdf_file) has "
-                                 f"{TWO_LINK_JOINTS} joints, got {len(self.joint_names)}")
-            if held:
-                raise ValueError("held_joints: only a URDF arm holds joints")
-        if self.payload is not None and bool(self.payload.frame) != self.urdf:
+        check_arm_joints(self.robot, self.joint_names)
+        if self.payload is not None and bool(self.payload.frame) != self.robot.urdf:
             raise ValueError("disturbance.payload.frame: " + ("a URDF arm carries its payload at a frame: name one"
-                             if self.urdf else "the two-link arm carries its payload in link 2: leave it ''"))
-
-    @property
-    def urdf(self) -> bool:
-        """Whether the arm comes from a URDF (robot_description or urdf_file)."""
-        return bool(self.robot_description or self.urdf_file)
-
-    @property
-    def held(self) -> Dict[str, float]:
-        """held_joints as {name: position}."""
-        return parse_held_joints(self.held_joints)
+                             if self.robot.urdf else "the two-link arm carries its payload in link 2: leave it ''"))
 
     @cached_property
     def loop(self) -> PlantLoopConfig:
@@ -240,24 +274,6 @@ class PlantConfig:
         x0 = np.empty(2 * len(self.initial_positions))
         x0[0::2], x0[1::2] = self.initial_positions, self.initial_velocities
         return x0
-
-
-def parse_held_joints(text: str) -> Dict[str, float]:
-    """``'name=position, name=position'`` -> {name: position}; ValueError naming held_joints.
-    One string, because a ROS array parameter cannot be empty (an empty YAML list leaves it
-    unset), and no joints held is the common case."""
-    held: Dict[str, float] = {}
-    for item in filter(None, (part.strip() for part in text.split(","))):
-        name, sep, value = item.partition("=")
-        try:
-            position = float(value) if sep and name.strip() else math.nan
-        except ValueError:
-            position = math.nan
-        if not math.isfinite(position) or name.strip() in held:
-            raise ValueError(f"held_joints: {item!r} is not 'name=position' with a finite position and a name not "
-                             f"given before (in {text!r})")
-        held[name.strip()] = position
-    return held
 
 
 @_config
@@ -345,7 +361,13 @@ class ControllerConfig:
         "adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6)
     afc: AfcParams = group(AfcParams, rules=AFC_RULES, given={"lam": "lambda_gains", "k0": "k0_gains"})
     fuzzy: FuzzyConfig = group(FuzzyConfig)
-    model: ArmParams = group(ArmParams, rules=ARM_RULES, whose="controller's model (ct, pd)")
+    model: ArmParams = group(ArmParams, rules=ARM_RULES, whose="controller's model (ct, pd; the two-link arm: "
+                             "without a URDF)")
+    robot: RobotDescriptionParams = group(RobotDescriptionParams, prefix="")
+    model_mass_scale: float = param(
+        1.0, "A declared model error of ct and pd: their model's link masses and inertias times this (1 = the exact "
+        "arm, 0.8 = a model 20 % light); a payload the plant picks up is never in the model", low=0.0, high=100.0,
+        low_open=True)
 
     @cached_property
     def loop(self) -> ControllerLoopConfig:

@@ -44,8 +44,8 @@ class PlantNode(Node):
         c = self.params.config
         self.joints = list(c.joint_names)
         plant = build_plant(c)  # compiled: the kernels are ready before any message
-        if c.urdf:
-            self.get_logger().info(f"arm from {c.urdf_file or 'robot_description'}: {len(self.joints)} joints "
+        if c.robot.urdf:
+            self.get_logger().info(f"arm from {c.robot.urdf_file or 'robot_description'}: {len(self.joints)} joints "
                                    f"({', '.join(self.joints)}), dynamics by Pinocchio")
         else:
             log_numerics(self, c.implementation)
@@ -57,7 +57,7 @@ class PlantNode(Node):
         self._state_out = JointStateOut(self.joints)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
         self.description_pub = self.create_publisher(String, qos.ROBOT_DESCRIPTION_TOPIC, qos.ROBOT_DESCRIPTION)
-        self.description_pub.publish(String(data=robot_description(c)))
+        self.description_pub.publish(String(data=robot_description(c.robot, c.arm, c.NODE)))
         self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command,
                                                 qos.per_tick(qos.COMMAND, self.loop.config.lockstep))
         self.health = Health(self, "plant")
