@@ -42,7 +42,7 @@ class Law:
     name: str  # the controller_type value
     title: str  # for parameter descriptions and help texts
     numerics: Numerics
-    model_based: bool  # uses the two-link arm's model (model.*): 2 joints only
+    model_based: bool  # uses a model of the arm (the URDF, or the two-link arm of model.*)
     internals: Tuple[str, ...]  # what update() reports beside the torque (core.internals)
 
 

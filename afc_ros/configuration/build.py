@@ -88,7 +88,10 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     except ValueError as exc:
         raise ParameterError(f"{c.NODE}: {kind} uses a model of the arm (robot_description, urdf_file or model.*): "
                              f"{exc}; afc works for any number without one") from None
-    return cls(model_of_the_arm(c), c.afc.lam, c.afc.k0, c.effort_limit)
+    model = model_of_the_arm(c)
+    if not isinstance(model, TwoLinkArm):  # the kernels are the two-link arm's; Pinocchio is C++ already
+        cls = law.numerics.reference
+    return cls(model, c.afc.lam, c.afc.k0, c.effort_limit)
 
 
 def model_of_the_arm(c: ControllerConfig) -> Arm:
