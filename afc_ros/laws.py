@@ -15,12 +15,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Callable, Dict, Tuple
+from typing import Callable, Dict, Optional, Tuple
 
 from .core import internals
 from .core.baselines import ComputedTorqueController, PdController
 from .core.controller import AdaptiveFuzzyController
 from .core.plant import Plant
+from .core.residual import ResidualFuzzyController
 
 IMPLEMENTATIONS: Tuple[str, ...] = ("compiled", "reference")
 
@@ -38,18 +39,28 @@ class Numerics:
 
 
 @dataclass(frozen=True)
+class Structure:
+    """Another structure of a law (afc's per-joint rule base): its numerics and internals."""
+
+    numerics: Numerics
+    internals: Tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Law:
     name: str  # the controller_type value
     title: str  # for parameter descriptions and help texts
     numerics: Numerics
     model_based: bool  # uses a model of the arm (the URDF, or the two-link arm of model.*)
     internals: Tuple[str, ...]  # what update() reports beside the torque (core.internals)
+    per_joint: Optional[Structure] = None  # afc with residual.enabled: the rule base linear in m
 
 
 LAWS: Dict[str, Law] = {law.name: law for law in (
     Law("afc", "robust adaptive fuzzy",
         Numerics(AdaptiveFuzzyController, lambda m: m.CompiledAdaptiveFuzzyController), model_based=False,
-        internals=internals.AFC),
+        internals=internals.AFC, per_joint=Structure(
+            Numerics(ResidualFuzzyController, lambda m: m.CompiledResidualFuzzyController), internals.RESIDUAL)),
     Law("pd", "PD, gains matched on the model at q2 = 0", Numerics(PdController, lambda m: m.CompiledPdController),
         model_based=True, internals=internals.BASELINE),
     Law("ct", "computed torque", Numerics(ComputedTorqueController, lambda m: m.CompiledComputedTorqueController),

@@ -80,7 +80,11 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
         raise ParameterError(f"controller_type must be one of {', '.join(LAW_NAMES)}, got {kind!r}")
     law, m = LAWS[kind], len(c.joint_names)  # every per-joint array has m entries (spec.check_joint_sizes)
     cls = law.numerics.cls(c.implementation)
-    if not law.model_based:  # afc: the rule base from fuzzy.*, for any number of joints
+    if not law.model_based and c.residual is not None:  # afc, per joint: linear in m around the URDF model
+        cls = law.per_joint.numerics.cls(c.implementation)
+        return cls(model_of_the_arm(c), c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width,
+                   c.control_period, c.effort_limit)
+    if not law.model_based:  # afc: the paper's full grid from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
         return cls(c.afc, basis, c.control_period, c.effort_limit)
     try:
@@ -95,7 +99,7 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
 
 
 def model_of_the_arm(c: ControllerConfig) -> Arm:
-    """The model-based laws' model: the arm ``c.robot`` describes, its masses and inertias
+    """The model-based laws' (and the per-joint afc's) model: the arm ``c.robot`` describes, its masses and inertias
     times model_mass_scale (the declared model error)."""
     s = c.model_mass_scale
     if not c.robot.urdf:

@@ -33,6 +33,7 @@ from ..core.controller import AfcParams
 from ..core.disturbance import Friction, SinusoidalTorque
 from ..core.plant import PayloadChange
 from ..core.reference import SinusoidReference
+from ..core.residual import ResidualParams
 from ..laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
 from ..loop.controller import ControllerLoopConfig
 from ..loop.plant import PlantLoopConfig
@@ -364,10 +365,31 @@ class ControllerConfig:
     model: ArmParams = group(ArmParams, rules=ARM_RULES, whose="controller's model (ct, pd; the two-link arm: "
                              "without a URDF)")
     robot: RobotDescriptionParams = group(RobotDescriptionParams, prefix="")
+    residual: Optional[ResidualParams] = group(
+        ResidualParams, prefix="residual", enabled="afc: the rule base linear in the joints (doc/theory.md §8): the "
+        "URDF's nominal model, one fuzzy system per joint on its own (q_i, q_i') learning the torque the model misses, "
+        "and a robust term per joint; off: the paper's full grid over the whole state (3^(2m) rules, m <= 3)", rules={
+            "eta": rule("[R5] rate of the per-joint consequents θ_i, per unit of the joint's nominal inertia [1/s^2]",
+                        low=0.0, high=1e6),
+            "eta_rho": rule("[R6] rate of the robust gains ρ_i, per unit of nominal inertia [1/s]", low=0.0, high=1e4),
+            "rho0": rule("ρ_i(0) per unit of nominal inertia [rad/s^2]", low=0.0, high=1e4),
+            "boundary": positive("φ, the velocity scale of the robust term's tanh(κ_i / φ) [R4] [rad/s]", high=100.0),
+            "position_center": rule("c_i: the position the joint's memberships are centred on (where position_span "
+                                    "> 0) [rad or m]", low=-100.0, high=100.0, per_joint=1),
+            "position_span": rule("s_i: position memberships span c_i ± s_i (fuzzy.centers on the normalised "
+                                  "(q_i − c_i) / s_i); 0 = half the URDF's position range, centred on its middle "
+                                  "[rad or m]", low=0.0, high=100.0, per_joint=1),
+            "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]",
+                                  low=0.0, high=1e3, per_joint=1)})
     model_mass_scale: float = param(
         1.0, "A declared model error of ct and pd: their model's link masses and inertias times this (1 = the exact "
         "arm, 0.8 = a model 20 % light); a payload the plant picks up is never in the model", low=0.0, high=100.0,
         low_open=True)
+
+    def __post_init__(self) -> None:
+        if self.residual is not None and not self.robot.urdf:
+            raise ValueError("residual.enabled: the per-joint rule base learns around the URDF's model: give "
+                             "robot_description or urdf_file")
 
     @cached_property
     def loop(self) -> ControllerLoopConfig:

@@ -24,8 +24,10 @@ from .fuzzy import FuzzyBasis
 from .kernels import afc as afc_kernel
 from .kernels import arm as arm_kernel
 from .kernels import baselines as baseline_kernels
+from .kernels import residual as residual_kernel
 from .plant import Plant, not_finite
 from .reference import ReferenceSample
+from .residual import ResidualFuzzyController, ResidualParams
 from .tracking import ControlOutput
 
 
@@ -46,6 +48,10 @@ def _warm_up() -> None:
     out, k2, lim = np.zeros(5), np.eye(2), np.zeros(2)
     baseline_kernels.pd_update(np.zeros(10), k2, k2, lim, lim, out)
     baseline_kernels.ct_update(np.zeros(10), np.ones(4), lim, lim, lim, out)
+    n_sets = 3
+    r_design = np.ones(residual_kernel.N_SCALARS + residual_kernel.N_BLOCKS * m + 4 * n_sets)
+    residual_kernel.residual_update(np.zeros(5 * m), np.eye(m), np.zeros((m, m)), np.zeros(m), r_design,
+                                    np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
     arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, plant_config(Plant(TwoLinkArm(), 1e-3, 1)), np.zeros((2, 2)),
                             np.zeros(4))
 
@@ -216,3 +222,49 @@ class CompiledPlant(Plant):
                                        self._cfg, noise, x_next):
             raise not_finite(t, self.actuate(u)[0])
         return x_next
+
+
+class CompiledResidualFuzzyController(ResidualFuzzyController):
+    """ResidualFuzzyController whose update is three Pinocchio calls (M0 by CRBA, C0, g0, into
+    Pinocchio's own arrays) and one kernel call (residual_kernel.residual_update)."""
+
+    def __init__(self, model, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
+                 centers: Sequence[float], width: float, dt: float,
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        import pinocchio as pin  # a URDF arm's model: Pinocchio is there
+
+        ready()
+        super().__init__(model, lam, k0, params, centers, width, dt, effort_limit)
+        m = self.n_joints
+        self._pin, self._model, self._data = pin, model.model, model.data
+        self._inp = np.empty(5 * m)
+        self._out = np.zeros(residual_kernel.out_size(m))  # [u, internals]
+        self._internals = internals.Layout(internals.RESIDUAL, m)
+        if residual_kernel.out_size(m) != m + self._internals.size:
+            raise AssertionError("the residual kernel's output layout differs from core.internals.RESIDUAL")
+        k = residual_kernel
+        scalars = np.zeros(k.N_SCALARS)
+        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY]] = self.dt, params.eta, params.eta_rho, params.boundary
+        blocks = (self._lam, self.gain, self.inertia, self.bound, self.center, 1.0 / self.span,
+                  1.0 / self.velocity_span, _limits(effort_limit, m))
+        design = np.concatenate((scalars, *blocks, *self.basis.centers, 1.0 / np.concatenate(self.basis.widths)))
+        self._design = {}
+        for record in (False, True):
+            design = design.copy()
+            design[k.R_INTERNALS] = float(record)
+            self._design[record] = design
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        m, pin, model, data = self.n_joints, self._pin, self._model, self._data
+        _pack(self._inp, x, ref)
+        q, dq = self._inp[0:2 * m:2].copy(), self._inp[1:2 * m:2].copy()
+        mass = pin.crba(model, data, q)  # the upper triangle: the kernel reads only that
+        coriolis = pin.computeCoriolisMatrix(model, data, q, dq)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        residual_kernel.residual_update(self._inp, mass, coriolis, gravity, self._design[record], self.state,
+                                        self._out)
+        values = self._out.tolist()
+        u, saturated = tuple(values[:m]), values[-1]
+        if not record:
+            return ControlOutput(u, {"saturated": saturated})
+        return ControlOutput(u, self._internals.unpack(values[m:]))

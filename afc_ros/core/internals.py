@@ -28,12 +28,16 @@ INTERNALS: Dict[str, Internal] = {i.name: i for i in (
     Internal("kappa", True, "rad/s", "filtered error κ = e' + Λ e [C2]"),
     Internal("u_c", True, "N m", "certainty-equivalence term u_c = Ĝᵀ R w [C7]"),
     Internal("u_0", True, "N m", "its residual u_0 = ε0 R w: Ĝ u_c = w − u_0 [C8]"),
-    Internal("u_r", True, "N m", "robust term [C10]"),
+    Internal("u_r", True, "N m", "robust term [C10] (per-joint structure: [R4])"),
     Internal("delta", False, "1", "adaptive δ [C14]"),
     Internal("phi", False, "N m rad/s", "Φ, the bound the robust term covers [C9]"),
     Internal("theta_f_norm", False, "1", "‖θ_f‖ of the θ that produced u [C12]"),
     Internal("theta_g_norm", False, "1", "‖θ_g‖ of the θ that produced u [C13]"),
     Internal("min_sigma_g_hat", False, "1", "smallest singular value of Ĝ(x) (Assumption 1, fix 3)"),
+    Internal("u_model", True, "N m", "the nominal model's torque M0 q_r'' + C0 q_r' + g0 [R2]"),
+    Internal("u_w", True, "N m", "the learned per-joint residual ŵ_i = θ_iᵀ ξ_i(z_i) [R3]"),
+    Internal("rho", True, "N m", "adaptive gain ρ_i of the robust term [R6]"),
+    Internal("theta_w_norm", False, "N m", "‖θ‖ of the per-joint consequents that produced u [R5]"),
     Internal("saturated", False, "1", "1 when the effort limit clamped the torque, else 0"),
 )}
 
@@ -42,6 +46,8 @@ SATURATED = "saturated"
 ALWAYS = (SATURATED,)
 #: The adaptive fuzzy law's internals, in the compiled kernel's output order.
 AFC = ("kappa", "u_c", "u_0", "u_r", "delta", "phi", "theta_f_norm", "theta_g_norm", "min_sigma_g_hat", "saturated")
+#: The adaptive fuzzy law's with the per-joint rule base (core.residual), in its kernel's order.
+RESIDUAL = ("kappa", "u_model", "u_w", "u_r", "rho", "theta_w_norm", "saturated")
 #: The baselines' (pd, ct).
 BASELINE = ("kappa", "saturated")
 
@@ -86,5 +92,5 @@ class Layout:
         return {name: tuple(values[a:b]) if b else values[a] for name, a, b in self._slots}
 
 
-for _names in (ALWAYS, AFC, BASELINE):
+for _names in (ALWAYS, AFC, RESIDUAL, BASELINE):
     known(_names)

@@ -132,6 +132,12 @@ class UrdfArm:
         m = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
         return np.triu(m) + np.triu(m, 1).T
 
+    def coriolis_matrix(self, q: Sequence[float], dq: Sequence[float]) -> np.ndarray:
+        """C(q, q') of [P1] generalised, the Christoffel form (Ṁ − 2C skew-symmetric, the
+        property the per-joint law's stability argument uses, doc/theory.md §8)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, np.asarray(q, dtype=float),
+                                         np.asarray(dq, dtype=float)).copy()
+
     def inverse_dynamics(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float]) -> np.ndarray:
         """The torque that gives ``ddq``: ``M q'' + C q' + g``, [P1] generalised (RNEA)."""
         return pin.rnea(self.model, self.data, np.asarray(q, dtype=float), np.asarray(dq, dtype=float),

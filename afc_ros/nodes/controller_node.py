@@ -291,8 +291,9 @@ class ControllerNode(LifecycleNode):
         """The runtime parameters: adaptation gains afc.eta_* of the adaptive law (a pd or ct
         law has none: refused), the trip bounds trip.*, and wait_for_node until the first update."""
         old = self.params.config
-        if new.afc != old.afc and new.controller_type != "afc":
-            raise ParameterError(f"afc.* parameters have no effect on the {new.controller_type} law")
+        if new.afc != old.afc and (new.controller_type != "afc" or new.residual is not None):
+            raise ParameterError("afc.* parameters have no effect on the " + (
+                f"{new.controller_type} law" if new.controller_type != "afc" else "per-joint rule base (residual.*)"))
 
         def commit() -> None:
             k = self.configured
