@@ -107,9 +107,12 @@ def test_the_ros_type_is_the_annotation():
 def test_every_declared_parameter_reaches_the_config_and_back():
     """Each parameter's value lands in the configuration: change every one from its default and
     find the new value where the schema put it (by building with it and comparing the two);
-    every optional group switched on, so that its values are read."""
+    every optional group switched on, so that its values are read (the controller's per-joint
+    rule base learns around a URDF: the paper's arm's)."""
     for node, specs in ALL_NODES.items():
         on = {**defaults(node), **{s.name: True for s in specs if s.name.endswith(".enabled")}}
+        if node == "controller_node":
+            on["urdf_file"] = "package://afc_ros/config/urdf/paper_two_link.urdf"
         base = make_config(node, on)
         for s in specs:
             if s.type != "double":

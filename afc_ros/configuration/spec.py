@@ -53,6 +53,7 @@ class Rule:
     unique: bool = False  # array elements must differ (names)
     empty: bool = False  # a string may be '' (meaning none)
     per_joint: int = 0  # an array of m (1) or m² (2) entries, m = len(joint_names) (check_joint_sizes)
+    broadcast: bool = False  # a per-joint array may also be one value, the same for every entry
     read_only: bool = True
     name: Optional[str] = None  # the parameter's name in its group, when not the attribute's
     default: Any = None  # for a core dataclass's field: instead of the class's default (None: the class's)
@@ -114,6 +115,7 @@ class ParamSpec:
     unique: bool = False
     empty: bool = False
     per_joint: int = 0
+    broadcast: bool = False
     read_only: bool = True
 
     def rule(self) -> str:
@@ -128,6 +130,8 @@ class ParamSpec:
             parts.append(f"of {self.length} elements")
         if self.per_joint:
             parts.append("one per joint" if self.per_joint == 1 else "of m x m elements (m joints)")
+            if self.broadcast:
+                parts.append("(or one for all)")
         if self.low is not None or self.high is not None:
             lo = "(-inf" if self.low is None else ("(" if self.low_open else "[") + f"{self.low:g}"
             hi = "inf)" if self.high is None else f"{self.high:g}]"
@@ -256,7 +260,8 @@ def _members(cls: type, g: Optional[_Group] = None) -> List[_Member]:
         spec = ParamSpec(name, ros_type(hints[f.name], f"{cls.__name__}.{f.name}"),
                          tuple(default) if isinstance(default, (list, tuple)) else default, desc,
                          **{k: getattr(r, k) for k in ("low", "high", "low_open", "length", "choices", "unique",
-                                                       "empty", "per_joint", "read_only")})
+                                                       "empty", "per_joint", "broadcast",
+                                                       "read_only")})
         out.append(_Member(f.name, name, spec=spec))
     return out
 
@@ -327,6 +332,7 @@ def check_joint_sizes(specs_: Sequence[ParamSpec], values: Mapping[str, Any], wh
     for spec in specs_:
         if spec.per_joint and not _switched_off(spec.name, values):
             want, got = m ** spec.per_joint, len(values[spec.name])
-            if got != want:
-                raise ParameterError(f"{where}.{spec.name}: needs {want} entries for the {m} joint_names "
+            if got != want and not (spec.broadcast and got == 1):
+                one = " (or one for all)" if spec.broadcast else ""
+                raise ParameterError(f"{where}.{spec.name}: needs {want} entries{one} for the {m} joint_names "
                                      f"({', '.join(values['joint_names'])}), got {got}")

@@ -31,7 +31,8 @@ _FORMAT_VERSION = 1
 class AfcParams:
     """Design parameters, THEORY §7 defaults; each §6 fix is a named switch or value.
 
-    ``xi_g_bar`` is the m×m bound matrix Ξ̄_g given row-major.
+    ``xi_g_bar`` is the m×m bound matrix Ξ̄_g given row-major; ``xi_f_bar`` and ``xi_g_bar``
+    may be one value, the same for every entry.
     """
 
     lam: Sequence[float] = (30.0, 30.0)
@@ -61,6 +62,9 @@ class AfcParams:
         for name in ("lam", "k0", "xi_f_bar", "xi_g_bar"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         m = len(self.lam)
+        for name, size in (("xi_f_bar", m), ("xi_g_bar", m * m)):
+            if len(getattr(self, name)) == 1:
+                object.__setattr__(self, name, getattr(self, name) * size)
         if m == 0 or len(self.k0) != m or len(self.xi_f_bar) != m or len(self.xi_g_bar) != m * m:
             raise ValueError("lam, k0, xi_f_bar need m entries and xi_g_bar m*m entries")
         if self.delta_floor and self.delta0 < self.delta_min:

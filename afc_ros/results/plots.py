@@ -40,7 +40,7 @@ def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: S
         _two_column(runs, out_dir / "errors.png", f"{title}: tracking errors", joint_names,
                     lambda r: r.qd - r.q, "e = q_d − q [rad]"),
     ]
-    adaptive = [(label, r) for label, r in runs if ADAPTIVE in r.internals]
+    adaptive = [(label, r) for label, r in runs if any(name in r.internals for name in ADAPTIVE)]
     if adaptive:
         labels = ", ".join(label for label, _ in adaptive)
         paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: internals of {labels}"))
@@ -88,12 +88,17 @@ def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[st
 #: The internals figure's panels: the adaptive law's internal (core.internals), its label, log scale.
 PANELS = tuple(zip(known(("delta", "phi", "theta_f_norm", "theta_g_norm", "min_sigma_g_hat", "u_r")),
                    ("δ", "Φ", "‖θ_f‖", "‖θ_g‖", "σ_min(Ĝ)", "‖u_r‖ [N m]"), (True, True, False, False, False, True)))
-ADAPTIVE = known(("theta_f_norm",))[0]  # a run that has it is an adaptive law's
+#: The same for afc's per-joint rule base (core.residual): norms over the joints where per joint.
+RESIDUAL_PANELS = tuple(zip(known(("theta_w_norm", "rho", "u_w", "u_r", "u_model", "kappa")),
+                            ("‖θ‖ [N m]", "‖ρ‖ [N m]", "‖ŵ‖, learned [N m]", "‖u_r‖ [N m]",
+                             "‖u_model‖, nominal [N m]", "‖κ‖ [rad/s]"), (False, False, False, True, False, True)))
+ADAPTIVE = known(("theta_f_norm", "theta_w_norm"))  # a run that has one is an adaptive law's (full grid, per joint)
 
 
 def _internals(runs: Sequence[Run], path: Path, title: str) -> Path:
     fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
-    for ax, (key, label, log) in zip(axes.ravel(), PANELS):
+    panels = PANELS if ADAPTIVE[0] in runs[0][1].internals else RESIDUAL_PANELS
+    for ax, (key, label, log) in zip(axes.ravel(), panels):
         for run_label, r in runs:
             y = r.internals[key]
             y = np.linalg.norm(y, axis=1) if y.ndim == 2 else y

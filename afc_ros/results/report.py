@@ -16,7 +16,7 @@ from ..core.simulate import SimResult
 from .plots import write_figures
 
 #: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).
-FINAL_INTERNALS = known(("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat"))
+FINAL_INTERNALS = known(("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat", "theta_w_norm"))
 
 _ROWS = (
     ("rms_error", "RMS e [rad]"),
@@ -92,18 +92,35 @@ def _fmt(v: Any) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
+#: The side-by-side table has at most this many columns (controller × joint: the paper's arm
+#: with its three laws); beyond, each law gets a block with one row per joint.
+_SIDE_BY_SIDE = 6
+_SHORT = ("RMS e", "RMS e, 2nd half", "max|e|, 2nd half", "RMS e'", "max |u|")  # the _ROWS, as column heads
+
+
 def format_table(docs: Sequence[Mapping[str, Any]]) -> str:
-    """Side-by-side table of several runs of one scenario (columns: controller × joint)."""
+    """The runs of one scenario side by side (columns: controller × joint), or for an arm of
+    many joints one block per controller (rows: joints; columns: the metrics, units as in
+    the side-by-side rows)."""
     if not docs:
         return ""
     joints = docs[0]["joint_names"]
-    headers = [f"{d['controller']}:{j}" for d in docs for j in joints]
-    width = max(12, *(len(h) + 2 for h in headers))
     lines = [f"scenario {docs[0]['scenario']}, {docs[0]['duration']:g} s simulated"]
-    lines.append(f"{'':<28}" + "".join(f"{h:>{width}}" for h in headers))
-    for key, label in _ROWS:
-        cells = [_fmt(d[key][i]) if d[key] else "-" for d in docs for i in range(len(joints))]  # None -> "-"
-        lines.append(f"{label:<28}" + "".join(f"{c:>{width}}" for c in cells))
+    if len(docs) * len(joints) <= _SIDE_BY_SIDE:
+        headers = [f"{d['controller']}:{j}" for d in docs for j in joints]
+        width = max(12, *(len(h) + 2 for h in headers))
+        lines.append(f"{'':<28}" + "".join(f"{h:>{width}}" for h in headers))
+        for key, label in _ROWS:
+            cells = [_fmt(d[key][i]) if d[key] else "-" for d in docs for i in range(len(joints))]  # None -> "-"
+            lines.append(f"{label:<28}" + "".join(f"{c:>{width}}" for c in cells))
+    else:
+        name_width = max(len(j) for j in joints) + 2
+        for d in docs:
+            lines.append(f"{d['controller']:<{name_width}}" + "".join(f"{h:>18}" for h in _SHORT)
+                         + "   [rad, rad/s, N m]")
+            for i, joint in enumerate(joints):
+                cells = [_fmt(d[key][i]) if d[key] else "-" for key, _ in _ROWS]
+                lines.append(f"  {joint:<{name_width - 2}}" + "".join(f"{c:>18}" for c in cells))
     for d in docs:
         state = "DIVERGED: " + d["message"] if d["diverged"] else "ok"
         if d.get("partial"):
