@@ -61,7 +61,8 @@ LAWS: Dict[str, Law] = {law.name: law for law in (
         Numerics(AdaptiveFuzzyController, lambda m: m.CompiledAdaptiveFuzzyController), model_based=False,
         internals=internals.AFC, per_joint=Structure(
             Numerics(ResidualFuzzyController, lambda m: m.CompiledResidualFuzzyController), internals.RESIDUAL)),
-    Law("pd", "PD, gains matched on the model at q2 = 0", Numerics(PdController, lambda m: m.CompiledPdController),
+    Law("pd", "PD + gravity, gains matched on the model at its home pose",
+        Numerics(PdController, lambda m: m.CompiledPdController),
         model_based=True, internals=internals.BASELINE),
     Law("ct", "computed torque", Numerics(ComputedTorqueController, lambda m: m.CompiledComputedTorqueController),
         model_based=True, internals=internals.BASELINE),

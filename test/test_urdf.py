@@ -140,7 +140,7 @@ class WithoutGravity:
     """A model of ``arm`` that knows everything but g(q)."""
 
     def __init__(self, arm: UrdfArm) -> None:
-        self.arm, self.n_joints = arm, arm.n_joints
+        self.arm, self.n_joints, self.home = arm, arm.n_joints, arm.home
 
     def mass_matrix(self, q):
         return self.arm.mass_matrix(q)

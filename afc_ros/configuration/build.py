@@ -93,9 +93,11 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
         raise ParameterError(f"{c.NODE}: {kind} uses a model of the arm (robot_description, urdf_file or model.*): "
                              f"{exc}; afc works for any number without one") from None
     model = model_of_the_arm(c)
-    if not isinstance(model, TwoLinkArm):  # the kernels are the two-link arm's; Pinocchio is C++ already
-        cls = law.numerics.reference
-    return cls(model, c.afc.lam, c.afc.k0, c.effort_limit)
+    if isinstance(model, TwoLinkArm):
+        return cls(model, c.afc.lam, c.afc.k0, c.effort_limit)
+    # a URDF arm: Pinocchio (C++) computes the model, the kernels are the two-link arm's; pd per joint
+    extra = {"coupled": False} if kind == "pd" else {}
+    return law.numerics.reference(model, c.afc.lam, c.afc.k0, c.effort_limit, **extra)
 
 
 def model_of_the_arm(c: ControllerConfig) -> Arm:

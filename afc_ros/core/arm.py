@@ -45,6 +45,7 @@ class TwoLinkArm:
     """
 
     n_joints = 2
+    home = (0.0, 0.0)  # the pose pd's gains are matched at (THEORY §2: q2 = 0)
 
     def __init__(self, params: ArmParams | None = None) -> None:
         self.params = params or ArmParams()

@@ -2,9 +2,13 @@
 
 * ``ct``: computed torque [C5] with a model of the arm: the limit a model-free law aims for
   (exact when the model equals the plant; it knows nothing of disturbances).
-* ``pd``: the same gains linearised at q = 0 with no model terms but gravity,
-  ``u = Kp e + Kd e' + g(q)``, ``Kp = M(0) K0 Λ``, ``Kd = M(0) (K0 + Λ)`` (the paper's arm
-  has no gravity: there it is the plain PD).
+* ``pd``: the same gains linearised at the model's home pose q_h with no model terms but
+  gravity, ``u = Kp e + Kd e' + g(q)``, ``Kp = M(q_h) K0 Λ``, ``Kd = M(q_h) (K0 + Λ)``; q_h = 0
+  on the paper's arm (which has no gravity: there it is the plain PD), the middle of the joint
+  limits on a URDF arm (a Panda's q = 0 is outside its elbow's limits).  ``coupled`` false
+  keeps only the diagonal of M(q_h): independent-joint PD, as the servo drives of a real arm
+  run it (the full M(q_h) K0 Λ, not even symmetric, couples the joints of a 7-joint arm into a
+  1 rad error); the paper's arm keeps THEORY §2's coupled gains.
 
 The model is any arm with ``mass_matrix``, ``inverse_dynamics`` and ``gravity``: the paper's
 closed-form arm (core/arm.py) or an arm from its URDF (core/urdf.py).
@@ -25,6 +29,7 @@ class ArmModel(Protocol):
     """What a model-based law asks of its model of the arm."""
 
     n_joints: int
+    home: Sequence[float]  # where pd's gains are matched
 
     def mass_matrix(self, q: Sequence[float]) -> np.ndarray: ...
 
@@ -57,15 +62,17 @@ class ComputedTorqueController:
 
 
 class PdController:
-    """THEORY §2 PD baseline: matched gains at q = 0, no model terms but gravity."""
+    """THEORY §2 PD baseline: gains matched at the model's home pose, no model terms but gravity."""
 
     def __init__(self, model: ArmModel, lam: Sequence[float], k0: Sequence[float],
-                 effort_limit: Optional[Sequence[float]] = None) -> None:
+                 effort_limit: Optional[Sequence[float]] = None, coupled: bool = True) -> None:
         self.model = model
         self.n_joints = model.n_joints
         self.effort_limit = effort_limit
         lam_m, k0_m = np.diag(np.asarray(lam, float)), np.diag(np.asarray(k0, float))
-        m0 = model.mass_matrix(np.zeros(model.n_joints))
+        m0 = model.mass_matrix(model.home)
+        if not coupled:
+            m0 = np.diag(np.diag(m0))
         self.kp = m0 @ k0_m @ lam_m
         self.kd = m0 @ (k0_m + lam_m)
         self._lam = np.asarray(lam, dtype=float)

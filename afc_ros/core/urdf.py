@@ -84,6 +84,12 @@ class UrdfArm:
                 tuple(float(v) for v in self.model.upperPositionLimit))
 
     @property
+    def home(self) -> Tuple[float, ...]:
+        """The middle of each joint's position limits: where pd's gains are matched."""
+        low, high = self.position_limits
+        return tuple(0.5 * (a + b) for a, b in zip(low, high))
+
+    @property
     def velocity_limit(self) -> Tuple[float, ...]:
         """The URDF's ``<limit velocity>`` per joint."""
         return tuple(float(v) for v in self.model.velocityLimit)
