@@ -164,3 +164,39 @@ def test_the_compiled_plant_reports_divergence(paper):
     with pytest.raises(SimulationDiverged, match=r"t = 0\.250 s"):
         plant.step(0.25, paper["a"].plant.x0, (1e300, 0.0))
     assert all(math.isfinite(v) for v in plant.step(0.25, paper["a"].plant.x0, (1e3, 0.0)))
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_the_per_joint_rule_base_equals_its_reference_over_a_whole_run(name):
+    """afc with residual.* (core.residual and its kernel): each implementation drives its own
+    URDF plant for the whole 20 s, the payload change included; q, u, θ and ρ agree at every
+    tick to 1e-9 of their range, and both report exactly the declared internals."""
+    from afc_ros.core.compiled import CompiledResidualFuzzyController
+    from afc_ros.core.residual import ResidualFuzzyController
+
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    loops = _pair(scenario, "afc")
+    assert type(loops["compiled"][1]) is CompiledResidualFuzzyController
+    assert type(loops["reference"][1]) is ResidualFuzzyController
+    reference, dt = scenario.reference.shape, scenario.control_period
+    n, m = int(round(20.0 / dt)), len(scenario.controller.joint_names)
+    trace = {impl: {"q": np.empty((n, m)), "u": np.empty((n, m)), "rho": np.empty((n, m))} for impl in loops}
+    state_gap = 0.0
+    x = {impl: loop[2] for impl, loop in loops.items()}
+    for k in range(n):
+        t = k * dt
+        ref = reference.sample(t)
+        for impl, (plant, law, _) in loops.items():
+            out = law.update(t, x[impl], ref, record=k % 100 == 0)
+            if k % 100 == 0:
+                assert tuple(out.internals) == LAWS["afc"].per_joint.internals
+            trace[impl]["q"][k], trace[impl]["u"][k] = x[impl][0::2], out.effort
+            trace[impl]["rho"][k] = law.state[:, -1]
+            x[impl] = plant.step(t, x[impl], out.effort)
+        state_gap = max(state_gap, float(np.abs(loops["reference"][1].state - loops["compiled"][1].state).max()))
+    for key in ("q", "u", "rho"):
+        ref_trace, fast = trace["reference"][key], trace["compiled"][key]
+        gap, span = float(np.abs(ref_trace - fast).max()), max(float(np.ptp(ref_trace)), 1e-12)
+        assert gap <= TOL * span, (name, key, gap, span)
+    assert state_gap <= TOL * np.ptp(loops["reference"][1].state)
+    assert np.ptp(trace["reference"]["q"]) > 0.5 and np.ptp(trace["reference"]["rho"]) > 0.0  # it moved, it learned

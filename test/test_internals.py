@@ -16,8 +16,9 @@ def test_a_misspelt_internal_is_an_error_where_it_is_named():
 
 def test_every_law_declares_only_known_internals_and_reports_saturation():
     for law in LAWS.values():
-        assert internals.known(law.internals) == law.internals
-        assert set(internals.ALWAYS) <= set(law.internals)
+        for declared in (law.internals, *((law.per_joint.internals,) if law.per_joint else ())):
+            assert internals.known(declared) == declared
+            assert set(internals.ALWAYS) <= set(declared)
 
 
 def test_labels_must_have_the_declared_shape():
