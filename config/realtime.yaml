@@ -10,7 +10,8 @@ plant_node:
     mode: realtime
     thread_priority: 50            # SCHED_FIFO for every thread, as ros2_control's controller_manager (its default);
                                    # refused by the OS: one warning on how to allow it, normal scheduling
-    effort_limit: [200.0, 200.0]   # what the actuators deliver [N m], whatever is commanded
+    effort_limit: [200.0]          # what the actuators deliver [N m], whatever is commanded, every joint
+                                   # (a URDF arm: its own <limit effort> where that is lower)
     command_timeout: 0.1           # no command for 0.1 s (wall): ...
     on_command_timeout: zero       # ... the actuators let go
 
@@ -18,7 +19,7 @@ controller_node:
   ros__parameters:
     mode: realtime
     thread_priority: 50
-    effort_limit: [200.0, 200.0]   # the law clamps and stops adapting while clamped
+    effort_limit: [200.0]          # the law clamps and stops adapting while clamped (URDF: as the plant)
     state_timeout: 0.1             # no joint state for 0.1 s (wall): zero torque until they return
     state_publish_rate: 100.0      # ~/state (internals for analysis) at 100 Hz: headroom for the 1 kHz loop
     trip:

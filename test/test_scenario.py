@@ -126,7 +126,7 @@ def test_a_second_file_overrides_the_scenario_and_its_errors_name_it(tmp_path):
     --params-file do in ROS; a bad value names the file that holds it."""
     s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
     assert s.plant.mode == s.controller.mode == "realtime"
-    assert s.plant.effort_limit == (200.0, 200.0) and s.controller.loop.trip_max_error == 1.0
+    assert s.plant.effort_limit == (200.0,) and s.controller.loop.trip_max_error == 1.0
     assert s.controller.afc.robust is True  # untouched values stay the scenario's
     assert s.params_files == (str(SCENARIOS / "paper_b.yaml"), str(CONFIG / "realtime.yaml"))
     bad = tmp_path / "limits.yaml"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Tuple, Union
 
 from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
@@ -50,6 +50,14 @@ def build_arm(robot: RobotDescriptionParams, arm: ArmParams, joint_names: Sequen
     return model
 
 
+def effort_limits(given: Sequence[float], m: int, urdf: Optional[Sequence[float]] = None) -> Tuple[float, ...]:
+    """Per joint: the smaller of effort_limit's (one value: for every joint) and the URDF's
+    ``<limit effort>`` (``urdf``); 0 (unlimited) where neither limits, the two-link arm's default."""
+    own = tuple(given) * m if len(given) == 1 else tuple(given)
+    urdf = tuple(urdf) if urdf is not None else (0.0,) * m
+    return tuple(min(v for v in (a, b) if v > 0.0) if a > 0.0 or b > 0.0 else 0.0 for a, b in zip(own, urdf))
+
+
 def build_plant(c: PlantConfig) -> Plant:
     """The plant of [P1] with the disturbances the configuration enables (in the compiled
     kernel's order: torque, friction, noise), then a URDF's own joint friction (its
@@ -59,12 +67,11 @@ def build_plant(c: PlantConfig) -> Plant:
     parts: list[Any] = [d for d in (c.torque, c.friction) if d is not None]
     if c.noise is not None:
         parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
-    limit = c.effort_limit
     if isinstance(arm, UrdfArm):
         viscous, coulomb = arm.joint_friction
         if any(viscous) or any(coulomb):
             parts.append(Friction(viscous, coulomb))
-        limit = tuple(own or urdf for own, urdf in zip(c.effort_limit, arm.effort_limit))
+    limit = effort_limits(c.effort_limit, arm.n_joints, arm.effort_limit if isinstance(arm, UrdfArm) else None)
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
     cls = PLANT.cls(c.implementation) if isinstance(arm, TwoLinkArm) else Plant
     try:
@@ -80,24 +87,27 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
         raise ParameterError(f"controller_type must be one of {', '.join(LAW_NAMES)}, got {kind!r}")
     law, m = LAWS[kind], len(c.joint_names)  # every per-joint array has m entries (spec.check_joint_sizes)
     cls = law.numerics.cls(c.implementation)
+    if law.model_based or c.residual is not None:
+        try:
+            check_arm_joints(c.robot, c.joint_names)
+        except ValueError as exc:
+            raise ParameterError(f"{c.NODE}: {kind} uses a model of the arm (robot_description, urdf_file or "
+                                 f"model.*): {exc}; afc works for any number without one") from None
+        model = model_of_the_arm(c)
+    else:  # the full grid needs no model; a URDF, if given, still says the effort limits
+        model = build_arm(c.robot, c.model, c.joint_names, c.NODE) if c.robot.urdf else None
+    limit = effort_limits(c.effort_limit, m, model.effort_limit if isinstance(model, UrdfArm) else None)
     if not law.model_based and c.residual is not None:  # afc, per joint: linear in m around the URDF model
         cls = law.per_joint.numerics.cls(c.implementation)
-        return cls(model_of_the_arm(c), c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width,
-                   c.control_period, c.effort_limit)
+        return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period, limit)
     if not law.model_based:  # afc: the paper's full grid from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
-        return cls(c.afc, basis, c.control_period, c.effort_limit)
-    try:
-        check_arm_joints(c.robot, c.joint_names)
-    except ValueError as exc:
-        raise ParameterError(f"{c.NODE}: {kind} uses a model of the arm (robot_description, urdf_file or model.*): "
-                             f"{exc}; afc works for any number without one") from None
-    model = model_of_the_arm(c)
+        return cls(c.afc, basis, c.control_period, limit)
     if isinstance(model, TwoLinkArm):
-        return cls(model, c.afc.lam, c.afc.k0, c.effort_limit)
+        return cls(model, c.afc.lam, c.afc.k0, limit)
     # a URDF arm: Pinocchio (C++) computes the model, the kernels are the two-link arm's; pd per joint
     extra = {"coupled": False} if kind == "pd" else {}
-    return law.numerics.reference(model, c.afc.lam, c.afc.k0, c.effort_limit, **extra)
+    return law.numerics.reference(model, c.afc.lam, c.afc.k0, limit, **extra)
 
 
 def model_of_the_arm(c: ControllerConfig) -> Arm:

@@ -218,7 +218,8 @@ class PlantConfig:
         "0.5 s re-send moves the clock", low=1.0, high=100000.0)
     effort_limit: Floats = _per_joint(
         (0.0, 0.0), "What the actuators deliver: |u_j| <= limit_j, whatever is commanded; 0 = the URDF's <limit "
-        "effort> (none for the two-link arm: the paper) [N m or N]", low=0.0, high=1e6)
+        "effort> (none for the two-link arm: the paper); with a URDF the smaller of the two; one value: the same for "
+        "every joint [N m or N]", low=0.0, high=1e6, broadcast=True)
     substeps: int = param(10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000)
     implementation: str = _implementation()
     threads: SchedulingParams = group(SchedulingParams, prefix="")
@@ -360,7 +361,8 @@ class ControllerConfig:
         "(the plant holds it) and updates nothing until states return; 0 = never [s]", low=0.0, high=3600.0)
     effort_limit: Floats = _per_joint(
         (0.0, 0.0), "Saturation of the commanded torque, |u_j| <= limit_j; while clamped the adaptive law does not "
-        "adapt (no wind-up); 0 = unlimited (the paper) [N m]", low=0.0, high=1e6)
+        "adapt (no wind-up); 0 = the URDF's <limit effort> (none for the two-link arm: the paper); with a URDF the "
+        "smaller of the two; one value: the same for every joint [N m or N]", low=0.0, high=1e6, broadcast=True)
     afc: AfcParams = group(AfcParams, rules=AFC_RULES, given={"lam": "lambda_gains", "k0": "k0_gains"})
     fuzzy: FuzzyConfig = group(FuzzyConfig)
     model: ArmParams = group(ArmParams, rules=ARM_RULES, whose="controller's model (ct, pd; the two-link arm: "
