@@ -6,6 +6,9 @@ the readable numpy code; ``compiled``: the numba kernels):
   of one plant period (10 RK4 sub-steps, case-b disturbance), and their ratios;
 * whole 20 s scenarios offline (20 000 ticks) as multiples of real time;
 * the compiled update at 81, 243 and 729 rules (3 and 4 joints' grids) against the 1 ms period;
+* the arms from their URDF (planar3, ur5, panda, so101): the update of each scenario's law and
+  the plant period (Pinocchio) at the scenario's sub-steps, and 20 s offline as multiples of
+  real time;
 * the targets of doc/decisions.md "Speed", met or not.
 
 Ratios are what to compare across machines (this kind of machine varies 4-5x in speed).
@@ -34,6 +37,7 @@ from afc_ros.laws import IMPLEMENTATIONS
 from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
+SUB = {name: load_scenario(SCENARIOS / f"{name}.yaml").plant.substeps for name in ("planar3", "ur5", "panda", "so101")}
 
 
 def stats(samples_ns) -> dict:
@@ -133,6 +137,21 @@ def main() -> None:
         print(f"  {m} joints x {sets} sets per input = {rules:4d} rules: {cost[rules]:7.1f} µs "
               f"({cost[rules] / period_us:.1%} of the period)")
 
+    print("\narms from their URDF: per tick in the scenario's closed loop (compiled; the plant is Pinocchio's)")
+    arms = {}
+    for name in ("planar3", "ur5", "panda", "so101"):
+        scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+        update, plant = timed_loop(scenario, "compiled", 5.0, record=False)
+        arms[name] = (update, plant)
+        m, structure = len(scenario.plant.joint_names), "per joint" if scenario.controller.residual else "full grid"
+        print(f"  {name:8s} {m} joints, afc {structure:9s} update {fmt(update)}")
+        print(f"  {'':8s} {scenario.plant.substeps:2d} RK4 sub-steps       plant  {fmt(plant)}")
+        for kind in ("afc", "pd", "ct"):
+            r = run_offline(scenario, kind, args.duration)
+            rtf[(name, kind, "compiled")] = args.duration / r.wall_time_s
+        print(f"  {'':8s} {args.duration:g} s offline: " + ", ".join(
+            f"{kind} {rtf[(name, kind, 'compiled')]:.1f}x" for kind in ("afc", "pd", "ct")))
+
     print("\ntargets (doc/decisions.md, Speed)")
     checks = [
         ("controller update >= 15x the reference", update_ratio >= 15.0, f"{update_ratio:.1f}x"),
@@ -140,6 +159,10 @@ def main() -> None:
         ("paper_b afc offline >= 20x real time", rtf[("paper_b", "afc", "compiled")] >= 20.0,
          f"{rtf[('paper_b', 'afc', 'compiled')]:.1f}x"),
         ("729 rules <= 100 µs per update", cost[729] <= 100.0, f"{cost[729]:.1f} µs"),
+        ("afc update <= 50 µs at 7 joints (panda, per joint)", arms["panda"][0]["median"] <= 50.0,
+         f"{arms['panda'][0]['median']:.1f} µs"),
+        *((f"plant period <= 250 µs ({name}, {SUB[name]} sub-steps)", arms[name][1]["median"] <= 250.0,
+           f"{arms[name][1]['median']:.1f} µs") for name in ("ur5", "panda", "so101", "planar3")),
     ]
     for what, ok, value in checks:
         print(f"  {'met    ' if ok else 'NOT met'}  {what}: {value}")
