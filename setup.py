@@ -93,7 +93,8 @@ setup(
     ],
     install_requires=["setuptools", "numpy", "numba", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
                       "zstandard", "lz4", "pin"],
-    extras_require={"test": ["pytest"]},
+    # the test arms' URDFs (UR5, Panda, SO-101; no rosdep key) and an independent engine to check Pinocchio
+    extras_require={"test": ["pytest", "example-robot-data", "mujoco-core"]},
     zip_safe=True,
     maintainer="afc_ros developers",
     maintainer_email="dev@afc-ros.local",
