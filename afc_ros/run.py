@@ -83,7 +83,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     from rclpy.parameter import Parameter
 
     from .nodes import dds
-    from .nodes.common import events_executor, release_heap, settle_heap
+    from .nodes.common import release_heap, settle_heap
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode
     from .nodes.recorder_node import RecorderNode
@@ -126,7 +126,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
                 PlantNode(parameter_overrides=plant_overrides, **common)]
         reference, plant = loop[0], loop[-1]
         nodes += loop
-        executor = events_executor(context=context)
+        # the plant decides (command_source: first needs the message info): one executor for all
+        executor = plant.executor_class()(context=context)
         for node in nodes:
             executor.add_node(node)
         settle_heap()

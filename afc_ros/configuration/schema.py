@@ -204,6 +204,11 @@ class PlantConfig:
         low=0.0, high=0.9)
     on_command_timeout: str = param("zero", "realtime: the torque once commands stopped for command_timeout: zero "
                                     "(safe) or hold the last command", choices=("zero", "hold"))
+    command_source: str = param(
+        "any", "Whose commands the plant applies: any publisher's (the ros2_control convention), or first: only the "
+        "publisher the graph showed alone when the loop started (again after it leaves), the others' refused, "
+        "counted and named on /diagnostics; an accident guard, not security (doc/security.md)",
+        choices=("any", "first"))
     arm: ArmParams = group(ArmParams, rules=ARM_RULES, whose="plant (the two-link arm: without a URDF)")
     initial_positions: Floats = _per_joint((0.5, 0.25), "Joint positions at t = 0 [rad] (THEORY §7: x0 = [0.5, 0, "
                                            "0.25, 0])", low=-100.0, high=100.0)

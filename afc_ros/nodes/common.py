@@ -11,7 +11,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -207,6 +207,12 @@ class NamedSubscriber:
         return f"waiting for {self.name} on {', '.join(topics)} (wait_for_node)"
 
 
+def publisher_endpoints(node: Node, topic: str) -> List[Tuple[str, bytes]]:
+    """The publishers of ``topic`` the graph knows, as (``/ns/node``, endpoint GID)."""
+    return [(f"{i.node_namespace.rstrip('/')}/{i.node_name}", bytes(i.endpoint_gid))
+            for i in node.get_publishers_info_by_topic(topic)]
+
+
 def publisher_names(node: Node, topic: str) -> List[str]:
     """The publishers of ``topic`` the graph knows, as ``/ns/node`` (a dead process stays
     listed for its lease, about 20 s): lockstep allows exactly one per loop topic."""
@@ -361,13 +367,15 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
              executor: Optional[Callable[[], Any]] = None, until: Optional[Callable[[], bool]] = None,
              on_stop: Optional[Callable[[Node, Any], None]] = None,
              schedule: Optional[Callable[[Node], scheduling.Scheduling]] = None,
-             report: Optional[Callable[[Node], None]] = None) -> int:
+             report: Optional[Callable[[Node], None]] = None,
+             executor_for: Optional[Callable[[Node], Callable[[], Any]]] = None) -> int:
     """main() of an executable: refuse to start on a bad parameter, spin, stop cleanly.
 
     ``factory(params_files=...)`` makes the node, given the command line's --params-file files
     (its NodeParameters checks their sections for misplaced keys).  ``executor``: a factory for
     another executor than the EventsExecutor (the recorder needs MessageInfo, which only the
-    classic executors deliver).  ``until``: also stop
+    classic executors deliver); ``executor_for(node)``: the same, decided by the node (the plant,
+    by its command_source).  ``until``: also stop
     when it returns True (a replay at its end).  ``on_stop(node, executor)``: last work
     before the node is destroyed (the recorder drains what DDS still holds).  ``schedule(node)``:
     the process's scheduling (thread_priority & co.), applied once the node and its DDS threads
@@ -398,7 +406,7 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
         if schedule is not None:
             apply_scheduling(node, schedule(node))
         settle_heap()
-        spinner = (executor or events_executor)()
+        spinner = (executor_for(node) if executor_for is not None else executor or events_executor)()
         spinner.add_node(node)
         # spin_once in a loop, not spin(): rclpy 7.1's EventsExecutor.spin() starves timers.
         while not stop.is_set() and rclpy.ok() and not (until and until()):

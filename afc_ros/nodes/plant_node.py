@@ -16,6 +16,7 @@ import sys
 import time
 from typing import Callable, Iterable, Optional, Sequence
 
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -26,10 +27,11 @@ from ..configuration.build import build_plant, robot_description
 from ..configuration.schema import PlantConfig
 from ..loop import ERROR
 from ..loop.plant import PlantLoop, State
+from ..loop.source import SingleSource
 from ..messages import Rejected, command_to_effort
 from ..scheduling import Scheduling
-from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
-                     loop_scheduling, publisher_names, run_node, steady_clock)
+from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, events_executor, log_numerics,
+                     loop_ack_every, loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
 from .outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
@@ -51,6 +53,8 @@ class PlantNode(Node):
             log_numerics(self, c.implementation)
         self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
+        # command_source: first: the one publisher whose commands are applied (loop.source)
+        self.source = SingleSource(qos.PER_TICK_HISTORY) if c.command_source == "first" else None
         self._log = LoopLog(self)  # every kind at most every 5 s
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
@@ -58,8 +62,11 @@ class PlantNode(Node):
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
         self.description_pub = self.create_publisher(String, qos.ROBOT_DESCRIPTION_TOPIC, qos.ROBOT_DESCRIPTION)
         self.description_pub.publish(String(data=robot_description(c.robot, c.arm, c.NODE)))
-        self.cmd_sub = self.create_subscription(Float64MultiArray, qos.COMMANDS, self._on_command,
-                                                qos.per_tick(qos.COMMAND, self.loop.config.lockstep))
+        # the message info (the writer's sequence number) only where the source lock reads it:
+        # rclpy 7.1's EventsExecutor cannot deliver it (executor_class(), below)
+        self.cmd_sub = self.create_subscription(
+            Float64MultiArray, qos.COMMANDS, self._on_command if self.source is None else self._on_sourced_command,
+            qos.per_tick(qos.COMMAND, self.loop.config.lockstep))
         self.health = Health(self, "plant")
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
@@ -79,6 +86,8 @@ class PlantNode(Node):
     def _ready(self) -> bool:
         if not self._named.open():
             return False
+        if self.source is not None and (self.source.locked is None or self.source.others):
+            return False  # command_source: first starts with exactly one command publisher
         if not self.loop.config.wait_for_controller:
             return True
         return self.cmd_sub.get_publisher_count() >= 1 and self._gate.open() and self._clock_gate.open()
@@ -87,6 +96,10 @@ class PlantNode(Node):
         now = time.monotonic()
         if self.loop.diverged is not None:
             return
+        if self.source is not None:
+            note = self.source.on_graph(publisher_endpoints(self, self.cmd_sub.topic_name))
+            if note:
+                self.get_logger().info(note)
         if not self.loop.started:
             if self._ready():
                 waits = self.loop.config.wait_for_controller
@@ -97,7 +110,7 @@ class PlantNode(Node):
                 if self.loop.running:  # real time without wait_for_controller: the clock runs now
                     self._start_step_timer()
             return
-        if self.loop.config.lockstep:
+        if self.loop.config.lockstep and self.source is None:  # with a source lock the others are refused
             self._check_single_controller()
         self._publish([self.loop.on_poll(now)])
 
@@ -116,6 +129,11 @@ class PlantNode(Node):
                 "controller may publish", throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------------ stepping
+    def _on_sourced_command(self, msg: Float64MultiArray, info: dict) -> None:
+        """command_source: first: only the locked publisher's commands (loop.source)."""
+        if self.source.accept(info.get("publication_sequence_number")):
+            self._on_command(msg)
+
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
             u = command_to_effort(msg, len(self.joints))
@@ -202,14 +220,26 @@ class PlantNode(Node):
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
         several = self.loop.config.lockstep and self.command_publishers > 1
+        refusing = self.source is not None and self.source.others
         node_warning = (self._named.waiting() if not self._named.opened else
+                        f"commands refused from {', '.join(self.source.others)} (command_source: first)"
+                        if refusing else
                         f"{self.command_publishers} command publishers: lockstep needs exactly one"
                         if several else None)
+        source = {} if self.source is None else {
+            "command source": self.source.locked[0] if self.source.locked else "none yet",
+            "commands refused (other publishers)": self.source.refused,
+            "other command publishers": ", ".join(self.source.others) or "none"}
         level, message = self.loop.status(time.monotonic(), node_warning)
         self.health.publish(level, message, {
             "mode": self.params.config.mode, "numerics": self.params.config.implementation, **self.loop.values(),
-            "command publishers": self.command_publishers, **self._acks.values(),
+            "command publishers": self.command_publishers, **source, **self._acks.values(),
         })
+
+    def executor_class(self) -> Callable[[], object]:
+        """The executor to spin this node: rclpy's EventsExecutor (about 6x faster), except with
+        command_source: first, whose sequence numbers only the SingleThreadedExecutor delivers."""
+        return events_executor if self.source is None else SingleThreadedExecutor
 
     def scheduling(self) -> Scheduling:
         """thread_priority & co. for the process (run_node applies it): real time only."""
@@ -218,7 +248,8 @@ class PlantNode(Node):
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(PlantNode, args, schedule=PlantNode.scheduling, report=PlantNode.publish_diagnostics))
+    sys.exit(run_node(PlantNode, args, schedule=PlantNode.scheduling, report=PlantNode.publish_diagnostics,
+                      executor_for=PlantNode.executor_class))
 
 
 if __name__ == "__main__":
