@@ -3,7 +3,8 @@
 Starts recorder_node, reference_node, controller_node and plant_node (rclpy, real DDS) in
 one EventsExecutor with the scenario as their ``--params-file`` and ``use_sim_time``, runs
 for ``--duration`` seconds of simulated time, closes the bag, and analyses it exactly as
-``python -m afc_ros.analyze`` does: ``metrics.json`` and figures next to the bag.  With
+``python -m afc_ros.analyze`` does: ``metrics.json`` and figures next to the bag; and writes the
+arm's link frames into ``<bag>/frames.mcap`` (afc_ros.bag.frames).  With
 several controllers each run gets ``DIR/<controller>/`` (bag ``<scenario>_<controller>/``),
 and ``DIR`` the overlaid figures and ``summary.json``.
 
@@ -31,6 +32,7 @@ from typing import Optional, Sequence
 
 from . import scheduling
 from .analyze import Analysis, BagRun, RunFacts
+from .bag.frames import write_frames
 from .configuration.files import Scenario, load_scenario
 from .configuration.schema import MODES
 from .configuration.spec import ParameterError
@@ -168,7 +170,9 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
             node.destroy_node()  # the recorder closes its bag
         rclpy.try_shutdown(context=context)
         release_heap()  # the frozen nodes become collectable (a process may run several pipelines)
-    return BagRun(bag).analysis(watch.stop_reason)
+    analysis = BagRun(bag).analysis(watch.stop_reason)
+    write_frames(bag, scenario.plant.robot.held)  # frames.mcap: the arm for Foxglove's 3D panel
+    return analysis
 
 
 def _parser() -> argparse.ArgumentParser:

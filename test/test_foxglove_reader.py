@@ -9,6 +9,7 @@ the virtual environment (``<venv>/foxglove``) with ``npm ci``.
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -73,3 +74,31 @@ def test_foxglove_reads_a_recorded_run(foxglove, paper, tmp_path):
     assert state["layout"]["dim"][0]["label"].startswith("t,kappa.0,kappa.1")
     clock = seen["topics"]["/clock"]["last"]["clock"]
     assert clock == {"sec": ours["/clock"][-1].clock.sec, "nanosec": ours["/clock"][-1].clock.nanosec}
+
+
+def test_foxglove_reads_the_arms_frames(foxglove, paper, tmp_path):
+    """The run tool's ``frames.mcap`` (afc_ros.bag.frames) as Foxglove reads it: the URDF on
+    /robot_description and /tf every 10 ms of the states' time, each joint's parent-to-child
+    transform, against the closed form of the paper's arm at the last state (q1 about z at the
+    base; joint 2 at (l1, 0, 0) of link 1, q2 about z)."""
+    bag = tmp_path / "run"
+    assert not run_pipeline(paper["b"], 0.5, bag).result.diverged
+    p = subprocess.run(["node", str(foxglove / "read_bag.mjs"), str(bag / "frames.mcap")], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    seen = json.loads(p.stdout)["topics"]
+    assert seen["/tf"]["type"] == "tf2_msgs/msg/TFMessage" and seen["/tf"]["count"] == 51  # t = 0, 0.01, ..., 0.5
+    assert seen["/tf_static"]["count"] == 0  # the paper's arm has no fixed joint
+    description = [m.msg.data for m in reader.BagReader(bag).decoded(["/robot_description"])]
+    assert seen["/robot_description"]["first"]["data"] == description[0]
+    last = [m.msg for m in reader.BagReader(bag).decoded(["/joint_states"])][-1]
+    q1, q2 = last.position
+    by_child = {t["child_frame_id"]: t for t in seen["/tf"]["last"]["transforms"]}
+    assert set(by_child) == {"link1", "link2"}
+    for child, parent, q, x in (("link1", "base_link", q1, 0.0), ("link2", "link1", q2, paper["b"].plant.arm.l1)):
+        t = by_child[child]
+        assert t["header"]["frame_id"] == parent
+        assert t["header"]["stamp"] == {"sec": last.header.stamp.sec, "nanosec": last.header.stamp.nanosec}
+        translation, rotation = t["transform"]["translation"], t["transform"]["rotation"]
+        assert [translation[k] for k in "xyz"] == pytest.approx([x, 0.0, 0.0], abs=1e-12)
+        assert [rotation[k] for k in "xyzw"] == pytest.approx([0.0, 0.0, math.sin(q / 2), math.cos(q / 2)], abs=1e-12)

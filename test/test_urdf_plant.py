@@ -17,6 +17,7 @@ from afc_ros.core.disturbance import Friction, SumOfDisturbances
 from afc_ros.core.simulate import simulate
 from afc_ros.core.urdf import UrdfArm
 
+from conftest import CONFIG
 from test_urdf import inertial_only, robots
 
 PAPER = "package://afc_ros/config/urdf/paper_two_link.urdf"
@@ -173,3 +174,11 @@ def test_per_joint_arrays_of_a_switched_off_group_are_not_sized():
     assert plant_config(**base).torque is None
     with pytest.raises(ParameterError, match=r"plant_node\.disturbance\.torque\.bias: needs 6 entries"):
         plant_config(**base, **{"disturbance.torque.enabled": True})
+
+
+def test_the_shipped_paper_urdf_is_the_two_link_arms_own():
+    """config/urdf/paper_two_link.urdf below its comment is TwoLinkArm().to_urdf(): the file a
+    user reads is what plant_node publishes for the paper's arm."""
+    text = (CONFIG / "urdf" / "paper_two_link.urdf").read_text()
+    own = TwoLinkArm().to_urdf()
+    assert text[text.index("<robot"):] == own[own.index("<robot"):]

@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from . import coverage, reader
+from ..configuration.schema import parse_held_joints
+from . import coverage, frames, reader
 
 
 def _seconds(ns: int) -> str:
@@ -73,18 +74,26 @@ def info(bag: Path) -> str:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m afc_ros.bag", description="Inspect or recover an afc_ros bag.")
+    p = argparse.ArgumentParser(prog="python -m afc_ros.bag", description="Inspect, recover or draw an afc_ros bag.")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="what ros2 bag info shows").add_argument("bag", type=Path)
     sub.add_parser("recover", help="rewrite the bag of a killed recorder up to its last chunk").add_argument(
         "bag", type=Path)
+    frames_cmd = sub.add_parser("frames", help="write <bag>/frames.mcap: the arm's link frames (/tf, /tf_static) "
+                                "and URDF for Foxglove's 3D panel, from the bag's robot_description and joint states")
+    frames_cmd.add_argument("bag", type=Path)
+    frames_cmd.add_argument("--held", default="", metavar="'name=position, ...'",
+                            help="positions of joints the states do not carry (the plant's held_joints)")
     args = p.parse_args(argv)
     try:
         if args.command == "info":
             print(info(args.bag))
             return 0
+        if args.command == "frames":
+            print(frames.write_frames(args.bag, parse_held_joints(args.held)))
+            return 0
         r = reader.recover(args.bag)
-    except (reader.BagError, OSError) as exc:
+    except (reader.BagError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if r.complete:

@@ -65,18 +65,25 @@ def dependencies(text: str, package: str) -> List[str]:
 @functools.lru_cache(maxsize=None)
 def full_text(type_name: str) -> str:
     """The complete ``ros2msg`` definition of ``type_name`` (``sensor_msgs/msg/JointState``)."""
+    return complete(_interface_file(type_name, ".msg").read_text(), split_type(type_name)[0])
+
+
+def complete(text: str, package: str) -> str:
+    """A ``.msg`` text of ``package`` followed by every type it uses, recursively, each once:
+    the complete definition of a type whose own file is not installed (tf2_msgs/TFMessage has
+    no wheel here) but whose fields' types are."""
     seen: Set[str] = set()
 
-    def append(name: str) -> str:
-        text = _interface_file(name, ".msg").read_text()
-        out = text
-        for dep in dependencies(text, split_type(name)[0]):
+    def append(body: str, pkg: str) -> str:
+        out = body
+        for dep in dependencies(body, pkg):
             if dep not in seen:
                 seen.add(dep)
-                out += "\n" + DELIMITER + f"MSG: {dep}\n" + append(dep)
+                out += "\n" + DELIMITER + f"MSG: {dep}\n" + append(_interface_file(dep, ".msg").read_text(),
+                                                                   split_type(dep)[0])
         return out
 
-    return append(type_name)
+    return append(text, package)
 
 
 @functools.lru_cache(maxsize=None)

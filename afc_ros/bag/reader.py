@@ -25,6 +25,9 @@ from .writer import (CUSTOM_DATA_RECORD, PROFILE, BagSummary, CrashSafeFile, Top
                      metadata_document)
 
 
+FRAMES_FILE = "frames.mcap"  # the arm's link frames beside a bag (afc_ros.bag.frames), not part of it
+
+
 class BagError(RuntimeError):
     """Not a bag, or not one this reader can open; the text says which file and why."""
 
@@ -66,7 +69,7 @@ def mcap_file(bag: Path) -> Path:
         if len(files) != 1:
             raise BagError(f"{bag}: split bags ({len(files)} files) are not supported")
         return bag / files[0]
-    found = sorted(bag.glob("*.mcap"))
+    found = [f for f in sorted(bag.glob("*.mcap")) if f.name != FRAMES_FILE]  # not the bag's (bag.frames)
     if len(found) != 1:
         raise BagError(f"{bag}: expected one .mcap file, found {len(found)}")
     return found[0]

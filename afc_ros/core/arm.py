@@ -150,18 +150,23 @@ class TwoLinkArm:
         paper's arm and a URDF plant can be checked against this one.  Both joints turn about
         z; link 2's centre of mass lies at lce from joint 2 at the angle −de from its axis,
         which gives [P2]'s a3 cos q2 + a4 sin q2 cross term.  Limits are wide: the paper's arm
-        has none."""
+        has none.  Each link is drawn as a box through its centre of mass (link 1 from joint 1
+        to joint 2, link 2 a rod of 2 lce), which a viewer shows; the dynamics ignore it."""
         p = self.params
         link = ('  <link name="link{i}">\n    <inertial>\n      <origin xyz="{x} {y} 0"/>\n'
                 '      <mass value="{m}"/>\n'
-                '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="{izz}"/>\n    </inertial>\n  </link>\n')
+                '      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="{izz}"/>\n    </inertial>\n'
+                '    <visual>\n      <origin xyz="{vx} {vy} 0" rpy="0 0 {yaw}"/>\n'
+                '      <geometry><box size="{length} 0.06 0.06"/></geometry>\n    </visual>\n  </link>\n')
         joint = ('  <joint name="joint{i}" type="revolute">\n    <parent link="{parent}"/>\n'
                  '    <child link="link{i}"/>\n{origin}    <axis xyz="0 0 1"/>\n'
                  '    <limit lower="-100" upper="100" effort="1000000" velocity="1000"/>\n  </joint>\n')
         return ('<?xml version="1.0"?>\n<robot name="paper_two_link">\n  <link name="base_link"/>\n'
-                + link.format(i=1, x=_num(p.lc1), y=0, m=_num(p.m1), izz=_num(p.i1))
+                + link.format(i=1, x=_num(p.lc1), y=0, m=_num(p.m1), izz=_num(p.i1), yaw=0, length=_num(p.l1),
+                              vx=_num(p.l1 / 2.0), vy=0)
                 + link.format(i=2, x=_num(p.lce * math.cos(p.de)), y=_num(-p.lce * math.sin(p.de)), m=_num(p.me),
-                              izz=_num(p.ie))
+                              izz=_num(p.ie), yaw=_num(-p.de), length=_num(2.0 * p.lce),
+                              vx=_num(p.lce * math.cos(p.de)), vy=_num(-p.lce * math.sin(p.de)))
                 + joint.format(i=1, parent="base_link", origin="")
                 + joint.format(i=2, parent="link1", origin=f'    <origin xyz="{_num(p.l1)} 0 0"/>\n')
                 + "</robot>\n")

@@ -9,7 +9,9 @@
   the angle -de from the link's axis: [P2]'s a3 = me l1 lce cos(de) and a4 = me l1 lce sin(de)
   enter M12 as a3 cos(q2) + a4 sin(q2), which is the cross term of a mass at -de
   (doc/decisions.md, "The paper's arm as a URDF").  Inertias are about each centre of mass;
-  only izz acts in the plane.  The limits are wide: the paper's arm has none.
+  only izz acts in the plane.  The limits are wide: the paper's arm has none.  Each link is
+  drawn as a box (its visual), which a viewer shows and the dynamics ignore.  This is
+  TwoLinkArm().to_urdf(), what plant_node publishes on robot_description (test_urdf_plant).
 -->
 <robot name="paper_two_link">
   <link name="base_link"/>
@@ -19,6 +21,10 @@
       <mass value="2.0"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.11"/>
     </inertial>
+    <visual>
+      <origin xyz="0.6 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.2 0.06 0.06"/></geometry>
+    </visual>
   </link>
   <link name="link2">
     <inertial>
@@ -26,6 +32,10 @@
       <mass value="3.0"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.23"/>
     </inertial>
+    <visual>
+      <origin xyz="0.649519052838329 -0.37499999999999994 0" rpy="0 0 -0.5235987755982988"/>
+      <geometry><box size="1.5 0.06 0.06"/></geometry>
+    </visual>
   </link>
   <joint name="joint1" type="revolute">
     <parent link="base_link"/>
