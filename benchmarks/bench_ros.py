@@ -58,6 +58,7 @@ from afc_ros.run import run_pipeline  # noqa: E402
 
 HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
+UR5 = SCENARIO.with_name("ur5.yaml")
 REALTIME = Path(__file__).resolve().parents[1] / "config" / "realtime.yaml"
 ECHO = """
 import signal, threading, rclpy
@@ -245,18 +246,22 @@ def three_processes(sim_s: float) -> float:
     return 1e3 / rtf
 
 
-def three_processes_realtime(sim_s: float, listen_all: bool, files: tuple = ()) -> dict:
+def three_processes_realtime(sim_s: float, listen_all: bool, files: tuple = (), scenario_file: Path = SCENARIO) -> dict:
     """Real time across three processes with config/realtime.yaml (and ``files`` over it): how
-    much of the plant's pace the controller keeps, and the tracking error it leaves.
-    ``listen_all``: the probe also takes /reference (a third-party listener on every loop topic)."""
+    much of the plant's pace the controller keeps, and the tracking error it leaves (against
+    the scenario's reference, per joint by name).  ``listen_all``: the probe also takes
+    /reference (a third-party listener on every loop topic)."""
     errors = []
+    shape = load_scenario(scenario_file).reference
+    names, reference = list(shape.joint_names), shape.shape
 
     def on_state(msg: JointState) -> None:
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if t >= 2.0:
-            errors.append(max(abs(math.sin(t) - q) for q in msg.position))
+            q = dict(zip(msg.name, msg.position))
+            errors.append(max(abs(qd - q[n]) for qd, n in zip(reference.sample(t).q, names)))
 
-    _, _, diag, rtf = _watch(_start_three([str(SCENARIO), str(REALTIME), *files]), sim_s, on_state, listen_all)
+    _, _, diag, rtf = _watch(_start_three([str(scenario_file), str(REALTIME), *files]), sim_s, on_state, listen_all)
     plant, ctrl = diag.get("/plant_node", {}), diag.get("/controller_node", {})
     steps = int(plant.get("steps", 0))
     return {"rtf": rtf, "held": int(plant.get(HELD, 0)) / max(steps, 1),
@@ -308,6 +313,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--starts", type=int, default=5, help="real-time starts of the three processes (default 5)")
     ap.add_argument("--rt-duration", type=float, default=20.0, help="simulated seconds per real-time start")
+    ap.add_argument("--ur5-starts", type=int, default=3, help="real-time starts of the UR5's three processes")
     ap.add_argument("--recorded-starts", type=int, default=5, help="starts of each recorded recipe (default 5)")
     ap.add_argument("--recorded-duration", type=float, default=60.0, help="simulated seconds per recorded start")
     args = ap.parse_args()
@@ -364,6 +370,19 @@ def main() -> None:
                           f"{100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller update "
                           f"{rt['update_us']:.0f} µs mean; trips {rt['trips']}; "
                           f"max |e| after 2 s {rt['max_e']:.4f} rad")
+        print(f"\nreal time, 3 processes, the UR5 (config/scenarios/ur5.yaml + config/realtime.yaml; afc per joint, "
+              f"Pinocchio plant), {args.rt_duration:g} s, {args.ur5_starts} starts each; the paper's held targets, "
+              "no trip, max |e| after 2 s <= 0.05 rad (offline: 0.037, at the payload)")
+        for busy in (False, True):
+            print(f"  thread_priority 50, {'beside a busy core' if busy else 'quiet'}")
+            with BusyCore(busy):
+                for i in range(args.ur5_starts):
+                    rt = three_processes_realtime(args.rt_duration, False, (), UR5)
+                    ok = rt["held"] <= (0.03 if busy else 0.01) and rt["trips"] == "0" and rt["max_e"] <= 0.05
+                    print(f"    start {i + 1}: {'met     ' if ok else 'NOT met '} sim s per wall s {rt['rtf']:.3f}; "
+                          f"held {100 * rt['held']:4.1f} % of {rt['steps']} steps, {rt['late']} late; controller "
+                          f"update {rt['update_us']:.0f} µs mean; trips {rt['trips']}; max |e| after 2 s "
+                          f"{rt['max_e']:.4f} rad")
         print(f"\nrecorded recipes (recorder_node + the three, config/record.yaml), {args.recorded_duration:g} s each "
               "(targets: 0 lost, complete from t = 0; lockstep >= 1x real time on a quiet machine, beside a busy core "
               "reported)")
