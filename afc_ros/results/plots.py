@@ -47,17 +47,32 @@ def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: S
     return paths
 
 
+#: Beyond this many joints the tracking figures are a grid of small plots, two per row.
+_ONE_COLUMN = 3
+
+
 def _tracking(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str], which: str, unit: str) -> Path:
-    fig, axes = plt.subplots(len(joints), 1, figsize=(9, 3.0 * len(joints)), sharex=True, squeeze=False)
+    """One panel per joint: a column for the paper's arm, a grid of two columns for more joints
+    (seven joints read at a glance)."""
+    cols = 1 if len(joints) <= _ONE_COLUMN else 2
+    rows = -(-len(joints) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(9 if cols == 1 else 13, (3.0 if cols == 1 else 2.4) * rows),
+                             sharex=True, squeeze=False)
     ref_t, ref = runs[0][1].t, (runs[0][1].qd if which == "q" else runs[0][1].dqd)
-    for j, (ax, name) in enumerate(zip(axes[:, 0], joints)):
+    for j, (ax, name) in enumerate(zip(axes.ravel(), joints)):
         ax.plot(ref_t, ref[:, j], "k--", lw=1.2, label="reference")
         for label, r in runs:
             ax.plot(r.t, (r.q if which == "q" else r.dq)[:, j], lw=1.0, label=label)
-        ax.set_ylabel(f"{name} [{unit}]")
+        ax.set_ylabel(f"{name} [{unit}]", fontsize=9 if cols > 1 else None)
         ax.grid(alpha=0.3)
-    _legend_above(axes[0, 0], 1 + len(runs))
-    axes[-1, 0].set_xlabel("t [s]")
+    for ax in axes.ravel()[len(joints):]:
+        ax.set_visible(False)  # an odd number of joints: the last cell stays empty
+    _legend_above(axes[0, -1], 1 + len(runs))
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    if len(joints) % cols:
+        axes[-2, -1].xaxis.set_tick_params(labelbottom=True)
+        axes[-2, -1].set_xlabel("t [s]")
     return _save(fig, path, title)
 
 
