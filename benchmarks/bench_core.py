@@ -32,6 +32,7 @@ from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
 from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
+from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.laws import IMPLEMENTATIONS
 from afc_ros.sim import run_offline
@@ -138,7 +139,7 @@ def main() -> None:
               f"({cost[rules] / period_us:.1%} of the period)")
 
     print("\narms from their URDF: per tick in the scenario's closed loop (compiled; the plant is Pinocchio's)")
-    arms = {}
+    arms, rms = {}, {}
     for name in ("planar3", "ur5", "panda", "so101"):
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
         update, plant = timed_loop(scenario, "compiled", 5.0, record=False)
@@ -149,6 +150,7 @@ def main() -> None:
         for kind in ("afc", "pd", "ct"):
             r = run_offline(scenario, kind, args.duration)
             rtf[(name, kind, "compiled")] = args.duration / r.wall_time_s
+            rms[(name, kind)] = np.asarray(tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"])
         print(f"  {'':8s} {args.duration:g} s offline: " + ", ".join(
             f"{kind} {rtf[(name, kind, 'compiled')]:.1f}x" for kind in ("afc", "pd", "ct")))
 
@@ -161,6 +163,11 @@ def main() -> None:
         ("729 rules <= 100 µs per update", cost[729] <= 100.0, f"{cost[729]:.1f} µs"),
         ("afc update <= 50 µs at 7 joints (panda, per joint)", arms["panda"][0]["median"] <= 50.0,
          f"{arms['panda'][0]['median']:.1f} µs"),
+        *((f"{name}: afc's last-half RMS <= pd's and ct's on every joint (20 % model error, load unknown)",
+           bool(np.all(rms[(name, "afc")] <= np.minimum(rms[(name, "pd")], rms[(name, "ct")]))),
+           "worst ratio to the better baseline "
+           f"{float(np.max(rms[(name, 'afc')] / np.minimum(rms[(name, 'pd')], rms[(name, 'ct')]))):.2f}")
+          for name in ("ur5", "panda")),
         *((f"plant period <= 250 µs ({name}, {SUB[name]} sub-steps)", arms[name][1]["median"] <= 250.0,
            f"{arms[name][1]['median']:.1f} µs") for name in ("ur5", "panda", "so101", "planar3")),
     ]
