@@ -127,18 +127,6 @@ def _spans(holes: Sequence[Tuple[int, int]], step_ns: int) -> str:
         ", ..." if len(holes) > 3 else "")
 
 
-def _pick(topics: Dict[str, str], type_name: str, suffix: str, bag: Path, required: bool = True) -> Optional[str]:
-    """The one recorded topic of ``type_name`` whose name ends with ``suffix`` (or the only one
-    of that type: a remapped topic)."""
-    of_type = [n for n, t in topics.items() if t == type_name]
-    found = [n for n in of_type if n.endswith(suffix)] or (of_type if len(of_type) == 1 else [])
-    if len(found) > 1:
-        raise reader.BagError(f"{bag}: several {suffix} topics ({', '.join(found)}); analyse one arm per bag")
-    if not found and required:
-        raise reader.BagError(f"{bag}: no {type_name} topic named *{suffix}")
-    return found[0] if found else None
-
-
 class BagRun:
     """The samples of one recorded run, and what its recorder said about it."""
 
@@ -148,10 +136,12 @@ class BagRun:
             self.facts = RunFacts.from_custom_data(recorded.custom_data, self.bag)
             self._coverage = recorded.custom_data.get("coverage")  # the recorder's, written at close
             topics = {name: t.type for name, t in recorded.topics.items()}
-            self.state_topic = _pick(topics, STATE_TYPE, "/joint_states", self.bag)
-            self.reference_topic = _pick(topics, REFERENCE_TYPE, "/reference", self.bag)
-            self.internals_topic = _pick(topics, ARRAY_TYPE, "controller_node/state", self.bag, required=False)
-            self.diagnostics_topic = _pick(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag, required=False)
+            self.state_topic = reader.pick_topic(topics, STATE_TYPE, "/joint_states", self.bag)
+            self.reference_topic = reader.pick_topic(topics, REFERENCE_TYPE, "/reference", self.bag)
+            self.internals_topic = reader.pick_topic(topics, ARRAY_TYPE, "controller_node/state", self.bag,
+                                                     required=False)
+            self.diagnostics_topic = reader.pick_topic(topics, DIAGNOSTICS_TYPE, "/diagnostics", self.bag,
+                                                       required=False)
             self.joints: List[str] = list(self.facts.joint_names) if self.facts else []
             self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
             self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)

@@ -33,6 +33,7 @@ from typing import Optional, Sequence
 from . import scheduling
 from .analyze import Analysis, BagRun, RunFacts
 from .bag.frames import write_frames
+from .bag.reader import BagError
 from .configuration.files import Scenario, load_scenario
 from .configuration.schema import MODES
 from .configuration.spec import ParameterError
@@ -171,7 +172,10 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
         rclpy.try_shutdown(context=context)
         release_heap()  # the frozen nodes become collectable (a process may run several pipelines)
     analysis = BagRun(bag).analysis(watch.stop_reason)
-    write_frames(bag, scenario.plant.robot.held)  # frames.mcap: the arm for Foxglove's 3D panel
+    try:
+        write_frames(bag, scenario.plant.robot.held)  # frames.mcap: the arm for Foxglove's 3D panel
+    except BagError as exc:  # a recorder told to leave robot_description out: the run stands, undrawn
+        print(f"no frames.mcap: {exc}", file=sys.stderr)
     return analysis
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
@@ -76,6 +77,10 @@ def test_namespace_and_remapping(paper, tmp_path):
     assert analysed.internals_topic == "/arm1/controller_node/state"
     offline_start = load_scenario(SCENARIOS / "paper_a.yaml").plant.initial_positions
     assert tuple(r.q[0]) == offline_start
+    with open(tmp_path / "ns" / "frames.mcap", "rb") as f:  # the arm drawn from the moved topics
+        summary = make_reader(f).get_summary()
+    counts = {c.topic: summary.statistics.channel_message_counts.get(i, 0) for i, c in summary.channels.items()}
+    assert counts["/arm1/robot_description"] == 1 and counts["/tf"] == 51
 
 
 def test_one_point_per_reference_message_does_not_starve_the_controller(tmp_path):

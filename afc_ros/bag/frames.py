@@ -2,8 +2,9 @@
 
 A bag holds the arm's URDF (``robot_description``, latched by plant_node) and its joint states;
 a viewer needs the transforms between the links, which robot_state_publisher computes on a ROS
-install and publishes on /tf and /tf_static (tf2_msgs/TFMessage).  There is no tf2_msgs wheel
-here, and nothing in the 1 kHz loop needs the frames, so they are computed after the run, from
+install and publishes on /tf and /tf_static (tf2_msgs/TFMessage; global, as tf's convention).
+There is no tf2_msgs wheel here, and nothing in the 1 kHz loop needs the frames, so they are
+computed after the run, from
 the bag, as robot_state_publisher would have: for each URDF joint the transform from its parent
 link to its child link (Pinocchio's forward kinematics), the fixed joints once on /tf_static,
 the others on /tf every ``period`` of the states' time (10 ms: a viewer's rate).
@@ -27,11 +28,11 @@ from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 
 from . import msgdef
-from .reader import FRAMES_FILE, BagError, BagReader
+from .reader import FRAMES_FILE, BagError, BagReader, pick_topic
 
 TF_TYPE, STRING_TYPE = "tf2_msgs/msg/TFMessage", "std_msgs/msg/String"
 TF_TEXT = "geometry_msgs/TransformStamped[] transforms\n"  # tf2_msgs/msg/TFMessage.msg
-DESCRIPTION_TOPIC, STATE_TOPIC = "/robot_description", "/joint_states"
+STATE_TYPE = "sensor_msgs/msg/JointState"
 PERIOD_NS = 10_000_000
 
 
@@ -93,13 +94,16 @@ def write_frames(bag: Path, held: Optional[Mapping[str, float]] = None, period_n
     positions of joints the states do not carry (the plant's held_joints).  Returns its path."""
     bag = Path(bag)
     with BagReader(bag) as r:
-        descriptions = [m.msg.data for m in r.decoded([DESCRIPTION_TOPIC])]
+        topics = {name: t.type for name, t in r.topics.items()}
+        description_topic = pick_topic(topics, STRING_TYPE, "robot_description", bag)  # /arm1/... in a namespace
+        state_topic = pick_topic(topics, STATE_TYPE, "joint_states", bag)
+        descriptions = [m.msg.data for m in r.decoded([description_topic])]
         if not descriptions:
-            raise BagError(f"{bag}: no {DESCRIPTION_TOPIC} recorded: no URDF to draw")
+            raise BagError(f"{bag}: no message on {description_topic}: no URDF to draw")
         kinematics = Kinematics(descriptions[0], held)
         states: List[Tuple[int, int, Dict[str, float]]] = []  # (log time, the state's stamp, positions)
         next_ns = None
-        for m in r.decoded([STATE_TOPIC]):
+        for m in r.decoded([state_topic]):
             t_ns = m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
             if next_ns is not None and t_ns < next_ns:
                 continue
@@ -115,9 +119,9 @@ def write_frames(bag: Path, held: Optional[Mapping[str, float]] = None, period_n
         tf_schema = out.register_schema(TF_TYPE, "ros2msg", tf_text.encode())
         string_schema = out.register_schema(STRING_TYPE, "ros2msg", msgdef.full_text(STRING_TYPE).encode())
         channels = {topic: out.register_channel(topic, "cdr", schema) for topic, schema in (
-            (DESCRIPTION_TOPIC, string_schema), ("/tf_static", tf_schema), ("/tf", tf_schema))}
+            (description_topic, string_schema), ("/tf_static", tf_schema), ("/tf", tf_schema))}
         start = states[0][0] if states else 0
-        out.add_message(channels[DESCRIPTION_TOPIC], start, encode_string({"data": descriptions[0]}), start)
+        out.add_message(channels[description_topic], start, encode_string({"data": descriptions[0]}), start)
         if states:
             static = kinematics.transforms(states[0][2], fixed=True)
             if static:

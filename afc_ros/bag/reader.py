@@ -10,7 +10,7 @@ import os
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Iterable, Iterator, NamedTuple, Optional
+from typing import Any, Dict, Iterable, Iterator, Mapping, NamedTuple, Optional
 
 import yaml
 from mcap.exceptions import McapError
@@ -73,6 +73,20 @@ def mcap_file(bag: Path) -> Path:
     if len(found) != 1:
         raise BagError(f"{bag}: expected one .mcap file, found {len(found)}")
     return found[0]
+
+
+def pick_topic(topics: Mapping[str, str], type_name: str, suffix: str, bag: Path,
+               required: bool = True) -> Optional[str]:
+    """The one recorded topic (``topics``: name -> type) of ``type_name`` whose name ends with
+    ``suffix`` (``/joint_states`` finds ``/arm1/joint_states``), or the only one of that type (a
+    remapped topic); None, or BagError if ``required``, when there is none; BagError if several."""
+    of_type = [n for n, t in topics.items() if t == type_name]
+    found = [n for n in of_type if n.endswith(suffix)] or (of_type if len(of_type) == 1 else [])
+    if len(found) > 1:
+        raise BagError(f"{bag}: several {suffix} topics ({', '.join(found)}); one arm per bag")
+    if not found and required:
+        raise BagError(f"{bag}: no {type_name} topic named *{suffix}")
+    return found[0] if found else None
 
 
 class BagReader:
