@@ -23,6 +23,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from afc_ros.nodes import qos
 from afc_ros.nodes.outgoing import ns_to_stamp
+from running_loop import wait_for_loop
 
 J = ["joint1", "joint2"]
 
@@ -63,20 +64,12 @@ def main() -> int:
     js_pub = node.create_publisher(JointState, "/joint_states", qos.STATE)
     ref_pub = node.create_publisher(JointTrajectory, "/reference", qos.REFERENCE)
     cmd_pub = node.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
-    latest = [-1]
-    node.create_subscription(JointState, "/joint_states",
-                             lambda m: latest.__setitem__(0, max(latest[0], m.header.stamp.sec * 10**9
-                                                                 + m.header.stamp.nanosec)), qos.STATE)
-    print("ready", flush=True)
-    deadline = time.monotonic() + 60.0
-    while latest[0] < 300_000_000 and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.01)
-    if latest[0] < 300_000_000:
-        print("the loop never ran", file=sys.stderr)
+    latest = wait_for_loop(node)
+    if latest is None:
         return 1
     sent = {"joint_states": 0, "reference": 0, "command": 0, "backwards": 0, "oversized": 0}
     for r in range(rounds):
-        for msg in states(latest[0] + 10**12).values():  # stamps far ahead: only the shape is wrong
+        for msg in states(latest() + 10**12).values():  # stamps far ahead: only the shape is wrong
             js_pub.publish(msg)
             sent["joint_states"] += 1
         for msg in references().values():

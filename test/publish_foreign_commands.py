@@ -13,10 +13,10 @@ import sys
 import time
 
 import rclpy
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
+from running_loop import wait_for_loop
 
 NAME = "foreign_commander"
 
@@ -25,16 +25,7 @@ def main() -> int:
     seconds = float(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node(NAME)
-    latest = [-1]
-    node.create_subscription(JointState, "/joint_states",
-                             lambda m: latest.__setitem__(0, max(latest[0], m.header.stamp.sec * 10**9
-                                                                 + m.header.stamp.nanosec)), qos.STATE)
-    print("ready", flush=True)
-    deadline = time.monotonic() + 60.0
-    while latest[0] < 300_000_000 and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.01)
-    if latest[0] < 300_000_000:
-        print("the loop never ran", file=sys.stderr)
+    if wait_for_loop(node) is None:
         return 1
     pub = node.create_publisher(Float64MultiArray, "/effort_controller/commands", qos.COMMAND)
     sent, end = 0, time.monotonic() + seconds

@@ -216,7 +216,7 @@ def publisher_endpoints(node: Node, topic: str) -> List[Tuple[str, bytes]]:
 def publisher_names(node: Node, topic: str) -> List[str]:
     """The publishers of ``topic`` the graph knows, as ``/ns/node`` (a dead process stays
     listed for its lease, about 20 s): lockstep allows exactly one per loop topic."""
-    return sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in node.get_publishers_info_by_topic(topic))
+    return sorted(name for name, _ in publisher_endpoints(node, topic))
 
 
 class AckWindow:

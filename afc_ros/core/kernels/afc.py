@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from . import helper, kernel
+from .arm import actuate
 
 # design scalar offsets
 C_EPS0, C_ETA_F, C_ETA_G, C_ETA_DELTA, C_SIGMA0, C_DELTA_MIN, C_DELTA_FLOOR, C_G_MIN = range(8)
@@ -276,11 +277,8 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
     for i in range(m):
         u_r[i] = kappa[i] * gain
         u = u_c[i] + u_r[i]  # [C11]
-        if limit[i] > 0.0 and math.isfinite(u):
-            clamped = max(-limit[i], min(limit[i], u))
-            saturated = saturated or clamped != u
-            u = clamped
-        out[i] = u
+        out[i] = actuate(u, limit[i])  # the effort limit
+        saturated = saturated or (out[i] != u and math.isfinite(u))  # NaN is left to the divergence check
     o = 5 * m
     out[o], out[o + 1], out[o + 5] = delta, phi, 1.0 if saturated else 0.0
     if design[C_INTERNALS] != 0.0:  # analysis only: of the θ that produced u

@@ -64,7 +64,8 @@ def disturbance(cfg: np.ndarray, noise: np.ndarray, t: float, dq1: float, dq2: f
 
 @helper
 def actuate(u: float, limit: float) -> float:
-    """The torque the actuators apply (safety.saturate): clamped, a non-finite one left as it is."""
+    """The torque the actuators apply, or a law's clamped command (safety.saturate): clamped to
+    ±limit (0 = unlimited), a non-finite one left as it is."""
     return max(-limit, min(limit, u)) if limit > 0.0 and math.isfinite(u) else u
 
 

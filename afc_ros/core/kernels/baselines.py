@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from . import helper, kernel
+from .arm import actuate
 
 
 @helper
@@ -28,10 +29,8 @@ def saturate(out: np.ndarray, limit: np.ndarray) -> None:
     saturated = False
     for i in range(2):
         u = out[i]
-        if limit[i] > 0.0 and math.isfinite(u):
-            clamped = max(-limit[i], min(limit[i], u))
-            saturated = saturated or clamped != u
-            out[i] = clamped
+        out[i] = actuate(u, limit[i])
+        saturated = saturated or (out[i] != u and math.isfinite(u))
     out[4] = 1.0 if saturated else 0.0
 
 

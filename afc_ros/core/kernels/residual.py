@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from . import helper, kernel
+from .arm import actuate
 from .afc import fuzzy_basis
 
 R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS = range(5)
@@ -88,11 +89,8 @@ def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarra
         rho_out[i] = state[i, n_rules]
         u_r[i] = state[i, n_rules] * squash[i]  # [R4]
         u = u_model[i] + gain[i] * kappa[i] + w_hat[i] + u_r[i]
-        if limit[i] > 0.0 and math.isfinite(u):
-            clamped = max(-limit[i], min(limit[i], u))
-            saturated = saturated or clamped != u
-            u = clamped
-        out[i] = u
+        out[i] = actuate(u, limit[i])  # the effort limit
+        saturated = saturated or (out[i] != u and math.isfinite(u))  # NaN is left to the divergence check
     o = 6 * m
     out[o + 1] = 1.0 if saturated else 0.0
     if design[R_INTERNALS] != 0.0:  # analysis only: of the θ that produced u
