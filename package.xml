@@ -33,6 +33,9 @@
   <exec_depend>pinocchio</exec_depend>
   <!-- MCAP bags: mcap and its ROS 2 decoder (pip); mcap brings the lz4 and zstandard codecs -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- studies and tuning (afc_ros/study, afc_ros/tune): dask, distributed and optuna have no rosdep
+       key (rosdistro 8468e88: neither rosdep/python.yaml nor base.yaml lists them); pip installs
+       them from requirements/base.txt and setup.py's install_requires -->
   <!-- launch/afc.launch.py, and `ros2 launch` itself -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -92,7 +92,7 @@ setup(
         ("share/" + package_name, ["LICENSE"]),
     ],
     install_requires=["setuptools", "numpy", "numba", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
-                      "zstandard", "lz4", "pin"],
+                      "zstandard", "lz4", "pin", "dask", "distributed", "optuna"],
     # the test arms' URDFs (UR5, Panda, SO-101; no rosdep key) and an independent engine to check Pinocchio
     extras_require={"test": ["pytest", "example-robot-data", "mujoco-core"]},
     zip_safe=True,

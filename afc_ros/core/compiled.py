@@ -11,6 +11,7 @@ for the ticks whose internals it publishes.
 from __future__ import annotations
 
 import math
+import time
 from typing import Optional, Sequence
 
 import numpy as np
@@ -24,10 +25,13 @@ from .fuzzy import FuzzyBasis
 from .kernels import afc as afc_kernel
 from .kernels import arm as arm_kernel
 from .kernels import baselines as baseline_kernels
+from .kernels import loop as loop_kernel
 from .kernels import residual as residual_kernel
 from .plant import Plant, not_finite
-from .reference import ReferenceSample
+from .reference import ReferenceSample, SinusoidReference
 from .residual import ResidualFuzzyController, ResidualParams
+from .simulate import EFFORT_BOUND, ERROR_BOUND, SimResult, check_lockstep_periods, divergence
+from .timing import ns_to_seconds
 from .tracking import ControlOutput
 
 
@@ -52,8 +56,14 @@ def _warm_up() -> None:
     r_design = np.ones(residual_kernel.N_SCALARS + residual_kernel.N_BLOCKS * m + 4 * n_sets)
     residual_kernel.residual_update(np.zeros(5 * m), np.eye(m), np.zeros((m, m)), np.zeros(m), r_design,
                                     np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
-    arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, plant_config(Plant(TwoLinkArm(), 1e-3, 1)), np.zeros((2, 2)),
-                            np.zeros(4))
+    cfg = plant_config(Plant(TwoLinkArm(), 1e-3, 1))
+    arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, cfg, np.zeros((2, 2)), np.zeros(4))
+    arrays = {loop_kernel.LAW_AFC: (design, np.zeros((m + m * m, basis.n_rules)), work),
+              loop_kernel.LAW_PD: (np.zeros(4), np.zeros((4, 2)), np.zeros(1)),
+              loop_kernel.LAW_CT: (np.ones(10), np.zeros((1, 1)), np.zeros(1))}
+    for law, (law_design, theta, law_work) in arrays.items():
+        loop_kernel.closed_loop(law, law_design, theta, law_work, np.zeros(4 * m), cfg, np.zeros((2, 2)),
+                                np.zeros(4), 1_000_000, np.ones(2), np.zeros((2, loop_kernel.N_LOG)))
 
 
 def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
@@ -118,6 +128,15 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
             return ControlOutput(u, {"saturated": saturated})
         return ControlOutput(u, self._internals.unpack(values[m + 1:]))
 
+    def loop_arrays(self) -> tuple:
+        """(law, design, θ, work) for the whole-loop kernel (loop_kernel.closed_loop), which
+        updates θ in place and δ in work[0] (read back by :meth:`loop_done`)."""
+        self._work[0] = self.state.delta
+        return loop_kernel.LAW_AFC, self._design[False], self.state.theta, self._work
+
+    def loop_done(self) -> None:
+        self.state.delta = float(self._work[0])
+
 
 _BASELINE = internals.Layout(internals.BASELINE, 2)  # the baseline kernels' output after u (2 joints)
 
@@ -150,6 +169,11 @@ class CompiledPdController(_CompiledBaseline, PdController):
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         return self._run(baseline_kernels.pd_update, x, ref, self._kp, self._kd, self._lam)
 
+    def loop_arrays(self) -> tuple:
+        """(law, design, gains, work) for the whole-loop kernel (layout in loop_kernel)."""
+        return loop_kernel.LAW_PD, np.concatenate((self._lam, self._limit)), np.vstack((self._kp, self._kd)), \
+            np.zeros(1)
+
 
 class CompiledComputedTorqueController(_CompiledBaseline, ComputedTorqueController):
     """ComputedTorqueController in one kernel call (baseline_kernels.ct_update)."""
@@ -162,6 +186,11 @@ class CompiledComputedTorqueController(_CompiledBaseline, ComputedTorqueControll
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         return self._run(baseline_kernels.ct_update, x, ref, self._a, self._lam, self._k0)
+
+    def loop_arrays(self) -> tuple:
+        """(law, design, unused, work) for the whole-loop kernel (layout in loop_kernel)."""
+        return loop_kernel.LAW_CT, np.concatenate((self._a, self._lam, self._k0, self._limit)), np.zeros((1, 1)), \
+            np.zeros(1)
 
 
 def _disturbance_parts(plant: Plant) -> tuple:
@@ -214,14 +243,76 @@ class CompiledPlant(Plant):
         self._noise = next((p for p in _disturbance_parts(self) if isinstance(p, RandomTorqueNoise)), None)
         self._no_noise = np.zeros((2, 2))
 
-    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+    @property
+    def kernel_config(self) -> np.ndarray:
+        """The plant kernel's cfg (plant_config) of this plant."""
+        return self._cfg
+
+    def noise_until(self, t: float) -> np.ndarray:
+        """The noise samples the kernel reads for periods up to ``t`` (none: a 2 x 2 of zeros)."""
         # a stage time may round past t + dt: samples up to two periods ahead
-        noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
+        return self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
+
+    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+        noise = self.noise_until(t)
         x_next = np.empty(4)
         if not arm_kernel.plant_period(float(t), np.array(x, dtype=np.float64), float(u[0]), float(u[1]),
                                        self._cfg, noise, x_next):
             raise not_finite(t, self.actuate(u)[0])
         return x_next
+
+
+def runs_whole(plant: Plant, controller: object, reference: object) -> bool:
+    """Whether :func:`run_whole` takes this loop: the compiled two-link plant, a compiled
+    two-link law (afc's full grid, pd, ct) and the sinusoid reference."""
+    return (isinstance(plant, CompiledPlant) and hasattr(controller, "loop_arrays")
+            and isinstance(reference, SinusoidReference) and reference.n_joints == 2)
+
+
+def run_whole(
+    plant: "CompiledPlant",
+    controller: object,
+    reference: SinusoidReference,
+    x0: np.ndarray,
+    duration: float,
+    control_period: float,
+    error_bound: float = ERROR_BOUND,
+    effort_bound: float = EFFORT_BOUND,
+) -> SimResult:
+    """simulate(...) in one kernel call (loop_kernel.closed_loop): the same samples, stops
+    and messages, without the internals (the studies read the tracking only).  The
+    controller's learned state is left as simulate leaves it."""
+    if not runs_whole(plant, controller, reference):
+        raise TypeError("the whole-loop kernel runs the compiled two-link plant and laws with the sinusoid "
+                        "reference; use core.simulate.simulate")
+    period_ns = check_lockstep_periods(control_period, plant.step_size)
+    n = int(round(duration / control_period))
+    noise = plant.noise_until(ns_to_seconds(n * period_ns))
+    law, design, theta, work = controller.loop_arrays()
+    ref = np.array((*reference.amplitude, *reference.omega, *reference.phase, *reference.offset))
+    log = np.empty((n, loop_kernel.N_LOG))
+    start = time.perf_counter()
+    recorded, status = loop_kernel.closed_loop(law, design, theta, work, ref, plant.kernel_config, noise,
+                                               np.ascontiguousarray(x0, dtype=np.float64), period_ns,
+                                               np.array((error_bound, effort_bound)), log)
+    wall = time.perf_counter() - start
+    if law == loop_kernel.LAW_AFC:
+        controller.loop_done()
+    message, stopped_at = "", None
+    if status != loop_kernel.OK:
+        k = recorded - 1 if status >= loop_kernel.STOP_EFFORT_BOUND else recorded  # the tick that stopped it
+        t, row = ns_to_seconds(k * period_ns), log[k]
+        if status == loop_kernel.STOP_STEP:
+            message = f"diverged: {not_finite(t, tuple(row[8:10]))}"
+        else:
+            reason, _ = divergence(row[0:4], row[8:10], row[4:6], error_bound, effort_bound)
+            message = f"diverged at t = {t:.3f} s: {reason}"
+        stopped_at = t
+    log = log[:recorded]
+    ts = np.array([ns_to_seconds(k * period_ns) for k in range(recorded)])
+    return SimResult(t=ts, x=log[:, 0:4].copy(), qd=log[:, 4:6].copy(), dqd=log[:, 6:8].copy(),
+                     u=log[:, 8:10].copy(), diverged=status != loop_kernel.OK, message=message, stopped_at=stopped_at,
+                     wall_time_s=wall)
 
 
 class CompiledResidualFuzzyController(ResidualFuzzyController):

@@ -38,6 +38,7 @@ class SimResult:
     internals: Dict[str, np.ndarray] = field(default_factory=dict)
     diverged: bool = False
     message: str = ""
+    stopped_at: Optional[float] = None  # the time of the tick that stopped a diverged run
     wall_time_s: Optional[float] = None  # None: not timed (a bag recorded outside the run tool)
 
     @property
@@ -80,7 +81,7 @@ def simulate(
     ts = np.array([ns_to_seconds(k * period_ns) for k in range(n)])
     log = []  # per tick (x, reference sample, applied effort, internals); arrays at the end
     x = np.asarray(x0, dtype=float).copy()
-    diverged, message = False, ""
+    diverged, message, stopped_at = False, "", None
     start = time.perf_counter()
     with np.errstate(all="ignore"):
         for k in range(n):
@@ -91,13 +92,13 @@ def simulate(
             log.append((x, ref, applied, out.internals))
             reason, finite = divergence(x, applied, ref.q, error_bound, effort_bound)
             if reason:
-                diverged, message = True, f"diverged at t = {t:.3f} s: {reason}"
+                diverged, message, stopped_at = True, f"diverged at t = {t:.3f} s: {reason}", t
                 n = k + 1 if finite else k  # a non-finite sample is reported, never recorded
                 break
             try:
                 x = plant.step(t, x, out.effort)
             except SimulationDiverged as exc:
-                diverged, message, n = True, f"diverged: {exc}", k + 1
+                diverged, message, n, stopped_at = True, f"diverged: {exc}", k + 1, t
                 break
     wall = time.perf_counter() - start
     log = log[:n]
@@ -117,6 +118,7 @@ def simulate(
         internals=internals,
         diverged=diverged,
         message=message,
+        stopped_at=stopped_at,
         wall_time_s=wall,
     )
 

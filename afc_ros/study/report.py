@@ -1,0 +1,216 @@
+"""What a study's results table says: ``DIR/report.md``, ``DIR/summary.json`` and figures.
+
+* per law: how many runs tracked (max |e| over the last half within the study's
+  tracking_bound on every joint), how many diverged, the spread of the worst joint's
+  last-half RMS error;
+* ``errors.png``: box plots of the last-half RMS error per joint and law (runs that
+  diverged are counted in the labels: they have no last half); ``histograms.png``;
+* the worst runs of each law with their draws, ready for ``--export``;
+* a gain study (a grid): ``map_<law>.png``, the median worst-joint error over the two
+  ``map`` factors (one panel per option of the other grid factors), cells where a run
+  diverged marked.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Sequence, Tuple
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from .store import read_rows  # noqa: E402
+
+WORST = 5  # worst runs listed per law
+_PANELS = 6  # at most this many panels of a gain map
+
+
+def _joints(rows: Sequence[Mapping[str, Any]]) -> List[str]:
+    prefix = "rms_error_last_half:"
+    return [c[len(prefix):] for c in rows[0] if c.startswith(prefix)] if rows else []
+
+
+def _law_summary(rows: Sequence[Mapping[str, Any]], joints: Sequence[str]) -> Dict[str, Any]:
+    worst = np.array([r["worst_rms_error_last_half"] for r in rows if r["worst_rms_error_last_half"] is not None])
+    n = len(rows)
+    out: Dict[str, Any] = {
+        "runs": n,
+        "tracked": sum(bool(r["tracked"]) for r in rows),
+        "diverged": sum(bool(r["diverged"]) for r in rows),
+        "refused": sum(bool(r.get("error")) for r in rows),
+        "tracked_fraction": sum(bool(r["tracked"]) for r in rows) / n if n else None,
+    }
+    for q, name in ((50, "median"), (90, "p90")):
+        out[f"worst_rms_error_last_half_{name}"] = float(np.percentile(worst, q)) if worst.size else None
+    out["worst_rms_error_last_half_max"] = float(worst.max()) if worst.size else None
+    for j in joints:
+        v = [r[f"rms_error_last_half:{j}"] for r in rows if r[f"rms_error_last_half:{j}"] is not None]
+        out[f"rms_error_last_half_median:{j}"] = float(np.median(v)) if v else None
+    efforts = [r["max_effort"] for r in rows if r["max_effort"] is not None]
+    out["max_effort_median"] = float(np.median(efforts)) if efforts else None
+    return out
+
+
+def _badness(row: Mapping[str, Any]) -> Tuple[float, float]:
+    """Sort key, worst first: refused, then diverged (earliest first), then the largest error."""
+    if row.get("error"):
+        return (3.0, 0.0)
+    if row["diverged"]:
+        return (2.0, -(row["diverged_at"] or 0.0))
+    return (1.0, row["worst_rms_error_last_half"] or 0.0)
+
+
+def write_report(out_dir: Path) -> Path:
+    """Write the report of the table in ``out_dir``; returns report.md's path."""
+    facts, rows = read_rows(out_dir)
+    laws = json.loads(facts.get("laws", "[]")) or sorted({r["law"] for r in rows})
+    grid = json.loads(facts.get("grid", "[]"))
+    axes = json.loads(facts.get("map", "[]"))
+    joints = _joints(rows)
+    by_law = {law: [r for r in rows if r["law"] == law] for law in laws}
+    summary = {law: _law_summary(rs, joints) for law, rs in by_law.items() if rs}
+    (out_dir / "summary.json").write_text(json.dumps({"study": facts.get("path"), "laws": summary}, indent=2) + "\n")
+    figures = []
+    if any(r["worst_rms_error_last_half"] is not None for r in rows):
+        figures += [_box_plots(by_law, joints, out_dir / "errors.png", facts.get("name", "")),
+                    _histograms(by_law, joints, out_dir / "histograms.png", facts.get("name", ""))]
+    if len(axes) == 2:
+        figures += [_gain_map(rs, law, grid, axes, out_dir / f"map_{law}.png") for law, rs in by_law.items() if rs]
+    lines = [f"# Study {facts.get('name', '')}", "",
+             f"Study file `{facts.get('path')}`, base scenario `{facts.get('scenario')}`; "
+             f"{len(rows)} runs in `{out_dir / 'results.sqlite'}`.",
+             f"Tracked: not diverged and max |e| over the last half ≤ {facts.get('tracking_bound')} rad on every "
+             "joint.", "",
+             "| law | runs | tracked | diverged | refused | worst joint's last-half RMS: median | 90 % | max | "
+             "median max \\|u\\| |", "|---|---|---|---|---|---|---|---|---|"]
+    for law, s in summary.items():
+        lines.append(f"| {law} | {s['runs']} | {s['tracked']} ({100 * s['tracked_fraction']:.1f} %) | "
+                     f"{s['diverged']} | {s['refused']} | {_g(s['worst_rms_error_last_half_median'])} | "
+                     f"{_g(s['worst_rms_error_last_half_p90'])} | {_g(s['worst_rms_error_last_half_max'])} | "
+                     f"{_g(s['max_effort_median'])} |")
+    lines += ["", "## Worst runs", "",
+              "Reproduce one with `python -m afc_ros.study STUDY --out DIR --export RUN_ID`, then "
+              "`python -m afc_ros.sim DIR/exported/RUN_ID.yaml`.", ""]
+    factor_names = [c for c in (rows[0] if rows else {}) if c.startswith("factor:")]
+    for law, rs in by_law.items():
+        lines.append(f"{law}:")
+        for r in sorted(rs, key=_badness, reverse=True)[:WORST]:
+            what = (f"refused: {r['error']}" if r.get("error") else r["message"] if r["diverged"]
+                    else f"worst last-half RMS {_g(r['worst_rms_error_last_half'])} rad, max |u| {_g(r['max_effort'])}")
+            factors = ", ".join(f"{c[len('factor:'):]} = {_g(r[c])}" for c in factor_names)
+            lines.append(f"- `{r['run_id']}` (draw {r['draw']}, seed {r['seed']}): {what}; {factors}")
+        lines.append("")
+    if figures:
+        lines += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _g(v: Any) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
+def _finite_column(rows: Sequence[Mapping[str, Any]], column: str) -> np.ndarray:
+    return np.array([r[column] for r in rows if r[column] is not None and r[column] > 0.0])
+
+
+def _box_plots(by_law: Mapping[str, list], joints: Sequence[str], path: Path, title: str) -> Path:
+    fig, axes = plt.subplots(1, len(joints), figsize=(4.0 * len(joints) + 1.0, 4.2), squeeze=False)
+    for ax, joint in zip(axes[0], joints):
+        data, labels = [], []
+        for law, rows in by_law.items():
+            values = _finite_column(rows, f"rms_error_last_half:{joint}")
+            lost = sum(bool(r["diverged"]) for r in rows)
+            data.append(values if values.size else np.array([np.nan]))
+            labels.append(f"{law}\n{lost} diverged" if lost else law)
+        ax.boxplot(data, showfliers=True)
+        ax.set_xticks(range(1, len(labels) + 1), labels)
+        ax.set_yscale("log")
+        ax.set_title(joint)
+        ax.set_ylabel("RMS e over the last half [rad]")
+        ax.grid(True, which="both", alpha=0.3)
+    fig.suptitle(f"{title}: tracking error per run")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _histograms(by_law: Mapping[str, list], joints: Sequence[str], path: Path, title: str) -> Path:
+    fig, axes = plt.subplots(1, len(joints), figsize=(4.0 * len(joints) + 1.0, 3.8), squeeze=False)
+    for ax, joint in zip(axes[0], joints):
+        columns = {law: _finite_column(rows, f"rms_error_last_half:{joint}") for law, rows in by_law.items()}
+        every = np.concatenate([v for v in columns.values() if v.size]) if any(v.size for v in columns.values()) \
+            else np.array([1e-3])
+        bins = np.logspace(math.log10(every.min()), math.log10(every.max()) + 1e-9, 30)
+        for law, values in columns.items():
+            if values.size:
+                ax.hist(values, bins=bins, alpha=0.5, label=law)
+        ax.set_xscale("log")
+        ax.set_xlabel("RMS e over the last half [rad]")
+        ax.set_ylabel("runs")
+        ax.set_title(joint)
+        ax.legend()
+    fig.suptitle(f"{title}: distribution of the tracking error")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mapping[str, Any]],
+              axes: Sequence[str], path: Path) -> Path:
+    """Median worst-joint last-half RMS per cell of the two ``axes`` factors, one panel per
+    combination of the other grid factors' options; a cell where a run diverged shows how
+    many, a cell where every run did is grey."""
+    labels = {f["name"]: f["labels"] for f in grid}
+    x_name, y_name = axes
+    others = [f["name"] for f in grid if f["name"] not in axes]
+    combos = sorted({tuple(r[f"factor:{o}"] for o in others) for r in rows}, key=lambda c: [
+        labels[o].index(v) if v in labels[o] else 0 for o, v in zip(others, c)])[:_PANELS]
+    fig, panels = plt.subplots(1, max(len(combos), 1), figsize=(5.2 * max(len(combos), 1), 4.4), squeeze=False)
+    xs, ys = labels[x_name], labels[y_name]
+    for ax, combo in zip(panels[0], combos):
+        value = np.full((len(ys), len(xs)), np.nan)
+        lost = np.zeros((len(ys), len(xs)), dtype=int)
+        count = np.zeros((len(ys), len(xs)), dtype=int)
+        for iy, y in enumerate(ys):
+            for ix, x in enumerate(xs):
+                cell = [r for r in rows if str(r[f"factor:{x_name}"]) == x and str(r[f"factor:{y_name}"]) == y
+                        and tuple(r[f"factor:{o}"] for o in others) == combo]
+                count[iy, ix] = len(cell)
+                lost[iy, ix] = sum(bool(r["diverged"]) or bool(r.get("error")) for r in cell)
+                good = [r["worst_rms_error_last_half"] for r in cell if r["worst_rms_error_last_half"] is not None]
+                if good:
+                    value[iy, ix] = float(np.median(good))
+        shown = np.ma.masked_invalid(np.log10(value))
+        cmap = plt.get_cmap("viridis").copy()
+        cmap.set_bad("0.75")
+        image = ax.imshow(shown, cmap=cmap, origin="lower", aspect="auto")
+        for iy in range(len(ys)):
+            for ix in range(len(xs)):
+                text = "diverged" if count[iy, ix] and lost[iy, ix] == count[iy, ix] else (
+                    f"{value[iy, ix]:.2g}" if math.isfinite(value[iy, ix]) else "")
+                if 0 < lost[iy, ix] < count[iy, ix]:
+                    text += f"\n× {lost[iy, ix]}/{count[iy, ix]} diverged"
+                ax.text(ix, iy, text, ha="center", va="center", fontsize=7, color="white" if
+                        math.isfinite(value[iy, ix]) else "black")
+        ax.set_xticks(range(len(xs)), xs, rotation=30, ha="right", fontsize=8)
+        ax.set_yticks(range(len(ys)), ys, fontsize=8)
+        ax.set_xlabel(x_name)
+        ax.set_ylabel(y_name)
+        ax.set_title(", ".join(f"{o} = {v}" for o, v in zip(others, combo)) or law, fontsize=9)
+        fig.colorbar(image, ax=ax, label="log10 median worst-joint RMS e, last half [rad]")
+    fig.suptitle(f"{law}: tracking error over {x_name} and {y_name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,407 @@
+"""The study file: a base scenario, the laws to compare, the factors, and the run plan.
+
+A study file (config/studies/*.yaml, layout in doc/studies.md)::
+
+    study:
+      scenario: ../scenarios/paper_b.yaml    # relative to the study file
+      laws: [afc, pd, ct]
+      duration: 20.0
+      seed: 2026                              # the one seed of every draw
+      runs: 1000                              # draws; every law and grid point runs each draw
+      set: {plant_node.disturbance.noise.enabled: true}
+      grid:                                   # every combination of the values
+        controller_node.afc.eta_f: [0.5, 100.0]
+        membership:                           # named options, each a set of parameters
+          3 sets: {controller_node.fuzzy.centers: [-1.25, 0.0, 1.25]}
+      draws:                                  # one value per draw, in this order
+        controller_node.model_mass_scale: {uniform: [0.8, 1.2]}
+        plant_node.disturbance.torque.amplitude: {uniform: [0.5, 1.5], relative: scale}
+
+A run is (law, grid point, draw).  Draw d's values come from its own generator,
+``numpy.random.default_rng([seed, d])``, so they do not depend on how many runs there are,
+on which worker runs them or in which order: every law and grid point sees the same draws,
+and ``--runs`` can grow a study without changing the runs it has.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import yaml
+
+from ..configuration.files import NODES, load_scenario, read_params_file
+from ..configuration.spec import ParameterError
+from ..laws import LAW_NAMES
+
+DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
+RELATIVE = ("", "scale", "shift")  # the drawn value is the parameter's, or times / plus the base's
+DEFAULT_TRACKING_BOUND = 0.05  # rad: max |e| over the last half of a run that tracked
+DEFAULT_SETTLING_TOLERANCE = 0.01  # rad: the band |e| stays in from the settling time on
+
+Changes = Dict[str, Dict[str, Any]]  # node -> {dotted parameter: value}
+
+
+class StudyError(ValueError):
+    """A study file that cannot be run; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class GridFactor:
+    """One grid axis: options (label, changes), every run takes one."""
+
+    name: str
+    options: Tuple[Tuple[str, Tuple[Tuple[str, str, Any], ...]], ...]  # (label, ((node, param, value), ...))
+
+    @property
+    def labels(self) -> Tuple[str, ...]:
+        return tuple(label for label, _ in self.options)
+
+
+@dataclass(frozen=True)
+class DrawFactor:
+    """One random factor: ``node.param`` drawn from ``distribution(*args)``."""
+
+    name: str
+    node: str
+    param: str
+    distribution: str
+    args: Tuple[Any, ...]
+    relative: str = ""
+    per_joint: bool = False
+
+    def draw(self, rng: np.random.Generator, base: Any) -> Any:
+        """The value of one draw (the base value: the scenario's, for ``relative``)."""
+        size = len(base) if self.per_joint and isinstance(base, (tuple, list)) else None
+        value = _sample(rng, self.distribution, self.args, size)
+        if self.relative:
+            if isinstance(base, (tuple, list)):
+                vs = value if size is not None else [value] * len(base)
+                return tuple(float(b * v if self.relative == "scale" else b + v) for b, v in zip(base, vs))
+            value = base * value if self.relative == "scale" else base + value
+        if isinstance(base, (tuple, list)) and not isinstance(value, (tuple, list, np.ndarray)):
+            return tuple([_plain(value)] * len(base))  # one draw for every joint
+        return tuple(_plain(v) for v in value) if isinstance(value, (tuple, list, np.ndarray)) else _plain(value)
+
+
+def _sample(rng: np.random.Generator, distribution: str, args: Sequence[Any], size: Optional[int]) -> Any:
+    if distribution == "uniform":
+        return rng.uniform(args[0], args[1], size)
+    if distribution == "loguniform":
+        return np.exp(rng.uniform(math.log(args[0]), math.log(args[1]), size))
+    if distribution == "normal":
+        return rng.normal(args[0], args[1], size)
+    if distribution == "integers":
+        return rng.integers(args[0], args[1], size=size, endpoint=True)
+    index = rng.integers(0, len(args), size=size)
+    return [args[i] for i in index] if size is not None else args[int(index)]
+
+
+def _plain(v: Any) -> Any:
+    """A numpy scalar as the Python value a parameter takes."""
+    if isinstance(v, (np.integer, int)) and not isinstance(v, bool):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v)
+    return v
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """One run of the plan: its law, grid point and draw."""
+
+    law: str
+    grid: int
+    draw: int
+
+    @property
+    def run_id(self) -> str:
+        return f"{self.law}-g{self.grid}-d{self.draw}"
+
+    @staticmethod
+    def parse(run_id: str) -> "RunKey":
+        try:
+            law, g, d = run_id.rsplit("-", 2)
+            if not (g.startswith("g") and d.startswith("d")):
+                raise ValueError
+            return RunKey(law, int(g[1:]), int(d[1:]))
+        except ValueError:
+            raise StudyError(f"run id {run_id!r}: expected LAW-gN-dN, e.g. afc-g0-d42") from None
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study file."""
+
+    name: str
+    path: str
+    scenario: str  # the base scenario file, absolute
+    laws: Tuple[str, ...]
+    duration: float
+    seed: int
+    runs: int
+    fixed: Tuple[Tuple[str, str, Any], ...]  # (node, param, value) for every run
+    grid: Tuple[GridFactor, ...]
+    draws: Tuple[DrawFactor, ...]
+    tracking_bound: float = DEFAULT_TRACKING_BOUND
+    settling_tolerance: float = DEFAULT_SETTLING_TOLERANCE
+    map: Tuple[str, ...] = ()  # the two grid factors of the report's heat map
+    text: str = field(default="", repr=False)  # the study file as read
+    scenario_text: str = field(default="", repr=False)
+
+    @property
+    def grid_points(self) -> List[Tuple[int, ...]]:
+        """Each grid point as its option index per factor (itertools.product order)."""
+        return list(itertools.product(*(range(len(f.options)) for f in self.grid)))
+
+    def keys(self, runs: Optional[int] = None) -> List[RunKey]:
+        """The plan: every law x grid point x draw (law first, draws innermost)."""
+        n = self.runs if runs is None else runs
+        return [RunKey(law, g, d) for law in self.laws for g in range(len(self.grid_points)) for d in range(n)]
+
+    @property
+    def fingerprint(self) -> str:
+        """What makes two plans the same runs: the study without its run count, and the
+        scenario's text. A results table of another fingerprint is another study's."""
+        doc = yaml.safe_load(self.text)["study"]
+        doc.pop("runs", None)
+        blob = json.dumps(doc, sort_keys=True, default=str) + "\n" + self.scenario_text
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def factor_values(self, key: RunKey) -> Dict[str, Any]:
+        """The run's factor values by column name: a grid factor's option label, a draw's value."""
+        point = self.grid_points[key.grid]
+        out: Dict[str, Any] = {f.name: f.options[i][0] for f, i in zip(self.grid, point)}
+        out.update(self._drawn(key.draw))
+        return out
+
+    def changes(self, key: RunKey) -> Changes:
+        """What the run changes in the base scenario, per node: the fixed values, the grid
+        point's, the draw's, and controller_type = the law."""
+        out: Changes = {node: {} for node in NODES}
+        for node, param, value in self.fixed:
+            out[node][param] = value
+        for f, i in zip(self.grid, self.grid_points[key.grid]):
+            for node, param, value in f.options[i][1]:
+                out[node][param] = value
+        drawn = self._drawn(key.draw)
+        for f in self.draws:
+            out[f.node][f.param] = drawn[f.name]
+        out["controller_node"]["controller_type"] = key.law
+        return out
+
+    def _drawn(self, draw: int) -> Dict[str, Any]:
+        rng = np.random.default_rng([self.seed, draw])
+        base = _base_values(self.scenario, self.fixed)
+        return {f.name: f.draw(rng, base[f.node][f.param]) for f in self.draws}
+
+
+_BASES: Dict[Tuple[str, Tuple], Dict[str, Dict[str, Any]]] = {}
+
+
+def _base_values(scenario: str, fixed: Tuple[Tuple[str, str, Any], ...]) -> Dict[str, Dict[str, Any]]:
+    """The validated values of the base scenario with the fixed changes (once per process)."""
+    key = (scenario, fixed)
+    if key not in _BASES:
+        base = load_scenario(scenario)
+        values = {node: dict(base.values[node]) for node in NODES}
+        for node, param, value in fixed:
+            values[node][param] = value
+        _BASES[key] = values
+    return _BASES[key]
+
+
+_TOP = {"scenario", "laws", "duration", "seed", "runs", "set", "grid", "draws", "tracking_bound",
+        "settling_tolerance", "map", "name"}
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and check a study file: every key known, every factor naming a parameter of a
+    node, every grid option and both ends of every draw accepted by the scenario's rules
+    (so that a bad factor is refused now, not in run 4 711)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+        doc = yaml.safe_load(text)
+    except (OSError, yaml.YAMLError) as exc:
+        raise StudyError(f"{path}: cannot read the study: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("study"), dict):
+        raise StudyError(f"{path}: expected a mapping 'study:' (doc/studies.md)")
+    s = doc["study"]
+    where = f"{path}: study"
+    unknown = set(s) - _TOP
+    if unknown:
+        raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}; known: {sorted(_TOP)}")
+    if "scenario" not in s:
+        raise StudyError(f"{where}.scenario: name the base scenario file")
+    scenario = (path.parent / str(s["scenario"])).resolve()
+    try:
+        scenario_text = scenario.read_text()
+        read_params_file(scenario)
+    except (OSError, ParameterError) as exc:
+        raise StudyError(f"{where}.scenario: {exc}") from None
+    laws = tuple(s.get("laws", ("afc",)))
+    bad = [law for law in laws if law not in LAW_NAMES]
+    if not laws or bad or len(set(laws)) != len(laws):
+        raise StudyError(f"{where}.laws: distinct laws of {', '.join(LAW_NAMES)}, got {list(laws)}")
+    duration = _number(s.get("duration", 20.0), f"{where}.duration", low=1e-3, high=1e5)
+    seed = _integer(s.get("seed", 0), f"{where}.seed", 0, 2**63 - 1)
+    runs = _integer(s.get("runs", 1), f"{where}.runs", 1, 10**7)
+    fixed = tuple(_setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
+    grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}") for k, v in (s.get("grid") or {}).items())
+    draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
+    names = [f.name for f in grid] + [f.name for f in draws]
+    if len(set(names)) != len(names):
+        raise StudyError(f"{where}: a factor appears twice: {names}")
+    axes = tuple(s.get("map", [f.name for f in grid[:2]]))
+    if len(axes) not in (0, 2) or any(a not in [f.name for f in grid] for a in axes):
+        raise StudyError(f"{where}.map: two grid factors, got {list(axes)}")
+    study = Study(
+        name=str(s.get("name", path.stem)), path=str(path.resolve()), scenario=str(scenario), laws=laws,
+        duration=duration, seed=seed, runs=runs, fixed=fixed, grid=grid, draws=draws,
+        tracking_bound=_number(s.get("tracking_bound", DEFAULT_TRACKING_BOUND), f"{where}.tracking_bound",
+                               low=0.0, high=100.0),
+        settling_tolerance=_number(s.get("settling_tolerance", DEFAULT_SETTLING_TOLERANCE),
+                                   f"{where}.settling_tolerance", low=0.0, high=100.0),
+        map=axes, text=text, scenario_text=scenario_text)
+    _check_against_the_scenario(study, where)
+    return study
+
+
+def _number(v: Any, where: str, low: float, high: float) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not low <= v <= high:
+        raise StudyError(f"{where}: a number in [{low:g}, {high:g}], got {v!r}")
+    return float(v)
+
+
+def _integer(v: Any, where: str, low: int, high: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise StudyError(f"{where}: an integer in [{low}, {high}], got {v!r}")
+    return v
+
+
+def _parameter(name: str, where: str) -> Tuple[str, str]:
+    node, _, param = str(name).partition(".")
+    if node not in NODES or not param:
+        raise StudyError(f"{where}: name a parameter as NODE.PARAMETER with NODE one of {', '.join(NODES)}, "
+                         f"got {name!r}")
+    return node, param
+
+
+def _value(v: Any) -> Any:
+    return tuple(v) if isinstance(v, list) else v
+
+
+def _setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
+    node, param = _parameter(name, f"{where}.{name}")
+    return node, param, _value(value)
+
+
+def _grid_factor(name: str, spec: Any, where: str) -> GridFactor:
+    """``node.param: [values]``, or ``label: {option: {node.param: value, ...}}``."""
+    if isinstance(spec, list) and spec:
+        node, param = _parameter(name, where)
+        return GridFactor(str(name), tuple((_label(v), ((node, param, _value(v)),)) for v in spec))
+    if isinstance(spec, dict) and spec and all(isinstance(o, dict) and o for o in spec.values()):
+        options = tuple((str(label), tuple(_setting(k, v, f"{where}.{label}") for k, v in option.items()))
+                        for label, option in spec.items())
+        return GridFactor(str(name), options)
+    raise StudyError(f"{where}: a list of values of a parameter, or named options each a mapping of parameters")
+
+
+def _label(v: Any) -> str:
+    return json.dumps(v) if isinstance(v, (list, tuple)) else f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _draw_factor(name: str, spec: Any, where: str) -> DrawFactor:
+    """``node.param: {DISTRIBUTION: args, relative: scale|shift, per_joint: bool}``."""
+    node, param = _parameter(name, where)
+    if not isinstance(spec, dict):
+        raise StudyError(f"{where}: a mapping {{one of {', '.join(DISTRIBUTIONS)}: arguments}}")
+    kinds = [k for k in spec if k in DISTRIBUTIONS]
+    extra = set(spec) - set(DISTRIBUTIONS) - {"relative", "per_joint"}
+    if len(kinds) != 1 or extra:
+        raise StudyError(f"{where}: exactly one of {', '.join(DISTRIBUTIONS)} (and relative, per_joint), "
+                         f"got {sorted(spec)}")
+    kind, args = kinds[0], spec[kinds[0]]
+    if not isinstance(args, list) or not args:
+        raise StudyError(f"{where}.{kind}: a list of arguments")
+    if kind != "choice":
+        if len(args) != 2 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args):
+            raise StudyError(f"{where}.{kind}: two numbers, got {args!r}")
+        if kind in ("uniform", "loguniform", "integers") and not args[0] <= args[1]:
+            raise StudyError(f"{where}.{kind}: [low, high] with low <= high, got {args!r}")
+        if kind == "loguniform" and args[0] <= 0:
+            raise StudyError(f"{where}.{kind}: positive bounds, got {args!r}")
+        if kind == "normal" and args[1] < 0:
+            raise StudyError(f"{where}.{kind}: [mean, standard deviation >= 0], got {args!r}")
+        if kind == "integers" and not all(isinstance(a, int) for a in args):
+            raise StudyError(f"{where}.{kind}: two integers, got {args!r}")
+    relative = str(spec.get("relative", ""))
+    if relative not in RELATIVE:
+        raise StudyError(f"{where}.relative: scale or shift, got {relative!r}")
+    per_joint = spec.get("per_joint", False)
+    if not isinstance(per_joint, bool):
+        raise StudyError(f"{where}.per_joint: true or false, got {per_joint!r}")
+    return DrawFactor(str(name), node, param, kind, tuple(_value(a) for a in args), relative, per_joint)
+
+
+def _check_against_the_scenario(study: Study, where: str) -> None:
+    """Every fixed value, grid option and the extremes of each draw, through the scenario's
+    own validation (Scenario.with_params), with the laws' builders' rules."""
+    try:
+        base = load_scenario(study.scenario)
+    except ParameterError as exc:
+        raise StudyError(f"{where}.scenario: {exc}") from None
+    trials: List[Tuple[str, Changes]] = []
+    fixed: Changes = {node: {} for node in NODES}
+    for node, param, value in study.fixed:
+        fixed[node][param] = value
+    trials.append((f"{where}.set", fixed))
+    for f in study.grid:
+        for label, settings in f.options:
+            changes = {node: dict(v) for node, v in fixed.items()}
+            for node, param, value in settings:
+                changes[node][param] = value
+            trials.append((f"{where}.grid.{f.name}: {label}", changes))
+    values = _base_values(study.scenario, study.fixed)
+    for f in study.draws:
+        if f.param not in values[f.node]:
+            raise StudyError(f"{where}.draws.{f.name}: {f.node} has no parameter '{f.param}'")
+        for end in _extremes(f):
+            changes = {node: dict(v) for node, v in fixed.items()}
+            changes[f.node][f.param] = _at(f, end, values[f.node][f.param])
+            trials.append((f"{where}.draws.{f.name} at {end!r}", changes))
+    for what, changes in trials:
+        scenario = base
+        try:
+            for node, params in changes.items():
+                if params:
+                    scenario = scenario.with_params(node, params)
+        except ParameterError as exc:
+            raise StudyError(f"{what}: {exc}") from None
+
+
+def _extremes(f: DrawFactor) -> Sequence[Any]:
+    if f.distribution == "choice":
+        return f.args
+    if f.distribution == "normal":
+        return (f.args[0] - 4.0 * f.args[1], f.args[0] + 4.0 * f.args[1])  # ±4σ: 1 in 15 787 draws beyond
+    return f.args
+
+
+def _at(f: DrawFactor, value: Any, base: Any) -> Any:
+    """The parameter's value when the draw is ``value``."""
+    if f.relative and isinstance(base, (tuple, list)):
+        return tuple(b * value if f.relative == "scale" else b + value for b in base)
+    if f.relative:
+        return base * value if f.relative == "scale" else base + value
+    if isinstance(base, (tuple, list)) and not isinstance(value, (tuple, list)):
+        return tuple([value] * len(base))
+    return value
