@@ -15,7 +15,7 @@ import os
 import sys
 import time
 from contextlib import contextmanager
-from typing import Callable, Iterable, Iterator, List, Optional, Sequence
+from typing import Callable, Iterable, Iterator, List, Optional, Sequence, TextIO
 
 from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
@@ -69,7 +69,8 @@ def connect(workers: Optional[int], scheduler: Optional[str]) -> Iterator[Client
             cluster.close()
 
 
-def run_batches(client: Client, study: Study, work: Sequence[List[RunKey]], on_rows: Callable[[list], None]) -> List[str]:
+def run_batches(client: Client, study: Study, work: Sequence[List[RunKey]],
+                on_rows: Callable[[list], None]) -> List[str]:
     """Submit every batch, hand each batch's rows to ``on_rows`` as it finishes (in the order
     they finish); the errors of batches that failed (a worker lost too often), by message."""
     futures = [client.submit(execute, study, batch, pure=False, key=f"afc-runs-{batch[0].run_id}-{len(batch)}")
@@ -90,11 +91,11 @@ class Progress:
     """A progress bar on stderr: done / total, runs per second, ETA, diverged so far; redrawn
     in place on a terminal, one line every ``every`` s otherwise (a log)."""
 
-    def __init__(self, total: int, already: int, every: float = 10.0, stream=sys.stderr) -> None:
+    def __init__(self, total: int, already: int, every: float = 10.0, stream: Optional[TextIO] = None) -> None:
         self.total, self.done, self.diverged, self.failed = total, already, 0, 0
         self._start, self._already = time.monotonic(), already
-        self._last, self._every, self._stream = 0.0, every, stream
-        self._tty = stream.isatty()
+        self._last, self._every, self._stream = 0.0, every, stream or sys.stderr
+        self._tty = self._stream.isatty()
 
     def update(self, rows: Iterable[dict]) -> None:
         for row in rows:

@@ -6,8 +6,8 @@
 * ``errors.png``: box plots of the last-half RMS error per joint and law (runs that
   diverged are counted in the labels: they have no last half); ``histograms.png``;
 * the worst runs of each law with their draws, ready for ``--export``;
-* a gain study (a grid): ``map_<law>.png``, the median worst-joint error over the two
-  ``map`` factors (one panel per option of the other grid factors), cells where a run
+* a gain study (a grid): ``map_<law>.png``, the median worst-joint error over the (one or)
+  two ``map`` factors (one panel per option of the other grid factors), cells where a run
   diverged marked.
 """
 
@@ -79,7 +79,7 @@ def write_report(out_dir: Path) -> Path:
     if any(r["worst_rms_error_last_half"] is not None for r in rows):
         figures += [_box_plots(by_law, joints, out_dir / "errors.png", facts.get("name", "")),
                     _histograms(by_law, joints, out_dir / "histograms.png", facts.get("name", ""))]
-    if len(axes) == 2:
+    if axes:
         figures += [_gain_map(rs, law, grid, axes, out_dir / f"map_{law}.png") for law, rs in by_law.items() if rs]
     lines = [f"# Study {facts.get('name', '')}", "",
              f"Study file `{facts.get('path')}`, base scenario `{facts.get('scenario')}`; "
@@ -102,7 +102,7 @@ def write_report(out_dir: Path) -> Path:
         for r in sorted(rs, key=_badness, reverse=True)[:WORST]:
             what = (f"refused: {r['error']}" if r.get("error") else r["message"] if r["diverged"]
                     else f"worst last-half RMS {_g(r['worst_rms_error_last_half'])} rad, max |u| {_g(r['max_effort'])}")
-            factors = ", ".join(f"{c[len('factor:'):]} = {_g(r[c])}" for c in factor_names)
+            factors = ", ".join(f"{c[len('factor:'):]} = {_cell(r[c])}" for c in factor_names)
             lines.append(f"- `{r['run_id']}` (draw {r['draw']}, seed {r['seed']}): {what}; {factors}")
         lines.append("")
     if figures:
@@ -116,6 +116,16 @@ def _g(v: Any) -> str:
     if v is None:
         return "-"
     return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
+def _cell(v: Any) -> str:
+    """A factor's cell: a JSON array (a per-joint value) with each number to 3 digits."""
+    if isinstance(v, str) and v.startswith("["):
+        try:
+            return "[" + ", ".join(_g(float(x)) for x in json.loads(v)) + "]"
+        except (ValueError, TypeError):
+            return v
+    return _g(v)
 
 
 def _finite_column(rows: Sequence[Mapping[str, Any]], column: str) -> np.ndarray:
@@ -172,29 +182,30 @@ def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mappin
     combination of the other grid factors' options; a cell where a run diverged shows how
     many, a cell where every run did is grey."""
     labels = {f["name"]: f["labels"] for f in grid}
-    x_name, y_name = axes
+    x_name, y_name = axes[0], axes[1] if len(axes) > 1 else None
     others = [f["name"] for f in grid if f["name"] not in axes]
     combos = sorted({tuple(r[f"factor:{o}"] for o in others) for r in rows}, key=lambda c: [
         labels[o].index(v) if v in labels[o] else 0 for o, v in zip(others, c)])[:_PANELS]
     fig, panels = plt.subplots(1, max(len(combos), 1), figsize=(5.2 * max(len(combos), 1), 4.4), squeeze=False)
-    xs, ys = labels[x_name], labels[y_name]
+    xs, ys = labels[x_name], labels[y_name] if y_name else ["all"]
+    every = [r["worst_rms_error_last_half"] for r in rows if r["worst_rms_error_last_half"]]
+    scale = dict(vmin=math.log10(min(every)), vmax=math.log10(max(every))) if every else {}  # one for every panel
     for ax, combo in zip(panels[0], combos):
         value = np.full((len(ys), len(xs)), np.nan)
         lost = np.zeros((len(ys), len(xs)), dtype=int)
         count = np.zeros((len(ys), len(xs)), dtype=int)
         for iy, y in enumerate(ys):
             for ix, x in enumerate(xs):
-                cell = [r for r in rows if str(r[f"factor:{x_name}"]) == x and str(r[f"factor:{y_name}"]) == y
-                        and tuple(r[f"factor:{o}"] for o in others) == combo]
+                cell = [r for r in rows if str(r[f"factor:{x_name}"]) == x
+                        and (y_name is None or str(r[f"factor:{y_name}"]) == y) and tuple(r[f"factor:{o}"] for o in others) == combo]
                 count[iy, ix] = len(cell)
                 lost[iy, ix] = sum(bool(r["diverged"]) or bool(r.get("error")) for r in cell)
                 good = [r["worst_rms_error_last_half"] for r in cell if r["worst_rms_error_last_half"] is not None]
                 if good:
                     value[iy, ix] = float(np.median(good))
         shown = np.ma.masked_invalid(np.log10(value))
-        cmap = plt.get_cmap("viridis").copy()
-        cmap.set_bad("0.75")
-        image = ax.imshow(shown, cmap=cmap, origin="lower", aspect="auto")
+        cmap = plt.get_cmap("viridis").with_extremes(bad="0.75")
+        image = ax.imshow(shown, cmap=cmap, origin="lower", aspect="auto", **scale)
         for iy in range(len(ys)):
             for ix in range(len(xs)):
                 text = "diverged" if count[iy, ix] and lost[iy, ix] == count[iy, ix] else (
@@ -206,10 +217,10 @@ def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mappin
         ax.set_xticks(range(len(xs)), xs, rotation=30, ha="right", fontsize=8)
         ax.set_yticks(range(len(ys)), ys, fontsize=8)
         ax.set_xlabel(x_name)
-        ax.set_ylabel(y_name)
+        ax.set_ylabel(y_name or "")
         ax.set_title(", ".join(f"{o} = {v}" for o, v in zip(others, combo)) or law, fontsize=9)
         fig.colorbar(image, ax=ax, label="log10 median worst-joint RMS e, last half [rad]")
-    fig.suptitle(f"{law}: tracking error over {x_name} and {y_name}")
+    fig.suptitle(f"{law}: tracking error over {x_name}" + (f" and {y_name}" if y_name else ""))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

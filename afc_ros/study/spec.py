@@ -151,7 +151,7 @@ class Study:
     draws: Tuple[DrawFactor, ...]
     tracking_bound: float = DEFAULT_TRACKING_BOUND
     settling_tolerance: float = DEFAULT_SETTLING_TOLERANCE
-    map: Tuple[str, ...] = ()  # the two grid factors of the report's heat map
+    map: Tuple[str, ...] = ()  # the (one or) two grid factors of the report's heat map
     text: str = field(default="", repr=False)  # the study file as read
     scenario_text: str = field(default="", repr=False)
 
@@ -260,8 +260,8 @@ def load_study(path: str | Path) -> Study:
     if len(set(names)) != len(names):
         raise StudyError(f"{where}: a factor appears twice: {names}")
     axes = tuple(s.get("map", [f.name for f in grid[:2]]))
-    if len(axes) not in (0, 2) or any(a not in [f.name for f in grid] for a in axes):
-        raise StudyError(f"{where}.map: two grid factors, got {list(axes)}")
+    if len(axes) > 2 or len(set(axes)) != len(axes) or any(a not in [f.name for f in grid] for a in axes):
+        raise StudyError(f"{where}.map: one or two grid factors, got {list(axes)}")
     study = Study(
         name=str(s.get("name", path.stem)), path=str(path.resolve()), scenario=str(scenario), laws=laws,
         duration=duration, seed=seed, runs=runs, fixed=fixed, grid=grid, draws=draws,

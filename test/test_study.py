@@ -1,0 +1,233 @@
+"""Studies end to end (afc_ros.study): real Dask clusters (the embedded LocalCluster, and a
+scheduler and two workers started as separate processes), real SQLite files, the real tool.
+
+A small study runs, reports and exports a run that afc_ros.sim reproduces; an interrupted
+study and one whose worker is killed lose no finished run and finish when run again; the
+local and the external cluster give the same results run for run; bad study files are
+refused with a message naming the key.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from afc_ros.study.__main__ import main as study_main
+from afc_ros.study.spec import RunKey, StudyError, load_study
+from afc_ros.study.store import read_rows
+from afc_ros.sim import main as sim_main
+
+from conftest import SCENARIOS
+
+PYTHON = sys.executable
+DASK = str(Path(sys.executable).parent / "dask")
+
+
+def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct"), extra: str = "") -> Path:
+    path = tmp / f"{name}.yaml"
+    path.write_text(f"""study:
+  scenario: {SCENARIOS / 'paper_b.yaml'}
+  laws: [{', '.join(laws)}]
+  duration: 4.0
+  seed: 7
+  runs: {runs}
+  set: {{plant_node.disturbance.noise.enabled: true}}
+  grid:
+    controller_node.afc.eta_f: [0.5, 100.0]
+  draws:
+    controller_node.model_mass_scale: {{uniform: [0.8, 1.2]}}
+    plant_node.disturbance.torque.amplitude: {{uniform: [0.5, 1.5], relative: scale}}
+    plant_node.disturbance.noise.seed: {{integers: [0, 1000]}}
+{extra}""")
+    return path
+
+
+def _rows(out: Path) -> dict:
+    return {r["run_id"]: r for r in read_rows(out)[1]}
+
+
+_VOLATILE = ("wall_time_s", "worker")
+
+
+def _results(rows: dict) -> dict:
+    return {k: {c: v for c, v in r.items() if c not in _VOLATILE} for k, r in rows.items()}
+
+
+def test_a_small_study_end_to_end(tmp_path, capsys):
+    study = _study(tmp_path)
+    out = tmp_path / "out"
+    assert study_main([str(study), "--out", str(out), "--workers", "2"]) == 0
+    rows = _rows(out)
+    assert len(rows) == 3 * 2 * 3  # laws x grid points x draws
+    for r in rows.values():
+        assert r["error"] is None and r["diverged"] == 0
+        for j in ("joint1", "joint2"):
+            assert 0.0 < r[f"rms_error_last_half:{j}"] < 0.1 and r[f"max_effort:{j}"] > 0.0
+        assert r["worst_rms_error_last_half"] == max(r["rms_error_last_half:joint1"], r["rms_error_last_half:joint2"])
+    # every law and grid point sees the same draws
+    for d in range(3):
+        drawn = {json.dumps([r[c] for c in r if c.startswith("factor:") and "eta_f" not in c])
+                 for r in rows.values() if r["draw"] == d}
+        assert len(drawn) == 1
+    assert len({r["factor:controller_node.model_mass_scale"] for r in rows.values()}) == 3
+    # the report: a line per law, the figures, the map of the grid
+    report = (out / "report.md").read_text()
+    for law in ("afc", "pd", "ct"):
+        assert f"| {law} | 6 |" in report
+    for figure in ("errors.png", "histograms.png", "map_afc.png"):
+        assert (out / figure).stat().st_size > 10_000
+    summary = json.loads((out / "summary.json").read_text())["laws"]
+    assert summary["afc"]["tracked"] == sum(r["tracked"] for r in rows.values() if r["law"] == "afc")
+
+    # export: the scenario file of one run, which afc_ros.sim runs to the same metrics
+    run_id = "afc-g1-d2"
+    assert study_main([str(study), "--out", str(out), "--export", run_id]) == 0
+    exported = out / "exported" / f"{run_id}.yaml"
+    assert exported.exists()
+    assert sim_main([str(exported), "--duration", "4", "--out", str(tmp_path / "sim")]) == 0
+    metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    assert metrics["controller"] == "afc"
+    for i, j in enumerate(("joint1", "joint2")):
+        assert metrics["rms_error_last_half"][i] == pytest.approx(rows[run_id][f"rms_error_last_half:{j}"], rel=1e-9)
+        assert metrics["max_effort"][i] == pytest.approx(rows[run_id][f"max_effort:{j}"], rel=1e-9)
+    capsys.readouterr()
+
+
+def _study_process(study: Path, out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([PYTHON, "-m", "afc_ros.study", str(study), "--out", str(out), "--batch", "1", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _stored(out: Path) -> int:
+    try:
+        db = sqlite3.connect(f"file:{out / 'results.sqlite'}?mode=ro", uri=True)
+        try:
+            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _wait_for_rows(out: Path, proc: subprocess.Popen, at_least: int, timeout: float = 300.0) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        n = _stored(out)
+        if n >= at_least:
+            return n
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.1)
+    raise AssertionError(f"fewer than {at_least} rows after {timeout} s")
+
+
+def test_an_interrupted_study_keeps_its_runs_and_finishes_when_run_again(tmp_path):
+    study = _study(tmp_path, runs=20, laws=("afc",))  # 40 runs
+    out = tmp_path / "out"
+    proc = _study_process(study, out, "--workers", "2")
+    _wait_for_rows(out, proc, 3)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the tool and its workers
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    before = _rows(out)
+    assert 3 <= len(before) < 40 and "interrupted:" in err
+    again = subprocess.run([PYTHON, "-m", "afc_ros.study", str(study), "--out", str(out)],
+                           capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert f"{len(before)} stored, {40 - len(before)} to run" in again.stderr
+    after = _rows(out)
+    assert len(after) == 40
+    assert all(after[k] == v for k, v in before.items())  # what was stored stays as it was
+
+
+def test_a_killed_worker_loses_no_run(tmp_path):
+    study = _study(tmp_path, runs=20, laws=("afc",))
+    out = tmp_path / "out"
+    proc = _study_process(study, out, "--workers", "2")
+    _wait_for_rows(out, proc, 2)
+    workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
+               if "afc_ros.study" not in " ".join(p.cmdline())]
+    assert workers
+    max(workers, key=lambda p: p.cpu_times().user).kill()
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    rows = _rows(out)
+    assert len(rows) == 40 and all(r["error"] is None for r in rows.values())
+
+
+def test_the_local_and_an_external_cluster_give_the_same_results(tmp_path):
+    """A scheduler and two worker processes started as a user starts them (`dask scheduler`,
+    `dask worker`), against the embedded LocalCluster: every row equal."""
+    study = _study(tmp_path, runs=2)
+    assert study_main([str(study), "--out", str(tmp_path / "local"), "--workers", "2"]) == 0
+    info = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(info)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        procs += [subprocess.Popen([DASK, "worker", address, "--nthreads", "1", "--no-dashboard"],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(2)]
+        assert study_main([str(study), "--out", str(tmp_path / "external"), "--scheduler", address]) == 0
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    local, external = _rows(tmp_path / "local"), _rows(tmp_path / "external")
+    assert len(local) == 12 and _results(local) == _results(external)
+    assert len({r["worker"] for r in external.values()}) == 2  # both workers ran some
+
+
+def test_draws_do_not_depend_on_the_run_count(tmp_path):
+    study = load_study(_study(tmp_path, runs=5))
+    grown = load_study(_study(tmp_path, name="grown", runs=50))
+    assert study.fingerprint == grown.fingerprint  # the same runs: the count is not part of the plan
+    for d in range(5):
+        key = RunKey("pd", 1, d)
+        assert study.factor_values(key) == grown.factor_values(key)
+    amplitude = [study.changes(RunKey("afc", 0, d))["plant_node"]["disturbance.torque.amplitude"] for d in range(5)]
+    for a1, a2 in amplitude:  # relative: the base [5, 2.5] times one draw in [0.5, 1.5]
+        assert 2.5 <= a1 <= 7.5 and a1 == pytest.approx(2.0 * a2)
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("  colour: blue\n", "unknown key"),
+    ("  map: [controller_node.afc.eta_f, nothing]\n", "map: one or two grid factors"),
+])
+def test_bad_study_files_are_refused(tmp_path, extra, message):
+    with pytest.raises(StudyError, match=message):
+        load_study(_study(tmp_path, extra=extra))
+
+
+@pytest.mark.parametrize("factor, message", [
+    ("    controller_node.afc.eta_g: {uniform: [0.5, 5000.0]}\n", r"eta_g at 5000.*must be a double in \[0, 1000\]"),
+    ("    plant_node.no_such: {uniform: [0.0, 1.0]}\n", "plant_node has no parameter 'no_such'"),
+    ("    plant_node.step_size: {gaussian: [0.0, 1.0]}\n", "exactly one of uniform"),
+])
+def test_a_bad_factor_is_refused_before_any_run(tmp_path, capsys, factor, message):
+    path = _study(tmp_path)
+    path.write_text(path.read_text() + factor)
+    with pytest.raises(StudyError, match=message):
+        load_study(path)
+    assert study_main([str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "error:" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_another_study_in_the_same_directory_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert study_main([str(_study(tmp_path, runs=1, laws=("ct",))), "--out", str(out)]) == 0
+    other = _study(tmp_path, name="other", runs=1, laws=("ct",), extra="  tracking_bound: 0.02\n")
+    assert study_main([str(other), "--out", str(out)]) == 2
+    assert "holds the results of another study" in capsys.readouterr().err
