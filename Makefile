@@ -55,6 +55,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_core.py
 	$(PY) benchmarks/bench_ros.py
 	$(PY) benchmarks/bench_bag.py
+	$(PY) benchmarks/bench_study.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

@@ -231,3 +231,47 @@ def test_another_study_in_the_same_directory_is_refused(tmp_path, capsys):
     other = _study(tmp_path, name="other", runs=1, laws=("ct",), extra="  tracking_bound: 0.02\n")
     assert study_main([str(other), "--out", str(out)]) == 2
     assert "holds the results of another study" in capsys.readouterr().err
+
+
+def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
+    """afc_ros.tune on a small study: Optuna's journal in a file, trials on the embedded cluster;
+    run again with more trials, it continues from the journal; the tuned file runs in
+    afc_ros.sim and equals the best trial's nominal run."""
+    from afc_ros.tune import main as tune_main
+
+    path = _study(tmp_path, runs=1, laws=("afc",), extra="""tune:
+  trials: 3
+  seed: 1
+  space:
+    controller_node.afc.eta_f: {loguniform: [1.0, 100.0]}
+    controller_node.lambda_gains: {uniform: [20.0, 40.0]}
+  objective: {torque_penalty: 1.0e-7}
+  constraints: {max_effort: 5000.0}
+""")
+    path.write_text(path.read_text().replace("  grid:\n    controller_node.afc.eta_f: [0.5, 100.0]\n", ""))
+    out = tmp_path / "tune"
+    assert tune_main([str(path), "--out", str(out), "--workers", "2"]) == 0
+    assert "0 of 3 trials done" in capsys.readouterr().err
+    assert tune_main([str(path), "--out", str(out), "--workers", "2", "--trials", "5"]) == 0
+    err = capsys.readouterr().err
+    assert "3 of 5 trials done" in err and err.count("trial ") >= 2
+    trials = (out / "trials.csv").read_text().splitlines()
+    assert len(trials) == 1 + 5
+    params = [tuple(line.split(",")[5:]) for line in trials[1:]]
+    assert len(set(params)) == 5  # the resumed trials are new points, not the first ones again
+    tuned = out / "tuned.yaml"
+    text = tuned.read_text()
+    assert "eta_f" in text and "lambda_gains" in text
+    assert sim_main([str(tuned), "--duration", "4", "--out", str(tmp_path / "sim")]) == 0
+    best = min((line.split(",") for line in trials[1:]), key=lambda f: float(f[1]))
+    metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    # the trial's worst RMS is over its nominal run and its draw: the nominal run is no worse
+    assert max(metrics["rms_error_last_half"]) <= float(best[2]) * (1 + 1e-9)
+
+
+def test_a_bad_tuning_section_is_refused(tmp_path, capsys):
+    from afc_ros.tune import main as tune_main
+
+    path = _study(tmp_path, extra="tune:\n  space:\n    controller_node.afc.eta_f: {loguniform: [1.0, 5000.0]}\n")
+    assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2
+    assert "eta_f at 5000" in capsys.readouterr().err

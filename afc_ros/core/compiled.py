@@ -309,10 +309,11 @@ def run_whole(
             message = f"diverged at t = {t:.3f} s: {reason}"
         stopped_at = t
     log = log[:recorded]
-    ts = np.array([ns_to_seconds(k * period_ns) for k in range(recorded)])
+    # ns_to_seconds of each tick: an exact double divided by 1e9, as Python divides the ints
+    ts = np.arange(recorded, dtype=np.int64) * period_ns / 1e9
     return SimResult(t=ts, x=log[:, 0:4].copy(), qd=log[:, 4:6].copy(), dqd=log[:, 6:8].copy(),
-                     u=log[:, 8:10].copy(), diverged=status != loop_kernel.OK, message=message, stopped_at=stopped_at,
-                     wall_time_s=wall)
+                     u=log[:, 8:10].copy(), diverged=status != loop_kernel.OK, message=message,
+                     stopped_at=stopped_at, wall_time_s=wall)
 
 
 class CompiledResidualFuzzyController(ResidualFuzzyController):

@@ -20,6 +20,8 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m afc_ros.study", description=__doc__.split("\n\n")[0])
     p.add_argument("study", type=Path, help="study file (config/studies/*.yaml; doc/studies.md)")
     p.add_argument("--out", type=Path, required=True, help="study directory: results.sqlite, report.md, figures")
+    p.add_argument("--scenario", type=Path, help="another base scenario than the file's (the same draws over "
+                   "other settings, e.g. a tuned scenario beside the paper's)")
     p.add_argument("--runs", type=int, help="draws (default: the file's runs); every law and grid point runs each")
     p.add_argument("--workers", type=int, help="worker processes of the embedded cluster (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786, "
@@ -39,7 +41,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"error: --{name} must be at least 1, got {value}", file=sys.stderr)
             return 2
     try:
-        study = load_study(args.study)
+        study = load_study(args.study, args.scenario)
         if args.export:
             return _export(study, args.out, args.export)
         if not args.report:

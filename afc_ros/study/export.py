@@ -52,5 +52,6 @@ def export_run(study: Study, run_id: str, out: Path, row: Optional[Mapping[str, 
         worst = row.get("worst_rms_error_last_half")
         header.append(f"# the study measured: worst joint's RMS error over the last half {worst}, max |u| "
                       f"{row.get('max_effort')}, diverged {bool(row.get('diverged'))}")
-    path.write_text("\n".join(header) + "\n" + yaml.safe_dump(exported_document(study, key), sort_keys=False))
+    body = yaml.safe_dump(exported_document(study, key), sort_keys=False, default_flow_style=None)
+    path.write_text("\n".join(header) + "\n" + body)
     return path

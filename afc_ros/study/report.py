@@ -197,7 +197,8 @@ def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mappin
         for iy, y in enumerate(ys):
             for ix, x in enumerate(xs):
                 cell = [r for r in rows if str(r[f"factor:{x_name}"]) == x
-                        and (y_name is None or str(r[f"factor:{y_name}"]) == y) and tuple(r[f"factor:{o}"] for o in others) == combo]
+                        and (y_name is None or str(r[f"factor:{y_name}"]) == y)
+                        and tuple(r[f"factor:{o}"] for o in others) == combo]
                 count[iy, ix] = len(cell)
                 lost[iy, ix] = sum(bool(r["diverged"]) or bool(r.get("error")) for r in cell)
                 good = [r["worst_rms_error_last_half"] for r in cell if r["worst_rms_error_last_half"] is not None]

@@ -221,10 +221,11 @@ _TOP = {"scenario", "laws", "duration", "seed", "runs", "set", "grid", "draws", 
         "settling_tolerance", "map", "name"}
 
 
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path, scenario: Optional[str | Path] = None) -> Study:
     """Read and check a study file: every key known, every factor naming a parameter of a
     node, every grid option and both ends of every draw accepted by the scenario's rules
-    (so that a bad factor is refused now, not in run 4 711)."""
+    (so that a bad factor is refused now, not in run 4 711).  ``scenario`` replaces the
+    file's base scenario (the same draws over other settings)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -233,14 +234,17 @@ def load_study(path: str | Path) -> Study:
         raise StudyError(f"{path}: cannot read the study: {exc}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("study"), dict):
         raise StudyError(f"{path}: expected a mapping 'study:' (doc/studies.md)")
+    if set(doc) - {"study", "tune"}:
+        raise StudyError(f"{path}: unknown top-level key(s) {sorted(set(doc) - {'study', 'tune'})}: a study file has "
+                         "study: (and tune: for afc_ros.tune)")
     s = doc["study"]
     where = f"{path}: study"
     unknown = set(s) - _TOP
     if unknown:
         raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}; known: {sorted(_TOP)}")
-    if "scenario" not in s:
+    if "scenario" not in s and scenario is None:
         raise StudyError(f"{where}.scenario: name the base scenario file")
-    scenario = (path.parent / str(s["scenario"])).resolve()
+    scenario = Path(scenario).resolve() if scenario is not None else (path.parent / str(s["scenario"])).resolve()
     try:
         scenario_text = scenario.read_text()
         read_params_file(scenario)
@@ -286,7 +290,7 @@ def _integer(v: Any, where: str, low: int, high: int) -> int:
     return v
 
 
-def _parameter(name: str, where: str) -> Tuple[str, str]:
+def parse_parameter(name: str, where: str) -> Tuple[str, str]:
     node, _, param = str(name).partition(".")
     if node not in NODES or not param:
         raise StudyError(f"{where}: name a parameter as NODE.PARAMETER with NODE one of {', '.join(NODES)}, "
@@ -299,14 +303,14 @@ def _value(v: Any) -> Any:
 
 
 def _setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
-    node, param = _parameter(name, f"{where}.{name}")
+    node, param = parse_parameter(name, f"{where}.{name}")
     return node, param, _value(value)
 
 
 def _grid_factor(name: str, spec: Any, where: str) -> GridFactor:
     """``node.param: [values]``, or ``label: {option: {node.param: value, ...}}``."""
     if isinstance(spec, list) and spec:
-        node, param = _parameter(name, where)
+        node, param = parse_parameter(name, where)
         return GridFactor(str(name), tuple((_label(v), ((node, param, _value(v)),)) for v in spec))
     if isinstance(spec, dict) and spec and all(isinstance(o, dict) and o for o in spec.values()):
         options = tuple((str(label), tuple(_setting(k, v, f"{where}.{label}") for k, v in option.items()))
@@ -321,7 +325,7 @@ def _label(v: Any) -> str:
 
 def _draw_factor(name: str, spec: Any, where: str) -> DrawFactor:
     """``node.param: {DISTRIBUTION: args, relative: scale|shift, per_joint: bool}``."""
-    node, param = _parameter(name, where)
+    node, param = parse_parameter(name, where)
     if not isinstance(spec, dict):
         raise StudyError(f"{where}: a mapping {{one of {', '.join(DISTRIBUTIONS)}: arguments}}")
     kinds = [k for k in spec if k in DISTRIBUTIONS]

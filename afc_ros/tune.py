@@ -1,0 +1,353 @@
+"""``python -m afc_ros.tune STUDY.yaml --out DIR``: tune a law's parameters with Optuna over a
+study's conditions, on the study's engine (Dask), with Optuna's storage in a file.
+
+The study file's ``study:`` section says the base scenario, the law (its first), the draws a
+trial is judged on (``runs`` of them, the same draws for every trial) and the fixed values;
+its ``tune:`` section says what to tune and how to judge (doc/studies.md, "Tuning")::
+
+    tune:
+      trials: 60
+      seed: 0                                 # the sampler's
+      nominal: true                           # also judge on the base scenario itself
+      space:
+        controller_node.afc.eta_f: {loguniform: [1.0, 500.0]}
+        controller_node.lambda_gains: {uniform: [15.0, 60.0]}     # one value for every joint
+        membership: {choice: {3 sets: {...}, 5 sets: {...}}}       # named options
+      objective: {torque_penalty: 1.0e-6}     # + per N m of the largest max |u|
+      constraints: {max_effort: 1118.0}       # N m; and no run may diverge
+
+A trial's value is the worst joint's last-half RMS error, the largest over its runs, plus
+``torque_penalty`` times the largest max |u|; a trial is feasible when no run diverged and
+max |u| stayed within ``max_effort`` (Optuna's constrained TPE).  Trials run in parallel, one
+per worker; the journal file ``DIR/optuna.journal`` keeps every finished trial, so running
+the command again continues (a trial cut off by Ctrl-C is marked failed and run anew).
+``DIR/tuned.yaml`` is the base scenario with the best feasible trial's values.
+
+Exit status: 0 done, 1 no feasible trial, 2 a bad file or argument, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import yaml
+
+from .core.simulate import ERROR_BOUND
+from .study.spec import RunKey, Study, StudyError, load_study, parse_parameter
+
+JOURNAL = "optuna.journal"
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One tuned parameter (``node.param``), or named options (each a set of parameters)."""
+
+    name: str
+    kind: str  # uniform, loguniform, integers, choice
+    args: Tuple[Any, ...]  # bounds, or the option labels
+    options: Dict[str, Tuple[Tuple[str, str, Any], ...]]  # choice: label -> settings
+
+    def suggest(self, trial) -> Any:
+        if self.kind == "choice":
+            return trial.suggest_categorical(self.name, list(self.args))
+        if self.kind == "integers":
+            return trial.suggest_int(self.name, int(self.args[0]), int(self.args[1]))
+        return trial.suggest_float(self.name, float(self.args[0]), float(self.args[1]),
+                                   log=self.kind == "loguniform")
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """A validated ``tune:`` section."""
+
+    trials: int
+    seed: int
+    nominal: bool
+    space: Tuple[Dimension, ...]
+    torque_penalty: float
+    max_effort: float  # N m; inf: unconstrained
+
+
+def load_tuning(path: Path, study: Study) -> Tuning:
+    """The ``tune:`` section of the study file, checked: every dimension names a parameter,
+    and both ends of each (every option) pass the scenario's rules."""
+    doc = yaml.safe_load(path.read_text()).get("tune")
+    where = f"{path}: tune"
+    if not isinstance(doc, dict):
+        raise StudyError(f"{where}: expected a 'tune:' mapping (doc/studies.md, Tuning)")
+    unknown = set(doc) - {"trials", "seed", "nominal", "space", "objective", "constraints"}
+    if unknown:
+        raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}")
+    space = []
+    for name, spec in (doc.get("space") or {}).items():
+        space.append(_dimension(str(name), spec, f"{where}.space.{name}"))
+    if not space:
+        raise StudyError(f"{where}.space: name at least one parameter to tune")
+    trials, seed = doc.get("trials", 50), doc.get("seed", 0)
+    if not isinstance(trials, int) or isinstance(trials, bool) or not 1 <= trials <= 100000:
+        raise StudyError(f"{where}.trials: an integer in [1, 100000], got {trials!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise StudyError(f"{where}.seed: a non-negative integer, got {seed!r}")
+    objective, constraints = doc.get("objective") or {}, doc.get("constraints") or {}
+    if set(objective) - {"torque_penalty"} or set(constraints) - {"max_effort"}:
+        raise StudyError(f"{where}: objective takes torque_penalty, constraints take max_effort")
+    tuning = Tuning(trials, seed, bool(doc.get("nominal", True)), tuple(space),
+                    _number(objective.get("torque_penalty", 0.0), f"{where}.objective.torque_penalty"),
+                    _number(constraints.get("max_effort", math.inf), f"{where}.constraints.max_effort"))
+    for d in tuning.space:  # each end (option) through the study's own checks
+        for end in (d.args if d.kind == "choice" else d.args[:2]):
+            try:
+                load_checked(study, _settings(d, end))
+            except StudyError as exc:
+                raise StudyError(f"{where}.space.{d.name} at {end!r}: {exc}") from None
+    return tuning
+
+
+def _number(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
+        raise StudyError(f"{where}: a non-negative number, got {v!r}")
+    return float(v)
+
+
+def _dimension(name: str, spec: Any, where: str) -> Dimension:
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise StudyError(f"{where}: one of uniform, loguniform, integers, choice, with its arguments")
+    kind, args = next(iter(spec.items()))
+    if kind == "choice":
+        if not isinstance(args, dict) or not args or not all(isinstance(o, dict) for o in args.values()):
+            raise StudyError(f"{where}.choice: named options, each a mapping of NODE.PARAMETER: value")
+        options = {}
+        for label, option in args.items():
+            options[str(label)] = tuple(_setting(k, v, f"{where}.choice.{label}") for k, v in option.items())
+        return Dimension(name, kind, tuple(options), options)
+    if kind not in ("uniform", "loguniform", "integers") or not isinstance(args, list) or len(args) != 2 \
+            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args) or args[0] >= args[1]:
+        raise StudyError(f"{where}: uniform, loguniform or integers with [low, high], low < high; got {spec!r}")
+    if kind == "loguniform" and args[0] <= 0:
+        raise StudyError(f"{where}: loguniform bounds must be positive")
+    node, param = parse_parameter(name, where)
+    return Dimension(name, kind, tuple(args), {"": ((node, param, None),)})
+
+
+def _setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
+    node, param = parse_parameter(name, f"{where}.{name}")
+    return node, param, tuple(value) if isinstance(value, list) else value
+
+
+def _settings(d: Dimension, value: Any) -> Tuple[Tuple[str, str, Any], ...]:
+    """The parameter values a dimension's value stands for (a scalar for a per-joint
+    parameter: the same for every joint)."""
+    if d.kind == "choice":
+        return d.options[value]
+    ((node, param, _),) = d.options[""]
+    return ((node, param, value),)
+
+
+def load_checked(study: Study, settings: Sequence[Tuple[str, str, Any]]) -> Study:
+    """The study with ``settings`` added to its fixed values, validated as the study's are."""
+    from .study.runs import base_scenario
+
+    base = base_scenario(study)
+    fixed = _broadcast(study.fixed + tuple(settings), base)
+    scenario = base
+    changes: Dict[str, Dict[str, Any]] = {}
+    for node, param, value in fixed:
+        changes.setdefault(node, {})[param] = value
+    try:
+        for node, params in changes.items():
+            scenario = scenario.with_params(node, params)
+    except Exception as exc:  # ParameterError, or a rule across parameters
+        raise StudyError(str(exc)) from None
+    return replace(study, fixed=fixed)
+
+
+def _broadcast(fixed: Tuple[Tuple[str, str, Any], ...], base) -> Tuple[Tuple[str, str, Any], ...]:
+    """A scalar given to a per-joint array parameter: the same value for every joint."""
+    out = []
+    for node, param, value in fixed:
+        current = base.values[node].get(param)
+        if isinstance(current, (tuple, list)) and not isinstance(value, (tuple, list)):
+            value = tuple([float(value)] * len(current))
+        out.append((node, param, value))
+    return tuple(out)
+
+
+def nominal_study(study: Study, tuning: Tuning, params: Dict[str, Any]) -> Study:
+    """The base scenario itself with a trial's values (no fixed values, grid or draws): the
+    run ``nominal`` judges, and what tuned.yaml holds."""
+    settings = tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
+    return replace(load_checked(replace(study, fixed=()), settings), grid=(), draws=())
+
+
+def trial_runs(study: Study, tuning: Tuning, params: Dict[str, Any]) -> List[Tuple[Study, RunKey]]:
+    """The runs a trial is judged on, all with the study's first law: the base scenario
+    itself (``nominal``) and the study's draws (its fixed values, then the trial's)."""
+    law = study.laws[0]
+    runs = [(nominal_study(study, tuning, params), RunKey(law, 0, 0))] if tuning.nominal else []
+    if study.draws or not tuning.nominal:
+        settings = tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
+        drawn = replace(load_checked(study, settings), grid=())
+        runs += [(drawn, RunKey(law, 0, d)) for d in range(study.runs)]
+    return runs
+
+
+def evaluate(study: Study, tuning: Tuning, params: Dict[str, Any]) -> Dict[str, Any]:
+    """Run one trial (on a worker): its value and constraints, and the nominal run's errors."""
+    from .study.runs import execute
+
+    rows = []
+    for run_study, key in trial_runs(study, tuning, params):
+        rows += execute(run_study, [key])
+    result = judge(rows, tuning)
+    if tuning.nominal:
+        result["nominal"] = {k: v for k, v in rows[0].items() if k.startswith(("rms_error_last_half:", "max_effort"))}
+    return result
+
+
+def judge(rows: Sequence[Dict[str, Any]], tuning: Tuning) -> Dict[str, Any]:
+    """value = the largest worst-joint RMS (a diverged or refused run counts as ERROR_BOUND)
+    + torque_penalty * the largest max |u|; constraint <= 0 when feasible."""
+    worst = max((r.get("worst_rms_error_last_half") or ERROR_BOUND) for r in rows)
+    effort = max((r.get("max_effort") or 0.0) for r in rows)
+    diverged = sum(bool(r.get("diverged")) or bool(r.get("error")) for r in rows)
+    over = effort - tuning.max_effort if math.isfinite(tuning.max_effort) else -1.0
+    return {"value": worst + tuning.torque_penalty * effort, "worst_rms": worst, "max_effort": effort,
+            "diverged": diverged, "constraint": (float(diverged), over), "rows": len(rows)}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m afc_ros.tune", description=__doc__.split("\n\n")[0])
+    p.add_argument("study", type=Path, help="study file with a tune: section (config/studies/paper_b_tune.yaml)")
+    p.add_argument("--out", type=Path, required=True, help="directory: optuna.journal, tuned.yaml, trials.csv")
+    p.add_argument("--trials", type=int, help="total trials (default: the file's)")
+    p.add_argument("--workers", type=int, help="worker processes of the embedded cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler instead")
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        study = load_study(args.study)
+        tuning = load_tuning(args.study, study)
+        if args.trials is not None:
+            if args.trials < 1:
+                raise StudyError(f"--trials must be at least 1, got {args.trials}")
+            tuning = replace(tuning, trials=args.trials)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from .study import engine
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    args.out.mkdir(parents=True, exist_ok=True)
+    storage = JournalStorage(JournalFileBackend(str(args.out / JOURNAL)))
+    name = f"{study.name}:{study.fingerprint}"
+    known = next((s.n_trials for s in optuna.get_all_study_summaries(storage) if s.study_name == name), 0)
+    # constrained by each trial's set_constraint; seeded past the trials a resumed run has, or
+    # its first random draws would repeat theirs
+    sampler = optuna.samplers.TPESampler(seed=tuning.seed + known)
+    tuner = optuna.create_study(study_name=name, storage=storage, sampler=sampler, direction="minimize",
+                                load_if_exists=True)
+    for stale in tuner.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        tuner.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # cut off by an interruption
+    finished = (optuna.trial.TrialState.COMPLETE,)
+    done = len(tuner.get_trials(deepcopy=False, states=finished))
+    print(f"{study.name}: tuning {', '.join(d.name for d in tuning.space)} for {study.laws[0]}; {done} of "
+          f"{tuning.trials} trials done; journal {args.out / JOURNAL}", file=sys.stderr)
+    try:
+        with engine.connect(args.workers, args.scheduler) as client:
+            parallel = max(len(client.scheduler_info()["workers"]), 1)
+            _optimise(client, tuner, study, tuning, done, parallel)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished trials are in {args.out / JOURNAL}; run again to go on", file=sys.stderr)
+        return 130
+    return _write_best(tuner, study, tuning, args.out)
+
+
+def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: int) -> None:
+    """Keep ``parallel`` trials running (ask), tell each as it finishes, until ``trials``."""
+    from distributed import as_completed
+
+    running: Dict[Any, Any] = {}
+    pending = as_completed()
+
+    def ask() -> None:
+        trial = tuner.ask()
+        params = {d.name: d.suggest(trial) for d in tuning.space}
+        future = client.submit(evaluate, study, tuning, params, pure=False)
+        running[future] = trial
+        pending.add(future)
+
+    asked = done
+    while asked < tuning.trials and len(running) < parallel:
+        ask()
+        asked += 1
+    for future in pending:
+        trial = running.pop(future)
+        result = future.result()
+        for k in ("worst_rms", "max_effort", "diverged", "nominal"):
+            if k in result:
+                trial.set_user_attr(k, result[k])
+        trial.set_user_attr("constraint", list(result["constraint"]))
+        for name, value in zip(("diverged", "max_effort"), result["constraint"]):
+            trial.set_constraint(name, value)
+        tuner.tell(trial, result["value"])
+        done += 1
+        best = _best(tuner)
+        print(f"trial {trial.number}: {result['value']:.4g} (worst RMS {result['worst_rms']:.3g} rad, max |u| "
+              f"{result['max_effort']:.0f} N m, {result['diverged']} diverged); {done}/{tuning.trials}; best "
+              + (f"{best.value:.4g} (trial {best.number})" if best else "none feasible yet"), file=sys.stderr)
+        if asked < tuning.trials:
+            ask()
+            asked += 1
+
+
+def _best(tuner):
+    """The best feasible finished trial, or None."""
+    import optuna
+
+    feasible = [t for t in tuner.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+                if all(c <= 0.0 for c in t.user_attrs.get("constraint", (1.0,)))]
+    return min(feasible, key=lambda t: t.value) if feasible else None
+
+
+def _write_best(tuner, study: Study, tuning: Tuning, out: Path) -> int:
+    from .study.export import exported_document
+
+    best = _best(tuner)
+    if best is None:
+        print("no feasible trial: every trial diverged or exceeded max_effort", file=sys.stderr)
+        return 1
+    doc = exported_document(nominal_study(study, tuning, best.params), RunKey(study.laws[0], 0, 0))
+    header = [f"# Tuned by python -m afc_ros.tune {study.path} (trial {best.number} of {len(tuner.trials)}):",
+              f"# worst joint's last-half RMS {best.user_attrs['worst_rms']:.4g} rad over its runs, max |u| "
+              f"{best.user_attrs['max_effort']:.0f} N m."] + [f"#   {k}: {v}" for k, v in best.params.items()]
+    nominal = best.user_attrs.get("nominal")
+    if nominal:
+        header.append("# this file's own run (" + f"{study.duration:g} s): " + ", ".join(
+            f"{k} {v:.4g}" for k, v in nominal.items() if v is not None))
+    path = out / "tuned.yaml"
+    path.write_text("\n".join(header) + "\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
+    rows = ["number,value,worst_rms,max_effort,diverged," + ",".join(d.name for d in tuning.space)]
+    for t in tuner.get_trials(deepcopy=False):
+        if t.value is not None:
+            rows.append(",".join(str(v) for v in (t.number, t.value, t.user_attrs.get("worst_rms"),
+                                                  t.user_attrs.get("max_effort"), t.user_attrs.get("diverged"),
+                                                  *(t.params.get(d.name) for d in tuning.space))))
+    (out / "trials.csv").write_text("\n".join(rows) + "\n")
+    print(f"best: trial {best.number}, value {best.value:.4g}: {best.params}\n{path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
