@@ -22,6 +22,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="study directory: results.sqlite, report.md, figures")
     p.add_argument("--scenario", type=Path, help="another base scenario than the file's (the same draws over "
                    "other settings, e.g. a tuned scenario beside the paper's)")
+    p.add_argument("--laws", nargs="+", help="other laws than the file's (e.g. only afc)")
     p.add_argument("--runs", type=int, help="draws (default: the file's runs); every law and grid point runs each")
     p.add_argument("--workers", type=int, help="worker processes of the embedded cluster (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786, "
@@ -41,7 +42,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"error: --{name} must be at least 1, got {value}", file=sys.stderr)
             return 2
     try:
-        study = load_study(args.study, args.scenario)
+        study = load_study(args.study, args.scenario, args.laws)
         if args.export:
             return _export(study, args.out, args.export)
         if not args.report:

@@ -169,9 +169,9 @@ class Study:
     def fingerprint(self) -> str:
         """What makes two plans the same runs: the study without its run count, and the
         scenario's text. A results table of another fingerprint is another study's."""
-        doc = yaml.safe_load(self.text)["study"]
-        doc.pop("runs", None)
-        blob = json.dumps(doc, sort_keys=True, default=str) + "\n" + self.scenario_text
+        plan = (self.laws, self.duration, self.seed, self.fixed, self.grid, self.draws, self.tracking_bound,
+                self.settling_tolerance)
+        blob = repr(plan) + "\n" + self.scenario_text
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def factor_values(self, key: RunKey) -> Dict[str, Any]:
@@ -221,11 +221,11 @@ _TOP = {"scenario", "laws", "duration", "seed", "runs", "set", "grid", "draws", 
         "settling_tolerance", "map", "name"}
 
 
-def load_study(path: str | Path, scenario: Optional[str | Path] = None) -> Study:
+def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Optional[Sequence[str]] = None) -> Study:
     """Read and check a study file: every key known, every factor naming a parameter of a
     node, every grid option and both ends of every draw accepted by the scenario's rules
-    (so that a bad factor is refused now, not in run 4 711).  ``scenario`` replaces the
-    file's base scenario (the same draws over other settings)."""
+    (so that a bad factor is refused now, not in run 4 711).  ``scenario`` and ``laws``
+    replace the file's (the same draws over other settings, or for fewer laws)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -250,7 +250,7 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None) -> Study
         read_params_file(scenario)
     except (OSError, ParameterError) as exc:
         raise StudyError(f"{where}.scenario: {exc}") from None
-    laws = tuple(s.get("laws", ("afc",)))
+    laws = tuple(laws if laws is not None else s.get("laws", ("afc",)))
     bad = [law for law in laws if law not in LAW_NAMES]
     if not laws or bad or len(set(laws)) != len(laws):
         raise StudyError(f"{where}.laws: distinct laws of {', '.join(LAW_NAMES)}, got {list(laws)}")
