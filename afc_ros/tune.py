@@ -150,7 +150,7 @@ def _settings(d: Dimension, value: Any) -> Tuple[Tuple[str, str, Any], ...]:
 
 def load_checked(study: Study, settings: Sequence[Tuple[str, str, Any]]) -> Study:
     """The study with ``settings`` added to its fixed values, validated as the study's are."""
-    from .study.runs import base_scenario
+    from .study.spec import base_scenario
 
     base = base_scenario(study)
     fixed = _broadcast(study.fixed + tuple(settings), base)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .spec import StudyError, load_study
+from .spec import StudyError, base_scenario, load_study
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -70,7 +70,7 @@ def _export(study, out: Path, run_id: str) -> int:
 
 def _run(study, args) -> int:
     from . import engine
-    from .runs import metric_columns, base_scenario
+    from .runs import metric_columns
     from .store import ResultStore
 
     joints = base_scenario(study).plant.joint_names

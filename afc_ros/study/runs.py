@@ -15,27 +15,12 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..configuration.build import build_controller, build_plant
-from ..configuration.files import Scenario, load_scenario
+from ..configuration.files import Scenario
 from ..configuration.spec import ParameterError
 from ..core.compiled import run_whole, runs_whole
 from ..core.metrics import tracking_metrics
 from ..core.simulate import SimResult, simulate
-from .spec import RunKey, Study
-
-_SCENARIOS: Dict[str, Tuple[str, Scenario]] = {}  # path -> (its text, the scenario), per process
-
-
-def base_scenario(study: Study) -> Scenario:
-    """The study's base scenario, read once per process; StudyError-free: a worker that reads
-    another text than the client read (the file changed) refuses to run."""
-    cached = _SCENARIOS.get(study.scenario)
-    if cached is None or cached[0] != study.scenario_text:
-        with open(study.scenario) as f:
-            text = f.read()
-        if text != study.scenario_text:
-            raise RuntimeError(f"{study.scenario} changed since the study was read; start it again")
-        cached = _SCENARIOS[study.scenario] = (text, load_scenario(study.scenario))
-    return cached[1]
+from .spec import RunKey, Study, base_scenario
 
 
 def scenario_for(study: Study, key: RunKey) -> Scenario:

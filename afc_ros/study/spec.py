@@ -36,7 +36,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from ..configuration.files import NODES, load_scenario, read_params_file
+from ..configuration.files import NODES, Scenario, load_scenario, read_params_file
 from ..configuration.spec import ParameterError
 from ..laws import LAW_NAMES
 
@@ -198,20 +198,33 @@ class Study:
 
     def _drawn(self, draw: int) -> Dict[str, Any]:
         rng = np.random.default_rng([self.seed, draw])
-        base = _base_values(self.scenario, self.fixed)
+        base = _base_values(self)
         return {f.name: f.draw(rng, base[f.node][f.param]) for f in self.draws}
 
 
+_SCENARIOS: Dict[str, Tuple[str, Scenario]] = {}  # path -> (its text, the scenario), per process
 _BASES: Dict[Tuple[str, Tuple], Dict[str, Dict[str, Any]]] = {}
 
 
-def _base_values(scenario: str, fixed: Tuple[Tuple[str, str, Any], ...]) -> Dict[str, Dict[str, Any]]:
+def base_scenario(study: "Study") -> Scenario:
+    """The study's base scenario, read once per process. A process (a worker) that reads
+    another text than the study was read with (the file changed since) refuses to run."""
+    cached = _SCENARIOS.get(study.scenario)
+    if cached is None or cached[0] != study.scenario_text:
+        with open(study.scenario) as f:
+            text = f.read()
+        if text != study.scenario_text:
+            raise RuntimeError(f"{study.scenario} changed since the study was read; start it again")
+        cached = _SCENARIOS[study.scenario] = (text, load_scenario(study.scenario))
+    return cached[1]
+
+
+def _base_values(study: "Study") -> Dict[str, Dict[str, Any]]:
     """The validated values of the base scenario with the fixed changes (once per process)."""
-    key = (scenario, fixed)
+    key = (study.scenario, study.fixed)
     if key not in _BASES:
-        base = load_scenario(scenario)
-        values = {node: dict(base.values[node]) for node in NODES}
-        for node, param, value in fixed:
+        values = {node: dict(base_scenario(study).values[node]) for node in NODES}
+        for node, param, value in study.fixed:
             values[node][param] = value
         _BASES[key] = values
     return _BASES[key]
@@ -360,7 +373,7 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
     """Every fixed value, grid option and the extremes of each draw, through the scenario's
     own validation (Scenario.with_params), with the laws' builders' rules."""
     try:
-        base = load_scenario(study.scenario)
+        base = base_scenario(study)
     except ParameterError as exc:
         raise StudyError(f"{where}.scenario: {exc}") from None
     trials: List[Tuple[str, Changes]] = []
@@ -374,7 +387,7 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
             for node, param, value in settings:
                 changes[node][param] = value
             trials.append((f"{where}.grid.{f.name}: {label}", changes))
-    values = _base_values(study.scenario, study.fixed)
+    values = _base_values(study)
     for f in study.draws:
         if f.param not in values[f.node]:
             raise StudyError(f"{where}.draws.{f.name}: {f.node} has no parameter '{f.param}'")
