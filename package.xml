@@ -51,6 +51,8 @@
   <test_depend>python3-mujoco-pip</test_depend>
   <!-- an independent reader of rosbag2 bags for the compatibility tests (pip) -->
   <test_depend>python3-rosbags-pip</test_depend>
+  <!-- the study tests find a killed worker's process -->
+  <test_depend>python3-psutil</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -23,13 +23,17 @@ JAZZY_PACKAGES = {"rclpy", "builtin_interfaces", "rcl_interfaces", "lifecycle_ms
 COMMANDS = {"ros2launch"}
 ROSDEP_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-numba",
                "python3-pytest", "python3-catkin-pkg", "python3-flake8", "mcap-ros2-support", "python3-rosbags-pip",
-               "python3-mujoco-pip"}
+               "python3-mujoco-pip", "python3-psutil"}
+#: Imported, but no rosdep key exists (rosdistro 8468e88: neither rosdep/python.yaml nor
+#: base.yaml has one): pip installs them (install_requires, requirements/base.txt), and
+#: package.xml says so in a comment.
+PIP_ONLY = {"distributed", "optuna"}
 
 #: Which key provides an imported top-level module (a message package is its own key).
 PROVIDER = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
             "matplotlib": "python3-matplotlib", "numba": "python3-numba", "mcap": "mcap-ros2-support",
             "mcap_ros2": "mcap-ros2-support", "pytest": "python3-pytest", "catkin_pkg": "python3-catkin-pkg",
-            "rosbags": "python3-rosbags-pip", "mujoco": "python3-mujoco-pip"}
+            "rosbags": "python3-rosbags-pip", "mujoco": "python3-mujoco-pip", "psutil": "python3-psutil"}
 
 
 def imported(folder: str) -> set:
@@ -61,10 +65,15 @@ def test_every_dependency_is_a_rosdep_key_and_every_import_is_declared():
     pkg = parse_package(str(REPO / "package.xml"))
     exec_deps, test_deps = {d.name for d in pkg.exec_depends}, {d.name for d in pkg.test_depends}
     assert not (exec_deps | test_deps) - JAZZY_PACKAGES - ROSDEP_KEYS, "not a rosdep key or Jazzy package"
-    needed = {PROVIDER.get(m, m) for m in imported("afc_ros") | imported("launch")} | COMMANDS
+    needed = {PROVIDER.get(m, m) for m in imported("afc_ros") | imported("launch")} - PIP_ONLY | COMMANDS
     assert needed == exec_deps, f"imported, not declared: {needed - exec_deps}; declared, not imported: " \
                                 f"{exec_deps - needed}"
-    assert {PROVIDER.get(m, m) for m in imported("test")} <= exec_deps | test_deps
+    assert {PROVIDER.get(m, m) for m in imported("test")} - PIP_ONLY <= exec_deps | test_deps
+    pinned = (REPO / "requirements" / "base.txt").read_text()
+    setup = (REPO / "setup.py").read_text()
+    manifest = (REPO / "package.xml").read_text()
+    for module in PIP_ONLY:  # installed by pip, and said so where rosdep users look
+        assert f"\n{module}==" in pinned and f'"{module}"' in setup and module in manifest, module
 
 
 def test_executables_install_where_ros2_run_looks():
