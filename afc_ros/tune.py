@@ -20,7 +20,8 @@ A trial's value is the worst joint's last-half RMS error, the largest over its r
 ``torque_penalty`` times the largest max |u|; a trial is feasible when no run diverged and
 max |u| stayed within ``max_effort`` (Optuna's constrained TPE).  Trials run in parallel, one
 per worker; the journal file ``DIR/optuna.journal`` keeps every finished trial, so running
-the command again continues (a trial cut off by Ctrl-C is marked failed and run anew).
+the command again continues (a trial cut off by Ctrl-C is marked failed; the sampler
+proposes a new one in its place).
 ``DIR/tuned.yaml`` is the base scenario with the best feasible trial's values.
 
 Exit status: 0 done, 1 no feasible trial, 2 a bad file or argument, 130 interrupted.
@@ -29,6 +30,7 @@ Exit status: 0 done, 1 no feasible trial, 2 a bad file or argument, 130 interrup
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import sys
 from dataclasses import dataclass, replace
@@ -38,7 +40,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import yaml
 
 from .core.simulate import ERROR_BOUND
-from .study.spec import RunKey, Study, StudyError, load_study, parse_parameter
+from .study.spec import RunKey, Study, StudyError, load_study, parse_parameter, read_study_file
 
 JOURNAL = "optuna.journal"
 
@@ -72,22 +74,41 @@ class Tuning:
     torque_penalty: float
     max_effort: float  # N m; inf: unconstrained
 
+    @property
+    def fingerprint(self) -> str:
+        """What makes two tunings the same search (the number of trials aside)."""
+        plan = (self.seed, self.nominal, self.space, self.torque_penalty, self.max_effort)
+        return hashlib.sha256(repr(plan).encode()).hexdigest()[:12]
+
 
 def load_tuning(path: Path, study: Study) -> Tuning:
     """The ``tune:`` section of the study file, checked: every dimension names a parameter,
     and both ends of each (every option) pass the scenario's rules."""
-    doc = yaml.safe_load(path.read_text()).get("tune")
+    doc = read_study_file(path)[1].get("tune")
     where = f"{path}: tune"
     if not isinstance(doc, dict):
         raise StudyError(f"{where}: expected a 'tune:' mapping (doc/studies.md, Tuning)")
     unknown = set(doc) - {"trials", "seed", "nominal", "space", "objective", "constraints"}
     if unknown:
         raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}")
-    space = []
-    for name, spec in (doc.get("space") or {}).items():
-        space.append(_dimension(str(name), spec, f"{where}.space.{name}"))
-    if not space:
-        raise StudyError(f"{where}.space: name at least one parameter to tune")
+    if study.grid:
+        raise StudyError(f"{path}: study.grid: a tuning has no grid (the tuner chooses the values); use tune.space")
+    if not isinstance(doc.get("space"), dict) or not doc["space"]:
+        raise StudyError(f"{where}.space: a mapping of the parameters to tune to their ranges")
+    space = tuple(_dimension(str(name), spec, f"{where}.space.{name}") for name, spec in doc["space"].items())
+    given = {(node, param): "study.set" for node, param, _ in study.fixed}
+    given.update({(f.node, f.param): f"study.draws.{f.name}" for f in study.draws})
+    for d in space:
+        for option in d.options.values():
+            for node, param, _ in option:
+                if (node, param) in given:
+                    raise StudyError(f"{where}.space.{d.name}: {node}.{param} is also given by {given[(node, param)]}"
+                                     "; give it in one place")
+    for key in ("objective", "constraints"):
+        if not isinstance(doc.get(key) or {}, dict):
+            raise StudyError(f"{where}.{key}: a mapping, got {doc[key]!r}")
+    if not isinstance(doc.get("nominal", True), bool):
+        raise StudyError(f"{where}.nominal: true or false, got {doc['nominal']!r}")
     trials, seed = doc.get("trials", 50), doc.get("seed", 0)
     if not isinstance(trials, int) or isinstance(trials, bool) or not 1 <= trials <= 100000:
         raise StudyError(f"{where}.trials: an integer in [1, 100000], got {trials!r}")
@@ -96,7 +117,7 @@ def load_tuning(path: Path, study: Study) -> Tuning:
     objective, constraints = doc.get("objective") or {}, doc.get("constraints") or {}
     if set(objective) - {"torque_penalty"} or set(constraints) - {"max_effort"}:
         raise StudyError(f"{where}: objective takes torque_penalty, constraints take max_effort")
-    tuning = Tuning(trials, seed, bool(doc.get("nominal", True)), tuple(space),
+    tuning = Tuning(trials, seed, doc.get("nominal", True), space,
                     _number(objective.get("torque_penalty", 0.0), f"{where}.objective.torque_penalty"),
                     _number(constraints.get("max_effort", math.inf), f"{where}.constraints.max_effort"))
     for d in tuning.space:  # each end (option) through the study's own checks
@@ -235,9 +256,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         study = load_study(args.study)
         tuning = load_tuning(args.study, study)
+        for name in ("trials", "workers"):
+            value = getattr(args, name)
+            if value is not None and value < 1:
+                raise StudyError(f"--{name} must be at least 1, got {value}")
         if args.trials is not None:
-            if args.trials < 1:
-                raise StudyError(f"--trials must be at least 1, got {args.trials}")
             tuning = replace(tuning, trials=args.trials)
     except StudyError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -249,10 +272,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from .study import engine
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    args.out.mkdir(parents=True, exist_ok=True)
-    storage = JournalStorage(JournalFileBackend(str(args.out / JOURNAL)))
-    name = f"{study.name}:{study.fingerprint}"
-    known = next((s.n_trials for s in optuna.get_all_study_summaries(storage) if s.study_name == name), 0)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        storage = JournalStorage(JournalFileBackend(str(args.out / JOURNAL)))
+    except OSError as exc:
+        print(f"error: --out {args.out}: {exc}", file=sys.stderr)
+        return 2
+    name = f"{study.name}:{study.fingerprint}:{tuning.fingerprint}"
+    summaries = optuna.get_all_study_summaries(storage)
+    others = [s.study_name for s in summaries if s.study_name != name]
+    if others:
+        print(f"error: {args.out / JOURNAL} holds another tuning ({others[0]}: the study or its tune: section "
+              "changed since): use another --out", file=sys.stderr)
+        return 2
+    known = next((s.n_trials for s in summaries if s.study_name == name), 0)
     # constrained by each trial's set_constraint; seeded past the trials a resumed run has, or
     # its first random draws would repeat theirs
     sampler = optuna.samplers.TPESampler(seed=tuning.seed + known)
@@ -268,6 +301,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         with engine.connect(args.workers, args.scheduler) as client:
             parallel = max(len(client.scheduler_info()["workers"]), 1)
             _optimise(client, tuner, study, tuning, done, parallel)
+    except (OSError, TimeoutError) as exc:
+        print(f"error: cannot reach the cluster{f' at {args.scheduler}' if args.scheduler else ''}: {exc}",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"interrupted: the finished trials are in {args.out / JOURNAL}; run again to go on", file=sys.stderr)
         return 130
@@ -276,6 +313,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: int) -> None:
     """Keep ``parallel`` trials running (ask), tell each as it finishes, until ``trials``."""
+    import optuna
     from distributed import as_completed
 
     running: Dict[Any, Any] = {}
@@ -294,7 +332,15 @@ def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: 
         asked += 1
     for future in pending:
         trial = running.pop(future)
-        result = future.result()
+        try:
+            result = future.result()
+        except Exception as exc:  # the cluster gave up on it (KilledWorker), or a bug: a failed trial
+            tuner.tell(trial, state=optuna.trial.TrialState.FAIL)
+            print(f"trial {trial.number}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            if asked < tuning.trials:
+                ask()
+                asked += 1
+            continue
         for k in ("worst_rms", "max_effort", "diverged", "nominal"):
             if k in result:
                 trial.set_user_attr(k, result[k])
@@ -338,10 +384,11 @@ def _write_best(tuner, study: Study, tuning: Tuning, out: Path) -> int:
             f"{k} {v:.4g}" for k, v in nominal.items() if v is not None))
     path = out / "tuned.yaml"
     path.write_text("\n".join(header) + "\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
-    rows = ["number,value,worst_rms,max_effort,diverged," + ",".join(d.name for d in tuning.space)]
+    rows = ["number,value,feasible,worst_rms,max_effort,diverged," + ",".join(d.name for d in tuning.space)]
     for t in tuner.get_trials(deepcopy=False):
         if t.value is not None:
-            rows.append(",".join(str(v) for v in (t.number, t.value, t.user_attrs.get("worst_rms"),
+            feasible = all(c <= 0.0 for c in t.user_attrs.get("constraint", (1.0,)))
+            rows.append(",".join(str(v) for v in (t.number, t.value, int(feasible), t.user_attrs.get("worst_rms"),
                                                   t.user_attrs.get("max_effort"), t.user_attrs.get("diverged"),
                                                   *(t.params.get(d.name) for d in tuning.space))))
     (out / "trials.csv").write_text("\n".join(rows) + "\n")

@@ -32,9 +32,10 @@ PYTHON = sys.executable
 DASK = str(Path(sys.executable).parent / "dask")
 
 
-def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct"), extra: str = "") -> Path:
+def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct"), extra: str = "",
+           grid: bool = True) -> Path:
     path = tmp / f"{name}.yaml"
-    path.write_text(f"""study:
+    text = f"""study:
   scenario: {SCENARIOS / 'paper_b.yaml'}
   laws: [{', '.join(laws)}]
   duration: 4.0
@@ -47,7 +48,8 @@ def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct
     controller_node.model_mass_scale: {{uniform: [0.8, 1.2]}}
     plant_node.disturbance.torque.amplitude: {{uniform: [0.5, 1.5], relative: scale}}
     plant_node.disturbance.noise.seed: {{integers: [0, 1000]}}
-{extra}""")
+{extra}"""
+    path.write_text(text if grid else text.replace("  grid:\n    controller_node.afc.eta_f: [0.5, 100.0]\n", ""))
     return path
 
 
@@ -204,6 +206,8 @@ def test_draws_do_not_depend_on_the_run_count(tmp_path):
 @pytest.mark.parametrize("extra, message", [
     ("  colour: blue\n", "unknown key"),
     ("  map: [controller_node.afc.eta_f, nothing]\n", "map: one or two grid factors"),
+    ("  seed: 8\n", "given twice: seed"),
+    ("  laws: afc\n", "given twice"),
 ])
 def test_bad_study_files_are_refused(tmp_path, extra, message):
     with pytest.raises(StudyError, match=message):
@@ -212,6 +216,9 @@ def test_bad_study_files_are_refused(tmp_path, extra, message):
 
 @pytest.mark.parametrize("factor, message", [
     ("    controller_node.afc.eta_g: {uniform: [0.5, 5000.0]}\n", r"eta_g at 5000.*must be a double in \[0, 1000\]"),
+    ("    controller_node.afc.eta_f: {uniform: [1.0, 5.0]}\n", r"afc.eta_f is also given by .*grid"),
+    ("    controller_node.controller_type: {choice: [pd]}\n", "set by the study's laws"),
+    ("    plant_node.disturbance.torque.omega: {uniform: [1.0, 2.0], per_joint: true}\n", "per_joint is for"),
     ("    plant_node.no_such: {uniform: [0.0, 1.0]}\n", "plant_node has no parameter 'no_such'"),
     ("    plant_node.step_size: {gaussian: [0.0, 1.0]}\n", "exactly one of uniform"),
 ])
@@ -239,7 +246,7 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     afc_ros.sim and equals the best trial's nominal run."""
     from afc_ros.tune import main as tune_main
 
-    path = _study(tmp_path, runs=1, laws=("afc",), extra="""tune:
+    path = _study(tmp_path, runs=1, laws=("afc",), grid=False, extra="""tune:
   trials: 3
   seed: 1
   space:
@@ -248,7 +255,6 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
   objective: {torque_penalty: 1.0e-7}
   constraints: {max_effort: 5000.0}
 """)
-    path.write_text(path.read_text().replace("  grid:\n    controller_node.afc.eta_f: [0.5, 100.0]\n", ""))
     out = tmp_path / "tune"
     assert tune_main([str(path), "--out", str(out), "--workers", "2"]) == 0
     assert "0 of 3 trials done" in capsys.readouterr().err
@@ -257,7 +263,7 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     assert "3 of 5 trials done" in err and err.count("trial ") >= 2
     trials = (out / "trials.csv").read_text().splitlines()
     assert len(trials) == 1 + 5
-    params = [tuple(line.split(",")[5:]) for line in trials[1:]]
+    params = [tuple(line.split(",")[6:]) for line in trials[1:]]
     assert len(set(params)) == 5  # the resumed trials are new points, not the first ones again
     tuned = out / "tuned.yaml"
     text = tuned.read_text()
@@ -266,12 +272,35 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     best = min((line.split(",") for line in trials[1:]), key=lambda f: float(f[1]))
     metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
     # the trial's worst RMS is over its nominal run and its draw: the nominal run is no worse
-    assert max(metrics["rms_error_last_half"]) <= float(best[2]) * (1 + 1e-9)
+    assert max(metrics["rms_error_last_half"]) <= float(best[3]) * (1 + 1e-9)
 
 
-def test_a_bad_tuning_section_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("space, grid, message", [
+    ("    controller_node.afc.eta_f: {loguniform: [1.0, 5000.0]}\n", False, "eta_f at 5000"),
+    ("    controller_node.afc.eta_f: {loguniform: [1.0, 50.0]}\n", True, "a tuning has no grid"),
+    ("    controller_node.model_mass_scale: {uniform: [0.9, 1.1]}\n", False, "also given by study.draws"),
+    ("    controller_node.afc.eta_f: 3\n", False, "one of uniform"),
+])
+def test_a_bad_tuning_section_is_refused(tmp_path, capsys, space, grid, message):
     from afc_ros.tune import main as tune_main
 
-    path = _study(tmp_path, extra="tune:\n  space:\n    controller_node.afc.eta_f: {loguniform: [1.0, 5000.0]}\n")
+    path = _study(tmp_path, grid=grid, extra="tune:\n  space:\n" + space)
     assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2
-    assert "eta_f at 5000" in capsys.readouterr().err
+    assert message in capsys.readouterr().err
+
+
+def test_the_tool_refuses_what_it_cannot_do_in_one_line(tmp_path, capsys):
+    study = _study(tmp_path, runs=1, laws=("ct",))
+    assert study_main([str(study), "--out", str(tmp_path / "empty"), "--report"]) == 2  # nothing to report
+    assert study_main([str(study), "--out", str(tmp_path / "x"), "--runs", "0"]) == 2
+    assert study_main([str(study), "--out", str(tmp_path / "x"), "--export", "afc-0-1"]) == 2  # not an id
+    assert study_main([str(study), "--out", str(tmp_path / "x"), "--export", "afc-g0-d0"]) == 2  # not a law of it
+    err = capsys.readouterr().err
+    assert err.count("error:") == 4 and "Traceback" not in err
+    out = tmp_path / "out"
+    assert study_main([str(study), "--out", str(out)]) == 0
+    other = _study(tmp_path, name="other", runs=1, laws=("ct",), extra="  tracking_bound: 0.02\n")
+    assert study_main([str(other), "--out", str(out), "--export", "ct-g0-d0"]) == 2  # its figures are not this run's
+    assert "holds the results of another study" in capsys.readouterr().err
+    assert study_main([str(study), "--out", str(out), "--export", "ct-g1-d7"]) == 0  # planned, not run yet
+    assert "is not in" in capsys.readouterr().err

@@ -49,12 +49,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             status = _run(study, args)
             if status:
                 return status
+        from .report import write_report
+
+        print(f"report: {write_report(args.out)}")
     except StudyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from .report import write_report
-
-    print(f"report: {write_report(args.out)}")
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -62,8 +65,10 @@ def _export(study, out: Path, run_id: str) -> int:
     from .export import export_run
     from .store import lookup
 
-    row = lookup(out, run_id) if (out / "results.sqlite").exists() else None
+    row = lookup(out, run_id, study) if (out / "results.sqlite").exists() else None
     path = export_run(study, run_id, out, row)
+    if row is None:
+        print(f"note: {run_id} is not in {out / 'results.sqlite'}: the file has no measured figures", file=sys.stderr)
     print(f"{path}\n  python -m afc_ros.sim {path} --duration {study.duration:g}")
     return 0
 
@@ -94,6 +99,9 @@ def _run(study, args) -> int:
         with engine.connect(args.workers, args.scheduler) as client:
             workers = max(len(client.scheduler_info()["workers"]), 1)
             errors = engine.run_batches(client, study, engine.batches(todo, workers, args.batch), on_rows)
+    except (OSError, TimeoutError) as exc:  # the scheduler cannot be reached
+        raise StudyError(f"--scheduler {args.scheduler}: cannot connect: {exc}" if args.scheduler else
+                         f"cannot start the local cluster: {exc}") from None
     except KeyboardInterrupt:
         progress.close()
         print(f"interrupted: {progress.done} of {len(keys)} runs stored in {store.path}; run the same command "

@@ -32,20 +32,16 @@ def batches(keys: Sequence[RunKey], workers: int, largest: int = 8) -> List[List
 
 
 class PrepareKernels(WorkerPlugin):
-    """Dask worker plugin: compile or load the numba kernels when the worker starts, and keep
-    numpy's own thread pools to one thread (one run per worker process is the parallelism)."""
+    """Dask worker plugin: compile or load the numba kernels when the worker joins, once, not
+    at its first run. (One run per single-threaded worker process is the parallelism; the
+    nanny keeps numpy's own thread pools at one thread.)"""
 
     name = "afc_ros-prepare-kernels"
 
     def setup(self, worker: object) -> None:
-        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-            os.environ.setdefault(var, "1")
         from ..core import compiled
 
         compiled.ready()
-
-    def teardown(self, worker: object) -> None:
-        """Nothing to release."""
 
 
 @contextmanager

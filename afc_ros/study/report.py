@@ -7,8 +7,8 @@
   diverged are counted in the labels: they have no last half); ``histograms.png``;
 * the worst runs of each law with their draws, ready for ``--export``;
 * a gain study (a grid): ``map_<law>.png``, the median worst-joint error over the (one or)
-  two ``map`` factors (one panel per option of the other grid factors), cells where a run
-  diverged marked.
+  two ``map`` factors (one panel per combination of the other grid factors' options, the
+  first six), cells where a run diverged marked.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import matplotlib.ticker as ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .store import read_rows  # noqa: E402
@@ -75,6 +76,8 @@ def write_report(out_dir: Path) -> Path:
     by_law = {law: [r for r in rows if r["law"] == law] for law in laws}
     summary = {law: _law_summary(rs, joints) for law, rs in by_law.items() if rs}
     (out_dir / "summary.json").write_text(json.dumps({"study": facts.get("path"), "laws": summary}, indent=2) + "\n")
+    for old in (*out_dir.glob("map_*.png"), out_dir / "errors.png", out_dir / "histograms.png"):
+        old.unlink(missing_ok=True)  # an earlier report's: this one may draw fewer
     figures = []
     if any(r["worst_rms_error_last_half"] is not None for r in rows):
         figures += [_box_plots(by_law, joints, out_dir / "errors.png", facts.get("name", "")),
@@ -92,7 +95,7 @@ def write_report(out_dir: Path) -> Path:
         lines.append(f"| {law} | {s['runs']} | {s['tracked']} ({100 * s['tracked_fraction']:.1f} %) | "
                      f"{s['diverged']} | {s['refused']} | {_g(s['worst_rms_error_last_half_median'])} | "
                      f"{_g(s['worst_rms_error_last_half_p90'])} | {_g(s['worst_rms_error_last_half_max'])} | "
-                     f"{_g(s['max_effort_median'])} |")
+                     f"{_g(s['max_effort_median'], 4)} |")
     lines += ["", "## Worst runs", "",
               "Reproduce one with `python -m afc_ros.study STUDY --out DIR --export RUN_ID`, then "
               "`python -m afc_ros.sim DIR/exported/RUN_ID.yaml`.", ""]
@@ -101,7 +104,8 @@ def write_report(out_dir: Path) -> Path:
         lines.append(f"{law}:")
         for r in sorted(rs, key=_badness, reverse=True)[:WORST]:
             what = (f"refused: {r['error']}" if r.get("error") else r["message"] if r["diverged"]
-                    else f"worst last-half RMS {_g(r['worst_rms_error_last_half'])} rad, max |u| {_g(r['max_effort'])}")
+                    else f"worst last-half RMS {_g(r['worst_rms_error_last_half'])} rad, max |u| "
+                    f"{_g(r['max_effort'], 4)} N m")
             factors = ", ".join(f"{c[len('factor:'):]} = {_cell(r[c])}" for c in factor_names)
             lines.append(f"- `{r['run_id']}` (draw {r['draw']}, seed {r['seed']}): {what}; {factors}")
         lines.append("")
@@ -112,10 +116,10 @@ def write_report(out_dir: Path) -> Path:
     return path
 
 
-def _g(v: Any) -> str:
+def _g(v: Any, digits: int = 3) -> str:
     if v is None:
         return "-"
-    return f"{v:.3g}" if isinstance(v, float) else str(v)
+    return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
 
 def _cell(v: Any) -> str:
@@ -132,9 +136,19 @@ def _finite_column(rows: Sequence[Mapping[str, Any]], column: str) -> np.ndarray
     return np.array([r[column] for r in rows if r[column] is not None and r[column] > 0.0])
 
 
+def _panels(n: int, height: float):
+    """A figure of ``n`` panels, at most three per row (six joints stay readable)."""
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols + 0.8, height * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, axes.flat[:n]
+
+
 def _box_plots(by_law: Mapping[str, list], joints: Sequence[str], path: Path, title: str) -> Path:
-    fig, axes = plt.subplots(1, len(joints), figsize=(4.0 * len(joints) + 1.0, 4.2), squeeze=False)
-    for ax, joint in zip(axes[0], joints):
+    fig, axes = _panels(len(joints), 4.2)
+    for ax, joint in zip(axes, joints):
         data, labels = [], []
         for law, rows in by_law.items():
             values = _finite_column(rows, f"rms_error_last_half:{joint}")
@@ -155,8 +169,8 @@ def _box_plots(by_law: Mapping[str, list], joints: Sequence[str], path: Path, ti
 
 
 def _histograms(by_law: Mapping[str, list], joints: Sequence[str], path: Path, title: str) -> Path:
-    fig, axes = plt.subplots(1, len(joints), figsize=(4.0 * len(joints) + 1.0, 3.8), squeeze=False)
-    for ax, joint in zip(axes[0], joints):
+    fig, axes = _panels(len(joints), 3.8)
+    for ax, joint in zip(axes, joints):
         columns = {law: _finite_column(rows, f"rms_error_last_half:{joint}") for law, rows in by_law.items()}
         every = np.concatenate([v for v in columns.values() if v.size]) if any(v.size for v in columns.values()) \
             else np.array([1e-3])
@@ -165,6 +179,8 @@ def _histograms(by_law: Mapping[str, list], joints: Sequence[str], path: Path, t
             if values.size:
                 ax.hist(values, bins=bins, alpha=0.5, label=law)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(ticker.NullFormatter())  # the decades only: minor labels overlap
+        ax.yaxis.set_major_locator(ticker.MaxNLocator(integer=True))
         ax.set_xlabel("RMS e over the last half [rad]")
         ax.set_ylabel("runs")
         ax.set_title(joint)
@@ -174,6 +190,14 @@ def _histograms(by_law: Mapping[str, list], joints: Sequence[str], path: Path, t
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _ink(image, value: float) -> str:
+    """Black on the colour map's light half (and on grey), white on its dark half."""
+    if not math.isfinite(value):
+        return "black"
+    r, g, b, _ = image.cmap(image.norm(math.log10(value)))
+    return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
 
 
 def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mapping[str, Any]],
@@ -213,8 +237,7 @@ def _gain_map(rows: Sequence[Mapping[str, Any]], law: str, grid: Sequence[Mappin
                     f"{value[iy, ix]:.2g}" if math.isfinite(value[iy, ix]) else "")
                 if 0 < lost[iy, ix] < count[iy, ix]:
                     text += f"\n× {lost[iy, ix]}/{count[iy, ix]} diverged"
-                ax.text(ix, iy, text, ha="center", va="center", fontsize=7, color="white" if
-                        math.isfinite(value[iy, ix]) else "black")
+                ax.text(ix, iy, text, ha="center", va="center", fontsize=7, color=_ink(image, value[iy, ix]))
         ax.set_xticks(range(len(xs)), xs, rotation=30, ha="right", fontsize=8)
         ax.set_yticks(range(len(ys)), ys, fontsize=8)
         ax.set_xlabel(x_name)

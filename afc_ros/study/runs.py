@@ -10,7 +10,7 @@ import json
 import math
 import os
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -23,10 +23,10 @@ from ..core.simulate import SimResult, simulate
 from .spec import RunKey, Study, base_scenario
 
 
-def scenario_for(study: Study, key: RunKey) -> Scenario:
-    """The base scenario with the run's changes, validated."""
+def scenario_for(study: Study, changes: Mapping[str, Mapping[str, Any]]) -> Scenario:
+    """The base scenario with a run's changes (Study.run), validated."""
     scenario = base_scenario(study)
-    for node, params in study.changes(key).items():
+    for node, params in changes.items():
         if params:
             scenario = scenario.with_params(node, params)
     return scenario
@@ -92,19 +92,20 @@ def _finite(v: float) -> Optional[float]:
 def execute(study: Study, keys: Sequence[RunKey]) -> List[Dict[str, Any]]:
     """Run ``keys`` (a batch, one task of the engine) and return one row each: its id, law,
     grid point, draw, the study seed, the factor values and the metrics.  A run whose drawn
-    values a rule refuses is a row with that message and no metrics (it would refuse again)."""
+    values a rule refuses is a row with that message and no metrics (it would refuse again);
+    anything else fails the batch (a bug is not a result)."""
     rows = []
     worker = f"{os.uname().nodename}:{os.getpid()}"
     for key in keys:
+        values, changes = study.run(key)
         row: Dict[str, Any] = {"run_id": key.run_id, "law": key.law, "grid": key.grid, "draw": key.draw,
-                               "seed": study.seed, **{f"factor:{k}": _cell(v)
-                                                      for k, v in study.factor_values(key).items()}}
+                               "seed": study.seed, **{f"factor:{k}": _cell(v) for k, v in values.items()}}
         start = time.perf_counter()
         try:
-            scenario = scenario_for(study, key)
+            scenario = scenario_for(study, changes)
             result = simulate_run(scenario, key.law, study.duration)
             row.update(row_of(study, result, scenario.plant.joint_names))
-        except (ParameterError, ValueError) as exc:
+        except ParameterError as exc:
             row.update({"error": str(exc), "diverged": None, "tracked": 0,
                         "wall_time_s": time.perf_counter() - start})
         row["worker"] = worker

@@ -30,6 +30,7 @@ import itertools
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -155,7 +156,7 @@ class Study:
     text: str = field(default="", repr=False)  # the study file as read
     scenario_text: str = field(default="", repr=False)
 
-    @property
+    @cached_property
     def grid_points(self) -> List[Tuple[int, ...]]:
         """Each grid point as its option index per factor (itertools.product order)."""
         return list(itertools.product(*(range(len(f.options)) for f in self.grid)))
@@ -176,34 +177,40 @@ class Study:
 
     def factor_values(self, key: RunKey) -> Dict[str, Any]:
         """The run's factor values by column name: a grid factor's option label, a draw's value."""
-        point = self.grid_points[key.grid]
-        out: Dict[str, Any] = {f.name: f.options[i][0] for f, i in zip(self.grid, point)}
-        out.update(self._drawn(key.draw))
-        return out
+        return self.run(key)[0]
 
     def changes(self, key: RunKey) -> Changes:
-        """What the run changes in the base scenario, per node: the fixed values, the grid
-        point's, the draw's, and controller_type = the law."""
+        """What the run changes in the base scenario, per node."""
+        return self.run(key)[1]
+
+    def run(self, key: RunKey) -> Tuple[Dict[str, Any], Changes]:
+        """The run's factor values (by column name: a grid option's label, a draw's value) and
+        what it changes in the base scenario, per node: the fixed values, the grid point's,
+        the draw's, and controller_type = the law (each parameter is in one place only)."""
+        point = self.grid_points[key.grid]
+        drawn = self._draw(key.draw)
+        values: Dict[str, Any] = {f.name: f.options[i][0] for f, i in zip(self.grid, point)}
+        values.update(drawn)
         out: Changes = {node: {} for node in NODES}
         for node, param, value in self.fixed:
             out[node][param] = value
-        for f, i in zip(self.grid, self.grid_points[key.grid]):
+        for f, i in zip(self.grid, point):
             for node, param, value in f.options[i][1]:
                 out[node][param] = value
-        drawn = self._drawn(key.draw)
         for f in self.draws:
             out[f.node][f.param] = drawn[f.name]
         out["controller_node"]["controller_type"] = key.law
-        return out
+        return values, out
 
-    def _drawn(self, draw: int) -> Dict[str, Any]:
+    def _draw(self, draw: int) -> Dict[str, Any]:
+        """Draw ``draw``'s values by factor name, from its own generator."""
         rng = np.random.default_rng([self.seed, draw])
         base = _base_values(self)
         return {f.name: f.draw(rng, base[f.node][f.param]) for f in self.draws}
 
 
 _SCENARIOS: Dict[str, Tuple[str, Scenario]] = {}  # path -> (its text, the scenario), per process
-_BASES: Dict[Tuple[str, Tuple], Dict[str, Dict[str, Any]]] = {}
+_BASES: Dict[Tuple[str, str, Tuple], Dict[str, Dict[str, Any]]] = {}
 
 
 def base_scenario(study: "Study") -> Scenario:
@@ -221,7 +228,7 @@ def base_scenario(study: "Study") -> Scenario:
 
 def _base_values(study: "Study") -> Dict[str, Dict[str, Any]]:
     """The validated values of the base scenario with the fixed changes (once per process)."""
-    key = (study.scenario, study.fixed)
+    key = (study.scenario, study.scenario_text, study.fixed)
     if key not in _BASES:
         values = {node: dict(base_scenario(study).values[node]) for node in NODES}
         for node, param, value in study.fixed:
@@ -234,22 +241,48 @@ _TOP = {"scenario", "laws", "duration", "seed", "runs", "set", "grid", "draws", 
         "settling_tolerance", "map", "name"}
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the last)."""
+
+
+def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> Dict[Any, Any]:
+    keys = [loader.construct_object(k, deep=deep) for k, _ in node.value]
+    twice = sorted({str(k) for k in keys if keys.count(k) > 1})
+    if twice:
+        raise yaml.constructor.ConstructorError(None, None, f"key(s) given twice: {', '.join(twice)}",
+                                                node.start_mark)
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+
+
+def read_study_file(path: Path) -> Tuple[str, Dict[str, Any]]:
+    """The text and the document of a study file; StudyError naming the file."""
+    try:
+        text = path.read_text()
+        doc = yaml.load(text, Loader=_UniqueKeyLoader)
+    except OSError as exc:
+        raise StudyError(f"{path}: cannot read the study: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        raise StudyError(f"{path}:{where}: not a valid study file: {getattr(exc, 'problem', None) or exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("study"), dict):
+        raise StudyError(f"{path}: expected a mapping 'study:' (doc/studies.md)")
+    if set(doc) - {"study", "tune"}:
+        raise StudyError(f"{path}: unknown top-level key(s) {sorted(set(doc) - {'study', 'tune'})}: a study file has "
+                         "study: (and tune: for afc_ros.tune)")
+    return text, doc
+
+
 def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Optional[Sequence[str]] = None) -> Study:
     """Read and check a study file: every key known, every factor naming a parameter of a
     node, every grid option and both ends of every draw accepted by the scenario's rules
     (so that a bad factor is refused now, not in run 4 711).  ``scenario`` and ``laws``
     replace the file's (the same draws over other settings, or for fewer laws)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-        doc = yaml.safe_load(text)
-    except (OSError, yaml.YAMLError) as exc:
-        raise StudyError(f"{path}: cannot read the study: {exc}") from None
-    if not isinstance(doc, dict) or not isinstance(doc.get("study"), dict):
-        raise StudyError(f"{path}: expected a mapping 'study:' (doc/studies.md)")
-    if set(doc) - {"study", "tune"}:
-        raise StudyError(f"{path}: unknown top-level key(s) {sorted(set(doc) - {'study', 'tune'})}: a study file has "
-                         "study: (and tune: for afc_ros.tune)")
+    text, doc = read_study_file(path)
     s = doc["study"]
     where = f"{path}: study"
     unknown = set(s) - _TOP
@@ -263,20 +296,29 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Op
         read_params_file(scenario)
     except (OSError, ParameterError) as exc:
         raise StudyError(f"{where}.scenario: {exc}") from None
-    laws = tuple(laws if laws is not None else s.get("laws", ("afc",)))
+    given = laws if laws is not None else s.get("laws", ["afc"])
+    laws_key = "--laws" if laws is not None else f"{where}.laws"
+    if not isinstance(given, (list, tuple)):
+        raise StudyError(f"{laws_key}: a list of laws, e.g. [afc, pd, ct], got {given!r}")
+    laws = tuple(given)
     bad = [law for law in laws if law not in LAW_NAMES]
     if not laws or bad or len(set(laws)) != len(laws):
-        raise StudyError(f"{where}.laws: distinct laws of {', '.join(LAW_NAMES)}, got {list(laws)}")
+        raise StudyError(f"{laws_key}: distinct laws of {', '.join(LAW_NAMES)}, got {list(laws)}")
+    for key in ("set", "grid", "draws"):
+        if not isinstance(s.get(key) or {}, dict):
+            raise StudyError(f"{where}.{key}: a mapping of NODE.PARAMETER (or a grid's name) to its values, "
+                             f"got {s[key]!r}")
     duration = _number(s.get("duration", 20.0), f"{where}.duration", low=1e-3, high=1e5)
     seed = _integer(s.get("seed", 0), f"{where}.seed", 0, 2**63 - 1)
     runs = _integer(s.get("runs", 1), f"{where}.runs", 1, 10**7)
     fixed = tuple(_setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
     grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}") for k, v in (s.get("grid") or {}).items())
     draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
-    names = [f.name for f in grid] + [f.name for f in draws]
-    if len(set(names)) != len(names):
-        raise StudyError(f"{where}: a factor appears twice: {names}")
-    axes = tuple(s.get("map", [f.name for f in grid[:2]]))
+    _check_each_parameter_once(fixed, grid, draws, where)
+    axes = s.get("map", [f.name for f in grid[:2]])
+    if not isinstance(axes, list):
+        raise StudyError(f"{where}.map: a list of one or two grid factors, got {axes!r}")
+    axes = tuple(axes)
     if len(axes) > 2 or len(set(axes)) != len(axes) or any(a not in [f.name for f in grid] for a in axes):
         raise StudyError(f"{where}.map: one or two grid factors, got {list(axes)}")
     study = Study(
@@ -324,7 +366,10 @@ def _grid_factor(name: str, spec: Any, where: str) -> GridFactor:
     """``node.param: [values]``, or ``label: {option: {node.param: value, ...}}``."""
     if isinstance(spec, list) and spec:
         node, param = parse_parameter(name, where)
-        return GridFactor(str(name), tuple((_label(v), ((node, param, _value(v)),)) for v in spec))
+        labels = [_label(v) for v in spec]
+        if len(set(labels)) != len(labels):
+            raise StudyError(f"{where}: a value given twice: {labels}")
+        return GridFactor(str(name), tuple((label, ((node, param, _value(v)),)) for label, v in zip(labels, spec)))
     if isinstance(spec, dict) and spec and all(isinstance(o, dict) and o for o in spec.values()):
         options = tuple((str(label), tuple(_setting(k, v, f"{where}.{label}") for k, v in option.items()))
                         for label, option in spec.items())
@@ -369,6 +414,32 @@ def _draw_factor(name: str, spec: Any, where: str) -> DrawFactor:
     return DrawFactor(str(name), node, param, kind, tuple(_value(a) for a in args), relative, per_joint)
 
 
+def _check_each_parameter_once(fixed: Tuple[Tuple[str, str, Any], ...], grid: Tuple[GridFactor, ...],
+                               draws: Tuple[DrawFactor, ...], where: str) -> None:
+    """Each parameter in one place only (set, one grid factor, or one draw): a second place
+    would silently win over the first. controller_type is the study's laws."""
+    owner: Dict[Tuple[str, str], str] = {}
+
+    def claim(node: str, param: str, what: str) -> None:
+        if param == "controller_type":
+            raise StudyError(f"{what}: {node}.controller_type is set by the study's laws")
+        if (node, param) in owner and owner[(node, param)] != what:
+            raise StudyError(f"{what}: {node}.{param} is also given by {owner[(node, param)]}; give it in one place")
+        owner[(node, param)] = what
+
+    for node, param, _ in fixed:
+        claim(node, param, f"{where}.set")
+    for f in grid:
+        for _, settings in f.options:
+            for node, param, _ in settings:
+                claim(node, param, f"{where}.grid.{f.name}")
+    for f in draws:
+        claim(f.node, f.param, f"{where}.draws.{f.name}")
+    names = [f.name for f in grid] + [f.name for f in draws]
+    if len(set(names)) != len(names):
+        raise StudyError(f"{where}: a factor appears twice: {names}")
+
+
 def _check_against_the_scenario(study: Study, where: str) -> None:
     """Every fixed value, grid option and the extremes of each draw, through the scenario's
     own validation (Scenario.with_params), with the laws' builders' rules."""
@@ -391,6 +462,9 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
     for f in study.draws:
         if f.param not in values[f.node]:
             raise StudyError(f"{where}.draws.{f.name}: {f.node} has no parameter '{f.param}'")
+        if f.per_joint and not isinstance(values[f.node][f.param], (tuple, list)):
+            raise StudyError(f"{where}.draws.{f.name}: per_joint is for a per-joint parameter; {f.node}.{f.param} "
+                             "is one value")
         for end in _extremes(f):
             changes = {node: dict(v) for node, v in fixed.items()}
             changes[f.node][f.param] = _at(f, end, values[f.node][f.param])
@@ -406,11 +480,14 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
 
 
 def _extremes(f: DrawFactor) -> Sequence[Any]:
+    """The values a draw reaches at its ends, of the type it draws (integers: int, else float)."""
     if f.distribution == "choice":
         return f.args
+    if f.distribution == "integers":
+        return tuple(int(a) for a in f.args)
     if f.distribution == "normal":
         return (f.args[0] - 4.0 * f.args[1], f.args[0] + 4.0 * f.args[1])  # ±4σ: 1 in 15 787 draws beyond
-    return f.args
+    return tuple(float(a) for a in f.args)
 
 
 def _at(f: DrawFactor, value: Any, base: Any) -> Any:

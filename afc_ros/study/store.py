@@ -10,7 +10,7 @@ file per batch and a compaction.  SQLite is in Python's standard library, and pa
 
 Tables: ``runs`` (run_id primary key, law, grid, draw, seed, ``factor:<name>`` columns, the
 metrics of afc_ros.study.runs.metric_columns, error), ``study`` (key/value: the study file,
-its fingerprint, the package's version).
+the scenario's text, their fingerprint, the laws, grid and map for the report).
 """
 
 from __future__ import annotations
@@ -34,9 +34,12 @@ class ResultStore:
     """The study's table in ``out_dir`` (created on first use); one writer: the client."""
 
     def __init__(self, out_dir: Path, study: Study, columns: Sequence[Tuple[str, str]]) -> None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         self.path = out_dir / RESULTS
-        self._db = sqlite3.connect(self.path)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            self._db = sqlite3.connect(self.path)
+        except (OSError, sqlite3.Error) as exc:
+            raise StudyError(f"--out {out_dir}: cannot hold the results: {exc}") from None
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")  # WAL: a commit survives a crash of the process
         self._db.execute("CREATE TABLE IF NOT EXISTS study (key TEXT PRIMARY KEY, value TEXT)")
@@ -69,25 +72,39 @@ class ResultStore:
             self._db.executemany(self._insert, [tuple(row.get(c) for c in self._names) for row in rows])
 
     def close(self) -> None:
+        """Close, leaving one file: the write-ahead log folded back (readers need no -wal/-shm)."""
+        self._db.execute("PRAGMA journal_mode=DELETE")
         self._db.close()
 
 
 def read_rows(out_dir: Path) -> Tuple[Dict[str, str], List[Dict[str, Any]]]:
     """(the study's facts, every row as a mapping) of the table in ``out_dir``."""
     path = out_dir / RESULTS
-    if not path.exists():
+    if not path.is_file():
         raise StudyError(f"{path}: no results yet (run the study first)")
-    db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
-        db.row_factory = sqlite3.Row
-        facts = {r["key"]: r["value"] for r in db.execute("SELECT key, value FROM study")}
-        rows = [dict(r) for r in db.execute("SELECT * FROM runs ORDER BY law, grid, draw")]
-    finally:
-        db.close()
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            db.row_factory = sqlite3.Row
+            facts = {r["key"]: r["value"] for r in db.execute("SELECT key, value FROM study")}
+            rows = [dict(r) for r in db.execute("SELECT * FROM runs ORDER BY law, grid, draw")]
+        finally:
+            db.close()
+    except sqlite3.Error as exc:
+        raise StudyError(f"{path}: not a study's results table: {exc}") from None
     return facts, rows
 
 
-def lookup(out_dir: Path, run_id: str) -> Optional[Dict[str, Any]]:
-    """One stored row, or None."""
-    _, rows = read_rows(out_dir)
-    return next((r for r in rows if r["run_id"] == run_id), None)
+def lookup(out_dir: Path, run_id: str, study: Study) -> Optional[Dict[str, Any]]:
+    """The stored row of ``run_id``, or None; StudyError if the table is another study's."""
+    db = sqlite3.connect(f"file:{out_dir / RESULTS}?mode=ro", uri=True)
+    try:
+        db.row_factory = sqlite3.Row
+        known = {r["key"]: r["value"] for r in db.execute("SELECT key, value FROM study")}
+        if known.get("fingerprint") != study.fingerprint:
+            raise StudyError(f"{out_dir / RESULTS} holds the results of another study ({known.get('path')}): its "
+                             "figures are not this run's")
+        row = db.execute("SELECT * FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+    finally:
+        db.close()
+    return dict(row) if row is not None else None
