@@ -20,6 +20,7 @@ from pathlib import Path
 
 import psutil
 import pytest
+from distributed import Client
 
 from afc_ros.study.__main__ import main as study_main
 from afc_ros.study.spec import RunKey, StudyError, load_study
@@ -180,6 +181,8 @@ def test_the_local_and_an_external_cluster_give_the_same_results(tmp_path):
         address = json.loads(info.read_text())["address"]
         procs += [subprocess.Popen([DASK, "worker", address, "--nthreads", "1", "--no-dashboard"],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(2)]
+        with Client(address, timeout="30s") as probe:  # both workers joined, as a user would check first
+            probe.wait_for_workers(2, timeout=120)
         assert study_main([str(study), "--out", str(tmp_path / "external"), "--scheduler", address]) == 0
     finally:
         for p in procs:
