@@ -70,3 +70,15 @@ def test_the_launch_description_resolves_where_launch_ros_is_installed(installed
     opaque = next(a for a in description.entities if isinstance(a, OpaqueFunction))
     nodes = opaque.execute(context)
     assert [n.node_executable for n in nodes] == ["recorder_node", "plant_node", "controller_node", "reference_node"]
+
+
+def test_the_installed_studies_load_with_their_installed_scenarios(installed):
+    """config/studies/ is installed beside config/scenarios/, where the study files' relative
+    scenario paths point (python -m afc_ros.study $(ros2 pkg prefix afc_ros)/share/...)."""
+    from afc_ros.study.spec import load_study
+
+    studies = sorted((share(installed) / "config" / "studies").glob("*.yaml"))
+    assert {p.name for p in studies} == {p.name for p in (REPO / "config" / "studies").glob("*.yaml")}
+    for path in studies:
+        study = load_study(path)
+        assert Path(study.scenario).parent == (share(installed) / "config" / "scenarios").resolve(), path
