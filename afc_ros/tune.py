@@ -39,8 +39,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from .configuration.spec import ParameterError
 from .core.simulate import ERROR_BOUND
-from .study.spec import RunKey, Study, StudyError, load_study, parse_parameter, read_study_file
+from .study.spec import (RunKey, Study, StudyError, load_study, parse_parameter, read_study_file, setting,
+                         with_changes)
 
 JOURNAL = "optuna.journal"
 
@@ -144,7 +146,7 @@ def _dimension(name: str, spec: Any, where: str) -> Dimension:
             raise StudyError(f"{where}.choice: named options, each a mapping of NODE.PARAMETER: value")
         options = {}
         for label, option in args.items():
-            options[str(label)] = tuple(_setting(k, v, f"{where}.choice.{label}") for k, v in option.items())
+            options[str(label)] = tuple(setting(k, v, f"{where}.choice.{label}") for k, v in option.items())
         return Dimension(name, kind, tuple(options), options)
     if kind not in ("uniform", "loguniform", "integers") or not isinstance(args, list) or len(args) != 2 \
             or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args) or args[0] >= args[1]:
@@ -153,11 +155,6 @@ def _dimension(name: str, spec: Any, where: str) -> Dimension:
         raise StudyError(f"{where}: loguniform bounds must be positive")
     node, param = parse_parameter(name, where)
     return Dimension(name, kind, tuple(args), {"": ((node, param, None),)})
-
-
-def _setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
-    node, param = parse_parameter(name, f"{where}.{name}")
-    return node, param, tuple(value) if isinstance(value, list) else value
 
 
 def _settings(d: Dimension, value: Any) -> Tuple[Tuple[str, str, Any], ...]:
@@ -175,14 +172,12 @@ def load_checked(study: Study, settings: Sequence[Tuple[str, str, Any]]) -> Stud
 
     base = base_scenario(study)
     fixed = _broadcast(study.fixed + tuple(settings), base)
-    scenario = base
     changes: Dict[str, Dict[str, Any]] = {}
     for node, param, value in fixed:
         changes.setdefault(node, {})[param] = value
     try:
-        for node, params in changes.items():
-            scenario = scenario.with_params(node, params)
-    except Exception as exc:  # ParameterError, or a rule across parameters
+        with_changes(base, changes)
+    except ParameterError as exc:
         raise StudyError(str(exc)) from None
     return replace(study, fixed=fixed)
 
@@ -198,11 +193,15 @@ def _broadcast(fixed: Tuple[Tuple[str, str, Any], ...], base) -> Tuple[Tuple[str
     return tuple(out)
 
 
+def trial_settings(tuning: Tuning, params: Dict[str, Any]) -> Tuple[Tuple[str, str, Any], ...]:
+    """The (node, parameter, value) a trial's values stand for."""
+    return tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
+
+
 def nominal_study(study: Study, tuning: Tuning, params: Dict[str, Any]) -> Study:
     """The base scenario itself with a trial's values (no fixed values, grid or draws): the
     run ``nominal`` judges, and what tuned.yaml holds."""
-    settings = tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
-    return replace(load_checked(replace(study, fixed=()), settings), grid=(), draws=())
+    return replace(load_checked(replace(study, fixed=()), trial_settings(tuning, params)), grid=(), draws=())
 
 
 def trial_runs(study: Study, tuning: Tuning, params: Dict[str, Any]) -> List[Tuple[Study, RunKey]]:
@@ -211,8 +210,7 @@ def trial_runs(study: Study, tuning: Tuning, params: Dict[str, Any]) -> List[Tup
     law = study.laws[0]
     runs = [(nominal_study(study, tuning, params), RunKey(law, 0, 0))] if tuning.nominal else []
     if study.draws or not tuning.nominal:
-        settings = tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
-        drawn = replace(load_checked(study, settings), grid=())
+        drawn = replace(load_checked(study, trial_settings(tuning, params)), grid=())
         runs += [(drawn, RunKey(law, 0, d)) for d in range(study.runs)]
     return runs
 

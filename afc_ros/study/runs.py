@@ -10,7 +10,7 @@ import json
 import math
 import os
 import time
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -20,16 +20,7 @@ from ..configuration.spec import ParameterError
 from ..core.compiled import run_whole, runs_whole
 from ..core.metrics import tracking_metrics
 from ..core.simulate import SimResult, simulate
-from .spec import RunKey, Study, base_scenario
-
-
-def scenario_for(study: Study, changes: Mapping[str, Mapping[str, Any]]) -> Scenario:
-    """The base scenario with a run's changes (Study.run), validated."""
-    scenario = base_scenario(study)
-    for node, params in changes.items():
-        if params:
-            scenario = scenario.with_params(node, params)
-    return scenario
+from .spec import RunKey, Study, base_scenario, with_changes
 
 
 def simulate_run(scenario: Scenario, law: str, duration: float) -> SimResult:
@@ -41,10 +32,14 @@ def simulate_run(scenario: Scenario, law: str, duration: float) -> SimResult:
     return run(plant, controller, reference, scenario.plant.x0, duration, scenario.control_period)
 
 
+#: The per-joint metrics of a row (columns ``<metric>:<joint>``).
+PER_JOINT = ("rms_error_last_half", "max_error_last_half", "rms_error", "max_effort", "settling_time")
+LAST_HALF = PER_JOINT[:3]  # empty when a run diverged: it has no last half (rms_error with them: one verdict)
+
+
 def metric_columns(joints: Sequence[str]) -> List[Tuple[str, str]]:
     """(column, SQL type) of the metrics in a row, per joint by its name."""
-    per_joint = ("rms_error_last_half", "max_error_last_half", "rms_error", "max_effort", "settling_time")
-    return ([(f"{k}:{j}", "REAL") for k in per_joint for j in joints]
+    return ([(f"{k}:{j}", "REAL") for k in PER_JOINT for j in joints]
             + [("worst_rms_error_last_half", "REAL"), ("max_effort", "REAL"), ("tracked", "INTEGER"),
                ("diverged", "INTEGER"), ("diverged_at", "REAL"), ("message", "TEXT"), ("wall_time_s", "REAL"),
                ("worker", "TEXT")])
@@ -68,7 +63,7 @@ def row_of(study: Study, result: SimResult, joints: Sequence[str]) -> Dict[str, 
     complete = not result.diverged
     e = np.abs(result.qd - result.q)
     for i, j in enumerate(joints):
-        for k in ("rms_error_last_half", "max_error_last_half", "rms_error"):
+        for k in LAST_HALF:
             row[f"{k}:{j}"] = _finite(metrics[k][i]) if complete and metrics[k] else None
         row[f"max_effort:{j}"] = _finite(metrics["max_effort"][i]) if metrics["max_effort"] else None
         row[f"settling_time:{j}"] = settling_time(result.t, e[:, i], study.settling_tolerance) if complete else None
@@ -102,7 +97,7 @@ def execute(study: Study, keys: Sequence[RunKey]) -> List[Dict[str, Any]]:
                                "seed": study.seed, **{f"factor:{k}": _cell(v) for k, v in values.items()}}
         start = time.perf_counter()
         try:
-            scenario = scenario_for(study, changes)
+            scenario = with_changes(base_scenario(study), changes)
             result = simulate_run(scenario, key.law, study.duration)
             row.update(row_of(study, result, scenario.plant.joint_names))
         except ParameterError as exc:

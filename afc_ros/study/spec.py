@@ -32,7 +32,7 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
@@ -311,7 +311,7 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Op
     duration = _number(s.get("duration", 20.0), f"{where}.duration", low=1e-3, high=1e5)
     seed = _integer(s.get("seed", 0), f"{where}.seed", 0, 2**63 - 1)
     runs = _integer(s.get("runs", 1), f"{where}.runs", 1, 10**7)
-    fixed = tuple(_setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
+    fixed = tuple(setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
     grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}") for k, v in (s.get("grid") or {}).items())
     draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
     _check_each_parameter_once(fixed, grid, draws, where)
@@ -357,7 +357,8 @@ def _value(v: Any) -> Any:
     return tuple(v) if isinstance(v, list) else v
 
 
-def _setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
+def setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
+    """(node, parameter, value) of ``NODE.PARAMETER: value`` (a list as a tuple)."""
     node, param = parse_parameter(name, f"{where}.{name}")
     return node, param, _value(value)
 
@@ -371,7 +372,7 @@ def _grid_factor(name: str, spec: Any, where: str) -> GridFactor:
             raise StudyError(f"{where}: a value given twice: {labels}")
         return GridFactor(str(name), tuple((label, ((node, param, _value(v)),)) for label, v in zip(labels, spec)))
     if isinstance(spec, dict) and spec and all(isinstance(o, dict) and o for o in spec.values()):
-        options = tuple((str(label), tuple(_setting(k, v, f"{where}.{label}") for k, v in option.items()))
+        options = tuple((str(label), tuple(setting(k, v, f"{where}.{label}") for k, v in option.items()))
                         for label, option in spec.items())
         return GridFactor(str(name), options)
     raise StudyError(f"{where}: a list of values of a parameter, or named options each a mapping of parameters")
@@ -470,13 +471,19 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
             changes[f.node][f.param] = _at(f, end, values[f.node][f.param])
             trials.append((f"{where}.draws.{f.name} at {end!r}", changes))
     for what, changes in trials:
-        scenario = base
         try:
-            for node, params in changes.items():
-                if params:
-                    scenario = scenario.with_params(node, params)
+            with_changes(base, changes)
         except ParameterError as exc:
             raise StudyError(f"{what}: {exc}") from None
+
+
+def with_changes(scenario: Scenario, changes: Mapping[str, Mapping[str, Any]]) -> Scenario:
+    """``scenario`` with ``changes`` (node -> {dotted parameter: value}), validated as a file's
+    values are (Scenario.with_params): ParameterError naming the parameter."""
+    for node, params in changes.items():
+        if params:
+            scenario = scenario.with_params(node, params)
+    return scenario
 
 
 def _extremes(f: DrawFactor) -> Sequence[Any]:
