@@ -257,10 +257,14 @@ def processes(tmp_path):
 
 class RosProbe:
     """A test's own node on a given DDS domain, in its own context and EventsExecutor (the
-    node under test runs in other processes); subclasses add their subscriptions."""
+    node under test runs in other processes); subclasses add their subscriptions.
+    ``message_info``: a SingleThreadedExecutor instead, the one that gives a callback taking
+    two arguments the MessageInfo (the writer's publication sequence number): rclpy 7.1's
+    EventsExecutor does not."""
 
-    def __init__(self, domain_id: int, name: str) -> None:
+    def __init__(self, domain_id: int, name: str, *, message_info: bool = False) -> None:
         import rclpy
+        from rclpy.executors import SingleThreadedExecutor
 
         from afc_ros.nodes.common import events_executor
 
@@ -268,7 +272,7 @@ class RosProbe:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.ctx)
-        self.executor = events_executor(context=self.ctx)
+        self.executor = (SingleThreadedExecutor if message_info else events_executor)(context=self.ctx)
         self.executor.add_node(self.node)
 
     def wait(self, done: Callable[[], bool], what: Union[str, Callable[[], str]],

@@ -25,10 +25,11 @@ SIM = ("-p", "use_sim_time:=true")
 
 
 class Timeline(RosProbe):
-    """Every state in arrival order (a restart repeats stamps), and the latest diagnostics."""
+    """Every state in arrival order (a restart repeats stamps) with the plant writer's
+    publication sequence number, and the latest diagnostics."""
 
     def __init__(self, domain_id: int) -> None:
-        super().__init__(domain_id, "fault_watcher")
+        super().__init__(domain_id, "fault_watcher", message_info=True)
         self.states: list = []
         self.diagnostics: dict = {}
         self.sub = self.node.create_subscription(JointState, "/joint_states", self._on_state, qos.inbound(qos.STATE))
@@ -39,12 +40,12 @@ class Timeline(RosProbe):
         self.node.create_subscription(Float64MultiArray, "/controller_node/state", self._on_internals,
                                       qos.inbound(qos.STATE))
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, msg: JointState, info: dict) -> None:
         try:
             t_ns, x = joint_state_to_x(msg, ["joint1", "joint2"])
         except Rejected:
             return
-        self.states.append((t_ns, x))
+        self.states.append((t_ns, x, info["publication_sequence_number"]))
 
     def _on_internals(self, msg: Float64MultiArray) -> None:
         self.theta_f.append((len(self.states), LabelledArray.parse(msg)["theta_f_norm"]))
@@ -72,6 +73,22 @@ def timeline(domain):
     t = Timeline(int(domain["ROS_DOMAIN_ID"]))
     yield t
     t.close()
+
+
+def by_writer(states) -> list:
+    """``states`` (in arrival order) cut where the sequence number falls: one list per plant
+    process (a restarted plant's writer counts from 1 again)."""
+    cuts = [i for i in range(1, len(states)) if states[i][2] <= states[i - 1][2]]
+    return [states[a:b] for a, b in zip([0, *cuts], [*cuts, len(states)])]
+
+
+def skipped_ticks(states) -> list:
+    """Where the plant's stamps skipped a tick: consecutive states received whose stamps are
+    further apart than one 1 ms tick per sample the plant's writer published in between (its
+    sequence numbers).  A state the watcher missed (on a loaded machine, without priority, in
+    real time) is no gap here: its number is skipped too.  A re-sent state repeats its stamp."""
+    return [(a[0], b[0]) for a, b in zip(states, states[1:])
+            if not 0 <= b[0] - a[0] <= (b[2] - a[2]) * 1_000_000]
 
 
 def error(states) -> np.ndarray:
@@ -102,13 +119,14 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     timeline.wait(lambda: timeline.latest() >= 1_000_000_000 and timeline.theta_f,
                   lambda: "the first run reaching t = 1 s with the controller's ~/state heard\n"
                           + processes.output("plant_node"))
-    first = list(timeline.states)
     assert processes.stop_one("plant_node", signal.SIGKILL) == -signal.SIGKILL
     processes.start(domain, "plant_node", *plant)
-    restarted = lambda: [s for s in timeline.states[len(first):]]
-    timeline.wait(lambda: len(restarted()) > 0,
+    # the old plant's last states can still arrive after the kill: the new plant is the new writer
+    timeline.wait(lambda: len(by_writer(timeline.states)) > 1,
                   lambda: "a state of the restarted plant\n" + processes.output("controller_node")
                           + processes.output("reference_node"))
+    first = by_writer(timeline.states)[0]
+    restarted = lambda: timeline.states[len(first):]
     # The watcher may match the new plant after its first states (discovery again), so the new
     # run is checked from the first state seen, over 0.8 s, against the same window of the first.
     seen = restarted()[0][0]
@@ -116,8 +134,10 @@ def test_plant_restart_time_jumps_back_and_the_loop_resumes_learned(domain, proc
     timeline.wait(lambda: restarted()[-1][0] >= end,
                   lambda: f"the restarted run reaching t = {end / 1e9:g} s\n" + processes.output("controller_node"))
     second = restarted()
-    ticks = sorted({t for t, _ in second})
-    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no gap from there on
+    assert len(by_writer(second)) == 1 and not skipped_ticks(second)  # the new plant's time runs tick by tick
+    if mode == "lockstep":  # and the watcher, as the plant's recorder, saw every tick
+        ticks = sorted({s[0] for s in second})
+        assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))
     # time went back, and the controller followed it
     timeline.wait(lambda: int(timeline.diagnostics.get("/controller_node", {}).get("time jumps back", 0)) >= 1,
                   "a controller report of the time jump back")
@@ -174,7 +194,7 @@ def test_controller_restart_the_plant_waits_and_the_loop_resumes(domain, process
     timeline.wait(lambda: timeline.latest() >= stopped_at + 1_000_000_000,
                   lambda: "the loop running 1 s on with the new controller\n" + processes.output("controller_node"))
     after = [s for s in timeline.states if s[0] > stopped_at]
-    ticks = sorted({t for t, _ in after})
+    ticks = sorted({s[0] for s in after})
     assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no tick skipped
     e = error(after)
     assert np.all(np.isfinite(e)) and e[-200:].max() < 0.05  # a fresh controller learns again

@@ -67,18 +67,26 @@ def test_a_whole_run_equals_the_reference(name, kind):
 
 def test_a_diverging_run_stops_where_the_per_tick_loop_stops(paper):
     """η_f = 200 with the paper's sets diverges on case (b) (issue 21's table): the whole loop
-    and afc_ros.sim's per-tick compiled loop stop at the same tick with the same message, and
-    the reference numerics follow the same path until the last moments, where the unstable
-    loop doubles a rounding difference every few ticks (here from 1e-12 to 1e-3 in 60 ms): the
-    stop within 5 ticks, the samples equal up to 0.2 s before it."""
+    and afc_ros.sim's per-tick compiled loop stop at the same tick with the same message (one
+    compiled code, one CPU).  The reference numerics (numpy) follow the same path to 1e-9 of
+    the range while the loop is stable; once it turns unstable (here from t = 2.55 s) it
+    multiplies a rounding difference by about ten every 7 ms, so where each run crosses the
+    effort bound depends on the last bits, which depend on the processor (numba compiles for
+    the host, numpy picks SIMD paths by CPU): 1 ms apart here, 21 ms on an AVX-512 Xeon.  What
+    holds on every CPU: both diverge on the effort bound, their stops within 0.1 s (the 16
+    decades from a double's rounding to the bound take about 0.11 s), the samples equal up to
+    0.3 s before the earlier stop."""
     scenario = paper["b"].with_params("controller_node", {"afc.eta_f": 200.0})
     runs = _runs(scenario, "afc", against="compiled")
     _assert_same(runs, "eta_f 200")
     fast = runs["compiled"][0]
     assert fast.diverged and "diverged at t = " in fast.message and len(fast.t) < 20000
     slow = _runs(scenario, "afc")["reference"][0]
-    assert slow.diverged and abs(slow.stopped_at - fast.stopped_at) <= 5e-3
-    n = len(fast.t) - 200
+    for run in (slow, fast):
+        assert run.diverged and "exceeds the bound" in run.message and 2.0 < run.stopped_at < 4.0, run.message
+    assert abs(slow.stopped_at - fast.stopped_at) <= 0.1
+    n = int(np.searchsorted(fast.t, min(slow.stopped_at, fast.stopped_at) - 0.3))
+    assert n > 2000
     for key in ("x", "u"):
         a, b = getattr(slow, key)[:n], getattr(fast, key)[:n]
         assert np.abs(a - b).max() <= TOL * np.ptp(a), key

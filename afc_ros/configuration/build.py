@@ -8,6 +8,7 @@ from typing import Any, Optional, Sequence, Tuple, Union
 from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
+from ..core.interface import RobotInterface
 from ..core.plant import Plant
 from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, UrdfError, read_urdf
@@ -75,9 +76,33 @@ def build_plant(c: PlantConfig) -> Plant:
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
     cls = PLANT.cls(c.implementation) if isinstance(arm, TwoLinkArm) else Plant
     try:
-        return cls(arm, c.step_size, c.substeps, disturbance, c.payload, limit)
+        plant = cls(arm, c.step_size, c.substeps, disturbance, c.payload, limit)
     except UrdfError as exc:  # the payload's frame
         raise ParameterError(f"{c.NODE}.disturbance.payload.frame: {exc}") from None
+    return plant if c.interface is None else behind_interface(c, plant, parts)
+
+
+def behind_interface(c: PlantConfig, plant: Plant, disturbances: Sequence[Any]) -> RobotInterface:
+    """``plant`` behind the robot interface c.interface describes; the robot's compensation
+    model [I7] is the arm with its masses and inertias times compensation_mass_scale (no
+    payload), and the friction it compensates a share of is the plant's own friction models."""
+    p = c.interface
+    model = plant.nominal_arm if p.compensation_mass_scale == 1.0 else _scaled(plant.nominal_arm,
+                                                                                p.compensation_mass_scale)
+    frictions = tuple(d for d in disturbances if isinstance(d, Friction))
+    friction = frictions[0] if len(frictions) == 1 else (SumOfDisturbances(frictions) if frictions else None)
+    try:
+        return RobotInterface(plant, p, model, friction)
+    except ValueError as exc:  # the per-joint sizes
+        raise ParameterError(f"{c.NODE}.interface.{exc}") from None
+
+
+def _scaled(arm: Arm, s: float) -> Arm:
+    """``arm`` with its masses and inertias times ``s`` (a model error as declared)."""
+    if isinstance(arm, UrdfArm):
+        return arm.scaled(s)
+    return TwoLinkArm(replace(arm.params, m1=arm.params.m1 * s, me=arm.params.me * s, i1=arm.params.i1 * s,
+                              ie=arm.params.ie * s))
 
 
 def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Controller:
@@ -115,7 +140,7 @@ def model_of_the_arm(c: ControllerConfig) -> Arm:
     times model_mass_scale (the declared model error)."""
     s = c.model_mass_scale
     if not c.robot.urdf:
-        return TwoLinkArm(replace(c.model, m1=c.model.m1 * s, me=c.model.me * s, i1=c.model.i1 * s,
-                                  ie=c.model.ie * s))
-    arm = build_arm(c.robot, c.model, c.joint_names, c.NODE)
+        return _scaled(TwoLinkArm(c.model), s)
+    robot = replace(c.robot, gravity=(0.0, 0.0, 0.0)) if c.gravity_compensation else c.robot
+    arm = build_arm(robot, c.model, c.joint_names, c.NODE)
     return arm.scaled(s) if s != 1.0 else arm

@@ -31,6 +31,7 @@ import numpy as np
 from ..core.arm import ArmParams
 from ..core.controller import AfcParams
 from ..core.disturbance import Friction, SinusoidalTorque
+from ..core.interface import VELOCITY_SOURCES, InterfaceParams
 from ..core.plant import PayloadChange
 from ..core.reference import SinusoidReference
 from ..core.residual import ResidualParams
@@ -256,6 +257,45 @@ class PlantConfig:
                "frame": rule("URDF arm: the link (or frame) whose origin carries the payload; '' for the two-link arm",
                              empty=True)})
 
+    interface: Optional[InterfaceParams] = group(
+        InterfaceParams, prefix="interface", enabled="Put the arm behind a robot's interface (doc/theory.md §9; "
+        "the profiles of config/interfaces/): what the controller sees is measured, its commands act late, "
+        "rate-limited, lagged, on top of the robot's own compensation; off: the ideal interface (the paper's)",
+        rules={
+            "name": rule("The profile's name, for the reports", empty=True),
+            "position_resolution": rule("[I1] encoder resolution: rad (or m) per count, 2 pi / 2^bits; 0 = exact",
+                                        low=0.0, high=1.0),
+            "position_noise": rule("[I1] standard deviation of the measured position [rad or m]", low=0.0,
+                                   high=1.0),
+            "velocity": rule("[I2] the velocity the robot reports: true, difference (backward difference of the "
+                             "measured positions) or filtered (that, low-passed at velocity_cutoff)",
+                             choices=VELOCITY_SOURCES),
+            "velocity_noise": rule("[I2] standard deviation added to a true velocity [rad/s]", low=0.0, high=100.0),
+            "velocity_cutoff": rule("[I3] cutoff of the robot's first-order low-pass on the velocity (filtered) "
+                                    "[Hz]", low=0.0, high=1e5),
+            "latency": rule("[I4] time from a state's sample to the action of the command answering it, any value "
+                            "(1 ms: the controller's command acts one 1 kHz cycle late) [s]", low=0.0, high=1.0),
+            "latency_jitter": rule("[I4] the latency varies uniformly by +- this, never below 0, a command never "
+                                   "overtaking the one before [s]", low=0.0, high=1.0),
+            "torque_rate_limit": rule("[I5] the robot accepts a command at most this rate away from the previous "
+                                      "one (Franka: 1000); one value: every joint; 0 = none [N m/s]", low=0.0,
+                                      high=1e9, per_joint=1, broadcast=True, default=(0.0,)),
+            "actuator_lag": rule("[I6] time constant of the actuators' first-order lag; 0 = none [s]", low=0.0,
+                                 high=1.0),
+            "gravity_compensation": rule("[I7] the robot adds its own model's gravity torque to the command (UR, "
+                                         "Franka); the controller's laws then leave gravity out (its "
+                                         "interface.gravity_compensation: give both in /**)"),
+            "friction_compensation": rule("[I7] the robot adds this share of the arm's friction model (UR: about "
+                                          "0.8); 0 = none", low=0.0, high=2.0),
+            "compensation_mass_scale": positive("[I7] the robot's model: the arm's masses and inertias times "
+                                                "this (1 = exact); a payload is not in it", high=100.0),
+            "command_loss": rule("[I8] probability that a cycle's command never arrives (seeded)", low=0.0,
+                                 high=0.99),
+            "watchdog_cycles": rule("[I8] the robot stops the arm after this many consecutive cycles without a "
+                                    "command (Panda: 20); 0 = never", low=0, high=1000000),
+            "watchdog_reason": rule("[I8] how the robot reports that stop"),
+            "seed": rule("Seed of the interface's draws (noise, jitter, loss)", low=0, high=2**31 - 1)})
+
     def __post_init__(self) -> None:
         """The rules between the arm's description and the other parameters."""
         check_arm_joints(self.robot, self.joint_names)
@@ -389,6 +429,10 @@ class ControllerConfig:
                                   "[rad or m]", low=0.0, high=100.0, per_joint=1),
             "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]",
                                   low=0.0, high=1e3, per_joint=1)})
+    gravity_compensation: bool = param(
+        False, "The robot compensates gravity itself (a UR's or a Franka's torque interface; plant_node's "
+        "interface.gravity_compensation: give both in /**): the model-based laws (pd, ct, afc's nominal model) "
+        "leave gravity out of their torque", name="interface.gravity_compensation")
     model_mass_scale: float = param(
         1.0, "A declared model error of ct and pd: their model's link masses and inertias times this (1 = the exact "
         "arm, 0.8 = a model 20 % light); a payload the plant picks up is never in the model", low=0.0, high=100.0,

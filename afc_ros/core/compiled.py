@@ -253,11 +253,21 @@ class CompiledPlant(Plant):
         # a stage time may round past t + dt: samples up to two periods ahead
         return self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
 
-    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+    def step(self, t: float, x: Sequence[float], u: Sequence[float], fresh: bool = True) -> np.ndarray:
+        return self._period(t, x, u, self._cfg)
+
+    def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
+        """Plant.advance by the plant kernel, its cfg's period and sub-steps replaced."""
+        cfg = self._cfg.copy()
+        cfg[arm_kernel.P_DT], cfg[arm_kernel.P_SUBSTEPS] = dt, substeps
+        cfg[arm_kernel.P_LIMIT:arm_kernel.P_LIMIT + 2] = 0.0  # as given: the caller limited it
+        return self._period(t, x, torque, cfg)
+
+    def _period(self, t: float, x: Sequence[float], u: Sequence[float], cfg: np.ndarray) -> np.ndarray:
         noise = self.noise_until(t)
         x_next = np.empty(4)
         if not arm_kernel.plant_period(float(t), np.array(x, dtype=np.float64), float(u[0]), float(u[1]),
-                                       self._cfg, noise, x_next):
+                                       cfg, noise, x_next):
             raise not_finite(t, self.actuate(u)[0])
         return x_next
 

@@ -83,19 +83,31 @@ class Plant:
         """The torque the actuators apply for a command ``u`` (clamped), and whether it was."""
         return saturate(u, self.effort_limit)
 
-    def step(self, t: float, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
+    def sense(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The state a controller sees of the sample at ``t``: the arm's own (an ideal
+        interface; core.interface.RobotInterface models a robot's)."""
+        return x
+
+    def step(self, t: float, x: Sequence[float], u: Sequence[float], fresh: bool = True) -> np.ndarray:
         """State at ``t + step_size`` from state ``x`` at ``t`` under the constant torque the
         actuators make of ``u`` (``actuate``).  Raises SimulationDiverged rather than return
-        a state that is not finite."""
+        a state that is not finite.  ``fresh``: whether ``u`` came this cycle or is held (only
+        a robot's interface, whose watchdog counts the held ones, tells them apart)."""
         applied, _ = self.actuate(u)
-        try:
-            x_next = self.arm_at(t).step(t, x, applied, self.step_size, self.substeps, self.disturbance)
-        except OverflowError as exc:  # a float power past 1e308 raises instead of giving inf
-            raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(applied)} N m: "
-                                     f"{exc}") from exc
+        x_next = self.advance(t, x, applied, self.step_size, self.substeps)
         if not np.all(np.isfinite(x_next)):
             raise not_finite(t, applied)
         return x_next
+
+    def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
+        """``x`` from ``t`` to ``t + dt`` with ``substeps`` RK4 steps under ``torque`` held (as
+        given: no effort limit here), the disturbances at every stage, the arm model in
+        force at ``t``; one home for a period and for a robot interface's pieces of one."""
+        try:
+            return self.arm_at(t).step(t, x, torque, dt, substeps, self.disturbance)
+        except OverflowError as exc:  # a float power past 1e308 raises instead of giving inf
+            raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(torque)} N m: "
+                                     f"{exc}") from exc
 
 
 def not_finite(t: float, applied: Sequence[float]) -> SimulationDiverged:

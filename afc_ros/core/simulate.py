@@ -36,6 +36,7 @@ class SimResult:
     dqd: np.ndarray  # (N, m)
     u: np.ndarray  # (N, m) effort applied over [t_k, t_k+1) (after the plant's effort limit)
     internals: Dict[str, np.ndarray] = field(default_factory=dict)
+    seen: Optional[np.ndarray] = None  # (N, 2m) the state the controller saw, where a robot interface measured it
     diverged: bool = False
     message: str = ""
     stopped_at: Optional[float] = None  # the time of the tick that stopped a diverged run
@@ -79,7 +80,7 @@ def simulate(
     n = int(round(duration / control_period))
     m = reference.n_joints
     ts = np.array([ns_to_seconds(k * period_ns) for k in range(n)])
-    log = []  # per tick (x, reference sample, applied effort, internals); arrays at the end
+    log = []  # per tick (x, reference sample, applied effort, internals, state seen); arrays at the end
     x = np.asarray(x0, dtype=float).copy()
     diverged, message, stopped_at = False, "", None
     start = time.perf_counter()
@@ -87,9 +88,10 @@ def simulate(
         for k in range(n):
             t = float(ts[k])
             ref = reference.sample(t)
-            out = controller.update(t, x, ref)
+            seen = plant.sense(t, x)  # a robot interface's measurement (core.interface), else x itself
+            out = controller.update(t, seen, ref)
             applied, _ = plant.actuate(out.effort)  # what the plant reports, as plant_node does
-            log.append((x, ref, applied, out.internals))
+            log.append((x, ref, applied, out.internals, seen))
             reason, finite = divergence(x, applied, ref.q, error_bound, effort_bound)
             if reason:
                 diverged, message, stopped_at = True, f"diverged at t = {t:.3f} s: {reason}", t
@@ -99,6 +101,9 @@ def simulate(
                 x = plant.step(t, x, out.effort)
             except SimulationDiverged as exc:
                 diverged, message, n, stopped_at = True, f"diverged: {exc}", k + 1, t
+                break
+            if getattr(plant, "stopped", None):  # a robot interface's watchdog stopped the arm
+                diverged, message, n, stopped_at = True, f"robot stopped: {plant.stopped}", k + 1, t
                 break
     wall = time.perf_counter() - start
     log = log[:n]
@@ -116,6 +121,7 @@ def simulate(
         dqd=column(1, m, lambda r: r.dq),
         u=column(2, m),
         internals=internals,
+        seen=column(4, 2 * m) if log and log[0][4] is not log[0][0] else None,
         diverged=diverged,
         message=message,
         stopped_at=stopped_at,
