@@ -127,6 +127,9 @@ def _spans(holes: Sequence[Tuple[int, int]], step_ns: int) -> str:
         ", ..." if len(holes) > 3 else "")
 
 
+TRUTH_SUFFIX = "/ground_truth"  # plant_node's ~/ground_truth
+
+
 class BagRun:
     """The samples of one recorded run, and what its recorder said about it."""
 
@@ -137,6 +140,10 @@ class BagRun:
             self._coverage = recorded.custom_data.get("coverage")  # the recorder's, written at close
             topics = {name: t.type for name, t in recorded.topics.items()}
             self.state_topic = reader.pick_topic(topics, STATE_TYPE, "/joint_states", self.bag)
+            # behind a robot interface the states are what the robot measured; the plant's truth, if
+            # recorded, is what the metrics are of (by name only: the one JointState topic is the states)
+            self.truth_topic = next((n for n, t in topics.items() if t == STATE_TYPE and n.endswith(TRUTH_SUFFIX)),
+                                    None)
             self.reference_topic = reader.pick_topic(topics, REFERENCE_TYPE, "/reference", self.bag)
             self.internals_topic = reader.pick_topic(topics, ARRAY_TYPE, "controller_node/state", self.bag,
                                                      required=False)
@@ -144,13 +151,14 @@ class BagRun:
                                                        required=False)
             self.joints: List[str] = list(self.facts.joint_names) if self.facts else []
             self.states: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (x, effort)
+            self.truths: Dict[int, Tuple[float, ...]] = {}  # t_ns -> the simulated x (a robot interface's run)
             self.references: Dict[int, Tuple[Tuple[float, ...], Tuple[float, ...]]] = {}  # t_ns -> (q, dq)
             self.internals: Dict[int, Dict[str, float]] = {}
             self.conflicts = 0  # states whose stamp an earlier, different state had
             self.rejected: Counter = Counter()  # messages the nodes' rules refuse, per topic and reason
             self.health: Dict[str, Dict[str, str]] = {}  # status name -> its last level, message, values
             self.errors: List[Tuple[str, str]] = []  # (status name, message) each time a status entered ERROR
-            read = {self.state_topic: self._state, self.reference_topic: self._reference,
+            read = {self.state_topic: self._state, self.truth_topic: self._truth, self.reference_topic: self._reference,
                     self.internals_topic: self._internal, self.diagnostics_topic: self._diagnostics}
             for m in recorded.decoded([t for t in read if t]):
                 read[m.topic](m.msg)
@@ -175,6 +183,14 @@ class BagRun:
             self.conflicts += self.states[s.t_ns] != (s.x, s.effort)
             return
         self.states[s.t_ns] = (s.x, s.effort)
+
+    def _truth(self, msg: Any) -> None:
+        try:
+            s = joint_state_sample(msg, self._joints(msg.name))
+        except Rejected as exc:
+            self.rejected[f"ground_truth: {exc}"] += 1
+            return
+        self.truths.setdefault(s.t_ns, s.x)
 
     def _reference(self, msg: Any) -> None:
         try:
@@ -223,9 +239,11 @@ class BagRun:
         n = int(round(self.facts.duration * NS_PER_S / step)) if self.facts else None
         ticks = sorted(t // step for t in self.states if t % step == 0)
         ticks = [k for k in ticks if (k + 1) * step in self.states and k * step in self.references
-                 and (n is None or k < n)]
+                 and (n is None or k < n) and (not self.truths or k * step in self.truths)]
         m = len(self.joints)
-        x = np.array([self.states[k * step][0] for k in ticks], dtype=float).reshape(len(ticks), 2 * m)
+        measured = np.array([self.states[k * step][0] for k in ticks], dtype=float).reshape(len(ticks), 2 * m)
+        x = (np.array([self.truths[k * step] for k in ticks], dtype=float).reshape(len(ticks), 2 * m)
+             if self.truths else measured)
         u = np.array([self.states[(k + 1) * step][1] for k in ticks], dtype=float).reshape(len(ticks), m)
         qd = np.array([self.references[k * step][0] for k in ticks], dtype=float).reshape(len(ticks), m)
         dqd = np.array([self.references[k * step][1] for k in ticks], dtype=float).reshape(len(ticks), m)
@@ -242,6 +260,7 @@ class BagRun:
             diverged, message = True, "ERROR on /diagnostics: " + "; ".join(loop_errors)
         return SimResult(t=np.array([k * step / NS_PER_S for k in ticks]), x=x[:keep], qd=qd[:keep], dqd=dqd[:keep],
                          u=u[:keep], internals=self._internal_series([k * step for k in ticks]),
+                         seen=measured[:keep] if self.truths else None,
                          diverged=diverged, message=message, wall_time_s=wall_time_s)
 
     def _internal_series(self, stamps: Sequence[int]) -> Dict[str, np.ndarray]:

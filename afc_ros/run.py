@@ -147,8 +147,8 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
             arm = plant.loop
             if arm.k != watch.last_tick:
                 watch.state(arm.k, arm.x, arm.applied, reference.reference.sample(ns_to_seconds(arm.k * step_ns)).q)
-            if arm.diverged is not None and watch.stop_reason is None:
-                watch.stop_reason = f"diverged: {arm.diverged}"
+            if arm.ended is not None and watch.stop_reason is None:
+                watch.stop_reason = arm.ended
             watch.check_stall()
             if progress and time.perf_counter() - shown > 2.0:
                 shown = time.perf_counter()

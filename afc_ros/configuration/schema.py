@@ -496,7 +496,7 @@ class ReferenceConfig:
 
 #: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).
 RECORDED_TOPICS = ("joint_states", "reference", "effort_controller/commands", "controller_node/state",
-                   "/clock", "/diagnostics", "robot_description")
+                   "plant_node/ground_truth", "/clock", "/diagnostics", "robot_description")
 COMPRESSIONS = ("zstd", "lz4", "none")
 
 

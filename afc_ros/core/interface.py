@@ -106,6 +106,11 @@ class RobotInterface:
         self.rate_limited = 0  # [I5] cycles whose command the rate limit changed
         self.stopped: Optional[str] = None  # [I8] why the robot stopped the arm
 
+    @property
+    def torque(self) -> np.ndarray:
+        """[I6] the actuators' torque now (the command, past the lag)."""
+        return self._torque.copy()
+
     # ------------------------------------------------------------------ sensing
     def sense(self, t: float, x: Sequence[float]) -> np.ndarray:
         """The state the robot reports for the sample at ``t``: [I1] positions through the
@@ -200,34 +205,29 @@ class RobotInterface:
         sub-step's mean torque of the first-order response), the robot's compensation [I7]
         is held over the cycle, the total clamped to the effort limit."""
         T, h = self.step_size, self.step_size / self.substeps
-        end = t + T
         extra = self._compensation_torque(x)
         lag = self.params.actuator_lag
-        if lag > 0.0:
-            cuts = [t + i * h for i in range(1, self.substeps)]
-        else:
-            cuts = []
-        cuts = sorted(set(cuts + [a for a, _ in self._pending if t < a < end - 1e-12]))
-        start = t
-        for stop in [*cuts, end]:
-            while self._pending and self._pending[0][0] <= start + 1e-12:
+        # the pieces as offsets into the cycle, so that a whole cycle is exactly T long
+        cuts = [i * h for i in range(1, self.substeps)] if lag > 0.0 else []
+        cuts = sorted(set(cuts + [a - t for a, _ in self._pending if 1e-12 < a - t < T - 1e-12]))
+        begin = 0.0
+        for end in [*cuts, T]:
+            while self._pending and self._pending[0][0] <= t + begin + 1e-12:
                 self._active = self._pending.pop(0)[1]
             target = np.asarray(self._active, dtype=float)
-            span = stop - start
+            span = end - begin
             if lag > 0.0:  # [I6] exact mean of τ' = (target − τ)/lag over the piece
                 decay = math.exp(-span / lag)
-                mean = target + (self._torque - target) * (lag / span) * (1.0 - decay)
+                torque = target + (self._torque - target) * (lag / span) * (1.0 - decay)
                 self._torque = target + (self._torque - target) * decay
-                torque = mean
             else:
-                self._torque = target
-                torque = target
+                self._torque = torque = target
             total, _ = saturate(tuple(torque + extra), self.effort_limit)
-            n = self.substeps if lag == 0.0 and not cuts else max(1, round(span / h))
-            x = self.plant.advance(start, x, total, span, n)
+            n = self.substeps if span == T else max(1, round(span / h))
+            x = self.plant.advance(t + begin, x, total, span, n)
             if not np.all(np.isfinite(x)):
-                raise not_finite(start, total)
-            start = stop
+                raise not_finite(t + begin, total)
+            begin = end
         return x
 
     def values(self) -> dict:

@@ -12,6 +12,10 @@
   clock starts with the first command.  Commands that stopped for command_timeout give zero
   torque (on_command_timeout: zero) or hold the last one.
 * A step whose integration fails stops the plant for good at its last finite state.
+* Behind a robot's interface (core.interface.RobotInterface) the published state is what the
+  robot measures (``seen``; the simulated truth is ``x``), a real-time cycle without a fresh
+  command counts towards the robot's watchdog, and a watchdog stop ends the loop as the robot
+  reports it (``stopped``).
 """
 
 from __future__ import annotations
@@ -60,13 +64,15 @@ class PlantCounters:
 
 
 class State(NamedTuple):
-    """What to publish: the state at ``t_ns`` with the torque applied over the step that ended
-    there, after /clock = t_ns if ``clock``."""
+    """What to publish: the state at ``t_ns`` as the robot reports it, with the torque applied
+    over the step that ended there, after /clock = t_ns if ``clock``; ``truth``: the simulated
+    state where a robot interface measured ``x`` (None: ``x`` is the truth)."""
 
     t_ns: int
     x: Tuple[float, ...]
     applied: Tuple[float, ...]
     clock: bool
+    truth: Optional[Tuple[float, ...]] = None
 
 
 class PlantLoop:
@@ -76,6 +82,7 @@ class PlantLoop:
     def __init__(self, plant: Plant, x0: np.ndarray, config: PlantLoopConfig, n_joints: int, *,
                  notify: Notify = quiet) -> None:
         self.plant, self.x, self.config, self.n_joints = plant, x0, config, n_joints
+        self.seen = plant.sense(0.0, x0)  # the state the robot reports of tick k (x itself: ideal)
         self._notify = notify
         self.counters = PlantCounters()
         self.step_ns = seconds_to_ns(config.step_size)
@@ -85,6 +92,7 @@ class PlantLoop:
         self.started = False
         self.running = False  # real time: the clock runs (the node's step timer)
         self.diverged: Optional[str] = None  # why the simulation stopped for good
+        self.stopped: Optional[str] = None  # why the robot's watchdog stopped the arm, for good
         self.command: Optional[Tuple[float, ...]] = None  # real time: the latest command
         self.fresh = False  # real time: a command came since the last step
         self.awaiting = False  # real time: a tick waits for the command of the latest state
@@ -99,9 +107,17 @@ class PlantLoop:
     def t_ns(self) -> int:
         return self.k * self.step_ns
 
+    @property
+    def ended(self) -> Optional[str]:
+        """Why the loop ended for good (the simulation diverged, the robot stopped), or None."""
+        if self.diverged is not None:
+            return f"simulation diverged: {self.diverged}"
+        return f"robot stopped: {self.stopped}" if self.stopped is not None else None
+
     def _state(self, now: float, clock: bool = False) -> State:
         self._last_publish = now
-        return State(self.t_ns, tuple(self.x), self.applied, clock or self.k % self.clock_every == 0)
+        truth = None if self.seen is self.x else tuple(self.x)
+        return State(self.t_ns, tuple(self.seen), self.applied, clock or self.k % self.clock_every == 0, truth)
 
     # ------------------------------------------------------------------ start
     def start(self, now: float) -> State:
@@ -118,7 +134,7 @@ class PlantLoop:
         the next tick (or the tick waiting for it: a step now); the first one with
         wait_for_controller starts the clock (``running`` becomes true: the node starts its
         step timer)."""
-        if not self.started or self.diverged is not None:
+        if not self.started or self.ended is not None:
             self.counters.unexpected += 1
             return None
         if self.config.lockstep:
@@ -134,12 +150,13 @@ class PlantLoop:
             self._notify("first_command", OK, "first command: clock running")
         return None
 
-    def _advance(self, u: Tuple[float, ...], now: float) -> Optional[State]:
-        """One plant step from t_k under u, then the state of tick k+1."""
+    def _advance(self, u: Tuple[float, ...], now: float, fresh: bool = True) -> Optional[State]:
+        """One plant step from t_k under u (``fresh``: u came for this cycle, else it is held),
+        then the state of tick k+1."""
         self.applied, clamped = self.plant.actuate(u)
         self.counters.saturated += clamped
         try:
-            self.x = self.plant.step(ns_to_seconds(self.t_ns), self.x, u)
+            self.x = self.plant.step(ns_to_seconds(self.t_ns), self.x, u, fresh)
         except SimulationDiverged as exc:
             self.diverged = str(exc)
             self.awaiting = self.running = False
@@ -148,6 +165,12 @@ class PlantLoop:
             return None
         self.k += 1
         self._last_progress = now
+        self.seen = self.plant.sense(ns_to_seconds(self.t_ns), self.x)
+        stopped = getattr(self.plant, "stopped", None)
+        if stopped is not None:  # the robot's watchdog: the arm stands braked, the loop ends
+            self.stopped = stopped
+            self.awaiting = self.running = False
+            self._notify("robot_stopped", ERROR, f"robot stopped: {stopped}; restart plant_node")
         return self._state(now)
 
     # ------------------------------------------------------------------ real-time ticks
@@ -157,7 +180,7 @@ class PlantLoop:
         ``on_grace_over`` ends the wait).  A wait still open at this tick (an overrun) ends
         first, held; this tick then waits anew for the command of that state (two states go
         out only if commands have stopped).  Nothing before the clock runs."""
-        if self.diverged is not None or not self.running:
+        if self.ended is not None or not self.running:
             return []
         period = self.config.period_s()
         if self._last_tick is not None and period > 0.0 and now - self._last_tick > 2.0 * period:
@@ -178,16 +201,17 @@ class PlantLoop:
         return self._realtime_step(now)
 
     def _realtime_step(self, now: float) -> Optional[State]:
-        if self.diverged is not None:
+        if self.ended is not None:
             return None
-        if not self.fresh:
+        fresh = self.fresh
+        if not fresh:
             self.counters.held += 1
         self.fresh = False
         zero = (0.0,) * self.n_joints
         if self.commands_timed_out(now) and self.config.on_command_timeout == "zero":
             self.counters.timeout_steps += 1
-            return self._advance(zero, now)  # the controller is gone or silent: the actuators let go
-        return self._advance(self.command or zero, now)
+            return self._advance(zero, now, fresh=False)  # the controller is gone or silent: the actuators let go
+        return self._advance(self.command or zero, now, fresh)
 
     def commands_timed_out(self, now: float) -> bool:
         return now - self._last_command > self.config.command_timeout
@@ -196,7 +220,7 @@ class PlantLoop:
     def on_poll(self, now: float) -> Optional[State]:
         """Every few ms of wall time once started: warn about silence; re-send the state that
         waits for its command (lockstep, or real time before the clock runs)."""
-        if self.diverged is not None or not self.started:
+        if self.ended is not None or not self.started:
             return None
         if self.running:
             if self.commands_timed_out(now):
@@ -221,8 +245,8 @@ class PlantLoop:
         """(level, message) for /diagnostics, the most urgent first: diverged, ``node_warning``
         (what only the node sees: a subscriber it waits for, two command publishers), not
         started, waiting for a command, commands stopped, else running."""
-        if self.diverged is not None:
-            return ERROR, f"simulation diverged: {self.diverged}"
+        if self.ended is not None:
+            return ERROR, self.ended
         if node_warning:
             return WARN, node_warning
         if not self.started:
@@ -236,4 +260,5 @@ class PlantLoop:
 
     def values(self) -> dict:
         """Sim time, steps and the counters under their /diagnostics labels."""
-        return {"sim time [s]": ns_to_seconds(self.t_ns), "steps": self.k, **labelled(self.counters)}
+        interface = self.plant.values() if hasattr(self.plant, "values") else {}
+        return {"sim time [s]": ns_to_seconds(self.t_ns), "steps": self.k, **labelled(self.counters), **interface}

@@ -59,6 +59,11 @@ class PlantNode(Node):
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)
         self._state_out = JointStateOut(self.joints)
+        # behind a robot's interface /joint_states is what the robot measures; the simulated truth
+        # goes to ~/ground_truth, for the analysis (a real robot has none)
+        self.truth_pub = (self.create_publisher(JointState, qos.GROUND_TRUTH, qos.STATE)
+                          if c.interface is not None else None)
+        self._truth_out = JointStateOut(self.joints)
         self.clock_pub = self.create_publisher(Clock, qos.CLOCK_TOPIC, qos.CLOCK)
         self.description_pub = self.create_publisher(String, qos.ROBOT_DESCRIPTION_TOPIC, qos.ROBOT_DESCRIPTION)
         self.description_pub.publish(String(data=robot_description(c.robot, c.arm, c.NODE)))
@@ -94,7 +99,7 @@ class PlantNode(Node):
 
     def _poll(self) -> None:
         now = time.monotonic()
-        if self.loop.diverged is not None:
+        if self.loop.ended is not None:
             return
         if self.source is not None:
             note = self.source.on_graph(publisher_endpoints(self, self.cmd_sub.topic_name))
@@ -167,6 +172,8 @@ class PlantNode(Node):
             if s.clock:
                 self.clock_pub.publish(Clock(clock=ns_to_stamp(s.t_ns)))
             self.state_pub.publish(self._state_out(s.t_ns, s.x, s.applied))
+            if s.truth is not None and self.truth_pub is not None:
+                self.truth_pub.publish(self._truth_out(s.t_ns, s.truth, s.applied))
             self._acks.tick()
 
     def _start_step_timer(self) -> None:

@@ -87,6 +87,7 @@ JOINT_STATES = "joint_states"
 COMMANDS = "effort_controller/commands"
 REFERENCE_TOPIC = "reference"
 CONTROLLER_STATE = "~/state"
+GROUND_TRUTH = "~/ground_truth"  # plant_node behind a robot interface: the simulated state
 CLOCK_TOPIC = "/clock"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 ROBOT_DESCRIPTION_TOPIC = "robot_description"
@@ -98,6 +99,7 @@ PUBLISHED = {
     REFERENCE_TOPIC: ("trajectory_msgs/msg/JointTrajectory", REFERENCE),
     COMMANDS: ("std_msgs/msg/Float64MultiArray", COMMAND),
     "controller_node/state": ("std_msgs/msg/Float64MultiArray", STATE),  # the controller's ~/state
+    "plant_node/ground_truth": ("sensor_msgs/msg/JointState", STATE),  # the plant's ~/ground_truth
     CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", CLOCK),
     DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS),
     ROBOT_DESCRIPTION_TOPIC: ("std_msgs/msg/String", ROBOT_DESCRIPTION),
