@@ -368,6 +368,12 @@ AFC_RULES = {
     "theta_f_max": rule("Bound on ‖θ_f‖ (projection onto the ball, fix 6); 0 = none (paper)", low=0.0, high=1e9),
     "theta_g_max": rule("Bound on ‖θ_g‖ (projection onto the ball, fix 6); 0 = none (paper)", low=0.0, high=1e9),
     "robust": rule("Add the robust term u_r, [C11] (case a: off, case b: on)"),
+    "loop_delay": rule("[C15] the delay from a state's sample to its torque's action the robust term allows for: "
+                       "the interface's latency + half a cycle (the held command) + the velocity's own delay (half a "
+                       "cycle for encoder differences); the profiles of config/interfaces/ set it; 0 = none (the "
+                       "paper's law) [s]", low=0.0, high=1.0),
+    "delay_margin": rule("[C15] the robust term's gain times loop_delay is held at this fraction of the stability "
+                         "limit pi/2 of a delayed first-order loop", low=0.0, high=1.0, low_open=True),
 }
 
 

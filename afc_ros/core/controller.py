@@ -53,6 +53,8 @@ class AfcParams:
     theta_f_max: float = 100.0  # fix 6: ‖θ_f‖ ≤ bound, 0 = none (paper: none); ~0.4 on the paper's runs
     theta_g_max: float = 1000.0  # fix 6: ‖θ_g‖ ≤ bound, 0 = none (paper: none); ~12.5 on the paper's runs
     robust: bool = True  # [C11]: case (a) off, case (b) on
+    loop_delay: float = 0.0  # [C15] s from the sample to the torque's action the law allows for; 0 = none (paper)
+    delay_margin: float = 0.75  # [C15] the robust term's loop gain times delay, as a fraction of π/2
 
     @property
     def n_joints(self) -> int:
@@ -71,6 +73,23 @@ class AfcParams:
             # δ0 = 0 with a floor would make u_r = κΦ/(σ0‖κ‖²): discontinuous at κ = 0, it chatters.
             raise ValueError(f"delta0 ({self.delta0:g}) must be >= delta_min ({self.delta_min:g}) "
                              "with the delta floor on")
+
+
+def delay_layer(p: AfcParams, b: Sequence[float], g_hat: Sequence[Sequence[float]]) -> float:
+    """[C15] the least δ the loop delay τ_d allows: within its layer u_r is a feedback on κ of
+    slope at most (3√3/8) ‖b‖ / √(σ0 δ); through G (‖Ĝ‖_F bounds σ_max(Ĝ)) and τ_d that loop
+    is stable while slope ‖G‖ τ_d < π/2; held at delay_margin c of that,
+    δ_τ = (3√3/8 ‖b‖ ‖Ĝ‖_F τ_d / (c π/2))² / σ0.  δ is projected onto [δ_τ, ∞) each tick (a
+    floor that moves, as fix 2's δ_min is a fixed one), and adapts by [C14] from there.  0
+    without a delay (the paper's law)."""
+    if p.loop_delay <= 0.0:
+        return 0.0
+    norm_b = math.sqrt(sum(v * v for v in b))
+    norm_g = math.sqrt(sum(v * v for row in g_hat for v in row))
+    return (LAYER_SLOPE * norm_b * norm_g * p.loop_delay / (p.delay_margin * 0.5 * math.pi)) ** 2 / p.sigma0
+
+
+LAYER_SLOPE = 3.0 * math.sqrt(3.0) / 8.0  # [C15] max over κ of d/dκ of κ|κ| / (σ0 κ² + δ), times √(σ0 δ)
 
 
 #: The seed's parameters as printed (THEORY §6): shows why the fixes exist.
@@ -205,7 +224,7 @@ class AdaptiveFuzzyController:
             for xf, row, u0 in zip(p.xi_f_bar, self._xi_g_bar, u_0)
         ]
         phi = sum(abs(k) * bi for k, bi in zip(kappa, b))  # [C9]
-        delta = self.state.delta
+        delta = max(self.state.delta, delay_layer(p, b, g_hat))  # [C15]: δ projected onto [δ_τ, ∞)
         den = p.sigma0 * sum(k * k for k in kappa) + delta
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0

@@ -11,3 +11,10 @@ plant_node:
       position_resolution: 5.992112452678286e-06   # 2 pi / 2^20 rad
       velocity: difference
       latency: 0.001
+
+controller_node:
+  ros__parameters:
+    # [C15] the delay the robust term allows for: 1 ms latency + 0.5 ms (the command held over the
+    # 1 ms cycle) + 0.5 ms (a backward difference is the velocity of half a cycle ago)
+    afc:
+      loop_delay: 0.002

@@ -23,3 +23,10 @@ plant_node:
       torque_rate_limit: [1000.0]
       watchdog_cycles: 20
       watchdog_reason: communication_constraints_violation
+
+controller_node:
+  ros__parameters:
+    # [C15] the delay the robust term allows for: 1 ms latency + 0.5 ms (the command held over the
+    # 1 ms cycle) + 0.5 ms (a backward difference is the velocity of half a cycle ago)
+    afc:
+      loop_delay: 0.002

@@ -27,6 +27,10 @@ plant_node:
 controller_node:
   ros__parameters:
     control_rate: 500.0
+    # [C15] the delay the robust term allows for: 1 ms latency + 1 ms (the command held over the
+    # 2 ms cycle) + 1 ms (a backward difference is the velocity of half a cycle ago)
+    afc:
+      loop_delay: 0.003
 
 reference_node:
   ros__parameters:

@@ -29,7 +29,9 @@ from .arm import actuate
 # design scalar offsets
 C_EPS0, C_ETA_F, C_ETA_G, C_ETA_DELTA, C_SIGMA0, C_DELTA_MIN, C_DELTA_FLOOR, C_G_MIN = range(8)
 C_PROJECTION, C_THETA_F_MAX, C_THETA_G_MAX, C_ROBUST, C_DT, C_INTERNALS = range(8, 14)
-N_SCALARS = 14
+C_LOOP_DELAY, C_DELAY_MARGIN = 14, 15  # [C15]
+N_SCALARS = 16
+LAYER_SLOPE = 3.0 * math.sqrt(3.0) / 8.0  # [C15], as core.controller.LAYER_SLOPE
 
 
 def out_size(m: int) -> int:
@@ -263,6 +265,7 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
         u_0[i] = eps0 * y[i]  # [C8]
     phi = 0.0
     kk = 0.0
+    bb = 0.0
     for i in range(m):
         sg = 0.0
         for j in range(m):
@@ -270,8 +273,17 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
         b = xi_f_bar[i] + sg + abs(u_0[i])
         phi += abs(kappa[i]) * b  # [C9]
         kk += kappa[i] * kappa[i]
+        bb += b * b
     delta = state[0]
-    den = design[C_SIGMA0] * kk + delta
+    layer = 0.0
+    if design[C_LOOP_DELAY] > 0.0:  # [C15] the least δ the loop delay allows (core.controller.delay_layer)
+        gg = 0.0
+        for i in range(m * m):
+            gg += est[m + i] * est[m + i]
+        layer = (LAYER_SLOPE * math.sqrt(bb) * math.sqrt(gg) * design[C_LOOP_DELAY]
+                 / (design[C_DELAY_MARGIN] * 0.5 * math.pi)) ** 2 / design[C_SIGMA0]
+    delta = max(delta, layer)  # [C15]: δ projected onto [δ_τ, ∞)
+    den = design[C_SIGMA0] * kk + delta  # [C10]
     gain = phi / den if (design[C_ROBUST] != 0.0 and phi != 0.0) else 0.0  # [C10]; 0 when Φ = 0
     saturated = False
     for i in range(m):

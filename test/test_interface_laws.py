@@ -1,0 +1,116 @@
+"""Laws that keep tracking behind a real arm's interface (doc/theory.md §9, [C15]): the robust
+term's delay layer, the same in both numerics, and what it buys on the shipped profiles, offline
+and through ROS in lockstep (20 s, as a user's run)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.files import load_scenario
+from afc_ros.core.controller import AfcParams, delay_layer
+from afc_ros.core.metrics import tracking_metrics
+from afc_ros.core.simulate import simulate
+from afc_ros.run import run_pipeline
+from afc_ros.sim import run_offline
+
+from conftest import CONFIG, SCENARIOS
+
+PROFILES = CONFIG / "interfaces"
+
+
+def on(profile: str, scenario: str = "paper_b"):
+    return load_scenario(SCENARIOS / f"{scenario}.yaml", layers=[PROFILES / f"{profile}.yaml"])
+
+
+def last_half_rms(r) -> np.ndarray:
+    return np.array(tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"])
+
+
+def test_the_delay_layer_is_the_derived_bound():
+    """[C15] δ_τ = (3√3/8 ‖b‖ ‖Ĝ‖_F τ / (c π/2))² / σ0, and none without a delay."""
+    p = AfcParams(loop_delay=0.002, delay_margin=0.5)
+    b, g = (3.0, 4.0), ((1.0, 2.0), (2.0, 4.0))  # ‖b‖ = 5, ‖Ĝ‖_F = 5
+    expect = (3 * 3 ** 0.5 / 8 * 5 * 5 * 0.002 / (0.5 * np.pi / 2)) ** 2 / 0.068
+    assert delay_layer(p, b, g) == pytest.approx(expect, rel=1e-12)
+    assert delay_layer(replace(p, loop_delay=0.0), b, g) == 0.0
+
+
+def test_the_layer_is_the_robust_terms_slope_bound():
+    """The slope of u_r = κ|κ|b/(σ0κ² + δ) (one joint) peaks at (3√3/8) b/√(σ0 δ)."""
+    sigma0, delta, b = 0.068, 1e-3, 7.0
+    kappa = np.linspace(1e-6, 2.0, 400001)
+    u = kappa * kappa * b / (sigma0 * kappa ** 2 + delta)
+    slope = np.gradient(u, kappa).max()
+    assert slope == pytest.approx(3 * 3 ** 0.5 / 8 * b / np.sqrt(sigma0 * delta), rel=1e-4)
+
+
+def test_both_numerics_keep_the_layer_alike_over_a_whole_run():
+    """encoder_1khz (loop_delay 2 ms): the compiled law equals the reference tick by tick (both
+    behind the same Python interface), and δ never sits below the layer it reports."""
+    scenario = on("encoder_1khz")
+    runs = {}
+    for impl in ("reference", "compiled"):
+        plant = build_plant(replace(scenario.plant, implementation=impl))
+        law = build_controller(replace(scenario.controller, implementation=impl), "afc")
+        runs[impl] = simulate(plant, law, scenario.reference.shape, scenario.plant.x0, 20.0, scenario.control_period)
+    slow, fast = runs["reference"], runs["compiled"]
+    assert not slow.diverged and not fast.diverged and len(fast.t) == 20000
+    for key in ("x", "u"):
+        a, b = getattr(slow, key), getattr(fast, key)
+        assert np.abs(a - b).max() <= 1e-9 * np.ptp(a), key
+    assert np.abs(slow.internals["delta"] - fast.internals["delta"]).max() <= 1e-9 * np.ptp(slow.internals["delta"])
+    assert slow.internals["delta"].max() > 10 * scenario.controller.afc.delta_min  # the layer was in force
+
+
+@pytest.fixture(scope="module")
+def ideal_b():
+    return run_offline(load_scenario(SCENARIOS / "paper_b.yaml"), "afc", 20.0)
+
+
+def test_the_papers_gains_track_at_1khz_with_1ms_of_latency_and_encoder_velocities(ideal_b):
+    """The issue's first target: paper_b with the paper's gains, 1 kHz, 1 ms latency, velocity
+    from the differences of 20-bit positions: no divergence, last-half RMS within 2x of the
+    ideal interface's, and without [C15] the same run diverges."""
+    scenario = on("encoder_1khz")
+    r = run_offline(scenario, "afc", 20.0)
+    assert not r.diverged, r.message
+    assert np.all(last_half_rms(r) <= 2.0 * last_half_rms(ideal_b)), (last_half_rms(r), last_half_rms(ideal_b))
+    assert np.abs(r.u).max() < 2000.0  # the ideal run's peak is 1118 N m
+    literal = run_offline(scenario.with_params("controller_node", {"afc.loop_delay": 0.0}), "afc", 20.0)
+    assert literal.diverged
+
+
+def test_at_500hz_the_layer_keeps_the_papers_gains_tracking():
+    r = run_offline(on("encoder_500hz"), "afc", 20.0)
+    assert not r.diverged, r.message
+    assert np.all(last_half_rms(r) < 0.02)
+    assert run_offline(on("encoder_500hz").with_params("controller_node", {"afc.loop_delay": 0.0}),
+                       "afc", 20.0).diverged
+
+
+def test_the_tuned_gains_beat_computed_torque_at_1khz_behind_the_interface():
+    """What the README claims of paper_b_tuned on encoder_1khz: afc below the paper's exact-model
+    ct (paper_b's gains, as test_tuned compares) on both joints, behind the same interface."""
+    afc = run_offline(on("encoder_1khz", "paper_b_tuned"), "afc", 20.0)
+    ct = run_offline(on("encoder_1khz"), "ct", 20.0)
+    assert not afc.diverged and not ct.diverged
+    assert np.all(last_half_rms(afc) < last_half_rms(ct)), (last_half_rms(afc), last_half_rms(ct))
+
+
+def test_through_ros_in_lockstep_the_interfaced_run_equals_offline(tmp_path):
+    """The nodes behind encoder_1khz for 20 s: the bag's truth (~/ground_truth) and commands are
+    the offline run's sample for sample, /joint_states is what the robot measured."""
+    scenario = on("encoder_1khz")
+    offline = run_offline(scenario, "afc", 20.0)
+    ros = run_pipeline(scenario, 20.0, tmp_path / "bag").result
+    assert not ros.diverged, ros.message
+    assert len(ros.t) == len(offline.t) == 20000
+    assert np.abs(ros.x - offline.x).max() <= 1e-9
+    assert np.abs(ros.u - offline.u).max() <= 1e-9
+    assert ros.seen is not None and np.abs(ros.seen - offline.seen).max() <= 1e-9
+    res = 2 * np.pi / 2**20
+    assert np.abs(ros.seen[:, 0::2] - ros.x[:, 0::2]).max() <= res / 2 + 1e-12
