@@ -19,7 +19,7 @@ from afc_ros.configuration.files import load_scenario
 from afc_ros.core.compiled import run_whole, runs_whole
 from afc_ros.core.simulate import simulate
 
-from conftest import SCENARIOS
+from conftest import CONFIG, SCENARIOS
 
 TOL = 1e-9  # of the range over the run
 
@@ -119,3 +119,51 @@ def test_what_the_kernel_does_not_take(paper):
     assert not runs_whole(slow, law, ref)
     with pytest.raises(TypeError, match="simulate"):
         run_whole(slow, law, ref, paper["b"].plant.x0, 1.0, 1e-3)
+
+
+#: Robot interfaces over the paper's cases: the shipped profiles, and every feature at once
+#: (encoder, position and velocity noise, jitter, rate limit, lag, friction compensation).
+EVERYTHING = {"interface.enabled": True, "interface.position_resolution": 1e-5, "interface.position_noise": 2e-5,
+              "interface.velocity": "true", "interface.velocity_noise": 0.01, "interface.latency": 1.3e-3,
+              "interface.latency_jitter": 0.6e-3, "interface.torque_rate_limit": [2e5], "interface.actuator_lag": 2e-4,
+              "interface.friction_compensation": 0.8, "interface.seed": 9}
+
+
+@pytest.mark.parametrize("name, profile", [("paper_b", "encoder_1khz"), ("paper_b", "encoder_500hz"),
+                                           ("paper_b_tuned", "encoder_1khz"), ("paper_b_harsh", "everything"),
+                                           ("paper_b_harsh", "filtered")])
+@pytest.mark.parametrize("kind", ["afc", "ct"])
+def test_a_whole_run_behind_a_robot_interface_equals_the_per_tick_loop(name, profile, kind):
+    """The kernel's interface ([I1]-[I8]) is core.interface's, draw for draw: whole 20 s runs
+    equal afc_ros.sim's per-tick loop (the compiled plant and law behind the Python interface)."""
+    if profile in ("everything", "filtered"):
+        scenario = load_scenario(SCENARIOS / f"{name}.yaml").with_params("plant_node", EVERYTHING)
+        if profile == "filtered":
+            scenario = scenario.with_params("plant_node", {"interface.velocity": "filtered",
+                                                           "interface.velocity_cutoff": 150.0})
+        scenario = scenario.with_params("controller_node", {"afc.loop_delay": 0.003})
+    else:
+        scenario = load_scenario(SCENARIOS / f"{name}.yaml", layers=[CONFIG / "interfaces" / f"{profile}.yaml"])
+    runs = _runs(scenario, kind, against="compiled")
+    _assert_same(runs, (name, profile, kind))
+    fast = runs["compiled"][0]
+    assert not fast.diverged, fast.message
+    np.testing.assert_array_equal(fast.seen, runs["reference"][0].seen)
+
+
+def test_the_robots_watchdog_stops_both_alike(paper):
+    """Commands lost (seeded) until the watchdog stops the arm: the same tick, the same words."""
+    scenario = paper["b"].with_params("plant_node", {"interface.enabled": True, "interface.command_loss": 0.6,
+                                                     "interface.watchdog_cycles": 5, "interface.seed": 1})
+    runs = _runs(scenario, "pd", against="compiled")
+    _assert_same(runs, "watchdog")
+    assert runs["compiled"][0].message.startswith("robot stopped: communication_constraints_violation: 5 ")
+
+
+def test_a_used_interface_is_refused(paper):
+    scenario = paper["b"].with_params("plant_node", {"interface.enabled": True})
+    plant = build_plant(scenario.plant)
+    plant.step(0.0, scenario.plant.x0, (0.0, 0.0))
+    with pytest.raises(ValueError, match="fresh robot interface"):
+        run_whole(plant, build_controller(scenario.controller, "pd"), scenario.reference.shape, scenario.plant.x0,
+                  1.0, 1e-3)

@@ -27,6 +27,7 @@ from .kernels import arm as arm_kernel
 from .kernels import baselines as baseline_kernels
 from .kernels import loop as loop_kernel
 from .kernels import residual as residual_kernel
+from .interface import VELOCITY_SOURCES, RobotInterface
 from .plant import Plant, not_finite
 from .reference import ReferenceSample, SinusoidReference
 from .residual import ResidualFuzzyController, ResidualParams
@@ -62,8 +63,14 @@ def _warm_up() -> None:
               loop_kernel.LAW_PD: (np.zeros(4), np.zeros((4, 2)), np.zeros(1)),
               loop_kernel.LAW_CT: (np.ones(10), np.zeros((1, 1)), np.zeros(1))}
     for law, (law_design, theta, law_work) in arrays.items():
+        icfg, draws, pending = np.zeros(loop_kernel.I_SIZE), np.zeros((2, loop_kernel.N_DRAWS)), np.zeros((4, 3))
         loop_kernel.closed_loop(law, law_design, theta, law_work, np.zeros(4 * m), cfg, np.zeros((2, 2)),
-                                np.zeros(4), 1_000_000, np.ones(2), np.zeros((2, loop_kernel.N_LOG)))
+                                np.zeros(4), 1_000_000, np.ones(2), icfg, draws, pending,
+                                np.zeros((2, loop_kernel.N_LOG)))
+        icfg[loop_kernel.I_ON] = 1.0  # and behind an interface: its branches compile too
+        loop_kernel.closed_loop(law, law_design, theta, law_work, np.zeros(4 * m), cfg, np.zeros((2, 2)),
+                                np.zeros(4), 1_000_000, np.ones(2), icfg, draws, pending,
+                                np.zeros((2, loop_kernel.N_LOG)))
 
 
 def _limits(effort_limit: Optional[Sequence[float]], m: int) -> np.ndarray:
@@ -274,10 +281,33 @@ class CompiledPlant(Plant):
 
 
 def runs_whole(plant: Plant, controller: object, reference: object) -> bool:
-    """Whether :func:`run_whole` takes this loop: the compiled two-link plant, a compiled
-    two-link law (afc's full grid, pd, ct) and the sinusoid reference."""
-    return (isinstance(plant, CompiledPlant) and hasattr(controller, "loop_arrays")
+    """Whether :func:`run_whole` takes this loop: the compiled two-link plant (behind a robot
+    interface or not), a compiled two-link law (afc's full grid, pd, ct) and the sinusoid
+    reference."""
+    arm = plant.plant if isinstance(plant, RobotInterface) else plant
+    return (isinstance(arm, CompiledPlant) and hasattr(controller, "loop_arrays")
             and isinstance(reference, SinusoidReference) and reference.n_joints == 2)
+
+
+def interface_arrays(plant: Plant, n: int) -> tuple:
+    """(icfg, draws, pending) of the whole-loop kernel (layout in loop_kernel) for ``plant``:
+    a fresh RobotInterface's parameters and the numbers its streams will draw over ``n``
+    cycles, or the ideal interface's (icfg[I_ON] = 0)."""
+    k = loop_kernel
+    icfg = np.zeros(k.I_SIZE)
+    if not isinstance(plant, RobotInterface):
+        return icfg, np.zeros((1, k.N_DRAWS)), np.zeros((1, 3))
+    if plant.cycles:
+        raise ValueError("the whole-loop kernel runs a fresh robot interface: this one has stepped already")
+    p = plant.params
+    icfg[[k.I_ON, k.I_RES, k.I_PNOISE, k.I_VEL, k.I_VNOISE, k.I_ALPHA, k.I_LATENCY, k.I_JITTER, k.I_LAG,
+          k.I_FRICTION, k.I_LOSS, k.I_WATCHDOG]] = (
+        1.0, p.position_resolution, p.position_noise, VELOCITY_SOURCES.index(p.velocity), p.velocity_noise,
+        plant.alpha, p.latency, p.latency_jitter, p.actuator_lag, p.friction_compensation if plant.friction else 0.0,
+        p.command_loss, p.watchdog_cycles)
+    icfg[k.I_RATE:k.I_RATE + 2] = plant.max_change
+    rows = int(math.ceil((p.latency + p.latency_jitter) / plant.step_size)) + 3
+    return icfg, plant.draws_ahead(n), np.zeros((rows, 3))
 
 
 def run_whole(
@@ -298,14 +328,16 @@ def run_whole(
                         "reference; use core.simulate.simulate")
     period_ns = check_lockstep_periods(control_period, plant.step_size)
     n = int(round(duration / control_period))
-    noise = plant.noise_until(ns_to_seconds(n * period_ns))
+    icfg, draws, pending = interface_arrays(plant, n)
+    arm = plant.plant if isinstance(plant, RobotInterface) else plant
+    noise = arm.noise_until(ns_to_seconds(n * period_ns))
     law, design, theta, work = controller.loop_arrays()
     ref = np.array((*reference.amplitude, *reference.omega, *reference.phase, *reference.offset))
     log = np.empty((n, loop_kernel.N_LOG))
     start = time.perf_counter()
-    recorded, status = loop_kernel.closed_loop(law, design, theta, work, ref, plant.kernel_config, noise,
+    recorded, status = loop_kernel.closed_loop(law, design, theta, work, ref, arm.kernel_config, noise,
                                                np.ascontiguousarray(x0, dtype=np.float64), period_ns,
-                                               np.array((error_bound, effort_bound)), log)
+                                               np.array((error_bound, effort_bound)), icfg, draws, pending, log)
     wall = time.perf_counter() - start
     if law == loop_kernel.LAW_AFC:
         controller.loop_done()
@@ -315,6 +347,8 @@ def run_whole(
         t, row = ns_to_seconds(k * period_ns), log[k]
         if status == loop_kernel.STOP_STEP:
             message = f"diverged: {not_finite(t, tuple(row[8:10]))}"
+        elif status == loop_kernel.STOP_ROBOT:
+            message = f"robot stopped: {plant.watchdog_stop(t)}"
         else:
             reason, _ = divergence(row[0:4], row[8:10], row[4:6], error_bound, effort_bound)
             message = f"diverged at t = {t:.3f} s: {reason}"
@@ -322,8 +356,9 @@ def run_whole(
     log = log[:recorded]
     # ns_to_seconds of each tick: an exact double divided by 1e9, as Python divides the ints
     ts = np.arange(recorded, dtype=np.int64) * period_ns / 1e9
+    seen = log[:, 10:14].copy() if isinstance(plant, RobotInterface) else None
     return SimResult(t=ts, x=log[:, 0:4].copy(), qd=log[:, 4:6].copy(), dqd=log[:, 6:8].copy(),
-                     u=log[:, 8:10].copy(), diverged=status != loop_kernel.OK, message=message,
+                     u=log[:, 8:10].copy(), seen=seen, diverged=status != loop_kernel.OK, message=message,
                      stopped_at=stopped_at, wall_time_s=wall)
 
 

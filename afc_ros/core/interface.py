@@ -23,7 +23,6 @@ No rclpy import.
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from typing import Any, List, Optional, Sequence, Tuple
@@ -34,6 +33,8 @@ from .plant import Plant, not_finite
 from .safety import saturate
 
 VELOCITY_SOURCES = ("true", "difference", "filtered")
+STREAMS = ("position noise", "velocity noise", "command loss", "latency jitter")
+POSITION, VELOCITY, LOSS, JITTER = range(len(STREAMS))
 
 
 @dataclass(frozen=True)
@@ -84,12 +85,13 @@ class RobotInterface:
         rate = params.torque_rate_limit * m if len(params.torque_rate_limit) == 1 else params.torque_rate_limit
         if len(rate) != m:
             raise ValueError(f"torque_rate_limit: one value or one per joint ({m}), got {len(rate)}")
-        self._max_change = tuple(r * self.step_size for r in rate)  # [I5] per cycle
+        self.max_change = tuple(r * self.step_size for r in rate)  # [I5] per cycle
         self._compensation = compensation if params.gravity_compensation else None
-        self._friction = friction if params.friction_compensation > 0.0 else None
-        self._sense_rng = np.random.default_rng([params.seed, 0])
-        self._act_rng = np.random.default_rng([params.seed, 1])
-        self._alpha = 1.0 - math.exp(-2.0 * math.pi * params.velocity_cutoff * self.step_size)  # [I3]
+        self.friction = friction if params.friction_compensation > 0.0 else None
+        # one stream per draw, each drawn once per cycle that needs it: the whole-loop kernel
+        # takes them drawn ahead (draws_ahead), the same numbers in the same order
+        self._rng = [np.random.default_rng([params.seed, i]) for i in range(len(STREAMS))]
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * params.velocity_cutoff * self.step_size)  # [I3]
         self.reset()
 
     def reset(self) -> None:
@@ -101,6 +103,7 @@ class RobotInterface:
         self._pending: List[Tuple[float, Tuple[float, ...]]] = []  # [I4] (acts at, command), in time order
         self._active = (0.0,) * self.n_joints  # [I4] the command acting now
         self._last_act = -math.inf
+        self.cycles = 0  # cycles stepped
         self.missed = 0  # [I8] consecutive cycles without a command
         self.lost = 0  # [I8] commands lost in all
         self.rate_limited = 0  # [I5] cycles whose command the rate limit changed
@@ -121,16 +124,17 @@ class RobotInterface:
         x = np.asarray(x, dtype=float)
         q, dq = x[0::2].copy(), x[1::2].copy()
         if p.position_noise > 0.0:
-            q = q + self._sense_rng.normal(0.0, p.position_noise, self.n_joints)
+            q = q + p.position_noise * self._rng[POSITION].standard_normal(self.n_joints)
         if p.position_resolution > 0.0:
             q = np.round(q / p.position_resolution) * p.position_resolution  # [I1]
         if p.velocity == "true":
-            v = dq + self._sense_rng.normal(0.0, p.velocity_noise, self.n_joints) if p.velocity_noise > 0.0 else dq
+            v = dq + p.velocity_noise * self._rng[VELOCITY].standard_normal(self.n_joints) \
+                if p.velocity_noise > 0.0 else dq
         else:
             # [I2]: no sample before the first: the robot starts from the velocity it is at
             v = dq if self._last_q is None else (q - self._last_q) / self.step_size
             if p.velocity == "filtered":  # [I3]
-                v = v if self._velocity is None else self._velocity + self._alpha * (v - self._velocity)
+                v = v if self._velocity is None else self._velocity + self.alpha * (v - self._velocity)
                 self._velocity = v
         self._last_q = q
         out = np.empty_like(x)
@@ -149,7 +153,7 @@ class RobotInterface:
     def _rate_limited(self, u: Sequence[float]) -> Tuple[float, ...]:
         """[I5] u_acc,k = u_acc,k-1 + clip(u_k − u_acc,k-1, ±r T) per joint (r = 0: no limit)."""
         return tuple(a + max(-d, min(d, v - a)) if d > 0.0 and math.isfinite(v) else v
-                     for v, a, d in zip(u, self._accepted, self._max_change))
+                     for v, a, d in zip(u, self._accepted, self.max_change))
 
     def step(self, t: float, x: Sequence[float], u: Optional[Sequence[float]], fresh: bool = True) -> np.ndarray:
         """State at ``t + T`` from ``x`` at ``t``.  ``u``: the command answering the sample at
@@ -157,10 +161,11 @@ class RobotInterface:
         holds the previous one), which the watchdog counts [I8]; a command may also be lost
         (``command_loss``).  Raises SimulationDiverged as Plant.step does."""
         p = self.params
+        self.cycles += 1
         if self.stopped is not None:
             return self._braked(x)
         arrived = fresh and u is not None
-        if arrived and p.command_loss > 0.0 and self._act_rng.random() < p.command_loss:
+        if arrived and p.command_loss > 0.0 and self._rng[LOSS].random() < p.command_loss:
             arrived = False
             self.lost += 1
         if arrived:
@@ -170,17 +175,22 @@ class RobotInterface:
             self._accepted = accepted
             delay = p.latency
             if p.latency_jitter > 0.0:
-                delay += self._act_rng.uniform(-p.latency_jitter, p.latency_jitter)
+                delay += p.latency_jitter * (2.0 * self._rng[JITTER].random() - 1.0)
             acts = max(t + delay, self._last_act)  # [I4] a command never overtakes the one before
             self._last_act = acts
-            bisect.insort(self._pending, (acts, accepted))
+            self._pending.append((acts, accepted))  # in time order: acts never decreases
         else:
             self.missed += 1
             if p.watchdog_cycles and self.missed >= p.watchdog_cycles:
-                self.stopped = (f"{p.watchdog_reason}: {self.missed} consecutive cycles without a command "
-                                f"(the robot tolerates {p.watchdog_cycles - 1}); stopped at t = {t:.3f} s")
+                self.stopped = self.watchdog_stop(t)
                 return self._braked(x)
         return self._integrate(t, np.asarray(x, dtype=float))
+
+    def watchdog_stop(self, t: float) -> str:
+        """[I8] the robot's word for the stop at ``t``."""
+        p = self.params
+        return (f"{p.watchdog_reason}: {p.watchdog_cycles} consecutive cycles without a command (the robot "
+                f"tolerates {p.watchdog_cycles - 1}); stopped at t = {t:.3f} s")
 
     def _braked(self, x: Sequence[float]) -> np.ndarray:
         """The arm held by its brakes: where it stands, at rest."""
@@ -194,9 +204,9 @@ class RobotInterface:
         extra = np.zeros(self.n_joints)
         if self._compensation is not None:
             extra += self._compensation.gravity(x[0::2])
-        if self._friction is not None:  # the disturbance is −friction: compensating adds it back
-            extra -= self.params.friction_compensation * np.asarray(self._friction(0.0, tuple(x[0::2]),
-                                                                                   tuple(x[1::2])))
+        if self.friction is not None:  # the disturbance is −friction: compensating adds it back
+            extra -= self.params.friction_compensation * np.asarray(self.friction(0.0, tuple(x[0::2]),
+                                                                                  tuple(x[1::2])))
         return extra
 
     def _integrate(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -229,6 +239,22 @@ class RobotInterface:
                 raise not_finite(t + begin, total)
             begin = end
         return x
+
+    def draws_ahead(self, n: int) -> np.ndarray:
+        """The random numbers a fresh interface draws over ``n`` cycles of an offline run (every
+        command arrives, one loss draw per cycle), for the whole-loop kernel: (n, 6), position
+        noise (2), velocity noise (2), loss, jitter; zeros where a stream is not drawn.  Two-joint."""
+        p, out = self.params, np.zeros((n, 6))
+        rng = [np.random.default_rng([p.seed, i]) for i in range(len(STREAMS))]
+        if p.position_noise > 0.0:
+            out[:, 0:2] = rng[POSITION].standard_normal((n, 2))
+        if p.velocity == "true" and p.velocity_noise > 0.0:
+            out[:, 2:4] = rng[VELOCITY].standard_normal((n, 2))
+        if p.command_loss > 0.0:
+            out[:, 4] = rng[LOSS].random(n)
+        if p.latency_jitter > 0.0:
+            out[:, 5] = rng[JITTER].random(n)
+        return out
 
     def values(self) -> dict:
         """The interface's counts under their /diagnostics labels."""

@@ -16,7 +16,14 @@ Argument layout (built by afc_ros.core.compiled.run_whole, the only caller):
 * ``ref``: the reference's amplitude, ω, phase, offset (m each);
 * ``cfg``, ``noise``: the plant kernel's (noise drawn up to the run's end);
 * ``x0``; ``period_ns``; ``bounds``: [error bound (rad), effort bound (N m)];
-* ``log`` (N x 10): per tick x (4), q_d (2), q_d' (2), the applied torque (2).
+* ``icfg``, ``draws``, ``pending``: the robot's interface (core.interface.RobotInterface,
+  doc/theory.md [I1]-[I8]), ``icfg[I_ON] = 0`` for none (the ideal interface, the plant itself):
+  its parameters at the ``I_*`` offsets; the random numbers its streams draw, drawn ahead (row
+  k: position noise (2), velocity noise (2), loss; the jitter column is read one row per
+  command that arrived); ``pending``: work space for the commands not yet acting (rows of acts
+  at, command (2));
+* ``log`` (N x 14): per tick x (4), q_d (2), q_d' (2), the applied torque (2), the state the
+  controller saw (4).
 
 Returns (samples recorded, status): status OK, or why the run stopped (the STOP_* codes,
 which simulate's messages name).
@@ -28,20 +35,124 @@ import math
 
 import numpy as np
 
-from . import kernel
+from . import helper, kernel
 from .afc import afc_update
-from .arm import P_LIMIT, actuate, plant_period
+from .arm import P_COULOMB, P_DT, P_FRICTION, P_LIMIT, P_SMOOTHING, P_SUBSTEPS, P_VISCOUS, actuate, plant_period
 from .baselines import ct_update, pd_update
 
 LAW_AFC, LAW_PD, LAW_CT = 0, 1, 2
-OK, STOP_STATE, STOP_EFFORT, STOP_EFFORT_BOUND, STOP_ERROR_BOUND, STOP_STEP = range(6)
-N_LOG = 10  # x (4), q_d (2), q_d' (2), u applied (2)
+OK, STOP_STATE, STOP_EFFORT, STOP_EFFORT_BOUND, STOP_ERROR_BOUND, STOP_STEP, STOP_ROBOT = range(7)
+N_LOG = 14  # x (4), q_d (2), q_d' (2), u applied (2), the state seen (4)
+# icfg offsets: on, [I1] resolution and noise, [I2] velocity source (0 true, 1 difference, 2 filtered) and
+# noise, [I3] the filter's α, [I4] latency and jitter, [I5] largest change per cycle (2), [I6] lag,
+# [I7] friction share, [I8] loss probability and watchdog cycles
+I_ON, I_RES, I_PNOISE, I_VEL, I_VNOISE, I_ALPHA, I_LATENCY, I_JITTER, I_RATE = 0, 1, 2, 3, 4, 5, 6, 7, 8
+I_LAG, I_FRICTION, I_LOSS, I_WATCHDOG = 10, 11, 12, 13
+I_SIZE = 14
+D_LOSS, D_JITTER = 4, 5  # draws columns after position (0, 1) and velocity (2, 3) noise
+N_DRAWS = 6
+
+
+@helper
+def sense(k: int, x: np.ndarray, icfg: np.ndarray, draws: np.ndarray, T: float, mem: np.ndarray,
+          seen: np.ndarray) -> None:
+    """RobotInterface.sense, [I1]-[I3], into ``seen``; ``mem``: [have last q, last q (2), have
+    filter, filter (2)], updated."""
+    for i in range(2):
+        q, dq = x[2 * i], x[2 * i + 1]
+        if icfg[I_PNOISE] > 0.0:
+            q = q + icfg[I_PNOISE] * draws[k, i]
+        if icfg[I_RES] > 0.0:
+            q = np.round(q / icfg[I_RES]) * icfg[I_RES]  # [I1]
+        if icfg[I_VEL] == 0.0:
+            v = dq + icfg[I_VNOISE] * draws[k, 2 + i] if icfg[I_VNOISE] > 0.0 else dq
+        else:
+            v = dq if mem[0] == 0.0 else (q - mem[1 + i]) / T  # [I2]
+            if icfg[I_VEL] == 2.0:  # [I3]
+                v = v if mem[3] == 0.0 else mem[4 + i] + icfg[I_ALPHA] * (v - mem[4 + i])
+                mem[4 + i] = v
+        mem[1 + i] = q
+        seen[2 * i], seen[2 * i + 1] = q, v
+    mem[0] = 1.0
+    if icfg[I_VEL] == 2.0:
+        mem[3] = 1.0
+
+
+@helper
+def accept(u: np.ndarray, accepted: np.ndarray, icfg: np.ndarray, cfg: np.ndarray, out: np.ndarray) -> None:
+    """RobotInterface.actuate: [I5] the rate limit from the last accepted command, then the
+    effort limit, into ``out``."""
+    for i in range(2):
+        v, a, d = u[i], accepted[i], icfg[I_RATE + i]
+        limited = a + max(-d, min(d, v - a)) if d > 0.0 and math.isfinite(v) else v
+        out[i] = actuate(limited, cfg[P_LIMIT + i])
+
+
+@helper
+def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray, piece: np.ndarray,
+                     noise: np.ndarray, pending: np.ndarray, state: np.ndarray, x_next: np.ndarray) -> bool:
+    """RobotInterface._integrate over [t, t + T): the pieces between the activation times [I4]
+    (and the sub-steps, with a lag [I6]), the friction share compensated from the cycle's start
+    [I7], the total clamped; ``state``: [head, tail, active (2), torque (2)] of the pending rows.
+    ``piece``: a copy of cfg whose period, sub-steps and limit each piece sets.  Whether x_next
+    is finite."""
+    T = cfg[P_DT]
+    substeps = int(cfg[P_SUBSTEPS])
+    h = T / substeps
+    lag = icfg[I_LAG]
+    extra = np.zeros(2)
+    if icfg[I_FRICTION] > 0.0 and cfg[P_FRICTION] != 0.0:
+        vs = cfg[P_SMOOTHING]
+        for i in range(2):
+            v = x[2 * i + 1]
+            extra[i] = extra[i] - icfg[I_FRICTION] * (-(cfg[P_VISCOUS + i] * v + cfg[P_COULOMB + i] * math.tanh(v / vs)))
+    head, tail = int(state[0]), int(state[1])
+    n_cuts = substeps - 1 if lag > 0.0 else 0
+    cand = np.empty(n_cuts + tail - head)
+    for i in range(n_cuts):
+        cand[i] = (i + 1) * h
+    c = n_cuts
+    for r in range(head, tail):
+        off = pending[r, 0] - t
+        if 1e-12 < off < T - 1e-12:
+            cand[c] = off
+            c += 1
+    cuts = np.unique(cand[:c])
+    begin = 0.0
+    y = x.copy()
+    for j in range(cuts.size + 1):
+        end = cuts[j] if j < cuts.size else T
+        while head < tail and pending[head, 0] <= t + begin + 1e-12:
+            state[2], state[3] = pending[head, 1], pending[head, 2]
+            head += 1
+        span = end - begin
+        total = np.empty(2)
+        for i in range(2):
+            target = state[2 + i]
+            if lag > 0.0:  # [I6]
+                decay = math.exp(-span / lag)
+                torque = target + (state[4 + i] - target) * (lag / span) * (1.0 - decay)
+                state[4 + i] = target + (state[4 + i] - target) * decay
+            else:
+                state[4 + i] = target
+                torque = target
+            total[i] = actuate(torque + extra[i], cfg[P_LIMIT + i])
+        piece[P_DT] = span
+        piece[P_SUBSTEPS] = substeps if span == T else max(1, round(span / h))
+        if not plant_period(t + begin, y, total[0], total[1], piece, noise, x_next):
+            state[0] = head
+            return False
+        for i in range(4):
+            y[i] = x_next[i]
+        begin = end
+    state[0] = head
+    return True
 
 
 @kernel
 def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarray, ref: np.ndarray,
                 cfg: np.ndarray, noise: np.ndarray, x0: np.ndarray, period_ns: int, bounds: np.ndarray,
-                log: np.ndarray) -> tuple:
+                icfg: np.ndarray, draws: np.ndarray, pending: np.ndarray, log: np.ndarray) -> tuple:
     """The run of simulate() over log.shape[0] ticks; (ticks recorded, status)."""
     m = 2
     inp = np.empty(5 * m)
@@ -49,10 +160,26 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
     x = x0.copy()
     x_next = np.empty(2 * m)
     u = np.empty(m)
+    robot = icfg[I_ON] != 0.0
+    seen = np.empty(2 * m)
+    mem = np.zeros(6)  # sense's memory
+    applied = np.empty(m)
+    accepted = np.zeros(m)  # [I5] the last command the robot accepted
+    istate = np.zeros(6)  # [head, tail, active (2), torque (2)]
+    piece = cfg.copy()
+    piece[P_LIMIT], piece[P_LIMIT + 1] = 0.0, 0.0
+    last_act = -np.inf
+    missed, jitter_row = 0, 0
+    T = cfg[P_DT]
     for k in range(log.shape[0]):
         t = (k * period_ns) / 1e9  # timing.ns_to_seconds: the int is exact in a double, one rounding
+        if robot:
+            sense(k, x, icfg, draws, T, mem, seen)
+        else:
+            for i in range(2 * m):
+                seen[i] = x[i]
         for i in range(2 * m):
-            inp[i] = x[i]
+            inp[i] = seen[i]
         for i in range(m):  # SinusoidReference.sample
             a, w, p, o = ref[i], ref[m + i], ref[2 * m + i], ref[3 * m + i]
             s, c = math.sin(w * t + p), math.cos(w * t + p)
@@ -75,15 +202,20 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
         finite_x = True
         for i in range(2 * m):
             row[i] = x[i]
+            row[10 + i] = seen[i]
             finite_x = finite_x and math.isfinite(x[i])
+        if robot:
+            accept(u, accepted, icfg, cfg, applied)
+        else:
+            for i in range(m):
+                applied[i] = actuate(u[i], cfg[P_LIMIT + i])
         finite_u, umax, err = True, 0.0, 0.0
         for i in range(m):
             row[4 + i] = inp[2 * m + i]
             row[6 + i] = inp[3 * m + i]
-            applied = actuate(u[i], cfg[P_LIMIT + i])
-            row[8 + i] = applied
-            finite_u = finite_u and math.isfinite(applied)
-            umax = max(umax, abs(applied))
+            row[8 + i] = applied[i]
+            finite_u = finite_u and math.isfinite(applied[i])
+            umax = max(umax, abs(applied[i]))
             err = max(err, abs(inp[2 * m + i] - x[2 * i]))
         if not finite_x:  # simulate.divergence, in its order; a non-finite sample is not recorded
             return k, STOP_STATE
@@ -93,8 +225,35 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
             return k + 1, STOP_EFFORT_BOUND
         if err > bounds[0]:
             return k + 1, STOP_ERROR_BOUND
-        if not plant_period(t, x, u[0], u[1], cfg, noise, x_next):
-            return k + 1, STOP_STEP
+        if not robot:
+            if not plant_period(t, x, u[0], u[1], cfg, noise, x_next):
+                return k + 1, STOP_STEP
+        else:  # RobotInterface.step
+            arrived = not (icfg[I_LOSS] > 0.0 and draws[k, D_LOSS] < icfg[I_LOSS])
+            if arrived:
+                missed = 0
+                for i in range(m):
+                    accepted[i] = applied[i]
+                delay = icfg[I_LATENCY]
+                if icfg[I_JITTER] > 0.0:
+                    delay += icfg[I_JITTER] * (2.0 * draws[jitter_row, D_JITTER] - 1.0)
+                    jitter_row += 1
+                acts = max(t + delay, last_act)  # [I4]
+                last_act = acts
+                tail = int(istate[1])
+                if tail == pending.shape[0]:  # compact the rows already acting
+                    head = int(istate[0])
+                    for r in range(head, tail):
+                        pending[r - head] = pending[r]
+                    istate[0], istate[1], tail = 0.0, tail - head, tail - head
+                pending[tail, 0], pending[tail, 1], pending[tail, 2] = acts, accepted[0], accepted[1]
+                istate[1] = tail + 1
+            else:
+                missed += 1
+                if icfg[I_WATCHDOG] > 0.0 and missed >= icfg[I_WATCHDOG]:
+                    return k + 1, STOP_ROBOT  # [I8]
+            if not interface_period(t, x, icfg, cfg, piece, noise, pending, istate, x_next):
+                return k + 1, STOP_STEP
         for i in range(2 * m):
             x[i] = x_next[i]
     return log.shape[0], OK
