@@ -166,15 +166,19 @@ def test_the_compiled_plant_reports_divergence(paper):
     assert all(math.isfinite(v) for v in plant.step(0.25, paper["a"].plant.x0, (1e3, 0.0)))
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "ur5+ur_direct_torque"])
 def test_the_per_joint_rule_base_equals_its_reference_over_a_whole_run(name):
     """afc with residual.* (core.residual and its kernel): each implementation drives its own
     URDF plant for the whole 20 s, the payload change included; q, u, θ and ρ agree at every
-    tick to 1e-9 of their range, and both report exactly the declared internals."""
+    tick to 1e-9 of their range, and both report exactly the declared internals.  Behind the
+    UR profile ([R8]'s boundary from the loop delay, the robot's gravity compensation)."""
     from afc_ros.core.compiled import CompiledResidualFuzzyController
     from afc_ros.core.residual import ResidualFuzzyController
 
-    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    arm, _, profile = name.partition("+")
+    layers = [SCENARIOS.parent / "interfaces" / f"{profile}.yaml"] if profile else []
+    scenario = load_scenario(SCENARIOS / f"{arm}.yaml", layers=layers)
+    assert bool(profile) == (scenario.controller.afc.loop_delay > 0.0)
     loops = _pair(scenario, "afc")
     assert type(loops["compiled"][1]) is CompiledResidualFuzzyController
     assert type(loops["reference"][1]) is ResidualFuzzyController

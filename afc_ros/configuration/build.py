@@ -124,7 +124,8 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     limit = effort_limits(c.effort_limit, m, model.effort_limit if isinstance(model, UrdfArm) else None)
     if not law.model_based and c.residual is not None:  # afc, per joint: linear in m around the URDF model
         cls = law.per_joint.numerics.cls(c.implementation)
-        return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period, limit)
+        return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period, limit,
+                   c.afc.loop_delay, c.afc.delay_margin)
     if not law.model_based:  # afc: the paper's full grid from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
         return cls(c.afc, basis, c.control_period, limit)

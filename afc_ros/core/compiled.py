@@ -368,11 +368,12 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
 
     def __init__(self, model, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
-                 effort_limit: Optional[Sequence[float]] = None) -> None:
+                 effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
+                 delay_margin: float = 0.75) -> None:
         import pinocchio as pin  # a URDF arm's model: Pinocchio is there
 
         ready()
-        super().__init__(model, lam, k0, params, centers, width, dt, effort_limit)
+        super().__init__(model, lam, k0, params, centers, width, dt, effort_limit, loop_delay, delay_margin)
         m = self.n_joints
         self._pin, self._model, self._data = pin, model.model, model.data
         self._inp = np.empty(5 * m)
@@ -382,7 +383,8 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
             raise AssertionError("the residual kernel's output layout differs from core.internals.RESIDUAL")
         k = residual_kernel
         scalars = np.zeros(k.N_SCALARS)
-        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY]] = self.dt, params.eta, params.eta_rho, params.boundary
+        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY, k.R_DELAY]] = (self.dt, params.eta, params.eta_rho,
+                                                                          params.boundary, self.delay)
         blocks = (self._lam, self.gain, self.inertia, self.bound, self.center, 1.0 / self.span,
                   1.0 / self.velocity_span, _limits(effort_limit, m))
         design = np.concatenate((scalars, *blocks, *self.basis.centers, 1.0 / np.concatenate(self.basis.widths)))

@@ -58,7 +58,9 @@ class ResidualFuzzyController:
 
     def __init__(self, model: Any, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
-                 effort_limit: Optional[Sequence[float]] = None) -> None:
+                 effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
+                 delay_margin: float = 0.75) -> None:
+        """``loop_delay``, ``delay_margin``: [R8], afc's [C15] values (afc.loop_delay, afc.delay_margin)."""
         m = model.n_joints
         self.model, self.n_joints, self.dt, self.params = model, m, float(dt), params
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
@@ -73,6 +75,7 @@ class ResidualFuzzyController:
         self.inertia = np.diag(model.mass_matrix(home)).copy()  # nominal M0_ii at the home pose
         self.gain = self._k0 * self.inertia  # [R2] K = diag(k0_i M0_ii(home))
         self.bound = np.asarray(model.effort_limit, dtype=float)  # [R7] |θ_il|, ρ_i within the effort limit
+        self.delay = loop_delay / (delay_margin * 0.5 * math.pi)  # [R8] τ_d / (c π/2); 0: the boundary as given
         self.basis = FuzzyBasis.uniform(2, centers, width)  # the same two-input rule base for every joint
         self.state = self.initial_state()
 
@@ -103,7 +106,7 @@ class ResidualFuzzyController:
         xi = self.memberships(x)
         theta, rho = self.state[:, :-1], self.state[:, -1]
         w_hat = np.einsum("il,il->i", theta, xi)  # [R3]
-        squash = np.tanh(kappa / p.boundary)
+        squash = np.tanh(kappa / self.boundary(rho))
         u_r = rho * squash  # [R4]
         u, saturated = saturate(tuple((u_model + self.gain * kappa + w_hat + u_r).tolist()), self.effort_limit)
         internals = {"saturated": float(saturated)}
@@ -115,6 +118,11 @@ class ResidualFuzzyController:
         if not saturated:  # no adaptation on a torque the arm did not get, as the full-grid law
             self._adapt(kappa, xi, squash)
         return ControlOutput(u, internals)
+
+    def boundary(self, rho: np.ndarray) -> np.ndarray:
+        """[R8] φ_i = max(φ, ρ_i τ_d / (c π/2 · M0_ii)): the slope ρ_i/φ_i of u_r,i through the
+        joint's 1/M0_ii times the loop delay held at c of the stability limit π/2 (as [C15])."""
+        return np.maximum(self.params.boundary, rho * self.delay / self.inertia)
 
     def _adapt(self, kappa: np.ndarray, xi: np.ndarray, squash: np.ndarray) -> None:
         """One forward-Euler step of [R5], [R6], then the projection [R7]."""

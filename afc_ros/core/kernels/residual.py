@@ -24,8 +24,8 @@ from . import helper, kernel
 from .arm import actuate
 from .afc import fuzzy_basis
 
-R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS = range(5)
-N_SCALARS = 5
+R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY = range(6)  # R_DELAY: [R8] τ_d / (c π/2)
+N_SCALARS = 6
 B_LAM, B_GAIN, B_INERTIA, B_BOUND, B_CENTER, B_INV_SPAN, B_INV_VSPAN, B_LIMIT = range(8)
 N_BLOCKS = 8
 
@@ -85,7 +85,8 @@ def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarra
         for l in range(n_rules):
             s += state[i, l] * xi[i, l]
         w_hat[i] = s  # [R3]
-        squash[i] = math.tanh(kappa[i] / boundary)
+        phi_i = max(boundary, state[i, n_rules] * design[R_DELAY] / inertia[i])  # [R8]
+        squash[i] = math.tanh(kappa[i] / phi_i)
         rho_out[i] = state[i, n_rules]
         u_r[i] = state[i, n_rules] * squash[i]  # [R4]
         u = u_model[i] + gain[i] * kappa[i] + w_hat[i] + u_r[i]
