@@ -5,7 +5,6 @@ calls, the offline loop and the plant's loop protocol (no DDS)."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +13,6 @@ from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
 from afc_ros.configuration.spec import ParameterError
 from afc_ros.core.interface import RobotInterface
-from afc_ros.core.plant import Plant
 from afc_ros.core.simulate import simulate
 from afc_ros.loop import ERROR
 from afc_ros.loop.plant import PlantLoop

@@ -114,3 +114,34 @@ def test_through_ros_in_lockstep_the_interfaced_run_equals_offline(tmp_path):
     assert ros.seen is not None and np.abs(ros.seen - offline.seen).max() <= 1e-9
     res = 2 * np.pi / 2**20
     assert np.abs(ros.seen[:, 0::2] - ros.x[:, 0::2]).max() <= res / 2 + 1e-12
+
+
+def test_the_law_commands_within_the_robots_rate_and_does_not_adapt_on_what_it_could_not_make():
+    """interface.torque_rate_limit on the controller (both numerics): |u_k − u_k−1| ≤ r T, from 0
+    at the first tick, and on a tick whose command was limited θ and δ stand still; the two
+    numerics equal over a whole 20 s run in which the limit binds."""
+    scenario = load_scenario(SCENARIOS / "paper_b.yaml").with_params("controller_node",
+                                                                     {"interface.torque_rate_limit": [2e4]})
+    dt = scenario.control_period
+    runs = {}
+    for impl in ("reference", "compiled"):
+        law = build_controller(replace(scenario.controller, implementation=impl), "afc")
+        plant = build_plant(scenario.plant)
+        x, ref_shape = scenario.plant.x0, scenario.reference.shape
+        us, limited = [], 0
+        prev = np.zeros(2)
+        for k in range(20000):
+            t = k * dt
+            theta = law.state.theta.copy()
+            out = law.update(t, x, ref_shape.sample(t), record=False)
+            u = np.array(out.effort)
+            assert np.all(np.abs(u - prev) <= 2e4 * dt + 1e-9), (impl, k)
+            if out.internals["saturated"]:
+                limited += 1
+                np.testing.assert_array_equal(law.state.theta, theta)
+            prev = u
+            us.append(u)
+            x = plant.step(t, x, out.effort)
+        runs[impl] = np.array(us)
+        assert limited > 20, (impl, limited)  # the limit bound (62 ticks of the transient here)
+    assert np.abs(runs["reference"] - runs["compiled"]).max() <= 1e-9 * np.ptp(runs["reference"])

@@ -87,8 +87,8 @@ def behind_interface(c: PlantConfig, plant: Plant, disturbances: Sequence[Any]) 
     model [I7] is the arm with its masses and inertias times compensation_mass_scale (no
     payload), and the friction it compensates a share of is the plant's own friction models."""
     p = c.interface
-    model = plant.nominal_arm if p.compensation_mass_scale == 1.0 else _scaled(plant.nominal_arm,
-                                                                                p.compensation_mass_scale)
+    s = p.compensation_mass_scale
+    model = plant.nominal_arm if s == 1.0 else _scaled(plant.nominal_arm, s)
     frictions = tuple(d for d in disturbances if isinstance(d, Friction))
     friction = frictions[0] if len(frictions) == 1 else (SumOfDisturbances(frictions) if frictions else None)
     try:
@@ -125,10 +125,10 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     if not law.model_based and c.residual is not None:  # afc, per joint: linear in m around the URDF model
         cls = law.per_joint.numerics.cls(c.implementation)
         return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period, limit,
-                   c.afc.loop_delay, c.afc.delay_margin)
+                   c.afc.loop_delay, c.afc.delay_margin, c.torque_rate_limit)
     if not law.model_based:  # afc: the paper's full grid from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
-        return cls(c.afc, basis, c.control_period, limit)
+        return cls(c.afc, basis, c.control_period, limit, c.torque_rate_limit)
     if isinstance(model, TwoLinkArm):
         return cls(model, c.afc.lam, c.afc.k0, limit)
     # a URDF arm: Pinocchio (C++) computes the model, the kernels are the two-link arm's; pd per joint

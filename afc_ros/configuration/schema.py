@@ -439,6 +439,11 @@ class ControllerConfig:
         False, "The robot compensates gravity itself (a UR's or a Franka's torque interface; plant_node's "
         "interface.gravity_compensation: give both in /**): the model-based laws (pd, ct, afc's nominal model) "
         "leave gravity out of their torque", name="interface.gravity_compensation")
+    torque_rate_limit: Floats = param(
+        (0.0,), "The robot's torque-rate limit (a Franka's 1000; plant_node's interface.torque_rate_limit: give both "
+        "in /**): afc commands within it from its previous command and does not adapt on a change it could not make "
+        "(no wind-up, as at the effort limit); pd and ct need no copy (the robot's clamp is theirs); one value: every "
+        "joint; 0 = none [N m/s]", low=0.0, high=1e9, name="interface.torque_rate_limit", per_joint=1, broadcast=True)
     model_mass_scale: float = param(
         1.0, "A declared model error of ct and pd: their model's link masses and inertias times this (1 = the exact "
         "arm, 0.8 = a model 20 % light); a payload the plant picks up is never in the model", low=0.0, high=100.0,

@@ -20,6 +20,7 @@ from . import internals, kernels
 from .arm import TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams
+from .safety import rate_steps
 from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
 from .fuzzy import FuzzyBasis
 from .kernels import afc as afc_kernel
@@ -46,7 +47,7 @@ def _warm_up() -> None:
     this module's own layout functions from small real design objects."""
     m = 2
     basis = FuzzyBasis.uniform(2 * m, [-1.25, 0.0, 1.25], 0.5)
-    design = afc_design(AfcParams(), basis, 1e-3, np.zeros(m), internals=True)
+    design = afc_design(AfcParams(), basis, 1e-3, np.zeros(m), internals=True, rate=np.zeros(m))
     work = np.zeros(1 + afc_kernel.out_size(m) + basis.n_rules)
     work[0] = 0.01
     afc_kernel.afc_update(np.zeros(5 * m), design, np.zeros((m + m * m, basis.n_rules)), work)
@@ -87,7 +88,8 @@ def _pack(inp: np.ndarray, x: Sequence[float], ref: ReferenceSample) -> None:
         inp[:] = (*x, *ref.q, *ref.dq, *ref.ddq)
 
 
-def afc_design(params: AfcParams, basis: FuzzyBasis, dt: float, limit: np.ndarray, internals: bool) -> np.ndarray:
+def afc_design(params: AfcParams, basis: FuzzyBasis, dt: float, limit: np.ndarray, internals: bool,
+               rate: np.ndarray) -> np.ndarray:
     """The afc kernel's ``design`` array (layout in afc_ros.core.kernels.afc)."""
     k = afc_kernel
     scalars = np.zeros(k.N_SCALARS)
@@ -98,7 +100,7 @@ def afc_design(params: AfcParams, basis: FuzzyBasis, dt: float, limit: np.ndarra
         params.delta_floor, params.g_min, params.projection, params.theta_f_max, params.theta_g_max, params.robust,
         dt, internals, params.loop_delay, params.delay_margin)
     sizes = [c.size for c in basis.centers]
-    return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit, sizes,
+    return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit, rate, sizes,
                            *basis.centers, 1.0 / np.concatenate(basis.widths)))
 
 
@@ -106,22 +108,28 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
     """AdaptiveFuzzyController whose update runs in one kernel call (afc_kernel.afc_update)."""
 
     def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float,
-                 effort_limit: Optional[Sequence[float]] = None) -> None:
+                 effort_limit: Optional[Sequence[float]] = None,
+                 torque_rate_limit: Optional[Sequence[float]] = None) -> None:
         ready()
         m = params.n_joints
         self._limit = _limits(effort_limit, m)
+        self._rate = np.array(rate_steps(torque_rate_limit, m, float(dt)) or (0.0,) * m)
         self._inp = np.empty(5 * m)
         self._internals = internals.Layout(internals.AFC, m)  # the kernel's output after u
         if afc_kernel.out_size(m) != m + self._internals.size:
             raise AssertionError("the afc kernel's output layout differs from core.internals.AFC")
         self._n_out = 1 + afc_kernel.out_size(m)  # [δ, u, internals]
         self._work = np.zeros(self._n_out + basis.n_rules)  # [δ, u, internals, ξ]
-        super().__init__(params, basis, dt, effort_limit)
+        super().__init__(params, basis, dt, effort_limit, torque_rate_limit)
+
+    def reset(self) -> None:
+        super().reset()
+        self._work[1:1 + self.n_joints] = 0.0  # the kernel's last command
 
     @AdaptiveFuzzyController.params.setter
     def params(self, params: AfcParams) -> None:
         AdaptiveFuzzyController.params.fset(self, params)
-        self._design = {record: afc_design(params, self.basis, self.dt, self._limit, record)
+        self._design = {record: afc_design(params, self.basis, self.dt, self._limit, record, self._rate)
                         for record in (False, True)}
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
@@ -369,11 +377,12 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
     def __init__(self, model, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
                  effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
-                 delay_margin: float = 0.75) -> None:
+                 delay_margin: float = 0.75, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
         import pinocchio as pin  # a URDF arm's model: Pinocchio is there
 
         ready()
-        super().__init__(model, lam, k0, params, centers, width, dt, effort_limit, loop_delay, delay_margin)
+        super().__init__(model, lam, k0, params, centers, width, dt, effort_limit, loop_delay, delay_margin,
+                         torque_rate_limit)
         m = self.n_joints
         self._pin, self._model, self._data = pin, model.model, model.data
         self._inp = np.empty(5 * m)
@@ -383,16 +392,20 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
             raise AssertionError("the residual kernel's output layout differs from core.internals.RESIDUAL")
         k = residual_kernel
         scalars = np.zeros(k.N_SCALARS)
-        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY, k.R_DELAY]] = (self.dt, params.eta, params.eta_rho,
-                                                                          params.boundary, self.delay)
+        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY, k.R_DELAY]] = (
+            self.dt, params.eta, params.eta_rho, params.boundary, self.delay)
         blocks = (self._lam, self.gain, self.inertia, self.bound, self.center, 1.0 / self.span,
-                  1.0 / self.velocity_span, _limits(effort_limit, m))
+                  1.0 / self.velocity_span, _limits(effort_limit, m), np.array(self.max_change or (0.0,) * m))
         design = np.concatenate((scalars, *blocks, *self.basis.centers, 1.0 / np.concatenate(self.basis.widths)))
         self._design = {}
         for record in (False, True):
             design = design.copy()
             design[k.R_INTERNALS] = float(record)
             self._design[record] = design
+
+    def reset(self) -> None:
+        super().reset()
+        self._out[:self.n_joints] = 0.0  # the kernel's last command
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         m, pin, model, data = self.n_joints, self._pin, self._model, self._data

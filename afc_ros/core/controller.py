@@ -21,7 +21,7 @@ import numpy as np
 from .fuzzy import FuzzyBasis
 from .linalg import min_singular_value, project_sym_part, spd_solve
 from .reference import ReferenceSample
-from .safety import saturate
+from .safety import limit_command, rate_steps
 from .tracking import ControlOutput, tracking_errors
 
 _FORMAT_VERSION = 1
@@ -117,9 +117,12 @@ class AdaptiveFuzzyController:
     """The paper's controller for an m-joint, relative-degree-2 plant, state x = [q1, q1', …]."""
 
     def __init__(self, params: AfcParams, basis: FuzzyBasis, dt: float,
-                 effort_limit: Optional[Sequence[float]] = None) -> None:
-        """``effort_limit``: per joint, |u_j| ≤ limit_j (0 = unlimited); while any joint is
-        clamped the adaptation is frozen (no wind-up; doc/decisions.md "Effort saturation")."""
+                 effort_limit: Optional[Sequence[float]] = None,
+                 torque_rate_limit: Optional[Sequence[float]] = None) -> None:
+        """``effort_limit``: per joint, |u_j| ≤ limit_j (0 = unlimited); ``torque_rate_limit``:
+        per joint, |u_j,k − u_j,k−1| ≤ rate_j dt (N m/s, 0 = none: the robot's [I5], commanded
+        within); while any joint is clamped or rate-limited the adaptation is frozen (no
+        wind-up; doc/decisions.md "Effort saturation")."""
         m = params.n_joints
         if basis.n_inputs != 2 * m:
             raise ValueError(f"the fuzzy basis needs {2 * m} inputs (the state), has {basis.n_inputs}")
@@ -131,8 +134,10 @@ class AdaptiveFuzzyController:
         if effort_limit is not None and len(effort_limit) != m:
             raise ValueError(f"effort_limit needs {m} entries")
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
+        self.max_change = rate_steps(torque_rate_limit, m, self.dt)
         self.params = params
         self.state = self.initial_state()
+        self.last_effort = (0.0,) * m  # the command of the tick before (an interface's rate starts from 0)
 
     @property
     def params(self) -> AfcParams:
@@ -158,6 +163,7 @@ class AdaptiveFuzzyController:
 
     def reset(self) -> None:
         self.state = self.initial_state()
+        self.last_effort = (0.0,) * self.n_joints
 
     def save(self, path: str | Path) -> None:
         """Write the learned parameters (θ, δ) with the shape they belong to, as ``.npz``."""
@@ -229,7 +235,9 @@ class AdaptiveFuzzyController:
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0
         u_r = tuple(k * gain for k in kappa)
-        u, saturated = saturate(tuple(a + r for a, r in zip(u_c, u_r)), self.effort_limit)  # [C11], clamped
+        u, saturated = limit_command(tuple(a + r for a, r in zip(u_c, u_r)), self.last_effort, self.max_change,
+                                     self.effort_limit)  # [C11], within the rate and effort limits
+        self.last_effort = u
         if record:
             theta_f_norm, theta_g_norm = self.parameter_norms()  # of the θ that produced u
 

@@ -30,7 +30,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .plant import Plant, not_finite
-from .safety import saturate
+from .safety import limit_command, saturate
 
 VELOCITY_SOURCES = ("true", "difference", "filtered")
 STREAMS = ("position noise", "velocity noise", "command loss", "latency jitter")
@@ -146,14 +146,7 @@ class RobotInterface:
         """The command as the robot accepts it for this cycle: [I5] at most the rate limit
         away from the previous one, then the effort limit; and whether either changed it.
         Pure: ``step`` commits it."""
-        limited = self._rate_limited(u)
-        applied, clamped = saturate(limited, self.effort_limit)
-        return applied, clamped or limited != tuple(u)
-
-    def _rate_limited(self, u: Sequence[float]) -> Tuple[float, ...]:
-        """[I5] u_acc,k = u_acc,k-1 + clip(u_k − u_acc,k-1, ±r T) per joint (r = 0: no limit)."""
-        return tuple(a + max(-d, min(d, v - a)) if d > 0.0 and math.isfinite(v) else v
-                     for v, a, d in zip(u, self._accepted, self.max_change))
+        return limit_command(u, self._accepted, self.max_change, self.effort_limit)
 
     def step(self, t: float, x: Sequence[float], u: Optional[Sequence[float]], fresh: bool = True) -> np.ndarray:
         """State at ``t + T`` from ``x`` at ``t``.  ``u``: the command answering the sample at
@@ -170,7 +163,7 @@ class RobotInterface:
             self.lost += 1
         if arrived:
             self.missed = 0
-            self.rate_limited += self._rate_limited(u) != tuple(u)
+            self.rate_limited += limit_command(u, self._accepted, self.max_change, None)[1]
             accepted, _ = self.actuate(u)
             self._accepted = accepted
             delay = p.latency

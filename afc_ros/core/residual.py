@@ -25,7 +25,7 @@ import numpy as np
 
 from .fuzzy import FuzzyBasis
 from .reference import ReferenceSample
-from .safety import saturate
+from .safety import limit_command, rate_steps
 from .tracking import ControlOutput, tracking_errors
 
 #: Polycarpou & Ioannou's constant: |x| − x tanh(x / φ) ≤ 0.2785 φ for every x (THEORY §8).
@@ -59,8 +59,9 @@ class ResidualFuzzyController:
     def __init__(self, model: Any, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
                  effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
-                 delay_margin: float = 0.75) -> None:
-        """``loop_delay``, ``delay_margin``: [R8], afc's [C15] values (afc.loop_delay, afc.delay_margin)."""
+                 delay_margin: float = 0.75, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
+        """``loop_delay``, ``delay_margin``: [R8], afc's [C15] values (afc.loop_delay, afc.delay_margin);
+        ``torque_rate_limit``: commanded within it, no adaptation on a limited command (as the full-grid law)."""
         m = model.n_joints
         self.model, self.n_joints, self.dt, self.params = model, m, float(dt), params
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
@@ -77,7 +78,9 @@ class ResidualFuzzyController:
         self.bound = np.asarray(model.effort_limit, dtype=float)  # [R7] |θ_il|, ρ_i within the effort limit
         self.delay = loop_delay / (delay_margin * 0.5 * math.pi)  # [R8] τ_d / (c π/2); 0: the boundary as given
         self.basis = FuzzyBasis.uniform(2, centers, width)  # the same two-input rule base for every joint
+        self.max_change = rate_steps(torque_rate_limit, m, self.dt)
         self.state = self.initial_state()
+        self.last_effort = (0.0,) * m
 
     def initial_state(self) -> np.ndarray:
         """Row i: joint i's consequents θ_i (N² of them), then ρ_i; θ(0) = 0, ρ(0) = rho0 M0_ii."""
@@ -87,6 +90,7 @@ class ResidualFuzzyController:
 
     def reset(self) -> None:
         self.state = self.initial_state()
+        self.last_effort = (0.0,) * self.n_joints
 
     def memberships(self, x: Sequence[float]) -> np.ndarray:
         """ξ_i(z_i) of every joint, one row each ([F1] on the two inputs of [R3])."""
@@ -97,7 +101,6 @@ class ResidualFuzzyController:
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         """u = u_model + K κ + ŵ + u_r ([R1]-[R4]), then θ and ρ over one period ([R5]-[R7])."""
-        p = self.params
         x = np.asarray(x, dtype=float)
         q, dq = x[0::2], x[1::2]
         e, _, kappa, chi = (np.asarray(v) for v in tracking_errors(x, ref, self._lam))  # [C1]-[C3]
@@ -108,7 +111,9 @@ class ResidualFuzzyController:
         w_hat = np.einsum("il,il->i", theta, xi)  # [R3]
         squash = np.tanh(kappa / self.boundary(rho))
         u_r = rho * squash  # [R4]
-        u, saturated = saturate(tuple((u_model + self.gain * kappa + w_hat + u_r).tolist()), self.effort_limit)
+        u, saturated = limit_command(tuple((u_model + self.gain * kappa + w_hat + u_r).tolist()), self.last_effort,
+                                     self.max_change, self.effort_limit)
+        self.last_effort = u
         internals = {"saturated": float(saturated)}
         if record:  # of the θ, ρ that produced u
             internals = {

@@ -24,6 +24,31 @@ def saturate(u: Sequence[float], limit: Optional[Sequence[float]]) -> Tuple[Vect
     return out, out != u
 
 
+def rate_steps(rate: Optional[Sequence[float]], m: int, dt: float) -> Optional[tuple]:
+    """A torque-rate limit [N m/s] (one value: every joint; None or all 0: none) as the largest
+    change per tick, or None."""
+    if rate is None or not any(rate):
+        return None
+    rate = tuple(rate) * m if len(rate) == 1 else tuple(rate)
+    if len(rate) != m:
+        raise ValueError(f"torque_rate_limit needs 1 or {m} entries")
+    return tuple(float(r) * dt for r in rate)
+
+
+def limit_command(u: Sequence[float], previous: Sequence[float], max_change: Optional[Sequence[float]],
+                  limit: Optional[Sequence[float]]) -> Tuple[Vector, bool]:
+    """A command as a torque-rate-limited interface takes it, [I5]: at most max_change_j from
+    ``previous`` per cycle (0 or None: no limit), then the effort limit (``saturate``); and
+    whether either changed it.  The robot's interface applies it to what it accepts, a law with
+    interface.torque_rate_limit to what it commands (and then does not adapt on the change it
+    could not make)."""
+    u = tuple(u)
+    limited = u if max_change is None else tuple(
+        a + max(-d, min(d, v - a)) if d > 0.0 and math.isfinite(v) else v for v, a, d in zip(u, previous, max_change))
+    out, clamped = saturate(limited, limit)
+    return out, clamped or limited != u
+
+
 def trip_reason(x: Sequence[float], ref: ReferenceSample, lam: Sequence[float], max_error: float,
                 max_kappa: float) -> Optional[str]:
     """Why the loop must stop commanding the arm, or None: a tracking error max_j |e_j| or a

@@ -6,12 +6,13 @@ Argument layout (built by afc_ros.core.compiled, the only caller):
 
 * ``inp``: ``[x (2m), q_d (m), q_d' (m), q_d'' (m)]``;
 * ``design``: the design parameters, scalars at the ``C_*`` offsets, then per-joint blocks
-  λ, k0, ξ̄_f (m each), Ξ̄_g (m², row-major), effort limit (m, 0 = unlimited), then the fuzzy
+  λ, k0, ξ̄_f (m each), Ξ̄_g (m², row-major), effort limit (m, 0 = unlimited), the largest
+  change of the command per tick (m, 0 = none: interface.torque_rate_limit), then the fuzzy
   partition: the number of sets p_i of each of the 2m inputs, their centres and their inverse
   widths (P = Σ p_i each);
 * ``theta`` ((m + m²) × L): the learned θ, updated in place;
-* ``work``: ``[δ, out (out_size(m)), ξ (L)]``: δ read and updated in place, out written, ξ
-  work space.
+* ``work``: ``[δ, out (out_size(m)), ξ (L)]``: δ read and updated in place, out written (its
+  u, the tick before's command, read first: the rate limit's start), ξ work space.
 
 Four arrays rather than one per role: each array argument costs numba's dispatcher about
 0.07 µs to unbox, a tenth of the whole kernel's work at 81 rules.
@@ -24,7 +25,7 @@ import math
 import numpy as np
 
 from . import helper, kernel
-from .arm import actuate
+from .arm import within
 
 # design scalar offsets
 C_EPS0, C_ETA_F, C_ETA_G, C_ETA_DELTA, C_SIGMA0, C_DELTA_MIN, C_DELTA_FLOOR, C_G_MIN = range(8)
@@ -215,7 +216,8 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
     xi_f_bar = design[N_SCALARS + 2 * m:N_SCALARS + 3 * m]
     xi_g_bar = design[N_SCALARS + 3 * m:N_SCALARS + 3 * m + m * m]
     limit = design[N_SCALARS + 3 * m + m * m:N_SCALARS + 4 * m + m * m]
-    start = N_SCALARS + 4 * m + m * m
+    rate = design[N_SCALARS + 4 * m + m * m:N_SCALARS + 5 * m + m * m]
+    start = N_SCALARS + 5 * m + m * m
     sizes = design[start:start + 2 * m]
     n_sets = (design.size - start - 2 * m) // 2
     centers = design[start + 2 * m:start + 2 * m + n_sets]
@@ -289,7 +291,7 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
     for i in range(m):
         u_r[i] = kappa[i] * gain
         u = u_c[i] + u_r[i]  # [C11]
-        out[i] = actuate(u, limit[i])  # the effort limit
+        out[i] = within(u, out[i], rate[i], limit[i])  # the rate limit from the last command, the effort limit
         saturated = saturated or (out[i] != u and math.isfinite(u))  # NaN is left to the divergence check
     o = 5 * m
     out[o], out[o + 1], out[o + 5] = delta, phi, 1.0 if saturated else 0.0

@@ -63,6 +63,14 @@ def disturbance(cfg: np.ndarray, noise: np.ndarray, t: float, dq1: float, dq2: f
 
 
 @helper
+def within(u: float, previous: float, max_change: float, limit: float) -> float:
+    """safety.limit_command for one joint: at most max_change from ``previous`` (0 = no rate
+    limit), then ``actuate``."""
+    v = previous + max(-max_change, min(max_change, u - previous)) if max_change > 0.0 and math.isfinite(u) else u
+    return actuate(v, limit)
+
+
+@helper
 def actuate(u: float, limit: float) -> float:
     """The torque the actuators apply, or a law's clamped command (safety.saturate): clamped to
     ±limit (0 = unlimited), a non-finite one left as it is."""

@@ -37,7 +37,7 @@ import numpy as np
 
 from . import helper, kernel
 from .afc import afc_update
-from .arm import P_COULOMB, P_DT, P_FRICTION, P_LIMIT, P_SMOOTHING, P_SUBSTEPS, P_VISCOUS, actuate, plant_period
+from .arm import P_COULOMB, P_DT, P_FRICTION, P_LIMIT, P_SMOOTHING, P_SUBSTEPS, P_VISCOUS, actuate, plant_period, within
 from .baselines import ct_update, pd_update
 
 LAW_AFC, LAW_PD, LAW_CT = 0, 1, 2
@@ -83,9 +83,7 @@ def accept(u: np.ndarray, accepted: np.ndarray, icfg: np.ndarray, cfg: np.ndarra
     """RobotInterface.actuate: [I5] the rate limit from the last accepted command, then the
     effort limit, into ``out``."""
     for i in range(2):
-        v, a, d = u[i], accepted[i], icfg[I_RATE + i]
-        limited = a + max(-d, min(d, v - a)) if d > 0.0 and math.isfinite(v) else v
-        out[i] = actuate(limited, cfg[P_LIMIT + i])
+        out[i] = within(u[i], accepted[i], icfg[I_RATE + i], cfg[P_LIMIT + i])
 
 
 @helper
@@ -105,7 +103,8 @@ def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray,
         vs = cfg[P_SMOOTHING]
         for i in range(2):
             v = x[2 * i + 1]
-            extra[i] = extra[i] - icfg[I_FRICTION] * (-(cfg[P_VISCOUS + i] * v + cfg[P_COULOMB + i] * math.tanh(v / vs)))
+            friction = -(cfg[P_VISCOUS + i] * v + cfg[P_COULOMB + i] * math.tanh(v / vs))
+            extra[i] = extra[i] - icfg[I_FRICTION] * friction
     head, tail = int(state[0]), int(state[1])
     n_cuts = substeps - 1 if lag > 0.0 else 0
     cand = np.empty(n_cuts + tail - head)

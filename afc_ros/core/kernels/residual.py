@@ -8,10 +8,12 @@ it (the upper triangle), so nothing is copied.  Argument layout (built by afc_ro
 * ``inp``: ``[x (2m), q_d (m), q_d' (m), q_d'' (m)]``;
 * ``design``: the scalars at the ``R_*`` offsets, then per-joint blocks (m each) at the
   ``B_*`` indices: λ, K, nominal inertia, bound, centre, 1/span, 1/velocity span, effort
-  limit; then the membership centres of the two inputs (N each: the same), then their
-  inverse widths (the layout of afc's fuzzy_basis);
+  limit, the largest change of the command per tick (0 = none); then the membership centres
+  of the two inputs (N each: the same), then their inverse widths (the layout of afc's
+  fuzzy_basis);
 * ``state`` (m × (N² + 1)): θ_i then ρ_i per row, updated in place;
-* ``out``: u (m), then the internals of core.internals.RESIDUAL (5m + 2).
+* ``out``: u (m; the tick before's command, read first: the rate limit's start), then the
+  internals of core.internals.RESIDUAL (5m + 2).
 """
 
 from __future__ import annotations
@@ -21,13 +23,13 @@ import math
 import numpy as np
 
 from . import helper, kernel
-from .arm import actuate
+from .arm import within
 from .afc import fuzzy_basis
 
 R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY = range(6)  # R_DELAY: [R8] τ_d / (c π/2)
 N_SCALARS = 6
-B_LAM, B_GAIN, B_INERTIA, B_BOUND, B_CENTER, B_INV_SPAN, B_INV_VSPAN, B_LIMIT = range(8)
-N_BLOCKS = 8
+B_LAM, B_GAIN, B_INERTIA, B_BOUND, B_CENTER, B_INV_SPAN, B_INV_VSPAN, B_LIMIT, B_RATE = range(9)
+N_BLOCKS = 9
 
 
 def out_size(m: int) -> int:
@@ -49,7 +51,7 @@ def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarra
     n_rules = state.shape[1] - 1
     lam, gain, inertia = block(design, B_LAM, m), block(design, B_GAIN, m), block(design, B_INERTIA, m)
     bound, center, inv_span = block(design, B_BOUND, m), block(design, B_CENTER, m), block(design, B_INV_SPAN, m)
-    inv_vspan, limit = block(design, B_INV_VSPAN, m), block(design, B_LIMIT, m)
+    inv_vspan, limit, rate = block(design, B_INV_VSPAN, m), block(design, B_LIMIT, m), block(design, B_RATE, m)
     start = N_SCALARS + N_BLOCKS * m
     n_sets = (design.size - start) // 4
     centers, inv_widths = design[start:start + 2 * n_sets], design[start + 2 * n_sets:]
@@ -90,7 +92,7 @@ def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarra
         rho_out[i] = state[i, n_rules]
         u_r[i] = state[i, n_rules] * squash[i]  # [R4]
         u = u_model[i] + gain[i] * kappa[i] + w_hat[i] + u_r[i]
-        out[i] = actuate(u, limit[i])  # the effort limit
+        out[i] = within(u, out[i], rate[i], limit[i])  # the rate limit from the last command, the effort limit
         saturated = saturated or (out[i] != u and math.isfinite(u))  # NaN is left to the divergence check
     o = 6 * m
     out[o + 1] = 1.0 if saturated else 0.0
