@@ -88,6 +88,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
         ("share/" + package_name + "/config/studies", glob("config/studies/*.yaml")),
+        ("share/" + package_name + "/config/interfaces", glob("config/interfaces/*.yaml")),
         ("share/" + package_name + "/config/urdf", glob("config/urdf/*.urdf")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name, ["LICENSE"]),

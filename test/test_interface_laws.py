@@ -72,14 +72,21 @@ def ideal_b():
 
 
 def test_the_papers_gains_track_at_1khz_with_1ms_of_latency_and_encoder_velocities(ideal_b):
-    """The issue's first target: paper_b with the paper's gains, 1 kHz, 1 ms latency, velocity
-    from the differences of 20-bit positions: no divergence, last-half RMS within 2x of the
-    ideal interface's, and without [C15] the same run diverges."""
+    """The paper's gains behind encoder_1khz (1 kHz, 1 ms latency, velocity from the differences
+    of 20-bit positions): without [C15] the run diverges; with it (delay_margin 0.5, a gain margin
+    of 2) it tracks, its last-half RMS within 4x of the ideal interface's (2.3x / 3.6x measured);
+    at delay_margin 0.75 within 2x (0.8x / 1.0x), at the price of the delay margin
+    (doc/interfaces.md, the margin studies)."""
     scenario = on("encoder_1khz")
+    assert scenario.controller.afc.delay_margin == 0.5
     r = run_offline(scenario, "afc", 20.0)
     assert not r.diverged, r.message
-    assert np.all(last_half_rms(r) <= 2.0 * last_half_rms(ideal_b)), (last_half_rms(r), last_half_rms(ideal_b))
+    assert np.abs(r.qd - r.q)[r.t >= 10.0].max() <= 0.05
+    assert np.all(last_half_rms(r) <= 4.0 * last_half_rms(ideal_b)), (last_half_rms(r), last_half_rms(ideal_b))
     assert np.abs(r.u).max() < 2000.0  # the ideal run's peak is 1118 N m
+    tight = run_offline(scenario.with_params("controller_node", {"afc.delay_margin": 0.75}), "afc", 20.0)
+    assert not tight.diverged, tight.message
+    assert np.all(last_half_rms(tight) <= 2.0 * last_half_rms(ideal_b)), (last_half_rms(tight), last_half_rms(ideal_b))
     literal = run_offline(scenario.with_params("controller_node", {"afc.loop_delay": 0.0}), "afc", 20.0)
     assert literal.diverged
 
@@ -87,18 +94,21 @@ def test_the_papers_gains_track_at_1khz_with_1ms_of_latency_and_encoder_velociti
 def test_at_500hz_the_layer_keeps_the_papers_gains_tracking():
     r = run_offline(on("encoder_500hz"), "afc", 20.0)
     assert not r.diverged, r.message
-    assert np.all(last_half_rms(r) < 0.02)
+    assert np.abs(r.qd - r.q)[r.t >= 10.0].max() <= 0.05
     assert run_offline(on("encoder_500hz").with_params("controller_node", {"afc.loop_delay": 0.0}),
                        "afc", 20.0).diverged
 
 
-def test_the_tuned_gains_beat_computed_torque_at_1khz_behind_the_interface():
-    """What the README claims of paper_b_tuned on encoder_1khz: afc below the paper's exact-model
-    ct (paper_b's gains, as test_tuned compares) on both joints, behind the same interface."""
-    afc = run_offline(on("encoder_1khz", "paper_b_tuned"), "afc", 20.0)
-    ct = run_offline(on("encoder_1khz"), "ct", 20.0)
-    assert not afc.diverged and not ct.diverged
-    assert np.all(last_half_rms(afc) < last_half_rms(ct)), (last_half_rms(afc), last_half_rms(ct))
+def test_the_tuned_gains_beat_computed_torque_at_1khz_only_with_the_thin_layer():
+    """What the README claims of paper_b_tuned behind encoder_1khz: below the paper's exact-model
+    ct (paper_b's gains, as test_tuned compares) on both joints with delay_margin 0.75, and not on
+    joint 1 with the shipped 0.5 (the gains were tuned on the ideal interface)."""
+    ct = last_half_rms(run_offline(on("encoder_1khz"), "ct", 20.0))
+    tuned = on("encoder_1khz", "paper_b_tuned")
+    thin = run_offline(tuned.with_params("controller_node", {"afc.delay_margin": 0.75}), "afc", 20.0)
+    assert not thin.diverged and np.all(last_half_rms(thin) < ct), (last_half_rms(thin), ct)
+    shipped = run_offline(tuned, "afc", 20.0)
+    assert not shipped.diverged and last_half_rms(shipped)[0] > ct[0], (last_half_rms(shipped), ct)
 
 
 def test_through_ros_in_lockstep_the_interfaced_run_equals_offline(tmp_path):

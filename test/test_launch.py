@@ -50,6 +50,9 @@ def test_the_launch_file_is_installed_and_names_what_the_install_has(installed):
     for overlay in (*[f for files in c["MODES"].values() for f in files], c["RECORD_OVERLAY"]):
         assert (config / overlay).is_file(), overlay
     assert set(c["SCENARIOS"]) == {p.stem for p in (REPO / "config" / "scenarios").glob("*.yaml")}
+    for profile in c["INTERFACES"]:
+        assert (config / "interfaces" / f"{profile}.yaml").is_file(), profile
+    assert set(c["INTERFACES"]) == {p.stem for p in (REPO / "config" / "interfaces").glob("*.yaml")}
 
 
 def test_the_launch_description_resolves_where_launch_ros_is_installed(installed, monkeypatch):

@@ -307,3 +307,55 @@ def test_the_tool_refuses_what_it_cannot_do_in_one_line(tmp_path, capsys):
     assert "holds the results of another study" in capsys.readouterr().err
     assert study_main([str(study), "--out", str(out), "--export", "ct-g1-d7"]) == 0  # planned, not run yet
     assert "is not in" in capsys.readouterr().err
+
+
+def test_a_sweep_behind_a_profile_reports_the_margin_and_exports_the_profiled_run(tmp_path):
+    """params_files reads a robot interface profile over the scenario for every run; a grid
+    factor may sweep one of its parameters past it (the latency to failure) and name profiles as
+    its options; the report's Margins table gives, per law, the last option tracked; an exported
+    run is the profiled run (afc_ros.sim reproduces it)."""
+    profiles = SCENARIOS.parent / "interfaces"
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(f"""study:
+  scenario: {SCENARIOS / 'paper_b.yaml'}
+  params_files: [{profiles / 'encoder_1khz.yaml'}]
+  laws: [afc, ct]
+  duration: 20.0
+  seed: 1
+  runs: 1
+  grid:
+    plant_node.interface.latency: [0.001, 0.002, 0.05]
+""")
+    out = tmp_path / "sweep"
+    assert study_main([str(sweep), "--out", str(out), "--workers", "1"]) == 0
+    summary = json.loads((out / "summary.json").read_text())["margins"]["plant_node.interface.latency"]
+    assert summary["afc"]["tracks_up_to"] == "0.002" and summary["afc"]["first_failing"] == "0.05"
+    assert summary["ct"]["tracked_share"][:2] == [1.0, 1.0]
+    report = (out / "report.md").read_text()
+    assert "## Margins" in report and "0.002 (fails at 0.05)" in report and (out / "margins.png").is_file()
+    rows = _rows(out)
+    assert rows["afc-g0-d0"]["tracked"] == 1
+    # the exported run behind the profile: afc_ros.sim gives the study's numbers
+    assert study_main([str(sweep), "--out", str(out), "--export", "afc-g0-d0"]) == 0
+    exported = out / "exported" / "afc-g0-d0.yaml"
+    assert sim_main([str(exported), "--out", str(tmp_path / "sim")]) == 0
+    sim = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    assert sim["rms_error_last_half"][0] == pytest.approx(rows["afc-g0-d0"]["rms_error_last_half:joint1"], rel=1e-9)
+
+    grid = tmp_path / "profiles.yaml"
+    grid.write_text(f"""study:
+  scenario: {SCENARIOS / 'paper_b.yaml'}
+  laws: [afc]
+  duration: 20.0
+  runs: 1
+  grid:
+    interface: {{ideal: {profiles / 'ideal.yaml'}, encoder_500hz: {profiles / 'encoder_500hz.yaml'}}}
+""")
+    study = load_study(grid)
+    slow = study.changes(RunKey("afc", 1, 0))
+    assert slow["controller_node"]["control_rate"] == 500.0 and slow["plant_node"]["interface.enabled"] is True
+    assert study.changes(RunKey("afc", 0, 0))["plant_node"]["interface.enabled"] is False
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(sweep.read_text().replace("encoder_1khz.yaml", "no_such_profile.yaml"))
+    with pytest.raises(StudyError, match="params_files"):
+        load_study(bad)

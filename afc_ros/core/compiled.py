@@ -377,7 +377,7 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
     def __init__(self, model, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
                  effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
-                 delay_margin: float = 0.75, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
+                 delay_margin: float = 0.5, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
         import pinocchio as pin  # a URDF arm's model: Pinocchio is there
 
         ready()

@@ -54,7 +54,7 @@ class AfcParams:
     theta_g_max: float = 1000.0  # fix 6: ‖θ_g‖ ≤ bound, 0 = none (paper: none); ~12.5 on the paper's runs
     robust: bool = True  # [C11]: case (a) off, case (b) on
     loop_delay: float = 0.0  # [C15] s from the sample to the torque's action the law allows for; 0 = none (paper)
-    delay_margin: float = 0.75  # [C15] the robust term's loop gain times delay, as a fraction of π/2
+    delay_margin: float = 0.5  # [C15] the robust term's loop gain times delay, a fraction of π/2 (gain margin 2)
 
     @property
     def n_joints(self) -> int:

@@ -59,7 +59,7 @@ class ResidualFuzzyController:
     def __init__(self, model: Any, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
                  effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
-                 delay_margin: float = 0.75, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
+                 delay_margin: float = 0.5, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
         """``loop_delay``, ``delay_margin``: [R8], afc's [C15] values (afc.loop_delay, afc.delay_margin);
         ``torque_rate_limit``: commanded within it, no adaptation on a limited command (as the full-grid law)."""
         m = model.n_joints

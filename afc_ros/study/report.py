@@ -8,7 +8,10 @@
 * the worst runs of each law with their draws, ready for ``--export``;
 * a gain study (a grid): ``map_<law>.png``, the median worst-joint error over the (one or)
   two ``map`` factors (one panel per combination of the other grid factors' options, the
-  first six), cells where a run diverged marked.
+  first six), cells where a run diverged marked;
+* margins: along each grid factor, in the order its options are listed, how far each law
+  tracks in every run before the first option where one does not (a sweep to failure: the
+  delay margin of a latency grid), ``margins.png`` the share tracked per option.
 """
 
 from __future__ import annotations
@@ -76,7 +79,8 @@ def write_report(out_dir: Path) -> Path:
     by_law = {law: [r for r in rows if r["law"] == law] for law in laws}
     summary = {law: _law_summary(rs, joints) for law, rs in by_law.items() if rs}
     (out_dir / "summary.json").write_text(json.dumps({"study": facts.get("path"), "laws": summary}, indent=2) + "\n")
-    for old in (*out_dir.glob("map_*.png"), out_dir / "errors.png", out_dir / "histograms.png"):
+    for old in (*out_dir.glob("map_*.png"), out_dir / "errors.png", out_dir / "histograms.png",
+                out_dir / "margins.png"):
         old.unlink(missing_ok=True)  # an earlier report's: this one may draw fewer
     figures = []
     if any(r["worst_rms_error_last_half"] is not None for r in rows):
@@ -84,6 +88,10 @@ def write_report(out_dir: Path) -> Path:
                     _histograms(by_law, joints, out_dir / "histograms.png", facts.get("name", ""))]
     if axes:
         figures += [_gain_map(rs, law, grid, axes, out_dir / f"map_{law}.png") for law, rs in by_law.items() if rs]
+    margins = {f["name"]: {law: margin(rs, f, grid) for law, rs in by_law.items() if rs} for f in grid
+               if len(f["labels"]) > 1}
+    if margins:
+        figures.append(_margin_plot(by_law, grid, margins, out_dir / "margins.png"))
     lines = [f"# Study {facts.get('name', '')}", "",
              f"Study file `{facts.get('path')}`, base scenario `{facts.get('scenario')}`; "
              f"{len(rows)} runs in `{out_dir / 'results.sqlite'}`.",
@@ -96,6 +104,17 @@ def write_report(out_dir: Path) -> Path:
                      f"{s['diverged']} | {s['refused']} | {_g(s['worst_rms_error_last_half_median'])} | "
                      f"{_g(s['worst_rms_error_last_half_p90'])} | {_g(s['worst_rms_error_last_half_max'])} | "
                      f"{_g(s['max_effort_median'], 4)} |")
+    if margins:
+        lines += ["", "## Margins", "",
+                  "Along each grid factor, in its listed order: the last option at which every run of the law "
+                  "tracked, with every option before it; then the first at which one did not ('all' when none "
+                  "failed).  With other grid factors, each of their options counts as a run here.", "",
+                  "| factor | " + " | ".join(by_law) + " |", "|---|" + "---|" * len(by_law)]
+        for name, per_law in margins.items():
+            lines.append(f"| {name} | " + " | ".join(_margin_cell(per_law.get(law)) for law in by_law) + " |")
+        summary_doc = json.loads((out_dir / "summary.json").read_text())
+        summary_doc["margins"] = margins
+        (out_dir / "summary.json").write_text(json.dumps(summary_doc, indent=2) + "\n")
     lines += ["", "## Worst runs", "",
               "Reproduce one with `python -m afc_ros.study STUDY --out DIR --export RUN_ID`, then "
               "`python -m afc_ros.sim DIR/exported/RUN_ID.yaml`.", ""]
@@ -113,6 +132,53 @@ def write_report(out_dir: Path) -> Path:
         lines += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def margin(rows: Sequence[Mapping[str, Any]], factor: Mapping[str, Any], grid: Sequence[Mapping[str, Any]]
+           ) -> Dict[str, Any]:
+    """A law's sweep along ``factor``: the share of its runs tracked at each option (listed
+    order), the last option before the first one where a run did not track (None: it failed at
+    the first), and that first failing option (None: none failed)."""
+    labels = list(factor["labels"])
+    shares = []
+    for label in labels:
+        cell = [r for r in rows if str(r[f"factor:{factor['name']}"]) == label]
+        shares.append(sum(bool(r["tracked"]) for r in cell) / len(cell) if cell else None)
+    failing = next((i for i, s in enumerate(shares) if s is not None and s < 1.0), None)
+    return {"options": labels, "tracked_share": shares,
+            "tracks_up_to": labels[failing - 1] if failing else (labels[-1] if failing is None else None),
+            "first_failing": labels[failing] if failing is not None else None}
+
+
+def _margin_cell(m: Any) -> str:
+    if not m:
+        return "–"
+    if m["first_failing"] is None:
+        return f"all (to {m['tracks_up_to']})"
+    return f"{m['tracks_up_to'] if m['tracks_up_to'] is not None else 'none'} (fails at {m['first_failing']})"
+
+
+def _margin_plot(by_law: Mapping[str, list], grid: Sequence[Mapping[str, Any]], margins: Mapping[str, Any],
+                 path: Path) -> Path:
+    """The share of each law's runs tracked per option, one panel per swept factor."""
+    names = list(margins)
+    fig, panels = plt.subplots(1, len(names), figsize=(5.5 * len(names), 3.8), squeeze=False)
+    for ax, name in zip(panels[0], names):
+        for law, m in margins[name].items():
+            shares = [np.nan if s is None else 100.0 * s for s in m["tracked_share"]]
+            ax.plot(range(len(shares)), shares, marker="o", label=law)
+        labels = next(f["labels"] for f in grid if f["name"] == name)
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
+        ax.set_ylim(-5, 105)
+        ax.set_ylabel("runs tracked [%]")
+        ax.set_xlabel(name)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Sweeps to failure: the share of runs that tracked")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path
 
 

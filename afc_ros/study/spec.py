@@ -37,7 +37,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from ..configuration.files import NODES, Scenario, load_scenario, read_params_file
+from ..configuration.files import NODES, Scenario, load_scenario, node_parameters, read_params_file
 from ..configuration.spec import ParameterError
 from ..laws import LAW_NAMES
 
@@ -237,7 +237,7 @@ def _base_values(study: "Study") -> Dict[str, Dict[str, Any]]:
     return _BASES[key]
 
 
-_TOP = {"scenario", "laws", "duration", "seed", "runs", "set", "grid", "draws", "tracking_bound",
+_TOP = {"scenario", "params_files", "laws", "duration", "seed", "runs", "set", "grid", "draws", "tracking_bound",
         "settling_tolerance", "map", "name"}
 
 
@@ -311,10 +311,18 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Op
     duration = _number(s.get("duration", 20.0), f"{where}.duration", low=1e-3, high=1e5)
     seed = _integer(s.get("seed", 0), f"{where}.seed", 0, 2**63 - 1)
     runs = _integer(s.get("runs", 1), f"{where}.runs", 1, 10**7)
+    files = s.get("params_files") or []
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise StudyError(f"{where}.params_files: a list of parameter files (a robot interface profile), relative "
+                         f"to the study file, got {files!r}")
+    # a profile read over the scenario for every run, as a --params-file: its settings come first, and
+    # set, a grid factor or a draw may give one of its parameters another value (a latency swept past it)
+    layered = tuple(item for f in files for item in file_settings(path.parent / f, f"{where}.params_files"))
     fixed = tuple(setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
-    grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}") for k, v in (s.get("grid") or {}).items())
+    grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}", path.parent) for k, v in (s.get("grid") or {}).items())
     draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
     _check_each_parameter_once(fixed, grid, draws, where)
+    fixed = layered + fixed
     axes = s.get("map", [f.name for f in grid[:2]])
     if not isinstance(axes, list):
         raise StudyError(f"{where}.map: a list of one or two grid factors, got {axes!r}")
@@ -363,19 +371,36 @@ def setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
     return node, param, _value(value)
 
 
-def _grid_factor(name: str, spec: Any, where: str) -> GridFactor:
-    """``node.param: [values]``, or ``label: {option: {node.param: value, ...}}``."""
+def _grid_factor(name: str, spec: Any, where: str, here: Path) -> GridFactor:
+    """``node.param: [values]``, or ``label: {option: {node.param: value, ...}}``, or ``label:
+    {option: FILE}``, FILE a parameter file (a robot interface profile, config/interfaces/)
+    relative to the study file (``here``): its settings, each reaching the nodes it would
+    reach as a --params-file over the scenario."""
     if isinstance(spec, list) and spec:
         node, param = parse_parameter(name, where)
         labels = [_label(v) for v in spec]
         if len(set(labels)) != len(labels):
             raise StudyError(f"{where}: a value given twice: {labels}")
         return GridFactor(str(name), tuple((label, ((node, param, _value(v)),)) for label, v in zip(labels, spec)))
-    if isinstance(spec, dict) and spec and all(isinstance(o, dict) and o for o in spec.values()):
-        options = tuple((str(label), tuple(setting(k, v, f"{where}.{label}") for k, v in option.items()))
+    if isinstance(spec, dict) and spec and all((isinstance(o, dict) and o) or isinstance(o, str)
+                                               for o in spec.values()):
+        options = tuple((str(label), file_settings(here / option, f"{where}.{label}") if isinstance(option, str)
+                         else tuple(setting(k, v, f"{where}.{label}") for k, v in option.items()))
                         for label, option in spec.items())
         return GridFactor(str(name), options)
-    raise StudyError(f"{where}: a list of values of a parameter, or named options each a mapping of parameters")
+    raise StudyError(f"{where}: a list of values of a parameter, or named options each a mapping of parameters "
+                     "or a parameter file")
+
+
+def file_settings(path: Path, where: str) -> Tuple[Tuple[str, str, Any], ...]:
+    """A parameter file's settings as (node, parameter, value), per loop node: its own section
+    over its ``/**`` keys that node declares (as ROS and files.node_parameters read it)."""
+    try:
+        doc = read_params_file(path)
+        return tuple((node, param, _value(value)) for node in NODES
+                     for param, value in node_parameters(doc, node, str(path)).items())
+    except (OSError, ParameterError) as exc:
+        raise StudyError(f"{where}: {exc}") from None
 
 
 def _label(v: Any) -> str:
