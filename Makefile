@@ -56,6 +56,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_ros.py
 	$(PY) benchmarks/bench_bag.py
 	$(PY) benchmarks/bench_study.py
+	$(PY) benchmarks/bench_interface.py
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info
