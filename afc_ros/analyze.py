@@ -127,9 +127,6 @@ def _spans(holes: Sequence[Tuple[int, int]], step_ns: int) -> str:
         ", ..." if len(holes) > 3 else "")
 
 
-TRUTH_SUFFIX = "/ground_truth"  # plant_node's ~/ground_truth
-
-
 class BagRun:
     """The samples of one recorded run, and what its recorder said about it."""
 
@@ -139,11 +136,9 @@ class BagRun:
             self.facts = RunFacts.from_custom_data(recorded.custom_data, self.bag)
             self._coverage = recorded.custom_data.get("coverage")  # the recorder's, written at close
             topics = {name: t.type for name, t in recorded.topics.items()}
-            self.state_topic = reader.pick_topic(topics, STATE_TYPE, "/joint_states", self.bag)
             # behind a robot interface the states are what the robot measured; the plant's truth, if
-            # recorded, is what the metrics are of (by name only: the one JointState topic is the states)
-            self.truth_topic = next((n for n, t in topics.items() if t == STATE_TYPE and n.endswith(TRUTH_SUFFIX)),
-                                    None)
+            # recorded, is what the metrics are of
+            self.state_topic, self.truth_topic = reader.pick_states(topics, STATE_TYPE, self.bag)
             self.reference_topic = reader.pick_topic(topics, REFERENCE_TYPE, "/reference", self.bag)
             self.internals_topic = reader.pick_topic(topics, ARRAY_TYPE, "controller_node/state", self.bag,
                                                      required=False)

@@ -28,7 +28,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 
 from . import msgdef
-from .reader import FRAMES_FILE, BagError, BagReader, pick_topic
+from .reader import FRAMES_FILE, BagError, BagReader, pick_states, pick_topic
 
 TF_TYPE, STRING_TYPE = "tf2_msgs/msg/TFMessage", "std_msgs/msg/String"
 TF_TEXT = "geometry_msgs/TransformStamped[] transforms\n"  # tf2_msgs/msg/TFMessage.msg
@@ -96,7 +96,7 @@ def write_frames(bag: Path, held: Optional[Mapping[str, float]] = None, period_n
     with BagReader(bag) as r:
         topics = {name: t.type for name, t in r.topics.items()}
         description_topic = pick_topic(topics, STRING_TYPE, "robot_description", bag)  # /arm1/... in a namespace
-        state_topic = pick_topic(topics, STATE_TYPE, "joint_states", bag)
+        state_topic, _ = pick_states(topics, STATE_TYPE, bag)  # what the robot measured: what a viewer shows live
         descriptions = [m.msg.data for m in r.decoded([description_topic])]
         if not descriptions:
             raise BagError(f"{bag}: no message on {description_topic}: no URDF to draw")

@@ -10,7 +10,7 @@ import os
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Iterable, Iterator, Mapping, NamedTuple, Optional
+from typing import Any, Dict, Iterable, Iterator, Mapping, NamedTuple, Optional, Tuple
 
 import yaml
 from mcap.exceptions import McapError
@@ -87,6 +87,18 @@ def pick_topic(topics: Mapping[str, str], type_name: str, suffix: str, bag: Path
     if not found and required:
         raise BagError(f"{bag}: no {type_name} topic named *{suffix}")
     return found[0] if found else None
+
+
+TRUTH_SUFFIX = "/ground_truth"  # plant_node's ~/ground_truth behind a robot interface: the simulated state
+
+
+def pick_states(topics: Mapping[str, str], type_name: str, bag: Path) -> Tuple[str, Optional[str]]:
+    """(the joint states' topic, the plant's ground truth topic or None) of a bag: the truth by
+    its name only (the recorder may hold it empty), the states as pick_topic finds them among
+    the other topics of ``type_name`` (a remapped /joint_states is the one left)."""
+    truth = next((n for n, t in topics.items() if t == type_name and n.endswith(TRUTH_SUFFIX)), None)
+    states = pick_topic({n: t for n, t in topics.items() if n != truth}, type_name, "/joint_states", bag)
+    return states, truth
 
 
 class BagReader:

@@ -230,7 +230,9 @@ class AdaptiveFuzzyController:
             for xf, row, u0 in zip(p.xi_f_bar, self._xi_g_bar, u_0)
         ]
         phi = sum(abs(k) * bi for k, bi in zip(kappa, b))  # [C9]
-        delta = max(self.state.delta, delay_layer(p, b, g_hat))  # [C15]: δ projected onto [δ_τ, ∞)
+        delta = self.state.delta
+        if p.loop_delay > 0.0:  # [C15]: δ projected onto [δ_τ, ∞); without a delay δ is the paper's, even < 0
+            delta = max(delta, delay_layer(p, b, g_hat))
         den = p.sigma0 * sum(k * k for k in kappa) + delta
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0

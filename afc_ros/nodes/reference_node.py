@@ -4,13 +4,17 @@ Every 1/publish_rate seconds of node time (sim time with use_sim_time) it publis
 samples of the grid k * sample_period that are not yet published, up to ``horizon_points``
 ahead of now, stamped at the first of them, so the controller holds the sample for a tick
 before that tick's state arrives; the first message goes out at start-up (the topic is
-latched, transient-local), or once the wait_for_node is matched.  On the grid the samples
-are those the offline simulation uses, bit for bit.
+latched, transient-local), or once the wait_for_node is matched.  While the node's clock
+stands still (a lockstep plant waiting) the horizon from now is re-sent every 0.5 s of wall
+time, for a controller that restarted and missed the history.  Which points go out when is
+afc_ros.loop.reference.ReferenceLoop.  On the grid the samples are those the offline
+simulation uses, bit for bit.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 from typing import Callable, Optional, Sequence
 
 from rclpy.node import Node
@@ -21,6 +25,7 @@ from ..configuration.schema import ReferenceConfig
 from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..loop import OK, WARN
+from ..loop.reference import ReferenceLoop
 from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
@@ -37,9 +42,8 @@ class ReferenceNode(Node):
         c = self.params.config
         self.joints = list(c.joint_names)
         self.step_ns = seconds_to_ns(c.sample_period)
-        self.published = 0
+        self.loop = ReferenceLoop(self.step_ns, c.horizon_points)
         self._said_clock = False
-        self.next_index = 0  # first grid point not published yet
         span = c.horizon_s
         history = qos.reference_history(span, c.publish_rate)
         if history.depth < span * c.publish_rate:
@@ -71,28 +75,24 @@ class ReferenceNode(Node):
         return self.params.config.shape
 
     def _publish(self) -> None:
-        """Publish the grid points from the first not yet published up to ``horizon_points`` ahead.
+        """Publish what the loop says is due: the grid points not yet published up to
+        ``horizon_points`` ahead, or, while the clock stands still, the horizon from now again.
 
         Each point goes out once (half the traffic of overlapping horizons) and still ahead of
         time: the newest message always ends at least horizon - 1/publish_rate in the future.
         """
         if not self._named.open():  # wait_for_node: the catch-up timer retries
             return
-        now_ns = self.get_clock().now().nanoseconds
-        current = -(-now_ns // self.step_ns)  # ceil: the grid point at or after now
-        first = max(current, self.next_index)
-        last = current + self.params.config.horizon_points
-        if last <= first:
+        due = self.loop.due(self.get_clock().now().nanoseconds, time.monotonic())
+        if due is None:
             return
-        samples = [self.reference.sample(ns_to_seconds(i * self.step_ns)) for i in range(first, last)]
-        self.pub.publish(sampled_to_trajectory(first * self.step_ns, self.step_ns, self.joints, samples))
-        self.next_index = last
-        self.published += 1
+        samples = [self.reference.sample(ns_to_seconds(i * self.step_ns)) for i in range(due.first, due.last)]
+        self.pub.publish(sampled_to_trajectory(due.first * self.step_ns, self.step_ns, self.joints, samples))
         self._acks.tick()
 
     def _on_time_jump_back(self, delta_ns: int) -> None:
         """/clock went back (plant restart, bag loop): publish the horizon from the new time."""
-        self.next_index = 0
+        self.loop.restart()
         self.get_logger().warning(f"time jumped back by {-delta_ns / 1e9:.3f} s: republishing from now")
         self._publish()
 
@@ -106,7 +106,7 @@ class ReferenceNode(Node):
                 self._named.rename(new.wait_for_node)
                 self._acks.every = self._half_history if new.wait_for_node else 0
             if new.shape != old.shape:
-                self.next_index = 0  # republish the horizon from now on with the new shape
+                self.loop.restart()  # republish the horizon from now on with the new shape
 
         return commit
 
@@ -128,7 +128,7 @@ class ReferenceNode(Node):
         slip = self._clock_slip()
         level, message = ((WARN, slip) if slip else (OK, "publishing")) if self._named.opened else \
             (WARN, self._named.waiting())
-        self.health.publish(level, message, {"messages": self.published,
+        self.health.publish(level, message, {**self.loop.values(),
                                              "node time [s]": self.get_clock().now().nanoseconds * 1e-9,
                                              **self._acks.values()})
 

@@ -277,14 +277,13 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
         kk += kappa[i] * kappa[i]
         bb += b * b
     delta = state[0]
-    layer = 0.0
-    if design[C_LOOP_DELAY] > 0.0:  # [C15] the least δ the loop delay allows (core.controller.delay_layer)
+    if design[C_LOOP_DELAY] > 0.0:  # [C15] δ projected onto [δ_τ, ∞) (core.controller.delay_layer)
         gg = 0.0
         for i in range(m * m):
             gg += est[m + i] * est[m + i]
         layer = (LAYER_SLOPE * math.sqrt(bb) * math.sqrt(gg) * design[C_LOOP_DELAY]
                  / (design[C_DELAY_MARGIN] * 0.5 * math.pi)) ** 2 / design[C_SIGMA0]
-    delta = max(delta, layer)  # [C15]: δ projected onto [δ_τ, ∞)
+        delta = max(delta, layer)
     den = design[C_SIGMA0] * kk + delta  # [C10]
     gain = phi / den if (design[C_ROBUST] != 0.0 and phi != 0.0) else 0.0  # [C10]; 0 when Φ = 0
     saturated = False
