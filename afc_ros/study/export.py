@@ -10,7 +10,7 @@ from typing import Any, Dict, Mapping, Optional
 import yaml
 
 from ..configuration.files import read_params_file
-from .spec import RunKey, Study, StudyError
+from .spec import RunKey, Study, StudyError, file_settings
 
 
 def _plain(value: Any) -> Any:
@@ -18,9 +18,14 @@ def _plain(value: Any) -> Any:
 
 
 def exported_document(study: Study, key: RunKey) -> Dict[str, Any]:
-    """The base scenario's document with the run's changes at their nested places."""
+    """The base scenario's document with its params_files' settings (each node's, as ROS
+    reads them) and then the run's changes at their nested places."""
     doc = read_params_file(study.scenario)
-    for node, params in study.changes(key).items():
+    layers: Dict[str, Dict[str, Any]] = {}
+    for f in study.params_files:
+        for node, param, value in file_settings(Path(f), f"{study.path}: study.params_files"):
+            layers.setdefault(node, {})[param] = value
+    for node, params in [*layers.items(), *study.changes(key).items()]:
         section = doc.setdefault(node, {}).setdefault("ros__parameters", {})
         for name, value in params.items():
             *path, leaf = name.split(".")

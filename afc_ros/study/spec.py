@@ -155,6 +155,8 @@ class Study:
     map: Tuple[str, ...] = ()  # the (one or) two grid factors of the report's heat map
     text: str = field(default="", repr=False)  # the study file as read
     scenario_text: str = field(default="", repr=False)
+    params_files: Tuple[str, ...] = ()  # read over the scenario as --params-file (absolute): part of the base
+    params_files_text: str = field(default="", repr=False)
 
     @cached_property
     def grid_points(self) -> List[Tuple[int, ...]]:
@@ -172,7 +174,7 @@ class Study:
         scenario's text. A results table of another fingerprint is another study's."""
         plan = (self.laws, self.duration, self.seed, self.fixed, self.grid, self.draws, self.tracking_bound,
                 self.settling_tolerance)
-        blob = repr(plan) + "\n" + self.scenario_text
+        blob = repr(plan) + "\n" + self.scenario_text + self.params_files_text
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def factor_values(self, key: RunKey) -> Dict[str, Any]:
@@ -214,21 +216,24 @@ _BASES: Dict[Tuple[str, str, Tuple], Dict[str, Dict[str, Any]]] = {}
 
 
 def base_scenario(study: "Study") -> Scenario:
-    """The study's base scenario, read once per process. A process (a worker) that reads
-    another text than the study was read with (the file changed since) refuses to run."""
-    cached = _SCENARIOS.get(study.scenario)
-    if cached is None or cached[0] != study.scenario_text:
-        with open(study.scenario) as f:
-            text = f.read()
-        if text != study.scenario_text:
-            raise RuntimeError(f"{study.scenario} changed since the study was read; start it again")
-        cached = _SCENARIOS[study.scenario] = (text, load_scenario(study.scenario))
+    """The study's base scenario (its params_files read over it), read once per process. A
+    process (a worker) that reads another text than the study was read with (a file changed
+    since) refuses to run."""
+    key = "\n".join((study.scenario, *study.params_files))
+    expected = study.scenario_text + study.params_files_text
+    cached = _SCENARIOS.get(key)
+    if cached is None or cached[0] != expected:
+        text = "".join(Path(p).read_text() for p in (study.scenario, *study.params_files))
+        if text != expected:
+            raise RuntimeError(f"{study.scenario} or its params_files changed since the study was read; start it "
+                               "again")
+        cached = _SCENARIOS[key] = (text, load_scenario(study.scenario, layers=study.params_files))
     return cached[1]
 
 
 def _base_values(study: "Study") -> Dict[str, Dict[str, Any]]:
     """The validated values of the base scenario with the fixed changes (once per process)."""
-    key = (study.scenario, study.scenario_text, study.fixed)
+    key = (study.scenario, study.scenario_text + study.params_files_text, study.fixed)
     if key not in _BASES:
         values = {node: dict(base_scenario(study).values[node]) for node in NODES}
         for node, param, value in study.fixed:
@@ -315,14 +320,15 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Op
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         raise StudyError(f"{where}.params_files: a list of parameter files (a robot interface profile), relative "
                          f"to the study file, got {files!r}")
-    # a profile read over the scenario for every run, as a --params-file: its settings come first, and
-    # set, a grid factor or a draw may give one of its parameters another value (a latency swept past it)
-    layered = tuple(item for f in files for item in file_settings(path.parent / f, f"{where}.params_files"))
+    # a profile read over the scenario, as a --params-file: part of the base scenario, so that set, a grid
+    # factor or a draw may give one of its parameters another value (a latency swept past it)
+    params_files = tuple(str((path.parent / f).resolve()) for f in files)
+    for f in params_files:
+        file_settings(Path(f), f"{where}.params_files")  # readable, and every key known
     fixed = tuple(setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
     grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}", path.parent) for k, v in (s.get("grid") or {}).items())
     draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
     _check_each_parameter_once(fixed, grid, draws, where)
-    fixed = layered + fixed
     axes = s.get("map", [f.name for f in grid[:2]])
     if not isinstance(axes, list):
         raise StudyError(f"{where}.map: a list of one or two grid factors, got {axes!r}")
@@ -336,7 +342,8 @@ def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Op
                                low=0.0, high=100.0),
         settling_tolerance=_number(s.get("settling_tolerance", DEFAULT_SETTLING_TOLERANCE),
                                    f"{where}.settling_tolerance", low=0.0, high=100.0),
-        map=axes, text=text, scenario_text=scenario_text)
+        map=axes, text=text, scenario_text=scenario_text, params_files=params_files,
+        params_files_text="".join(Path(f).read_text() for f in params_files))
     _check_against_the_scenario(study, where)
     return study
 
