@@ -24,7 +24,8 @@ from launch_ros.parameter_descriptions import ParameterValue
 PACKAGE = "afc_ros"
 LOOP_NODES = ("plant_node", "controller_node", "reference_node")
 RECORDER = "recorder_node"
-SCENARIOS = ("paper_a", "paper_b", "paper_b_harsh", "paper_b_tuned", "planar3", "ur5", "panda", "so101")
+SCENARIOS = ("paper_a", "paper_b", "paper_b_harsh", "paper_b_tuned", "paper_b_tuned_1khz", "planar3", "ur5", "panda",
+             "so101")
 INTERFACES = ("ideal", "encoder_1khz", "encoder_500hz", "franka", "ur_direct_torque")  # config/interfaces/
 MODES = {"lockstep": (), "realtime": ("realtime.yaml",)}  # overlays, read after the scenario
 RECORD_OVERLAY = "record.yaml"

@@ -155,3 +155,19 @@ def test_the_law_commands_within_the_robots_rate_and_does_not_adapt_on_what_it_c
         runs[impl] = np.array(us)
         assert limited > 20, (impl, limited)  # the limit bound (62 ticks of the transient here)
     assert np.abs(runs["reference"] - runs["compiled"]).max() <= 1e-9 * np.ptp(runs["reference"])
+
+
+def test_the_gains_tuned_behind_the_interface_hold_what_the_docs_say():
+    """config/scenarios/paper_b_tuned_1khz.yaml (afc_ros.tune behind encoder_1khz, latencies drawn
+    to 3 ms): at its own 1 ms it tracks closer than the paper's gains there, within the paper's
+    peak torque; it keeps tracking at 3 ms of latency; ct's joint 1 it does not beat."""
+    tuned = load_scenario(SCENARIOS / "paper_b_tuned_1khz.yaml")
+    assert tuned.plant.interface is not None and tuned.plant.interface.name == "encoder_1khz"
+    r = run_offline(tuned, "afc", 20.0)
+    paper = run_offline(on("encoder_1khz"), "afc", 20.0)
+    assert not r.diverged and np.all(last_half_rms(r) < last_half_rms(paper)), (last_half_rms(r), last_half_rms(paper))
+    assert np.abs(r.u).max() <= 1118.0
+    late = run_offline(tuned.with_params("plant_node", {"interface.latency": 0.003}), "afc", 20.0)
+    assert not late.diverged and np.abs(late.qd - late.q)[late.t >= 10.0].max() <= 0.05
+    ct = run_offline(on("encoder_1khz"), "ct", 20.0)
+    assert last_half_rms(r)[0] > last_half_rms(ct)[0] and last_half_rms(r)[1] < last_half_rms(ct)[1]
