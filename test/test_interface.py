@@ -268,3 +268,19 @@ def test_a_profile_reads_over_any_scenario(paper):
     assert ur.controller.gravity_compensation and ur.control_period == pytest.approx(0.002)
     model = build_controller(ur.controller, "ct").model
     assert np.abs(model.gravity(ur.plant.x0[0::2])).max() == 0.0  # the robot compensates: the law's model has none
+
+
+def test_behind_an_interface_without_a_watchdog_stopped_commands_still_give_zero_torque(paper):
+    """on_command_timeout: zero in real time: the robot lets go (its active command becomes 0)."""
+    c = paper["b"].with_params("plant_node", {"mode": "realtime", "interface.enabled": True, "command_grace": 0.0,
+                                              "command_timeout": 0.05}).plant
+    loop = PlantLoop(build_plant(c), c.x0, c.loop, 2)
+    loop.start(0.0)
+    loop.on_command((10.0, -10.0), 0.0)
+    loop.on_tick(0.001)
+    np.testing.assert_array_equal(loop.plant.torque, (10.0, -10.0))
+    loop.on_tick(0.002)  # held: the robot keeps the last command
+    np.testing.assert_array_equal(loop.plant.torque, (10.0, -10.0))
+    loop.on_tick(0.2)  # commands stopped for command_timeout
+    np.testing.assert_array_equal(loop.plant.torque, (0.0, 0.0))
+    assert loop.counters.timeout_steps == 1 and loop.stopped is None

@@ -210,7 +210,9 @@ class PlantLoop:
         zero = (0.0,) * self.n_joints
         if self.commands_timed_out(now) and self.config.on_command_timeout == "zero":
             self.counters.timeout_steps += 1
-            return self._advance(zero, now, fresh=False)  # the controller is gone or silent: the actuators let go
+            # the controller is gone or silent: the actuators let go (behind a robot interface its watchdog,
+            # if it has one shorter than command_timeout, has stopped the arm before this)
+            return self._advance(zero, now)
         return self._advance(self.command or zero, now, fresh)
 
     def commands_timed_out(self, now: float) -> bool:
