@@ -192,12 +192,23 @@ def test_controller_restart_the_plant_waits_and_the_loop_resumes(domain, process
     processes.procs.pop("controller_node")
     processes.start(domain, "controller_node", *SIM)
     timeline.wait(lambda: timeline.latest() >= stopped_at + 1_000_000_000,
-                  lambda: "the loop running 1 s on with the new controller\n" + processes.output("controller_node"))
+                  lambda: "the loop running 1 s on with the new controller\n" + processes.output("controller_node")
+                  + f"\nits last report: {timeline.diagnostics.get('/controller_node')}")
     after = [s for s in timeline.states if s[0] > stopped_at]
-    ticks = sorted({s[0] for s in after})
-    assert np.array_equal(np.diff(ticks), np.full(len(ticks) - 1, 1_000_000))  # no tick skipped
+    # no tick skipped from the state the plant waited at on: its stamps against its writer's
+    # sequence numbers (a state this watcher missed beside a busy core, which the plant does not
+    # wait for, is no gap)
+    assert not skipped_ticks([s for s in timeline.states if s[0] >= stopped_at])
     e = error(after)
     assert np.all(np.isfinite(e)) and e[-200:].max() < 0.05  # a fresh controller learns again
+    # The new process took the killed one's participant id; with the package's Fast DDS profile it
+    # listens on UDP only, so no shared-memory port of the dead one could be taken over half-made
+    # (fastdds_profiles.xml: one writer's states or references then never arrived, 1 restart in 30)
+    from afc_ros.nodes import dds
+
+    if dds.configure() == str(dds.PROFILES):  # not with a profile of the user's
+        with open(f"/proc/{processes.procs['controller_node'].pid}/maps") as maps:
+            assert "fastrtps_port" not in maps.read()
     codes = processes.stop()
     assert all(code == 0 for code in codes.values()), codes
     with capsys.disabled():
