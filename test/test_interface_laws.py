@@ -11,7 +11,7 @@ import pytest
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
-from afc_ros.core.controller import AfcParams, delay_layer
+from afc_ros.core.controller import AfcParams, delay_layer, prediction_horizon, robust_delay
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.simulate import simulate
 from afc_ros.run import run_pipeline
@@ -35,8 +35,19 @@ def test_the_delay_layer_is_the_derived_bound():
     p = AfcParams(loop_delay=0.002, delay_margin=0.5)
     b, g = (3.0, 4.0), ((1.0, 2.0), (2.0, 4.0))  # ‖b‖ = 5, ‖Ĝ‖_F = 5
     expect = (3 * 3 ** 0.5 / 8 * 5 * 5 * 0.002 / (0.5 * np.pi / 2)) ** 2 / 0.068
-    assert delay_layer(p, b, g) == pytest.approx(expect, rel=1e-12)
-    assert delay_layer(replace(p, loop_delay=0.0), b, g) == 0.0
+    assert delay_layer(p, b, g, 0.002) == pytest.approx(expect, rel=1e-12)
+    assert delay_layer(p, b, g, 0.0) == 0.0
+
+
+def test_the_prediction_covers_the_delay_but_the_hold():
+    """[C16] τ_p = τ_d − T/2, and [C15] then allows for min(τ_d, T); with no delay, or predict
+    off, the law is [C15]'s (or the paper's) exactly."""
+    p = AfcParams(loop_delay=0.002, predict=True)
+    assert prediction_horizon(p, 0.001) == pytest.approx(0.0015) and robust_delay(p, 0.001) == 0.001
+    assert prediction_horizon(replace(p, predict=False), 0.001) == 0.0
+    assert robust_delay(replace(p, predict=False), 0.001) == 0.002
+    none = replace(p, loop_delay=0.0)
+    assert prediction_horizon(none, 0.001) == 0.0 == robust_delay(none, 0.001)
 
 
 def test_the_layer_is_the_robust_terms_slope_bound():
@@ -73,20 +84,22 @@ def ideal_b():
 
 def test_the_papers_gains_track_at_1khz_with_1ms_of_latency_and_encoder_velocities(ideal_b):
     """The paper's gains behind encoder_1khz (1 kHz, 1 ms latency, velocity from the differences
-    of 20-bit positions): without [C15] the run diverges; with it (delay_margin 0.5, a gain margin
-    of 2) it tracks, its last-half RMS within 4x of the ideal interface's (2.3x / 3.6x measured);
-    at delay_margin 0.75 within 2x (0.8x / 1.0x), at the price of the delay margin
-    (doc/interfaces.md, the margin studies)."""
+    of 20-bit positions): as shipped ([C16] on in paper_b.yaml, [C15] with delay_margin 0.5) the
+    last-half RMS is within 2x of the ideal interface's (0.9x / 0.9x measured), and it still
+    tracks at twice the profile's latency; [C15] alone holds a larger delay margin at 2.3x / 3.6x
+    (within 4x here); without either the run diverges (doc/theory.md §9)."""
     scenario = on("encoder_1khz")
-    assert scenario.controller.afc.delay_margin == 0.5
+    assert scenario.controller.afc.predict and scenario.controller.afc.delay_margin == 0.5
     r = run_offline(scenario, "afc", 20.0)
     assert not r.diverged, r.message
-    assert np.abs(r.qd - r.q)[r.t >= 10.0].max() <= 0.05
-    assert np.all(last_half_rms(r) <= 4.0 * last_half_rms(ideal_b)), (last_half_rms(r), last_half_rms(ideal_b))
+    assert np.all(last_half_rms(r) <= 2.0 * last_half_rms(ideal_b)), (last_half_rms(r), last_half_rms(ideal_b))
     assert np.abs(r.u).max() < 2000.0  # the ideal run's peak is 1118 N m
-    tight = run_offline(scenario.with_params("controller_node", {"afc.delay_margin": 0.75}), "afc", 20.0)
-    assert not tight.diverged, tight.message
-    assert np.all(last_half_rms(tight) <= 2.0 * last_half_rms(ideal_b)), (last_half_rms(tight), last_half_rms(ideal_b))
+    late = run_offline(scenario.with_params("plant_node", {"interface.latency": 0.002}), "afc", 20.0)
+    assert not late.diverged and np.abs(late.qd - late.q)[late.t >= 10.0].max() <= 0.05, late.message
+    layer = run_offline(scenario.with_params("controller_node", {"afc.predict": False}), "afc", 20.0)
+    assert not layer.diverged, layer.message
+    assert np.abs(layer.qd - layer.q)[layer.t >= 10.0].max() <= 0.05
+    assert np.all(last_half_rms(layer) <= 4.0 * last_half_rms(ideal_b)), (last_half_rms(layer), last_half_rms(ideal_b))
     literal = run_offline(scenario.with_params("controller_node", {"afc.loop_delay": 0.0}), "afc", 20.0)
     assert literal.diverged
 
@@ -159,12 +172,15 @@ def test_the_law_commands_within_the_robots_rate_and_does_not_adapt_on_what_it_c
 
 def test_the_gains_tuned_behind_the_interface_hold_what_the_docs_say():
     """config/scenarios/paper_b_tuned_1khz.yaml (afc_ros.tune behind encoder_1khz, latencies drawn
-    to 3 ms): at its own 1 ms it tracks closer than the paper's gains there, within the paper's
-    peak torque; it keeps tracking at 3 ms of latency; ct's joint 1 it does not beat."""
+    to 3 ms, [C15] alone): at its own 1 ms it tracks closer than the paper's gains with [C15] alone,
+    within the paper's peak torque; it keeps tracking at 3 ms of latency; ct's joint 1 it does
+    not beat.  (The paper's gains with [C16] track as close at 1 ms, with twice the peak torque
+    and a 2 ms margin: the test above.)"""
     tuned = load_scenario(SCENARIOS / "paper_b_tuned_1khz.yaml")
     assert tuned.plant.interface is not None and tuned.plant.interface.name == "encoder_1khz"
+    assert not tuned.controller.afc.predict
     r = run_offline(tuned, "afc", 20.0)
-    paper = run_offline(on("encoder_1khz"), "afc", 20.0)
+    paper = run_offline(on("encoder_1khz").with_params("controller_node", {"afc.predict": False}), "afc", 20.0)
     assert not r.diverged and np.all(last_half_rms(r) < last_half_rms(paper)), (last_half_rms(r), last_half_rms(paper))
     assert np.abs(r.u).max() <= 1118.0
     late = run_offline(tuned.with_params("plant_node", {"interface.latency": 0.003}), "afc", 20.0)

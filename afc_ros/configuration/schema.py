@@ -374,6 +374,9 @@ AFC_RULES = {
                        "paper's law) [s]", low=0.0, high=1.0),
     "delay_margin": rule("[C15] the robust term's gain times loop_delay is held at this fraction of the stability "
                          "limit pi/2 of a delayed first-order loop", low=0.0, high=1.0, low_open=True),
+    "predict": rule("[C16] the robust term acts on kappa predicted by the learned model over loop_delay less half a "
+                    "cycle, and [C15] then allows only for min(loop_delay, one cycle); the full rule base only (the "
+                    "per-joint one, residual.*, allows for the whole loop_delay); false = none (the paper's law)"),
 }
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from . import internals, kernels
 from .arm import TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
-from .controller import AdaptiveFuzzyController, AfcParams
+from .controller import AdaptiveFuzzyController, AfcParams, prediction_horizon, robust_delay
 from .safety import rate_steps
 from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
 from .fuzzy import FuzzyBasis
@@ -95,10 +95,10 @@ def afc_design(params: AfcParams, basis: FuzzyBasis, dt: float, limit: np.ndarra
     scalars = np.zeros(k.N_SCALARS)
     scalars[[k.C_EPS0, k.C_ETA_F, k.C_ETA_G, k.C_ETA_DELTA, k.C_SIGMA0, k.C_DELTA_MIN, k.C_DELTA_FLOOR, k.C_G_MIN,
              k.C_PROJECTION, k.C_THETA_F_MAX, k.C_THETA_G_MAX, k.C_ROBUST, k.C_DT, k.C_INTERNALS, k.C_LOOP_DELAY,
-             k.C_DELAY_MARGIN]] = (
+             k.C_DELAY_MARGIN, k.C_HORIZON]] = (
         params.eps0, params.eta_f, params.eta_g, params.eta_delta, params.sigma0, params.delta_min,
         params.delta_floor, params.g_min, params.projection, params.theta_f_max, params.theta_g_max, params.robust,
-        dt, internals, params.loop_delay, params.delay_margin)
+        dt, internals, robust_delay(params, dt), params.delay_margin, prediction_horizon(params, dt))
     sizes = [c.size for c in basis.centers]
     return np.concatenate((scalars, params.lam, params.k0, params.xi_f_bar, params.xi_g_bar, limit, rate, sizes,
                            *basis.centers, 1.0 / np.concatenate(basis.widths)))

@@ -55,6 +55,7 @@ class AfcParams:
     robust: bool = True  # [C11]: case (a) off, case (b) on
     loop_delay: float = 0.0  # [C15] s from the sample to the torque's action the law allows for; 0 = none (paper)
     delay_margin: float = 0.5  # [C15] the robust term's loop gain times delay, a fraction of π/2 (gain margin 2)
+    predict: bool = False  # [C16] the robust term acts on κ predicted over the loop delay; False = none (paper)
 
     @property
     def n_joints(self) -> int:
@@ -75,18 +76,33 @@ class AfcParams:
                              "with the delta floor on")
 
 
-def delay_layer(p: AfcParams, b: Sequence[float], g_hat: Sequence[Sequence[float]]) -> float:
-    """[C15] the least δ the loop delay τ_d allows: within its layer u_r is a feedback on κ of
-    slope at most (3√3/8) ‖b‖ / √(σ0 δ); through G (‖Ĝ‖_F bounds σ_max(Ĝ)) and τ_d that loop
-    is stable while slope ‖G‖ τ_d < π/2; held at delay_margin c of that,
-    δ_τ = (3√3/8 ‖b‖ ‖Ĝ‖_F τ_d / (c π/2))² / σ0.  δ is projected onto [δ_τ, ∞) each tick (a
-    floor that moves, as fix 2's δ_min is a fixed one), and adapts by [C14] from there.  0
+def delay_layer(p: AfcParams, b: Sequence[float], g_hat: Sequence[Sequence[float]], delay: float) -> float:
+    """[C15] the least δ the loop delay τ (``delay``: robust_delay's) allows: within its layer
+    u_r is a feedback on κ of slope at most (3√3/8) ‖b‖ / √(σ0 δ); through G (‖Ĝ‖_F bounds
+    σ_max(Ĝ)) and τ that loop is stable while slope ‖G‖ τ < π/2; held at delay_margin c of
+    that, δ_τ = (3√3/8 ‖b‖ ‖Ĝ‖_F τ / (c π/2))² / σ0.  δ is projected onto [δ_τ, ∞) each tick
+    (a floor that moves, as fix 2's δ_min is a fixed one), and adapts by [C14] from there.  0
     without a delay (the paper's law)."""
-    if p.loop_delay <= 0.0:
+    if delay <= 0.0:
         return 0.0
     norm_b = math.sqrt(sum(v * v for v in b))
     norm_g = math.sqrt(sum(v * v for row in g_hat for v in row))
-    return (LAYER_SLOPE * norm_b * norm_g * p.loop_delay / (p.delay_margin * 0.5 * math.pi)) ** 2 / p.sigma0
+    return (LAYER_SLOPE * norm_b * norm_g * delay / (p.delay_margin * 0.5 * math.pi)) ** 2 / p.sigma0
+
+
+def robust_delay(p: AfcParams, dt: float) -> float:
+    """[C15]'s τ: the whole loop_delay τ_d; with [C16]'s prediction only what it cannot remove,
+    min(τ_d, T): the hold of the command being computed (T/2 on average: a prediction cannot
+    contain the command it computes) and as much again for the prediction's own error (the
+    learned model, the previous command assumed over the horizon).  T/2 alone was measured to
+    chatter at 2 ms of latency behind encoder_1khz (doc/decisions.md)."""
+    return min(p.loop_delay, dt) if p.predict else p.loop_delay
+
+
+def prediction_horizon(p: AfcParams, dt: float) -> float:
+    """[C16]'s τ_p: from the sample to the command's action, τ_d less the hold's T/2 (the
+    latency and the velocity's lag, over which the previous command acts); 0 = no prediction."""
+    return max(p.loop_delay - 0.5 * dt, 0.0) if p.predict else 0.0
 
 
 LAYER_SLOPE = 3.0 * math.sqrt(3.0) / 8.0  # [C15] max over κ of d/dκ of κ|κ| / (σ0 κ² + δ), times √(σ0 δ)
@@ -151,6 +167,7 @@ class AdaptiveFuzzyController:
         m = self.n_joints
         self._params = params
         self._xi_g_bar = [tuple(params.xi_g_bar[i * m : (i + 1) * m]) for i in range(m)]  # Ξ̄_g rows
+        self._delay, self._horizon = robust_delay(params, self.dt), prediction_horizon(params, self.dt)
 
     # ----------------------------------------------------------------- parameters
     def initial_state(self) -> AdaptiveState:
@@ -229,14 +246,20 @@ class AdaptiveFuzzyController:
             xf + sum(xg * abs(uc) for xg, uc in zip(row, u_c)) + abs(u0)
             for xf, row, u0 in zip(p.xi_f_bar, self._xi_g_bar, u_0)
         ]
-        phi = sum(abs(k) * bi for k, bi in zip(kappa, b))  # [C9]
+        # [C16] the robust term acts on κ at the command's action: κ̂ = κ + τ_p (χ − F̂ − Ĝ u_k−1)
+        # (κ' = χ − q'', q'' = F + G u predicted by the learned model under the last command)
+        kr = kappa
+        if self._horizon > 0.0:
+            kr = tuple(k + self._horizon * (c - f - sum(g * u for g, u in zip(row, self.last_effort)))
+                       for k, c, f, row in zip(kappa, chi, f_hat, g_hat))
+        phi = sum(abs(k) * bi for k, bi in zip(kr, b))  # [C9]
         delta = self.state.delta
-        if p.loop_delay > 0.0:  # [C15]: δ projected onto [δ_τ, ∞); without a delay δ is the paper's, even < 0
-            delta = max(delta, delay_layer(p, b, g_hat))
-        den = p.sigma0 * sum(k * k for k in kappa) + delta
+        if self._delay > 0.0:  # [C15]: δ projected onto [δ_τ, ∞); without a delay δ is the paper's, even < 0
+            delta = max(delta, delay_layer(p, b, g_hat, self._delay))
+        den = p.sigma0 * sum(k * k for k in kr) + delta
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0
-        u_r = tuple(k * gain for k in kappa)
+        u_r = tuple(k * gain for k in kr)
         u, saturated = limit_command(tuple(a + r for a, r in zip(u_c, u_r)), self.last_effort, self.max_change,
                                      self.effort_limit)  # [C11], within the rate and effort limits
         self.last_effort = u

@@ -39,6 +39,9 @@ controller_node:
       g_min: 0.05
       projection: true
       robust: true
+      # [C16] behind a robot interface (a profile's loop_delay), the robust term acts on the error
+      # predicted at the command's action; inert on the paper's ideal interface (loop_delay 0)
+      predict: true
     fuzzy:
       centers: [-1.25, 0.0, 1.25]
       width: 0.5
