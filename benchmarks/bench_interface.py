@@ -1,14 +1,14 @@
 """Tracking behind the robot interface profiles, in one run on this machine (not a test).
 
 Prints, for 20 s runs (last-half RMS per joint):
-* case (b) with the paper's gains and the tuned ones, afc and exact-model ct, behind ideal,
-  encoder_1khz and encoder_500hz; ur5 behind franka and ur_direct_torque; panda behind franka
-  (afc, pd, ct);
+* case (b) with the paper's gains and the tuned ones (afc as shipped, with [C15] alone, with
+  [C16], with [C15] at delay_margin 0.75) and exact-model ct, behind ideal, encoder_1khz and
+  encoder_500hz; ur5 behind franka and ur_direct_torque; panda behind franka (afc, pd, ct);
 * the same case (b) afc run behind encoder_1khz through the ROS pipeline in lockstep: its
   samples against the offline run's;
 * the real-arm targets: case (b) behind encoder_1khz tracks (no divergence, RMS within 2x of the
-  ideal interface's: met or not, and with delay_margin 0.75), the tuned gains against ct on each
-  profile, ur5 and panda: afc <= pd and <= ct on every joint;
+  ideal interface's: met or not, per variant), the tuned gains against ct on each profile and
+  variant, ur5 and panda: afc <= pd and <= ct on every joint;
 * the speed of a study's run behind encoder_1khz (whole-loop kernel) against the ideal one.
 
 Usage: python benchmarks/bench_interface.py [--skip-urdf] [--skip-ros]
@@ -32,6 +32,8 @@ from afc_ros.sim import run_offline
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 20.0
+VARIANTS = {"shipped": {}, "[C15] alone": {"afc.predict": False}, "[C16]": {"afc.predict": True},
+            "[C15] alone, c 0.75": {"afc.predict": False, "afc.delay_margin": 0.75}}
 
 
 def scenario(name: str, profile: str, **controller):
@@ -57,26 +59,27 @@ def main() -> None:
     p.add_argument("--skip-ros", action="store_true", help="leave out the lockstep run through ROS")
     args = p.parse_args()
     targets = []
-    print("case (b), last-half RMS joint 1 / joint 2 [rad]")
+    print("case (b), last-half RMS joint 1 / joint 2 [rad]; afc as shipped, with [C15] alone (predict off), "
+          "with [C16] (predict on), [C15] alone at delay_margin 0.75")
     table = {}
-    for name in ("paper_b", "paper_b_tuned"):
+    for name in ("paper_b", "paper_b_tuned", "paper_b_tuned_1khz"):
         for profile in ("ideal", "encoder_1khz", "encoder_500hz"):
-            for margin in (0.5, 0.75):
-                table[name, profile, margin] = rms(run_offline(scenario(name, profile, **{"afc.delay_margin": margin}),
-                                                               "afc", DURATION))
+            for variant, changes in VARIANTS.items():
+                table[name, profile, variant] = rms(run_offline(scenario(name, profile, **changes), "afc", DURATION))
             table["ct", profile] = rms(run_offline(scenario("paper_b", profile), "ct", DURATION))
-            print(f"  {name:14s} {profile:14s} afc {fmt(table[name, profile, 0.5])}"
-                  f"   (delay_margin 0.75: {fmt(table[name, profile, 0.75])})   ct {fmt(table['ct', profile])}")
-    ideal = table["paper_b", "ideal", 0.5]
-    for margin in (0.5, 0.75):
-        got = table["paper_b", "encoder_1khz", margin]
-        targets.append((f"paper_b, paper's gains, encoder_1khz (delay_margin {margin}): RMS within 2x of the ideal "
+            print(f"  {name:18s} {profile:14s} " + "; ".join(f"{v} {fmt(table[name, profile, v])}" for v in VARIANTS)
+                  + f";  ct {fmt(table['ct', profile])}")
+    ideal = table["paper_b", "ideal", "shipped"]
+    for variant in VARIANTS:
+        got = table["paper_b", "encoder_1khz", variant]
+        targets.append((f"paper_b, paper's gains, encoder_1khz ({variant}): RMS within 2x of the ideal "
                         f"interface's ({fmt(got / ideal)} x)", bool(np.all(got <= 2.0 * ideal))))
-    for profile in ("encoder_1khz", "encoder_500hz"):
-        for margin in (0.5, 0.75):
-            got = table["paper_b_tuned", profile, margin]
-            targets.append((f"paper_b_tuned beats exact-model ct on both joints behind {profile} (delay_margin "
-                            f"{margin})", bool(np.all(got < table["ct", profile]))))
+    for name in ("paper_b_tuned", "paper_b_tuned_1khz"):
+        for profile in ("encoder_1khz", "encoder_500hz"):
+            for variant in VARIANTS:
+                got = table[name, profile, variant]
+                targets.append((f"{name} beats exact-model ct on both joints behind {profile} ({variant})",
+                                bool(np.all(got < table["ct", profile]))))
     if not args.skip_urdf:
         for name, profile in (("ur5", "franka"), ("ur5", "ur_direct_torque"), ("panda", "franka")):
             s = scenario(name, profile)
