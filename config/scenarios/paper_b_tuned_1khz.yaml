@@ -1,15 +1,15 @@
 # Case (b) behind the encoder_1khz interface (1 kHz, 1 ms latency, velocity from 20-bit encoder differences; the
-# profile's values are written in) with afc's gains tuned there over latencies drawn up to 3 ms and position noise
-# up to 30 µrad (doc/interfaces.md):
-# Tuned by python -m afc_ros.tune config/studies/paper_b_tune_1khz.yaml (trial 157 of 160):
-# worst joint's last-half RMS 0.006628 rad over its runs, max |u| 726 N m.
-#   controller_node.afc.eta_f: 480.0952961295339
-#   controller_node.afc.eta_g: 0.1525935432523491
-#   controller_node.lambda_gains: 43.595239705639734
-#   controller_node.k0_gains: 4.663844964090069
-#   controller_node.afc.delay_margin: 0.42822132259694456
-#   membership: 5 sets
-# this file's own run (20 s): rms_error_last_half:joint1 0.004349, max_effort:joint1 642, rms_error_last_half:joint2 0.001445, max_effort:joint2 230.9, max_effort 642
+# profile's values are written in) with afc's gains tuned there, the prediction [C16] on, over latencies drawn
+# from 0.5 to 2.5 ms, the disturbance's amplitude 0.5x-1.5x and position noise up to 10 µrad (doc/interfaces.md):
+# Tuned by python -m afc_ros.tune config/studies/paper_b_tune_1khz.yaml (trial 55 of 120):
+# worst joint's last-half RMS 0.003557 rad over its runs, max |u| 675 N m.
+#   controller_node.afc.eta_f: 4.692363837084543
+#   controller_node.afc.eta_g: 6.772463475654923
+#   controller_node.lambda_gains: 29.53444775001683
+#   controller_node.k0_gains: 2.1421524921380204
+#   controller_node.afc.delay_margin: 0.34133986301108277
+#   membership: 3 sets
+# this file's own run (20 s): rms_error_last_half:joint1 0.001973, max_effort:joint1 609.1, rms_error_last_half:joint2 0.001171, max_effort:joint2 204.3, max_effort 609.1
 plant_node:
   ros__parameters:
     joint_names: [joint1, joint2]
@@ -33,12 +33,12 @@ controller_node:
     joint_names: [joint1, joint2]
     controller_type: afc
     control_rate: 1000.0
-    lambda_gains: [43.595239705639734, 43.595239705639734]
-    k0_gains: [4.663844964090069, 4.663844964090069]
+    lambda_gains: [29.53444775001683, 29.53444775001683]
+    k0_gains: [2.1421524921380204, 2.1421524921380204]
     afc:
       eps0: 0.001
-      eta_f: 480.0952961295339
-      eta_g: 0.1525935432523491
+      eta_f: 4.692363837084543
+      eta_g: 6.772463475654923
       eta_delta: 0.001
       xi_f_bar: [0.2, 0.2]
       xi_g_bar: [0.2, 0.2, 0.2, 0.2]
@@ -50,11 +50,12 @@ controller_node:
       g_min: 0.05
       projection: true
       robust: true
+      predict: true
       loop_delay: 0.002
-      delay_margin: 0.42822132259694456
+      delay_margin: 0.34133986301108277
     fuzzy:
-      centers: [-1.5, -0.75, 0.0, 0.75, 1.5]
-      width: 0.4
+      centers: [-1.25, 0.0, 1.25]
+      width: 0.5
     model: {m1: 2.0, me: 3.0, l1: 1.2, lc1: 0.8, lce: 0.75, i1: 0.11, ie: 0.23, de: 0.5235987755982988}
 reference_node:
   ros__parameters:

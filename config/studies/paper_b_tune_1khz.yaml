@@ -1,31 +1,24 @@
 # Tuning afc for case (b) behind the encoder_1khz interface (1 kHz, velocity from encoder
-# differences), with a margin built in: besides the profile's own 1 ms the trials meet latencies
-# drawn up to 3 ms and position noise up to 30 µrad, on the robustness study's conditions.
+# differences) with the prediction [C16] on (paper_b.yaml's afc.predict), a margin built in: the
+# trials meet latencies drawn from 0.5 to 2.5 ms (the profile's is 1 ms), the disturbance's
+# amplitude from 0.5x to 1.5x and position noise up to 10 µrad, and the base scenario itself;
+# the worst run's worst joint is minimised, within the paper's peak torque (1118 N m).
 # `python -m afc_ros.tune config/studies/paper_b_tune_1khz.yaml --out DIR`; what it found is
-# config/scenarios/paper_b_tuned_1khz.yaml (doc/interfaces.md).
+# config/scenarios/paper_b_tuned_1khz.yaml (doc/interfaces.md).  With two workers the trials
+# finish in no fixed order, so another run samples other trials and may find another optimum.
 study:
   scenario: ../scenarios/paper_b.yaml
   params_files: [../interfaces/encoder_1khz.yaml]
   laws: [afc]
   duration: 20.0
-  seed: 20261218              # the robustness study's seed
-  runs: 6
-  set:
-    plant_node.disturbance.noise.enabled: true
-    plant_node.disturbance.noise.std: [0.5, 0.5]
-    plant_node.disturbance.payload.enabled: true
+  seed: 20261222
+  runs: 4
   draws:
-    plant_node.disturbance.payload.mass: {uniform: [3.0, 4.5]}
-    plant_node.disturbance.payload.inertia: {uniform: [0.23, 0.35]}
-    plant_node.disturbance.payload.time: {uniform: [2.0, 18.0]}
+    plant_node.interface.latency: {uniform: [0.0005, 0.0025]}
     plant_node.disturbance.torque.amplitude: {uniform: [0.5, 1.5], relative: scale}
-    plant_node.disturbance.torque.omega: {uniform: [0.5, 1.5], relative: scale}
-    controller_node.model_mass_scale: {uniform: [0.8, 1.2]}
-    plant_node.disturbance.noise.seed: {integers: [0, 2147483647]}
-    plant_node.interface.latency: {uniform: [0.0005, 0.003]}
-    plant_node.interface.position_noise: {uniform: [0.0, 3.0e-5]}
+    plant_node.interface.position_noise: {uniform: [0.0, 1.0e-5]}
 tune:
-  trials: 40
+  trials: 120
   seed: 0
   nominal: true
   space:
