@@ -130,6 +130,24 @@ def test_a_time_jump_back_starts_over_at_the_new_time_with_the_new_horizon(paper
     assert command is not None and command.t_ns == 0  # the new t = 0 is answered
 
 
+@pytest.mark.parametrize("implementation", ["reference", "compiled"])
+def test_after_a_time_jump_the_next_command_starts_from_none(paper, implementation):
+    """The restarted plant holds no command: after the jump the law's rate limit starts from
+    zero, as at the first tick, and its learned parameters stay (both numerics)."""
+    rate = 2e4  # N m/s: 20 N m per 1 ms tick
+    loop = make_loop(paper["b"], implementation=implementation, interface__torque_rate_limit=[rate])
+    x0 = tuple(paper["b"].plant.x0)
+    loop.on_reference(reference_points(paper["b"], 0, 400), 0.0)
+    for k in range(300):
+        command = loop.on_state(k * MS, x0, 0.0)  # the arm held still: the command climbs
+    assert max(abs(v) for v in command.effort) > 100.0
+    learned = loop.law.state.theta.copy()
+    loop.on_time_jump(-299 * MS, 0)
+    np.testing.assert_array_equal(loop.law.state.theta, learned)
+    first = loop.on_state(0, x0, 0.0)
+    assert first is not None and max(abs(v) for v in first.effort) <= rate * 1e-3 + 1e-9, first.effort
+
+
 def test_hold_defers_the_first_update_until_retry(paper):
     loop = make_loop(paper["b"])
     loop.hold = True

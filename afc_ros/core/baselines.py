@@ -52,6 +52,9 @@ class ComputedTorqueController:
     def reset(self) -> None:
         """Stateless."""
 
+    def forget_command(self) -> None:
+        """Nothing: no command of the tick before is kept."""
+
     def update(self, t: float, x: np.ndarray, ref: ReferenceSample, record: bool = True) -> ControlOutput:
         e, de, kappa, _ = (np.asarray(v) for v in tracking_errors(x, ref, self._lam))
         q, dq = np.asarray(x[0::2], dtype=float), np.asarray(x[1::2], dtype=float)
@@ -79,6 +82,9 @@ class PdController:
 
     def reset(self) -> None:
         """Stateless."""
+
+    def forget_command(self) -> None:
+        """Nothing: no command of the tick before is kept."""
 
     def update(self, t: float, x: np.ndarray, ref: ReferenceSample, record: bool = True) -> ControlOutput:
         e, de, kappa, _ = tracking_errors(x, ref, self._lam)

@@ -122,8 +122,8 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         self._work = np.zeros(self._n_out + basis.n_rules)  # [δ, u, internals, ξ]
         super().__init__(params, basis, dt, effort_limit, torque_rate_limit)
 
-    def reset(self) -> None:
-        super().reset()
+    def forget_command(self) -> None:
+        super().forget_command()
         self._work[1:1 + self.n_joints] = 0.0  # the kernel's last command
 
     @AdaptiveFuzzyController.params.setter
@@ -403,8 +403,8 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
             design[k.R_INTERNALS] = float(record)
             self._design[record] = design
 
-    def reset(self) -> None:
-        super().reset()
+    def forget_command(self) -> None:
+        super().forget_command()
         self._out[:self.n_joints] = 0.0  # the kernel's last command
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:

@@ -180,6 +180,9 @@ class AdaptiveFuzzyController:
 
     def reset(self) -> None:
         self.state = self.initial_state()
+        self.forget_command()
+
+    def forget_command(self) -> None:
         self.last_effort = (0.0,) * self.n_joints
 
     def save(self, path: str | Path) -> None:
@@ -248,18 +251,18 @@ class AdaptiveFuzzyController:
         ]
         # [C16] the robust term acts on κ at the command's action: κ̂ = κ + τ_p (χ − F̂ − Ĝ u_k−1)
         # (κ' = χ − q'', q'' = F + G u predicted by the learned model under the last command)
-        kr = kappa
+        kappa_hat = kappa
         if self._horizon > 0.0:
-            kr = tuple(k + self._horizon * (c - f - sum(g * u for g, u in zip(row, self.last_effort)))
-                       for k, c, f, row in zip(kappa, chi, f_hat, g_hat))
-        phi = sum(abs(k) * bi for k, bi in zip(kr, b))  # [C9]
+            kappa_hat = tuple(k + self._horizon * (c - f - sum(g * u for g, u in zip(row, self.last_effort)))
+                              for k, c, f, row in zip(kappa, chi, f_hat, g_hat))
+        phi = sum(abs(k) * bi for k, bi in zip(kappa_hat, b))  # [C9]
         delta = self.state.delta
         if self._delay > 0.0:  # [C15]: δ projected onto [δ_τ, ∞); without a delay δ is the paper's, even < 0
             delta = max(delta, delay_layer(p, b, g_hat, self._delay))
-        den = p.sigma0 * sum(k * k for k in kr) + delta
+        den = p.sigma0 * sum(k * k for k in kappa_hat) + delta
         # [C10]; u_r = 0 when Φ = 0 (κ = 0) whatever δ is, so δ = 0 (paper-literal) gives 0, not 0/0.
         gain = phi / den if (p.robust and phi != 0.0) else 0.0
-        u_r = tuple(k * gain for k in kr)
+        u_r = tuple(k * gain for k in kappa_hat)
         u, saturated = limit_command(tuple(a + r for a, r in zip(u_c, u_r)), self.last_effort, self.max_change,
                                      self.effort_limit)  # [C11], within the rate and effort limits
         self.last_effort = u

@@ -90,6 +90,9 @@ class ResidualFuzzyController:
 
     def reset(self) -> None:
         self.state = self.initial_state()
+        self.forget_command()
+
+    def forget_command(self) -> None:
         self.last_effort = (0.0,) * self.n_joints
 
     def memberships(self, x: Sequence[float]) -> np.ndarray:

@@ -34,6 +34,11 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Return to the initial (unlearned) state."""
 
+    def forget_command(self) -> None:
+        """Let the next command start from none (zero), keeping what was learned: a plant that
+        restarted, or a clock that jumped back, holds no command of this law (the rate limit
+        and [C16]'s prediction start from the command the arm holds)."""
+
 
 class TrackingErrors(NamedTuple):
     e: Vector

@@ -317,6 +317,8 @@ class ControllerLoop:
         """The clock went back by ``delta_ns`` (< 0) to ``now_ns`` (plant restart, bag loop): the
         loop starts over at the new time, the learned parameters kept (it is the same arm)."""
         self.counters.time_jumps += 1
+        self.law.forget_command()  # the restarted plant holds no command: the rate limit starts from zero
+        self.last_effort = (0.0,) * self.n_joints
         self._said.clear()
         self._waiting_since = None
         self.watch.restart()

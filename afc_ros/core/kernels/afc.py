@@ -266,14 +266,14 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
         u_c[j] = s  # [C7]
     for i in range(m):
         u_0[i] = eps0 * y[i]  # [C8]
-    kr = kappa.copy()  # [C16] κ̂ = κ + τ_p (χ − F̂ − Ĝ u_k−1), u_k−1 = out[:m] still
+    kappa_hat = kappa.copy()  # [C16] κ̂ = κ + τ_p (χ − F̂ − Ĝ u_k−1), u_k−1 = out[:m] still
     horizon = design[C_HORIZON]
     if horizon > 0.0:
         for i in range(m):
             s = 0.0
             for j in range(m):
                 s += g_hat[i, j] * out[j]
-            kr[i] = kappa[i] + horizon * (chi[i] - est[i] - s)
+            kappa_hat[i] = kappa[i] + horizon * (chi[i] - est[i] - s)
     phi = 0.0
     kk = 0.0
     bb = 0.0
@@ -282,8 +282,8 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
         for j in range(m):
             sg += xi_g_bar[i * m + j] * abs(u_c[j])
         b = xi_f_bar[i] + sg + abs(u_0[i])
-        phi += abs(kr[i]) * b  # [C9]
-        kk += kr[i] * kr[i]
+        phi += abs(kappa_hat[i]) * b  # [C9]
+        kk += kappa_hat[i] * kappa_hat[i]
         bb += b * b
     delta = state[0]
     if design[C_LOOP_DELAY] > 0.0:  # [C15] δ projected onto [δ_τ, ∞) (core.controller.delay_layer)
@@ -297,7 +297,7 @@ def afc_update(inp: np.ndarray, design: np.ndarray, theta: np.ndarray, work: np.
     gain = phi / den if (design[C_ROBUST] != 0.0 and phi != 0.0) else 0.0  # [C10]; 0 when Φ = 0
     saturated = False
     for i in range(m):
-        u_r[i] = kr[i] * gain
+        u_r[i] = kappa_hat[i] * gain
         u = u_c[i] + u_r[i]  # [C11]
         out[i] = within(u, out[i], rate[i], limit[i])  # the rate limit from the last command, the effort limit
         saturated = saturated or (out[i] != u and math.isfinite(u))  # NaN is left to the divergence check
