@@ -131,20 +131,33 @@ def test_a_time_jump_back_starts_over_at_the_new_time_with_the_new_horizon(paper
 
 
 @pytest.mark.parametrize("implementation", ["reference", "compiled"])
-def test_after_a_time_jump_the_next_command_starts_from_none(paper, implementation):
-    """The restarted plant holds no command: after the jump the law's rate limit starts from
-    zero, as at the first tick, and its learned parameters stay (both numerics)."""
+@pytest.mark.parametrize("how", ["time jump", "stale states", "trip"])
+def test_after_a_zero_outside_the_law_the_next_command_starts_from_none(paper, implementation, how):
+    """The arm holds zero (a restarted plant after a time jump, the real-time watch's zero, a
+    trip's zero): the law's next command is rate-limited from zero, as at the first tick, and its
+    learned parameters stay (both numerics)."""
     rate = 2e4  # N m/s: 20 N m per 1 ms tick
-    loop = make_loop(paper["b"], implementation=implementation, interface__torque_rate_limit=[rate])
+    loop = make_loop(paper["b"], implementation=implementation, interface__torque_rate_limit=[rate],
+                     mode="realtime", state_timeout=0.1, trip__max_error=0.6)
     x0 = tuple(paper["b"].plant.x0)
     loop.on_reference(reference_points(paper["b"], 0, 400), 0.0)
     for k in range(300):
         command = loop.on_state(k * MS, x0, 0.0)  # the arm held still: the command climbs
     assert max(abs(v) for v in command.effort) > 100.0
     learned = loop.law.state.theta.copy()
-    loop.on_time_jump(-299 * MS, 0)
+    t_ns = 300 * MS
+    if how == "time jump":
+        loop.on_time_jump(-299 * MS, 0)
+        t_ns = 0
+    elif how == "stale states":
+        assert loop.on_tick(1.0).effort == (0.0, 0.0)
+    else:
+        far = tuple(v + 0.7 * (i % 2 == 0) for i, v in enumerate(x0))  # |e1| > 0.6 rad
+        assert loop.on_state(t_ns, far, 0.0).effort == (0.0, 0.0) and loop.tripped
+        loop.reset_trip()
+        t_ns += MS
     np.testing.assert_array_equal(loop.law.state.theta, learned)
-    first = loop.on_state(0, x0, 0.0)
+    first = loop.on_state(t_ns, x0, 1.0)
     assert first is not None and max(abs(v) for v in first.effort) <= rate * 1e-3 + 1e-9, first.effort
 
 

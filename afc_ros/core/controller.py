@@ -1,4 +1,4 @@
-"""Robust adaptive fuzzy MIMO tracking controller, THEORY [C1]-[C14] with the fixes of §6.
+"""Robust adaptive fuzzy MIMO tracking controller, THEORY [C1]-[C16] with the fixes of §6.
 
 Per control tick: fuzzy estimates F̂ = θ_f ξ, Ĝ = θ_g ξ ([F1], §3); the regularised-inverse
 certainty-equivalence law u_c, its residual u_0 and the robust term u_r ([C6]-[C11]); then

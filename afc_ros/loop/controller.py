@@ -311,14 +311,23 @@ class ControllerLoop:
 
     def on_tick(self, now: float) -> Optional[Command]:
         """Real time, every few ms of wall time: the StateWatch's zero command, if one is due."""
-        return self.watch.tick(now, self.last_ns, waiting=self.pending is not None)
+        command = self.watch.tick(now, self.last_ns, waiting=self.pending is not None)
+        if command is not None:
+            self.zero_commanded()
+        return command
+
+    def zero_commanded(self) -> None:
+        """The arm holds zero torque, not the law's last command (a zero command outside the law,
+        a restarted plant): the law's next command starts from none (its torque-rate limit, [C16]'s
+        prediction), as at a start; what it learned stays."""
+        self.law.forget_command()
+        self.last_effort = (0.0,) * self.n_joints
 
     def on_time_jump(self, delta_ns: int, now_ns: int) -> None:
         """The clock went back by ``delta_ns`` (< 0) to ``now_ns`` (plant restart, bag loop): the
         loop starts over at the new time, the learned parameters kept (it is the same arm)."""
         self.counters.time_jumps += 1
-        self.law.forget_command()  # the restarted plant holds no command: the rate limit starts from zero
-        self.last_effort = (0.0,) * self.n_joints
+        self.zero_commanded()  # the restarted plant holds no command
         self._said.clear()
         self._waiting_since = None
         self.watch.restart()
@@ -391,6 +400,8 @@ class ControllerLoop:
     def _trip(self, t_ns: int, reason: str) -> None:
         self.tripped = f"t = {ns_to_seconds(t_ns):.3f} s: {reason}"
         self.counters.trips += 1
+        if self.config.trip_action == "zero":
+            self.zero_commanded()
         action = "zero torque" if self.config.trip_action == "zero" else "the last torque"
         self._notify("trip", ERROR, f"divergence trip at {self.tripped}; commanding {action}, parameters kept; "
                                     "call reset_trip to resume")

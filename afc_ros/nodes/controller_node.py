@@ -199,6 +199,7 @@ class ControllerNode(LifecycleNode):
         if k is None:
             return
         k.loop.hold, k.unsent = True, None
+        k.loop.zero_commanded()
         k.cmd_pub.publish(k.command_out((0.0,) * len(self.joints)))
         self.get_logger().info(f"{why}: zero torque commanded once")
 

@@ -1,4 +1,5 @@
-# Case (b) plus the other disturbances the paper names: viscous + Coulomb friction, seeded random
+# Case (b) plus the other disturbances the paper names (afc.predict, [C16], left off: its
+# behaviour behind a profile is [C15]'s alone): viscous + Coulomb friction, seeded random
 # torque noise, and a payload change on link 2 at t = 10 s (3 kg -> 4 kg, inertia 0.23 -> 0.3 kg m^2).
 # A ROS 2 parameter file: the same file drives
 #   ros2 run afc_ros <node> --ros-args --params-file config/scenarios/paper_b_harsh.yaml

@@ -1,5 +1,6 @@
 # Case (b) of the paper with afc's gains tuned: what `python -m afc_ros.tune config/studies/paper_b_tune.yaml
-# --out DIR --trials 200` found (trial 176 of 200; doc/studies.md, "Tuning"). Everything else is paper_b.yaml.
+# --out DIR --trials 200` found (trial 176 of 200; doc/studies.md, "Tuning"). Everything else is paper_b.yaml,
+# but afc.predict ([C16], which only acts behind a profile): these gains diverge with it behind encoder_1khz.
 # Over its 5 runs (this one and 4 of the robustness study's draws): worst joint's last-half RMS 0.001114 rad, max |u| 1091 N m.
 #   controller_node.afc.eta_f: 476.4530993644367
 #   controller_node.afc.eta_g: 0.3267166570040714

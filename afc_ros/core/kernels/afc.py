@@ -1,4 +1,4 @@
-"""Compiled adaptive fuzzy update: [F1], [C1]-[C14] and fixes 2, 3 and 6, as in
+"""Compiled adaptive fuzzy update: [F1], [C1]-[C16] and fixes 2, 3 and 6, as in
 afc_ros.core.controller (the reference implementation), operation for operation where it
 matters: the same Cramer/Cholesky solve, the same closed-form 2x2 projection.
 
