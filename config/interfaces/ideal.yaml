@@ -6,3 +6,10 @@ plant_node:
   ros__parameters:
     interface:
       enabled: false
+
+controller_node:
+  ros__parameters:
+    # no delay for [C15] to allow for, nothing for [C16] to predict (over a scenario that was
+    # written behind another profile, e.g. paper_b_tuned_1khz, the paper's law exactly)
+    afc:
+      loop_delay: 0.0
