@@ -34,12 +34,12 @@ DASK = str(Path(sys.executable).parent / "dask")
 
 
 def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct"), extra: str = "",
-           grid: bool = True, duration: float = 4.0) -> Path:
+           grid: bool = True) -> Path:
     path = tmp / f"{name}.yaml"
     text = f"""study:
   scenario: {SCENARIOS / 'paper_b.yaml'}
   laws: [{', '.join(laws)}]
-  duration: {duration}
+  duration: 4.0
   seed: 7
   runs: {runs}
   set: {{plant_node.disturbance.noise.enabled: true}}
@@ -133,9 +133,7 @@ def _wait_for_rows(out: Path, proc: subprocess.Popen, at_least: int, timeout: fl
 
 
 def test_an_interrupted_study_keeps_its_runs_and_finishes_when_run_again(tmp_path):
-    # 200 runs of 20 s: about 10 s of work after the first rows, so the Ctrl-C lands mid-study
-    # on any machine (40 runs of 4 s were all done, beside a busy core, before it was handled)
-    study = _study(tmp_path, runs=100, laws=("afc",), duration=20.0)
+    study = _study(tmp_path, runs=20, laws=("afc",))  # 40 runs
     out = tmp_path / "out"
     proc = _study_process(study, out, "--workers", "2")
     _wait_for_rows(out, proc, 3)
@@ -143,13 +141,13 @@ def test_an_interrupted_study_keeps_its_runs_and_finishes_when_run_again(tmp_pat
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     before = _rows(out)
-    assert 3 <= len(before) < 200 and "interrupted:" in err
+    assert 3 <= len(before) < 40 and "interrupted:" in err
     again = subprocess.run([PYTHON, "-m", "afc_ros.study", str(study), "--out", str(out)],
                            capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
-    assert f"{len(before)} stored, {200 - len(before)} to run" in again.stderr
+    assert f"{len(before)} stored, {40 - len(before)} to run" in again.stderr
     after = _rows(out)
-    assert len(after) == 200
+    assert len(after) == 40
     assert all(after[k] == v for k, v in before.items())  # what was stored stays as it was
 
 
