@@ -61,12 +61,12 @@ def main() -> None:
     targets = []
     print("case (b), last-half RMS joint 1 / joint 2 [rad]; afc as shipped, with [C15] alone (predict off), "
           "with [C16] (predict on), [C15] alone at delay_margin 0.75")
-    table = {}
+    profiles = ("ideal", "encoder_1khz", "encoder_500hz")
+    table = {("ct", profile): rms(run_offline(scenario("paper_b", profile), "ct", DURATION)) for profile in profiles}
     for name in ("paper_b", "paper_b_tuned", "paper_b_tuned_1khz"):
-        for profile in ("ideal", "encoder_1khz", "encoder_500hz"):
+        for profile in profiles:
             for variant, changes in VARIANTS.items():
                 table[name, profile, variant] = rms(run_offline(scenario(name, profile, **changes), "afc", DURATION))
-            table["ct", profile] = rms(run_offline(scenario("paper_b", profile), "ct", DURATION))
             print(f"  {name:18s} {profile:14s} " + "; ".join(f"{v} {fmt(table[name, profile, v])}" for v in VARIANTS)
                   + f";  ct {fmt(table['ct', profile])}")
     ideal = table["paper_b", "ideal", "shipped"]
