@@ -15,10 +15,16 @@ its ``tune:`` section says what to tune and how to judge (doc/studies.md, "Tunin
         membership: {choice: {3 sets: {...}, 5 sets: {...}}}       # named options
       objective: {torque_penalty: 1.0e-6}     # + per N m of the largest max |u|
       constraints: {max_effort: 1118.0}       # N m; and no run may diverge
+      start: [{controller_node.afc.eta_f: 30.0, ...}]   # points tried first (every dimension)
 
 A trial's value is the worst joint's last-half RMS error, the largest over its runs, plus
 ``torque_penalty`` times the largest max |u|; a trial is feasible when no run diverged and
-max |u| stayed within ``max_effort`` (Optuna's constrained TPE).  Trials run in parallel, one
+max |u| stayed within ``max_effort`` (Optuna's constrained TPE).  ``objective: {runs:
+nominal}`` scores the nominal run alone (the draws then only constrain: a margin, not a
+mean); ``relative_to: ct`` scores each joint's error over that law's on the same run of the
+untuned base scenario (the value is the largest ratio: below 1 beats it on every joint);
+``constraints: {tracked: true}`` also requires every run to track (max |e| over its last half
+within the study's ``tracking_bound``, as the margin studies count it).  Trials run in parallel, one
 per worker; the journal file ``DIR/optuna.journal`` keeps every finished trial, so running
 the command again continues (a trial cut off by Ctrl-C is marked failed; the sampler
 proposes a new one in its place).
@@ -41,6 +47,7 @@ import yaml
 
 from .configuration.spec import ParameterError
 from .core.simulate import ERROR_BOUND
+from .laws import LAWS
 from .study.spec import (RunKey, Study, StudyError, load_study, parse_parameter, read_study_file, setting,
                          with_changes)
 
@@ -64,6 +71,15 @@ class Dimension:
         return trial.suggest_float(self.name, float(self.args[0]), float(self.args[1]),
                                    log=self.kind == "loguniform")
 
+    def holds(self, value: Any) -> bool:
+        """Whether ``value`` is one of this dimension's (an option's label, a number in range)."""
+        if self.kind == "choice":
+            return isinstance(value, str) and value in self.options
+        integer = isinstance(value, int) and not isinstance(value, bool)
+        if not (integer or (isinstance(value, float) and self.kind != "integers")):
+            return False
+        return self.args[0] <= value <= self.args[1]
+
 
 @dataclass(frozen=True)
 class Tuning:
@@ -75,12 +91,22 @@ class Tuning:
     space: Tuple[Dimension, ...]
     torque_penalty: float
     max_effort: float  # N m; inf: unconstrained
+    scored: str = "all"  # the runs the value is over: "all", or "nominal" (the draws only constrain)
+    relative_to: Optional[str] = None  # a law: the value is over its errors on the untuned base scenario
+    tracked: bool = False  # every run must track (the study's tracking_bound)
+    start: Tuple[Tuple[Tuple[str, Any], ...], ...] = ()  # points the first trials try, in order
 
     @property
     def fingerprint(self) -> str:
         """What makes two tunings the same search (the number of trials aside)."""
-        plan = (self.seed, self.nominal, self.space, self.torque_penalty, self.max_effort)
+        plan: Tuple[Any, ...] = (self.seed, self.nominal, self.space, self.torque_penalty, self.max_effort)
+        if (self.scored, self.relative_to, self.tracked, self.start) != ("all", None, False, ()):
+            plan += (self.scored, self.relative_to, self.tracked, self.start)  # older journals stay valid
         return hashlib.sha256(repr(plan).encode()).hexdigest()[:12]
+
+    def scored_runs(self, rows: Sequence[Any]) -> Sequence[Any]:
+        """The runs (in trial_runs' order) the value is over."""
+        return rows[:1] if self.scored == "nominal" else rows
 
 
 def load_tuning(path: Path, study: Study) -> Tuning:
@@ -90,7 +116,7 @@ def load_tuning(path: Path, study: Study) -> Tuning:
     where = f"{path}: tune"
     if not isinstance(doc, dict):
         raise StudyError(f"{where}: expected a 'tune:' mapping (doc/studies.md, Tuning)")
-    unknown = set(doc) - {"trials", "seed", "nominal", "space", "objective", "constraints"}
+    unknown = set(doc) - {"trials", "seed", "nominal", "space", "objective", "constraints", "start"}
     if unknown:
         raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}")
     if study.grid:
@@ -117,11 +143,24 @@ def load_tuning(path: Path, study: Study) -> Tuning:
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise StudyError(f"{where}.seed: a non-negative integer, got {seed!r}")
     objective, constraints = doc.get("objective") or {}, doc.get("constraints") or {}
-    if set(objective) - {"torque_penalty"} or set(constraints) - {"max_effort"}:
-        raise StudyError(f"{where}: objective takes torque_penalty, constraints take max_effort")
+    if set(objective) - {"torque_penalty", "runs", "relative_to"} or set(constraints) - {"max_effort", "tracked"}:
+        raise StudyError(f"{where}: objective takes torque_penalty, runs and relative_to; constraints take "
+                         "max_effort and tracked")
+    scored = objective.get("runs", "all")
+    if scored not in ("all", "nominal"):
+        raise StudyError(f"{where}.objective.runs: all or nominal, got {scored!r}")
+    if scored == "nominal" and doc.get("nominal", True) is not True:
+        raise StudyError(f"{where}.objective.runs: nominal needs tune.nominal: true")
+    relative_to = objective.get("relative_to")
+    if relative_to is not None and (relative_to not in LAWS or relative_to == study.laws[0]):
+        raise StudyError(f"{where}.objective.relative_to: another law than {study.laws[0]} (one of "
+                         f"{', '.join(sorted(LAWS))}), got {relative_to!r}")
+    if not isinstance(constraints.get("tracked", False), bool):
+        raise StudyError(f"{where}.constraints.tracked: true or false, got {constraints['tracked']!r}")
     tuning = Tuning(trials, seed, doc.get("nominal", True), space,
                     _number(objective.get("torque_penalty", 0.0), f"{where}.objective.torque_penalty"),
-                    _number(constraints.get("max_effort", math.inf), f"{where}.constraints.max_effort"))
+                    _number(constraints.get("max_effort", math.inf), f"{where}.constraints.max_effort"),
+                    scored, relative_to, constraints.get("tracked", False), _start(doc.get("start"), space, where))
     for d in tuning.space:  # each end (option) through the study's own checks
         for end in (d.args if d.kind == "choice" else d.args[:2]):
             try:
@@ -129,6 +168,27 @@ def load_tuning(path: Path, study: Study) -> Tuning:
             except StudyError as exc:
                 raise StudyError(f"{where}.space.{d.name} at {end!r}: {exc}") from None
     return tuning
+
+
+def _start(doc: Any, space: Sequence[Dimension], where: str) -> Tuple[Tuple[Tuple[str, Any], ...], ...]:
+    """``start:``, a list of points (a value of every dimension: a known good set, so that a
+    constrained search has a feasible trial to go on from)."""
+    if doc is None:
+        return ()
+    if not isinstance(doc, list) or not all(isinstance(p, dict) for p in doc):
+        raise StudyError(f"{where}.start: a list of points, each a mapping of every space dimension to its value")
+    names = [d.name for d in space]
+    points = []
+    for i, point in enumerate(doc):
+        if set(point) != set(names):
+            raise StudyError(f"{where}.start[{i}]: give exactly the dimensions of space ({', '.join(names)}); "
+                             f"got {', '.join(map(str, point))}")
+        for d in space:
+            if not d.holds(point[d.name]):
+                raise StudyError(f"{where}.start[{i}].{d.name}: {point[d.name]!r} is outside the space "
+                                 f"({d.kind} {list(d.args)})")
+        points.append(tuple((name, point[name]) for name in names))
+    return tuple(points)
 
 
 def _number(v: Any, where: str) -> float:
@@ -198,45 +258,81 @@ def trial_settings(tuning: Tuning, params: Dict[str, Any]) -> Tuple[Tuple[str, s
     return tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
 
 
-def nominal_study(study: Study, tuning: Tuning, params: Dict[str, Any]) -> Study:
-    """The base scenario itself with a trial's values (no fixed values, grid or draws): the
-    run ``nominal`` judges, and what tuned.yaml holds."""
-    return replace(load_checked(replace(study, fixed=()), trial_settings(tuning, params)), grid=(), draws=())
+def nominal_study(study: Study, tuning: Tuning, params: Optional[Dict[str, Any]]) -> Study:
+    """The base scenario itself with a trial's values (None: untuned; no fixed values, grid or
+    draws): the run ``nominal`` judges, and what tuned.yaml holds."""
+    settings = trial_settings(tuning, params) if params is not None else ()
+    return replace(load_checked(replace(study, fixed=()), settings), grid=(), draws=())
 
 
-def trial_runs(study: Study, tuning: Tuning, params: Dict[str, Any]) -> List[Tuple[Study, RunKey]]:
-    """The runs a trial is judged on, all with the study's first law: the base scenario
-    itself (``nominal``) and the study's draws (its fixed values, then the trial's)."""
-    law = study.laws[0]
+def trial_runs(study: Study, tuning: Tuning, params: Optional[Dict[str, Any]],
+               law: Optional[str] = None) -> List[Tuple[Study, RunKey]]:
+    """The runs a trial is judged on, with the study's first law (or ``law``): the base
+    scenario itself (``nominal``) and the study's draws (its fixed values, then the trial's;
+    params None: the untuned runs)."""
+    law = law or study.laws[0]
     runs = [(nominal_study(study, tuning, params), RunKey(law, 0, 0))] if tuning.nominal else []
     if study.draws or not tuning.nominal:
-        drawn = replace(load_checked(study, trial_settings(tuning, params)), grid=())
+        settings = trial_settings(tuning, params) if params is not None else ()
+        drawn = replace(load_checked(study, settings), grid=())
         runs += [(drawn, RunKey(law, 0, d)) for d in range(study.runs)]
     return runs
 
 
-def evaluate(study: Study, tuning: Tuning, params: Dict[str, Any]) -> Dict[str, Any]:
+def reference_rows(study: Study, tuning: Tuning) -> List[Dict[str, Any]]:
+    """``relative_to``'s runs (on a worker): the scored runs of trial_runs, with that law on the
+    untuned base scenario (its gains as the scenario gives them: every law reads Λ and K0)."""
+    from .study.runs import execute
+
+    rows = []
+    for run_study, key in tuning.scored_runs(trial_runs(study, tuning, None, tuning.relative_to)):
+        rows += execute(run_study, [key])
+    for r in rows:
+        if r.get("diverged") or r.get("error"):
+            raise StudyError(f"relative_to: {tuning.relative_to} does not track run {r['run_id']} of the base "
+                             f"scenario ({r.get('message') or r.get('error')}): nothing to score against")
+    return rows
+
+
+def evaluate(study: Study, tuning: Tuning, params: Dict[str, Any],
+             reference: Optional[Sequence[Dict[str, Any]]] = None) -> Dict[str, Any]:
     """Run one trial (on a worker): its value and constraints, and the nominal run's errors."""
     from .study.runs import execute
 
     rows = []
     for run_study, key in trial_runs(study, tuning, params):
         rows += execute(run_study, [key])
-    result = judge(rows, tuning)
+    result = judge(rows, tuning, reference)
     if tuning.nominal:
         result["nominal"] = {k: v for k, v in rows[0].items() if k.startswith(("rms_error_last_half:", "max_effort"))}
     return result
 
 
-def judge(rows: Sequence[Dict[str, Any]], tuning: Tuning) -> Dict[str, Any]:
-    """value = the largest worst-joint RMS (a diverged or refused run counts as ERROR_BOUND)
-    + torque_penalty * the largest max |u|; constraint <= 0 when feasible."""
+def _score(row: Dict[str, Any], reference: Optional[Dict[str, Any]]) -> float:
+    """A run's worst-joint last-half RMS (a diverged or refused run: ERROR_BOUND on every joint),
+    or with a reference run the largest ratio of a joint's to the reference's."""
+    if reference is None:
+        return row.get("worst_rms_error_last_half") or ERROR_BOUND
+    prefix = "rms_error_last_half:"
+    return max((row.get(k) or ERROR_BOUND) / v for k, v in reference.items() if k.startswith(prefix))
+
+
+def judge(rows: Sequence[Dict[str, Any]], tuning: Tuning,
+          reference: Optional[Sequence[Dict[str, Any]]] = None) -> Dict[str, Any]:
+    """value = the largest score over the scored runs (_score) + torque_penalty * the largest
+    max |u| of every run; constraints <= 0 when feasible: none diverged, max |u| within
+    max_effort, and (``tracked``) every run tracked."""
+    scored = tuning.scored_runs(rows)
+    refs: Sequence[Optional[Dict[str, Any]]] = reference if reference is not None else [None] * len(scored)
+    score = max(_score(r, ref) for r, ref in zip(scored, refs))
     worst = max((r.get("worst_rms_error_last_half") or ERROR_BOUND) for r in rows)
     effort = max((r.get("max_effort") or 0.0) for r in rows)
     diverged = sum(bool(r.get("diverged")) or bool(r.get("error")) for r in rows)
     over = effort - tuning.max_effort if math.isfinite(tuning.max_effort) else -1.0
-    return {"value": worst + tuning.torque_penalty * effort, "worst_rms": worst, "max_effort": effort,
-            "diverged": diverged, "constraint": (float(diverged), over), "rows": len(rows)}
+    untracked = float(sum(not r.get("tracked") for r in rows)) if tuning.tracked else -1.0
+    return {"value": score + tuning.torque_penalty * effort, "worst_rms": worst, "max_effort": effort,
+            "diverged": diverged, "untracked": max(untracked, 0.0),
+            "constraint": (float(diverged), over, untracked), "rows": len(rows)}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -289,6 +385,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sampler = optuna.samplers.TPESampler(seed=tuning.seed + known)
     tuner = optuna.create_study(study_name=name, storage=storage, sampler=sampler, direction="minimize",
                                 load_if_exists=True)
+    for point in tuning.start:  # once: a resumed tuning has them (or their results) already
+        tuner.enqueue_trial(dict(point), skip_if_exists=True)
     for stale in tuner.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         tuner.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # cut off by an interruption
     finished = (optuna.trial.TrialState.COMPLETE,)
@@ -298,7 +396,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         with engine.connect(args.workers, args.scheduler) as client:
             parallel = max(len(client.scheduler_info()["workers"]), 1)
-            _optimise(client, tuner, study, tuning, done, parallel)
+            reference = None
+            if tuning.relative_to:
+                reference = client.submit(reference_rows, study, tuning, pure=False).result()
+                print(f"scored against {tuning.relative_to} on the base scenario: " + "; ".join(
+                    ", ".join(f"{k.split(':', 1)[1]} {v:.3g}" for k, v in r.items()
+                              if k.startswith("rms_error_last_half:")) + f" rad ({r['run_id']})"
+                    for r in reference), file=sys.stderr)
+            _optimise(client, tuner, study, tuning, done, parallel, reference)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except (OSError, TimeoutError) as exc:
         print(f"error: cannot reach the cluster{f' at {args.scheduler}' if args.scheduler else ''}: {exc}",
               file=sys.stderr)
@@ -309,7 +417,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     return _write_best(tuner, study, tuning, args.out)
 
 
-def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: int) -> None:
+def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: int,
+              reference: Optional[Sequence[Dict[str, Any]]]) -> None:
     """Keep ``parallel`` trials running (ask), tell each as it finishes, until ``trials``."""
     import optuna
     from distributed import as_completed
@@ -320,7 +429,7 @@ def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: 
     def ask() -> None:
         trial = tuner.ask()
         params = {d.name: d.suggest(trial) for d in tuning.space}
-        future = client.submit(evaluate, study, tuning, params, pure=False)
+        future = client.submit(evaluate, study, tuning, params, reference, pure=False)
         running[future] = trial
         pending.add(future)
 
@@ -339,18 +448,20 @@ def _optimise(client, tuner, study: Study, tuning: Tuning, done: int, parallel: 
                 ask()
                 asked += 1
             continue
-        for k in ("worst_rms", "max_effort", "diverged", "nominal"):
+        for k in ("worst_rms", "max_effort", "diverged", "untracked", "nominal"):
             if k in result:
                 trial.set_user_attr(k, result[k])
         trial.set_user_attr("constraint", list(result["constraint"]))
-        for name, value in zip(("diverged", "max_effort"), result["constraint"]):
+        for name, value in zip(("diverged", "max_effort", "untracked"), result["constraint"]):
             trial.set_constraint(name, value)
         tuner.tell(trial, result["value"])
         done += 1
         best = _best(tuner)
+        untracked = f", {result['untracked']:.0f} did not track" if tuning.tracked else ""
         print(f"trial {trial.number}: {result['value']:.4g} (worst RMS {result['worst_rms']:.3g} rad, max |u| "
-              f"{result['max_effort']:.0f} N m, {result['diverged']} diverged); {done}/{tuning.trials}; best "
-              + (f"{best.value:.4g} (trial {best.number})" if best else "none feasible yet"), file=sys.stderr)
+              f"{result['max_effort']:.0f} N m, {result['diverged']} diverged{untracked}); {done}/{tuning.trials}; "
+              + (f"best {best.value:.4g} (trial {best.number})" if best else "none feasible yet"),
+              file=sys.stderr)
         if asked < tuning.trials:
             ask()
             asked += 1
@@ -370,24 +481,30 @@ def _write_best(tuner, study: Study, tuning: Tuning, out: Path) -> int:
 
     best = _best(tuner)
     if best is None:
-        print("no feasible trial: every trial diverged or exceeded max_effort", file=sys.stderr)
+        print("no feasible trial: every trial diverged, exceeded max_effort"
+              + (" or had a run that did not track" if tuning.tracked else ""), file=sys.stderr)
         return 1
     doc = exported_document(nominal_study(study, tuning, best.params), RunKey(study.laws[0], 0, 0))
+    scored = (f"largest ratio of a joint's last-half RMS to {tuning.relative_to}'s" if tuning.relative_to
+              else "worst joint's last-half RMS") + (" on the nominal run" if tuning.scored == "nominal" else "")
     header = [f"# Tuned by python -m afc_ros.tune {study.path} (trial {best.number} of {len(tuner.trials)}):",
-              f"# worst joint's last-half RMS {best.user_attrs['worst_rms']:.4g} rad over its runs, max |u| "
-              f"{best.user_attrs['max_effort']:.0f} N m."] + [f"#   {k}: {v}" for k, v in best.params.items()]
+              f"# value {best.value:.4g} ({scored}); worst joint's last-half RMS {best.user_attrs['worst_rms']:.4g} "
+              f"rad over its runs, max |u| {best.user_attrs['max_effort']:.0f} N m."]
+    header += [f"#   {k}: {v}" for k, v in best.params.items()]
     nominal = best.user_attrs.get("nominal")
     if nominal:
         header.append("# this file's own run (" + f"{study.duration:g} s): " + ", ".join(
             f"{k} {v:.4g}" for k, v in nominal.items() if v is not None))
     path = out / "tuned.yaml"
     path.write_text("\n".join(header) + "\n" + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
-    rows = ["number,value,feasible,worst_rms,max_effort,diverged," + ",".join(d.name for d in tuning.space)]
+    columns = ["number", "value", "feasible", "worst_rms", "max_effort", "diverged", "untracked"]
+    rows = [",".join(columns + [d.name for d in tuning.space])]
     for t in tuner.get_trials(deepcopy=False):
         if t.value is not None:
             feasible = all(c <= 0.0 for c in t.user_attrs.get("constraint", (1.0,)))
             rows.append(",".join(str(v) for v in (t.number, t.value, int(feasible), t.user_attrs.get("worst_rms"),
                                                   t.user_attrs.get("max_effort"), t.user_attrs.get("diverged"),
+                                                  t.user_attrs.get("untracked"),
                                                   *(t.params.get(d.name) for d in tuning.space))))
     (out / "trials.csv").write_text("\n".join(rows) + "\n")
     print(f"best: trial {best.number}, value {best.value:.4g}: {best.params}\n{path}")

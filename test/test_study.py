@@ -266,7 +266,7 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     assert "3 of 5 trials done" in err and err.count("trial ") >= 2
     trials = (out / "trials.csv").read_text().splitlines()
     assert len(trials) == 1 + 5
-    params = [tuple(line.split(",")[6:]) for line in trials[1:]]
+    params = [tuple(line.split(",")[7:]) for line in trials[1:]]
     assert len(set(params)) == 5  # the resumed trials are new points, not the first ones again
     tuned = out / "tuned.yaml"
     text = tuned.read_text()
@@ -276,6 +276,75 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
     # the trial's worst RMS is over its nominal run and its draw: the nominal run is no worse
     assert max(metrics["rms_error_last_half"]) <= float(best[3]) * (1 + 1e-9)
+
+
+def test_a_tuning_scored_on_its_nominal_run_against_another_law(tmp_path, capsys):
+    """objective {runs: nominal, relative_to: ct}: the value is the largest ratio of a joint's
+    last-half RMS on the nominal run to ct's on the untuned base scenario, which afc_ros.sim
+    of tuned.yaml and of the base scenario under ct reproduce; the draws only constrain."""
+    from afc_ros.tune import main as tune_main
+
+    path = _study(tmp_path, runs=1, laws=("afc",), grid=False, extra="""tune:
+  trials: 2
+  seed: 3
+  space:
+    controller_node.afc.eta_f: {loguniform: [5.0, 50.0]}
+  objective: {runs: nominal, relative_to: ct}
+  constraints: {tracked: true}
+""")
+    out = tmp_path / "tune"
+    assert tune_main([str(path), "--out", str(out), "--workers", "1"]) == 0
+    assert "scored against ct on the base scenario: joint1 " in capsys.readouterr().err
+    tuned = out / "tuned.yaml"
+    assert "largest ratio of a joint's last-half RMS to ct's on the nominal run" in tuned.read_text()
+    best = min((line.split(",") for line in (out / "trials.csv").read_text().splitlines()[1:]),
+               key=lambda f: float(f[1]))
+    assert float(best[6]) == 0.0  # its draw tracked (or it would not be feasible)
+    assert sim_main([str(tuned), "--duration", "4", "--out", str(tmp_path / "afc")]) == 0
+    assert sim_main([str(SCENARIOS / "paper_b.yaml"), "--controller", "ct", "--duration", "4",
+                     "--out", str(tmp_path / "ct")]) == 0
+    afc, ct = (json.loads((tmp_path / k / "metrics.json").read_text())["rms_error_last_half"] for k in ("afc", "ct"))
+    assert float(best[1]) == pytest.approx(max(a / c for a, c in zip(afc, ct)), rel=1e-6)
+
+
+def test_the_tuning_objective_judges_what_its_section_says():
+    """judge(): the plain value is the worst joint over every run; runs: nominal takes the
+    first run alone; relative_to divides by the reference run's joints; tracked counts the runs
+    that did not track as a constraint, diverged ones too."""
+    import math
+
+    from afc_ros.tune import Tuning, judge
+
+    def row(a, b, tracked=1, diverged=0):
+        return {"rms_error_last_half:j1": a, "rms_error_last_half:j2": b, "worst_rms_error_last_half": max(a, b),
+                "max_effort": 100.0, "tracked": tracked, "diverged": diverged}
+
+    rows = [row(1e-3, 4e-3), row(2e-3, 1e-3, tracked=0), row(5e-3, 1e-3)]
+    plain = Tuning(1, 0, True, (), 0.0, math.inf)
+    assert judge(rows, plain)["value"] == 5e-3 and judge(rows, plain)["constraint"] == (0.0, -1.0, -1.0)
+    nominal = Tuning(1, 0, True, (), 1e-4, 150.0, "nominal", "ct", True)
+    result = judge(rows, nominal, [row(2e-3, 2e-3)])
+    assert result["value"] == pytest.approx(2.0 + 1e-4 * 100.0)  # joint 2: 4e-3 over ct's 2e-3
+    assert result["worst_rms"] == 5e-3 and result["constraint"] == (0.0, -50.0, 1.0)
+    rows[2] = {**row(1e-3, 1e-3), "worst_rms_error_last_half": None, "diverged": 1, "tracked": 0}
+    assert judge(rows, nominal, [row(2e-3, 2e-3)])["constraint"] == (1.0, -50.0, 2.0)
+
+
+@pytest.mark.parametrize("section, message", [
+    ("  objective: {runs: some}\n", "objective.runs: all or nominal"),
+    ("  objective: {relative_to: afc}\n", "another law than afc"),
+    ("  objective: {relative_to: lqr}\n", "another law than afc"),
+    ("  nominal: false\n  objective: {runs: nominal}\n", "nominal needs tune.nominal: true"),
+    ("  constraints: {tracked: 1}\n", "constraints.tracked: true or false"),
+    ("  objective: {mean: true}\n", "objective takes torque_penalty, runs and relative_to"),
+])
+def test_a_bad_objective_is_refused(tmp_path, capsys, section, message):
+    from afc_ros.tune import main as tune_main
+
+    path = _study(tmp_path, laws=("afc",), grid=False,
+                  extra="tune:\n  space:\n    controller_node.afc.eta_f: {loguniform: [1.0, 50.0]}\n" + section)
+    assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2
+    assert message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("space, grid, message", [
