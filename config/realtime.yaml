@@ -31,6 +31,10 @@ reference_node:
     # 5 s ahead: a reference node that hears the plant's /clock late (DDS discovery took
     # 2.2-3.3 s in 8 of 10 starts here) still covers the controller's states meanwhile
     horizon_points: 5000
+    # the loop's input, below the loop and above the recorder: at normal scheduling, beside two
+    # busy processes on one core and the loop's SCHED_FIFO threads on the other, it went 7 s
+    # without running here and the controller, out of samples, commanded zero torque for 8 s
+    thread_priority: 45
 
 recorder_node:
   ros__parameters:

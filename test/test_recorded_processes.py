@@ -231,15 +231,16 @@ def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, pro
 @pytest.mark.parametrize("priority", [50, 0], ids=["priority", "no_priority"])
 def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys,
                                                                     priority):
-    """config/realtime.yaml (thread_priority 50 for the loop, 40 for the recorder), and the same
-    with the loop at normal scheduling: the bag is complete either way; with the priority the
-    arm tracks.  (The recorder keeps its 40 in both: what is compared is the loop.)"""
+    """config/realtime.yaml (thread_priority 50 for the loop, 45 for its reference, 40 for the
+    recorder), and the same with the loop and its reference at normal scheduling: the bag is
+    complete either way; with the priority the arm tracks.  (The recorder keeps its 40 in both:
+    what is compared is the loop.)"""
     bag = tmp_path / f"realtime_60_{priority}"
     off = [] if priority else ["-p", "thread_priority:=0"]  # after the files: over them
     one_start(domain, processes, bag, sim_s=LONG_S, files=[REALTIME], loop_args=off,
               recorder_args=["--params-file", REALTIME])
     granted = []
-    for name in ("plant_node", "controller_node"):
+    for name in ("plant_node", "controller_node", "reference_node"):
         log = processes.output(name)
         if priority:  # on, or refused by this machine with the warning saying how to allow it
             assert "process scheduling: SCHED_FIFO priority" in log or "SCHED_FIFO refused" in log, log[-2000:]

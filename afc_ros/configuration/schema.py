@@ -91,7 +91,8 @@ class SchedulingParams:
         0, "SCHED_FIFO priority of every thread of the process (the executor and the DDS threads); 0 = normal "
         "scheduling. Where the OS refuses, one warning says how to allow it and the node runs on. "
         "config/realtime.yaml sets 50 for the loop nodes (ros2_control's default), applied in realtime mode only: "
-        "lockstep runs as fast as it can and would take the CPU; and 40 for recorder_node, below the loop's",
+        "lockstep runs as fast as it can and would take the CPU; 45 for reference_node (the loop's input: a starved "
+        "one lets the controller run out of samples) and 40 for recorder_node, below the loop's",
         low=0, high=99)
     lock_memory: bool = param(False, "mlockall: keep the process's memory resident (no page faults in the loop); "
                               "the loop nodes apply it in realtime mode only")
@@ -496,6 +497,7 @@ class ReferenceConfig:
     sample_period: float = param(0.001, "Time between points: the control period, so lockstep samples are exact [s]",
                                  low=0.0, high=10.0, low_open=True)
     wait_for_node: str = _wait_for_node("/reference")
+    threads: SchedulingParams = group(SchedulingParams, prefix="")
 
     def __post_init__(self) -> None:
         """The horizon covers two publish periods, or the controller runs out of samples between two messages."""
@@ -506,6 +508,10 @@ class ReferenceConfig:
     @property
     def horizon_s(self) -> float:
         return self.horizon_points * self.sample_period
+
+    @property
+    def scheduling(self) -> Scheduling:
+        return self.threads.scheduling
 
 
 #: What the recorder records unless told otherwise (names relative: -r __ns:=/arm1 moves them).

@@ -134,7 +134,8 @@ class ReferenceNode(Node):
 
 
 def main(args: Optional[Sequence[str]] = None) -> None:
-    sys.exit(run_node(ReferenceNode, args, report=ReferenceNode.publish_diagnostics))
+    sys.exit(run_node(ReferenceNode, args, schedule=lambda node: node.params.config.scheduling,
+                      report=ReferenceNode.publish_diagnostics))
 
 
 if __name__ == "__main__":
