@@ -487,6 +487,8 @@ def _write_best(tuner, study: Study, tuning: Tuning, out: Path) -> int:
     doc = exported_document(nominal_study(study, tuning, best.params), RunKey(study.laws[0], 0, 0))
     scored = (f"largest ratio of a joint's last-half RMS to {tuning.relative_to}'s" if tuning.relative_to
               else "worst joint's last-half RMS") + (" on the nominal run" if tuning.scored == "nominal" else "")
+    if tuning.torque_penalty:
+        scored += f" + {tuning.torque_penalty:g} per N m of max |u|"
     header = [f"# Tuned by python -m afc_ros.tune {study.path} (trial {best.number} of {len(tuner.trials)}):",
               f"# value {best.value:.4g} ({scored}); worst joint's last-half RMS {best.user_attrs['worst_rms']:.4g} "
               f"rad over its runs, max |u| {best.user_attrs['max_effort']:.0f} N m."]
