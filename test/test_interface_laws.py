@@ -173,8 +173,9 @@ def test_the_law_commands_within_the_robots_rate_and_does_not_adapt_on_what_it_c
 def test_the_gains_tuned_behind_the_interface_hold_what_the_docs_say():
     """config/scenarios/paper_b_tuned_1khz.yaml (afc_ros.tune behind encoder_1khz with [C16],
     latencies drawn from 0.5 to 2.5 ms): at its own 1 ms it tracks closer than the paper's gains
-    there on both joints, within the paper's peak torque; it keeps tracking at 4 ms of latency;
-    it is below ct on joint 2 and not on joint 1 (by 4 % measured)."""
+    there on both joints, within the paper's peak torque; it keeps tracking at 5 ms of latency;
+    it is below ct on joint 2 by more than 5x and on par with it on joint 1 (4 % above measured
+    here: the bounds leave room for another CPU's numba code, not for a flip the docs would miss)."""
     tuned = load_scenario(SCENARIOS / "paper_b_tuned_1khz.yaml")
     assert tuned.plant.interface is not None and tuned.plant.interface.name == "encoder_1khz"
     assert tuned.controller.afc.predict
@@ -182,7 +183,7 @@ def test_the_gains_tuned_behind_the_interface_hold_what_the_docs_say():
     paper = run_offline(on("encoder_1khz"), "afc", 20.0)
     assert not r.diverged and np.all(last_half_rms(r) < last_half_rms(paper)), (last_half_rms(r), last_half_rms(paper))
     assert np.abs(r.u).max() <= 1118.0
-    late = run_offline(tuned.with_params("plant_node", {"interface.latency": 0.004}), "afc", 20.0)
+    late = run_offline(tuned.with_params("plant_node", {"interface.latency": 0.005}), "afc", 20.0)
     assert not late.diverged and np.abs(late.qd - late.q)[late.t >= 10.0].max() <= 0.05
-    ct = run_offline(on("encoder_1khz"), "ct", 20.0)
-    assert last_half_rms(r)[0] > last_half_rms(ct)[0] and last_half_rms(r)[1] < last_half_rms(ct)[1]
+    ratio = last_half_rms(r) / last_half_rms(run_offline(on("encoder_1khz"), "ct", 20.0))
+    assert 0.98 <= ratio[0] <= 1.15 and ratio[1] < 0.2, ratio
