@@ -46,7 +46,8 @@ from .bag import coverage, reader
 from .core.internals import label_problem
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
-from .messages import LabelledArray, Rejected, joint_state_sample, trajectory_to_sampled
+from .errors import PartialRecord, Rejected
+from .messages import LabelledArray, joint_state_sample, trajectory_to_sampled
 from .results.report import run_metrics, write_runs
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
@@ -360,10 +361,6 @@ class Analysis(NamedTuple):
     metrics: Dict[str, Any]
     completeness: Completeness
     run: BagRun
-
-
-class PartialRecord(Exception):
-    """A bag that does not hold its whole run (analyze refuses it unless allow_partial)."""
 
 
 def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = False

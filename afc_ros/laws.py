@@ -77,6 +77,6 @@ def compiled_module() -> ModuleType:
     try:
         from .core import compiled
     except ImportError as exc:
-        from .configuration.spec import ParameterError
+        from .errors import ParameterError
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return compiled

@@ -15,12 +15,9 @@ from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tup
 
 from .core.reference import SampledTrajectory, derivatives
 from .core.timing import NS_PER_S
+from .errors import Rejected
 
 MAX_JOINTS = 1000  # any message claiming more is malformed (protects the loop from huge arrays)
-
-
-class Rejected(ValueError):
-    """An input message that the reader refuses; the text is the counter's key."""
 
 
 def stamp_to_ns(stamp: Any) -> int:

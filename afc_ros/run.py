@@ -33,12 +33,11 @@ from typing import Optional, Sequence
 from . import scheduling
 from .analyze import Analysis, BagRun, RunFacts
 from .bag.frames import write_frames
-from .bag.reader import BagError
 from .configuration.files import Scenario, load_scenario
 from .configuration.schema import MODES
-from .configuration.spec import ParameterError
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
+from .errors import BagError, ParameterError
 from .laws import LAW_NAMES
 from .results.report import write_runs
 from .sim import DEFAULT_DURATION, controllers_to_run

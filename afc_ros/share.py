@@ -16,12 +16,10 @@ import sys
 from pathlib import Path
 from typing import Iterator, List, Set
 
+from .errors import NotFound
+
 PACKAGE = "afc_ros"
 SOURCE_TREE = Path(__file__).resolve().parent.parent  # a checkout's top: package.xml, config/, launch/
-
-
-class NotFound(LookupError):
-    """A ``package://`` URI or a file that none of the searched places has."""
 
 
 def share_roots() -> Iterator[Path]:

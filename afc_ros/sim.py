@@ -20,8 +20,8 @@ from typing import List, Optional, Sequence
 
 from .configuration.build import build_controller, build_plant
 from .configuration.files import PAPER_LITERAL_OVERRIDES, Scenario, load_scenario
-from .configuration.spec import ParameterError
 from .core.simulate import SimResult, simulate
+from .errors import ParameterError
 from .laws import LAW_NAMES
 from .results.report import run_metrics, write_runs
 

@@ -45,11 +45,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from .configuration.spec import ParameterError
 from .core.simulate import ERROR_BOUND
+from .errors import ParameterError, StudyError
 from .laws import LAWS
-from .study.spec import (RunKey, Study, StudyError, load_study, parse_parameter, read_study_file, setting,
-                         with_changes)
+from .study.spec import RunKey, Study, load_study, parse_parameter, read_study_file, setting, with_changes
 
 JOURNAL = "optuna.journal"
 

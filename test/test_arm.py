@@ -98,7 +98,8 @@ def test_a_diverging_integration_is_told_from_a_bug_by_what_happened_not_by_a_me
     """An infinite angle ends the period as SimulationDiverged (the arm's accel gives NaN where
     math.sin(inf) would raise); a ValueError from anything else, even one reading "math
     domain error", is a bug and propagates as one."""
-    from afc_ros.core.plant import Plant, SimulationDiverged
+    from afc_ros.core.plant import Plant
+    from afc_ros.errors import SimulationDiverged
 
     plant = Plant(TwoLinkArm(), 0.001, 10)
     with pytest.raises(SimulationDiverged, match="state not finite after t = 0.500 s"):

@@ -20,9 +20,9 @@ import pytest
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import PAPER_LITERAL_OVERRIDES, load_scenario
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.simulate import simulate
 from afc_ros.core.tracking import ControlOutput
+from afc_ros.errors import SimulationDiverged
 from afc_ros.results.report import run_metrics
 from afc_ros.sim import run_offline
 

@@ -15,15 +15,14 @@ import pytest
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
-from afc_ros.core import compiled
+from afc_ros.core import compiled, internals
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
-from afc_ros.core.plant import SimulationDiverged
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.core import internals
-from afc_ros.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS, PLANT
+from afc_ros.errors import SimulationDiverged
+from afc_ros.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
 
 from conftest import SCENARIOS
 

@@ -13,9 +13,10 @@ from afc_ros.configuration.checks import make_config, validate
 from afc_ros.configuration.files import load_scenario
 from afc_ros.configuration.schema import (ALL_NODES, ARM_RULES, CONFIGS, SCHEMAS, TOOLS, ControllerConfig, PlantConfig,
                                           ReferenceConfig)
-from afc_ros.configuration.spec import ParameterError, group, positive, ros_type
+from afc_ros.configuration.spec import group, positive, ros_type
 from afc_ros.core.arm import ArmParams
 from afc_ros.core.controller import AfcParams
+from afc_ros.errors import ParameterError
 
 from conftest import CONFIG, SCENARIOS
 

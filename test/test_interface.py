@@ -11,9 +11,9 @@ import pytest
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
-from afc_ros.configuration.spec import ParameterError
 from afc_ros.core.interface import RobotInterface
 from afc_ros.core.simulate import simulate
+from afc_ros.errors import ParameterError
 from afc_ros.loop import ERROR
 from afc_ros.loop.plant import PlantLoop
 from afc_ros.sim import run_offline

@@ -17,7 +17,8 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from afc_ros.messages import LabelledArray, Rejected, joint_state_to_x
+from afc_ros.errors import Rejected
+from afc_ros.messages import LabelledArray, joint_state_to_x
 from afc_ros.nodes import qos
 
 from conftest import PROGRESS_TIMEOUT, RosProbe

@@ -9,8 +9,9 @@ import pytest
 from afc_ros.configuration.build import build_controller
 from afc_ros.core.reference import SampledTrajectory
 from afc_ros.core.timing import ns_to_seconds
+from afc_ros.errors import StaleState
 from afc_ros.loop import ERROR, OK, WARN
-from afc_ros.loop.controller import ControllerLoop, StaleState
+from afc_ros.loop.controller import ControllerLoop
 
 MS = 1_000_000
 

@@ -13,7 +13,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from afc_ros.messages import Rejected, command_to_effort, joint_state_sample, joint_state_to_x, trajectory_to_sampled
+from afc_ros.errors import Rejected
+from afc_ros.messages import command_to_effort, joint_state_sample, joint_state_to_x, trajectory_to_sampled
 from afc_ros.nodes.outgoing import ns_to_stamp
 
 JOINTS = ["joint1", "joint2"]

@@ -11,7 +11,7 @@ import rclpy
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
-from afc_ros.configuration.spec import ParameterError
+from afc_ros.errors import ParameterError
 from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.controller_node import ControllerNode
 from afc_ros.nodes.plant_node import PlantNode

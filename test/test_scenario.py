@@ -13,7 +13,7 @@ from afc_ros.configuration.schema import SCHEMAS
 
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
-from afc_ros.configuration.spec import ParameterError
+from afc_ros.errors import ParameterError
 
 from conftest import CONFIG, SCENARIOS
 

@@ -9,7 +9,7 @@ import threading
 import pytest
 
 from afc_ros import scheduling
-from afc_ros.configuration.spec import ParameterError
+from afc_ros.errors import ParameterError
 from afc_ros.scheduling import Scheduling
 
 from conftest import fifo_allowed

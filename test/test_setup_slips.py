@@ -10,8 +10,8 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from afc_ros.configuration.files import load_scenario
-from afc_ros.configuration.spec import ParameterError
-from afc_ros.messages import Rejected, joint_state_to_x
+from afc_ros.errors import ParameterError, Rejected
+from afc_ros.messages import joint_state_to_x
 from afc_ros.nodes import qos
 
 from conftest import SCENARIOS, RosProbe, ros2_run_path

@@ -22,10 +22,11 @@ import psutil
 import pytest
 from distributed import Client
 
-from afc_ros.study.__main__ import main as study_main
-from afc_ros.study.spec import RunKey, StudyError, load_study
-from afc_ros.study.store import read_rows
+from afc_ros.errors import StudyError
 from afc_ros.sim import main as sim_main
+from afc_ros.study.__main__ import main as study_main
+from afc_ros.study.spec import RunKey, load_study
+from afc_ros.study.store import read_rows
 
 from conftest import SCENARIOS
 

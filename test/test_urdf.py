@@ -21,7 +21,8 @@ from afc_ros.core.arm import ArmParams, TwoLinkArm
 from afc_ros.core.baselines import ComputedTorqueController, PdController
 from afc_ros.core.reference import SinusoidReference
 from afc_ros.core.simulate import simulate
-from afc_ros.core.urdf import GRAVITY, UrdfArm, UrdfError
+from afc_ros.core.urdf import GRAVITY, UrdfArm
+from afc_ros.errors import UrdfError
 
 from conftest import CONFIG
 

@@ -11,11 +11,11 @@ import pytest
 
 from afc_ros.configuration.build import build_arm, build_controller, build_plant, robot_description
 from afc_ros.configuration.checks import make_config, validate
-from afc_ros.configuration.spec import ParameterError
 from afc_ros.core.arm import ArmParams, TwoLinkArm
 from afc_ros.core.disturbance import Friction, SumOfDisturbances
 from afc_ros.core.simulate import simulate
 from afc_ros.core.urdf import UrdfArm
+from afc_ros.errors import ParameterError
 
 from conftest import CONFIG
 from test_urdf import inertial_only, robots

@@ -13,7 +13,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from afc_ros.configuration.files import load_scenario
-from afc_ros.messages import Rejected, joint_state_to_x
+from afc_ros.errors import Rejected
+from afc_ros.messages import joint_state_to_x
 from afc_ros.nodes import qos
 from afc_ros.share import resolve
 from afc_ros.sim import run_offline

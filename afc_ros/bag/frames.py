@@ -28,7 +28,8 @@ from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 
 from . import msgdef
-from .reader import FRAMES_FILE, BagError, BagReader, pick_states, pick_topic
+from ..errors import BagError
+from .reader import FRAMES_FILE, BagReader, pick_states, pick_topic
 
 TF_TYPE, STRING_TYPE = "tf2_msgs/msg/TFMessage", "std_msgs/msg/String"
 TF_TEXT = "geometry_msgs/TransformStamped[] transforms\n"  # tf2_msgs/msg/TFMessage.msg

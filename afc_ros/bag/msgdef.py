@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 from typing import List, Set, Tuple
 
+from ..errors import DefinitionNotFound
 from ..share import share_roots
 
 DELIMITER = "=" * 80 + "\n"
@@ -24,10 +25,6 @@ _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "i
                "int32", "uint32", "int64", "uint64", "string", "wstring"}
 # A field line starts with its type, optionally an array suffix, then white space.
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-
-
-class DefinitionNotFound(LookupError):
-    """No ``share/<pkg>/msg/<Type>.msg`` on the search path."""
 
 
 def split_type(type_name: str) -> Tuple[str, str, str]:

@@ -20,16 +20,12 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
+from ..errors import BagError
 from .metadata import BagFileInformation
-from .writer import (CUSTOM_DATA_RECORD, PROFILE, BagSummary, CrashSafeFile, TopicInfo, dump_yaml,
-                     metadata_document)
+from .writer import CUSTOM_DATA_RECORD, PROFILE, BagSummary, CrashSafeFile, TopicInfo, dump_yaml, metadata_document
 
 
 FRAMES_FILE = "frames.mcap"  # the arm's link frames beside a bag (afc_ros.bag.frames), not part of it
-
-
-class BagError(RuntimeError):
-    """Not a bag, or not one this reader can open; the text says which file and why."""
 
 
 class RawMessage(NamedTuple):

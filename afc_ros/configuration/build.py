@@ -11,11 +11,11 @@ from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
 from ..core.plant import Plant
 from ..core.tracking import Controller
-from ..core.urdf import UrdfArm, UrdfError, read_urdf
-from ..laws import LAW_NAMES, LAWS, PLANT
-from ..share import NotFound, resolve
+from ..core.urdf import UrdfArm, read_urdf
+from ..errors import NotFound, ParameterError, UrdfError
+from ..laws import LAWS, LAW_NAMES, PLANT
+from ..share import resolve
 from .schema import ControllerConfig, PlantConfig, RobotDescriptionParams, check_arm_joints
-from .spec import ParameterError
 
 Arm = Union[TwoLinkArm, UrdfArm]
 

@@ -11,8 +11,9 @@ from __future__ import annotations
 import difflib
 from typing import Any, Dict, Iterable, Mapping, Optional
 
+from ..errors import ParameterError
 from .schema import ALL_NODES, CONFIGS, ROS_BUILTIN
-from .spec import ParameterError, build, check_joint_sizes
+from .spec import build, check_joint_sizes
 
 QOS_OVERRIDES = "qos_overrides."  # rclpy's own (e.g. of /parameter_events): accepted, not ours to check
 

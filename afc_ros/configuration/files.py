@@ -21,9 +21,9 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 import yaml
 
 from ..core.controller import PAPER_LITERAL
+from ..errors import ParameterError
 from .checks import check_known, make_config, validate
 from .schema import ALL_NODES, LOOP_CONFIGS, ROS_BUILTIN, TOOL_CONFIGS, ControllerConfig, PlantConfig, ReferenceConfig
-from .spec import ParameterError
 
 NODES = tuple(LOOP_CONFIGS)
 

@@ -30,14 +30,12 @@ import typing
 from dataclasses import dataclass, field, fields
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
+from ..errors import ParameterError
+
 DOUBLE, INTEGER, BOOL, STRING = "double", "integer", "bool", "string"
 DOUBLE_ARRAY, STRING_ARRAY = "double_array", "string_array"
 
 _PARAM, _GROUP = "afc_ros.param", "afc_ros.group"
-
-
-class ParameterError(ValueError):
-    """A parameter value that breaks its declared rule; the message names source, key and rule."""
 
 
 @dataclass(frozen=True)

@@ -14,13 +14,9 @@ from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..errors import SimulationDiverged
 from .arm import TorqueDisturbance, TwoLinkArm
 from .safety import saturate
-
-
-class SimulationDiverged(ArithmeticError):
-    """The integration left the finite numbers (an unbounded torque, or a law gone unstable):
-    the simulated arm has no state any more, and nothing downstream may be fed one."""
 
 
 @dataclass(frozen=True)

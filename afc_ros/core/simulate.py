@@ -16,7 +16,8 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .plant import Plant, SimulationDiverged
+from ..errors import SimulationDiverged
+from .plant import Plant
 from .reference import SinusoidReference
 from .timing import ns_to_seconds, seconds_to_ns
 from .tracking import Controller

@@ -20,14 +20,11 @@ from typing import Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pinocchio as pin
 
+from ..errors import UrdfError
 from .arm import TorqueDisturbance
 
 #: Standard gravity along −z, the URDF convention for a robot standing on its base.
 GRAVITY = (0.0, 0.0, -9.81)
-
-
-class UrdfError(ValueError):
-    """A URDF this plant cannot use; the message says which part and why."""
 
 
 class UrdfArm:

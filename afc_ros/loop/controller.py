@@ -29,12 +29,13 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
+from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
 from ..core.internals import SATURATED
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..core.tracking import Controller, Internals
-from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
+from ..errors import StaleState
 
 
 REFERENCE_WAIT_S = 2.0  # wall seconds a state waits for its reference before the loop says why
@@ -460,7 +461,3 @@ class ControllerLoop:
     def values(self) -> dict:
         """The counters under their /diagnostics labels, and the mean update time."""
         return {**labelled(self.counters), "mean update [us]": 1e6 * self.update_s / max(self.counters.updates, 1)}
-
-
-class StaleState(ValueError):
-    """A state the loop refuses (the text is the rejection counter's key)."""

@@ -23,7 +23,7 @@ from rclpy.publisher import Publisher
 
 from . import dds, qos, ros_params
 from .. import scheduling
-from ..configuration.spec import ParameterError
+from ..errors import ParameterError
 from ..loop import WARN
 
 #: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that

@@ -31,12 +31,12 @@ from trajectory_msgs.msg import JointTrajectory
 from . import qos
 from ..configuration.build import build_controller
 from ..configuration.schema import ControllerConfig
-from ..configuration.spec import ParameterError
 from ..core.timing import ns_to_seconds
 from ..core.tracking import Controller
+from ..errors import ParameterError, Rejected, StaleState
 from ..loop import ERROR, OK
-from ..loop.controller import Command, ControllerLoop, StaleState
-from ..messages import Rejected, joint_state_to_x, trajectory_to_sampled
+from ..loop.controller import Command, ControllerLoop
+from ..messages import joint_state_to_x, trajectory_to_sampled
 from ..scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,

@@ -25,10 +25,11 @@ from std_msgs.msg import Float64MultiArray, String
 from . import qos
 from ..configuration.build import build_plant, robot_description
 from ..configuration.schema import PlantConfig
+from ..errors import Rejected
 from ..loop import ERROR
 from ..loop.plant import PlantLoop, State
 from ..loop.source import SingleSource
-from ..messages import Rejected, command_to_effort
+from ..messages import command_to_effort
 from ..scheduling import Scheduling
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, events_executor, log_numerics,
                      loop_ack_every, loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)

@@ -38,7 +38,7 @@ from ..bag.metadata import Duration, QosProfile
 from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..configuration.schema import RecorderConfig
-from ..configuration.spec import ParameterError
+from ..errors import ParameterError
 from ..loop import ERROR, OK
 from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters

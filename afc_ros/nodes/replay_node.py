@@ -30,7 +30,7 @@ from rosgraph_msgs.msg import Clock
 from . import qos
 from ..bag import reader
 from ..configuration.schema import ReplayConfig
-from ..configuration.spec import ParameterError
+from ..errors import ParameterError
 from ..loop import OK
 from .common import Health, message_class, run_node, steady_clock
 from .outgoing import ns_to_stamp

@@ -26,8 +26,8 @@ from rclpy.parameter import Parameter
 from ..configuration.checks import check_known, make_config
 from ..configuration.files import node_parameters, read_params_file
 from ..configuration.schema import ALL_NODES
-from ..configuration.spec import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParameterError,
-                                  ParamSpec, check_joint_sizes)
+from ..configuration.spec import BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParamSpec, check_joint_sizes
+from ..errors import ParameterError
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,

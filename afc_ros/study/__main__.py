@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .spec import StudyError, base_scenario, load_study
+from ..errors import StudyError
+from .spec import base_scenario, load_study
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -10,7 +10,8 @@ from typing import Any, Dict, Mapping, Optional
 import yaml
 
 from ..configuration.files import read_params_file
-from .spec import RunKey, Study, StudyError, file_settings
+from ..errors import StudyError
+from .spec import RunKey, Study, file_settings
 
 
 def _plain(value: Any) -> Any:

@@ -16,10 +16,10 @@ import numpy as np
 
 from ..configuration.build import build_controller, build_plant
 from ..configuration.files import Scenario
-from ..configuration.spec import ParameterError
 from ..core.compiled import run_whole, runs_whole
 from ..core.metrics import tracking_metrics
 from ..core.simulate import SimResult, simulate
+from ..errors import ParameterError
 from .spec import RunKey, Study, base_scenario, with_changes
 
 

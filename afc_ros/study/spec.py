@@ -38,7 +38,7 @@ import numpy as np
 import yaml
 
 from ..configuration.files import NODES, Scenario, load_scenario, node_parameters, read_params_file
-from ..configuration.spec import ParameterError
+from ..errors import ParameterError, StudyError
 from ..laws import LAW_NAMES
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
@@ -47,10 +47,6 @@ DEFAULT_TRACKING_BOUND = 0.05  # rad: max |e| over the last half of a run that t
 DEFAULT_SETTLING_TOLERANCE = 0.01  # rad: the band |e| stays in from the settling time on
 
 Changes = Dict[str, Dict[str, Any]]  # node -> {dotted parameter: value}
-
-
-class StudyError(ValueError):
-    """A study file that cannot be run; the message names the file and the key."""
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ import time
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Set, Tuple
 
-from .spec import Study, StudyError
+from ..errors import StudyError
+from .spec import Study
 
 RESULTS = "results.sqlite"
 
