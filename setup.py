@@ -81,7 +81,7 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={package_name: ["nodes/fastdds_profiles.xml"]},  # the Fast DDS profile (afc_ros/nodes/dds.py)
+    package_data={package_name: ["system/fastdds_profiles.xml"]},  # the Fast DDS profile (afc_ros/system/dds.py)
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

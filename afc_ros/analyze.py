@@ -7,7 +7,7 @@ figures (seed Figs 1-6; several bags overlaid) and a printed comparison table.
 
 Samples, per control tick k (t_k = k * step):
 * state x_k: the first well-formed JointState stamped t_k on ``joint_states``, by the rules
-  the nodes apply live (afc_ros.messages; what they refuse is counted in
+  the nodes apply live (afc_ros.protocol.messages; what they refuse is counted in
   ``rejected_messages``); a later, different one with the same stamp is counted in
   ``conflicting_states``, not used;
 * reference: the /reference point at t_k (points are header stamp + time_from_start);
@@ -47,7 +47,7 @@ from .core.internals import label_problem
 from .core.simulate import SimResult, divergence
 from .core.timing import NS_PER_S, seconds_to_ns
 from .errors import PartialRecord, Rejected
-from .messages import LabelledArray, joint_state_sample, trajectory_to_sampled
+from .protocol.messages import LabelledArray, joint_state_sample, trajectory_to_sampled
 from .results.report import run_metrics, write_runs
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
@@ -168,7 +168,7 @@ class BagRun:
         return self.joints
 
     def _state(self, msg: Any) -> None:
-        try:  # the nodes' rules (afc_ros.messages): what the controller refuses live is not a sample here
+        try:  # the nodes' rules (afc_ros.protocol.messages): what the controller refuses live is not a sample here
             s = joint_state_sample(msg, self._joints(msg.name))
         except Rejected as exc:
             self.rejected[f"joint_states: {exc}"] += 1

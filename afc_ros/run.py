@@ -30,7 +30,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
-from . import scheduling
+from .system import scheduling
 from .analyze import Analysis, BagRun, RunFacts
 from .bag.frames import write_frames
 from .configuration.files import Scenario, load_scenario
@@ -38,7 +38,7 @@ from .configuration.schema import MODES
 from .core.simulate import check_lockstep_periods, divergence
 from .core.timing import ns_to_seconds, seconds_to_ns
 from .errors import BagError, ParameterError
-from .laws import LAW_NAMES
+from .core.laws import LAW_NAMES
 from .results.report import write_runs
 from .sim import DEFAULT_DURATION, controllers_to_run
 
@@ -84,7 +84,7 @@ def run_pipeline(scenario: Scenario, duration: float, bag: Path, mode: str = "lo
     import rclpy
     from rclpy.parameter import Parameter
 
-    from .nodes import dds
+    from .system import dds
     from .nodes.common import release_heap, settle_heap
     from .nodes.controller_node import ControllerNode
     from .nodes.plant_node import PlantNode

@@ -22,7 +22,7 @@ from .configuration.build import build_controller, build_plant
 from .configuration.files import PAPER_LITERAL_OVERRIDES, Scenario, load_scenario
 from .core.simulate import SimResult, simulate
 from .errors import ParameterError
-from .laws import LAW_NAMES
+from .core.laws import LAW_NAMES
 from .results.report import run_metrics, write_runs
 
 

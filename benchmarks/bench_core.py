@@ -34,7 +34,7 @@ from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.laws import IMPLEMENTATIONS
+from afc_ros.core.laws import IMPLEMENTATIONS
 from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"

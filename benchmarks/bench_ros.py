@@ -47,8 +47,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from afc_ros.configuration.files import load_scenario  # noqa: E402
-from afc_ros.loop import label  # noqa: E402
-from afc_ros.loop.plant import PlantCounters  # noqa: E402
+from afc_ros.protocol.status import label  # noqa: E402
+from afc_ros.protocol.plant import PlantCounters  # noqa: E402
 from afc_ros.nodes import qos  # noqa: E402
 from afc_ros.nodes.common import events_executor  # noqa: E402
 from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402

@@ -46,7 +46,7 @@ _DOMAIN_LOCKS: dict = {}  # domain id -> its locked file
 os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_STATIC_PEERS", None)
-from afc_ros.nodes import dds  # noqa: E402
+from afc_ros.system import dds  # noqa: E402
 
 dds.configure()  # the package's Fast DDS profile for the in-process nodes too, before any rclpy.init
 

@@ -22,7 +22,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.outgoing import ns_to_stamp
+from afc_ros.protocol.outgoing import ns_to_stamp
 from running_loop import wait_for_loop
 
 J = ["joint1", "joint2"]

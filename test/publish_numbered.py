@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.outgoing import ns_to_stamp
+from afc_ros.protocol.outgoing import ns_to_stamp
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Who may command the arm (plant_node's command_source, afc_ros.loop.source).
+"""Who may command the arm (plant_node's command_source, afc_ros.protocol.source).
 
 With ``command_source: first`` the plant applies only the commands of the publisher it found
 alone when the loop started.  A second, foreign process publishing large, well-formed
@@ -19,7 +19,7 @@ import numpy as np
 
 from afc_ros.bag import reader
 from afc_ros.configuration.files import load_scenario
-from afc_ros.loop.source import SingleSource
+from afc_ros.protocol.source import SingleSource
 from afc_ros.run import run_pipeline
 
 from conftest import SCENARIOS, bag_diagnostics

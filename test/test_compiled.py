@@ -22,7 +22,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.errors import SimulationDiverged
-from afc_ros.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
+from afc_ros.core.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
 
 from conftest import SCENARIOS
 

@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.errors import Rejected
-from afc_ros.messages import LabelledArray, joint_state_to_x
+from afc_ros.protocol.messages import LabelledArray, joint_state_to_x
 from afc_ros.nodes import qos
 
 from conftest import CONFIG, RosProbe
@@ -205,7 +205,7 @@ def test_controller_restart_the_plant_waits_and_the_loop_resumes(domain, process
     # The new process took the killed one's participant id; with the package's Fast DDS profile it
     # listens on UDP only, so no shared-memory port of the dead one could be taken over half-made
     # (fastdds_profiles.xml: one writer's states or references then never arrived, 1 restart in 30)
-    from afc_ros.nodes import dds
+    from afc_ros.system import dds
 
     if dds.configure() == str(dds.PROFILES):  # not with a profile of the user's
         with open(f"/proc/{processes.procs['controller_node'].pid}/maps") as maps:

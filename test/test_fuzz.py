@@ -19,8 +19,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from afc_ros.configuration.files import load_scenario
 from afc_ros.configuration.schema import SCHEMAS
 from afc_ros.errors import ParameterError, Rejected
-from afc_ros.messages import command_to_effort, joint_state_to_x, trajectory_to_sampled
-from afc_ros.nodes.outgoing import ns_to_stamp
+from afc_ros.protocol.messages import command_to_effort, joint_state_to_x, trajectory_to_sampled
+from afc_ros.protocol.outgoing import ns_to_stamp
 
 from conftest import SCENARIOS
 

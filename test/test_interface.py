@@ -14,8 +14,8 @@ from afc_ros.configuration.files import load_scenario
 from afc_ros.core.interface import RobotInterface
 from afc_ros.core.simulate import simulate
 from afc_ros.errors import ParameterError
-from afc_ros.loop import ERROR
-from afc_ros.loop.plant import PlantLoop
+from afc_ros.protocol.status import ERROR
+from afc_ros.protocol.plant import PlantLoop
 from afc_ros.sim import run_offline
 
 from conftest import CONFIG, SCENARIOS

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from afc_ros.core import internals
-from afc_ros.laws import LAWS
+from afc_ros.core.laws import LAWS
 
 
 def test_a_misspelt_internal_is_an_error_where_it_is_named():

@@ -1,4 +1,4 @@
-"""The controller's loop protocol (afc_ros.loop.controller) by direct calls: no DDS, no wall
+"""The controller's loop protocol (afc_ros.protocol.controller) by direct calls: no DDS, no wall
 clock (the times are arguments), every rule deterministic."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from afc_ros.configuration.build import build_controller
 from afc_ros.core.reference import SampledTrajectory
 from afc_ros.core.timing import ns_to_seconds
 from afc_ros.errors import StaleState
-from afc_ros.loop import ERROR, OK, WARN
-from afc_ros.loop.controller import ControllerLoop
+from afc_ros.protocol.status import ERROR, OK, WARN
+from afc_ros.protocol.controller import ControllerLoop
 
 MS = 1_000_000
 

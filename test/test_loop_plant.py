@@ -1,4 +1,4 @@
-"""The plant's loop protocol (afc_ros.loop.plant) by direct calls: no DDS, the wall times are
+"""The plant's loop protocol (afc_ros.protocol.plant) by direct calls: no DDS, the wall times are
 arguments, every rule deterministic."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from afc_ros.configuration.build import build_plant
-from afc_ros.loop import ERROR, OK, WARN, label
-from afc_ros.loop.plant import PlantCounters, PlantLoop
+from afc_ros.protocol.status import ERROR, OK, WARN, label
+from afc_ros.protocol.plant import PlantCounters, PlantLoop
 
 MS = 1_000_000
 

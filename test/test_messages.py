@@ -14,8 +14,8 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from afc_ros.errors import Rejected
-from afc_ros.messages import command_to_effort, joint_state_sample, joint_state_to_x, trajectory_to_sampled
-from afc_ros.nodes.outgoing import ns_to_stamp
+from afc_ros.protocol.messages import command_to_effort, joint_state_sample, joint_state_to_x, trajectory_to_sampled
+from afc_ros.protocol.outgoing import ns_to_stamp
 
 JOINTS = ["joint1", "joint2"]
 

@@ -197,7 +197,7 @@ def test_a_controller_for_three_joints(context):
 
     from afc_ros.core.reference import ReferenceSample
     from afc_ros.nodes import qos
-    from afc_ros.nodes.outgoing import ns_to_stamp, sampled_to_trajectory
+    from afc_ros.protocol.outgoing import ns_to_stamp, sampled_to_trajectory
 
     from conftest import spin_until
 

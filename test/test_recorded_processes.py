@@ -27,8 +27,8 @@ from rosgraph_msgs.msg import Clock
 
 from afc_ros.analyze import BagRun
 from afc_ros.bag import coverage, reader
-from afc_ros.loop import label
-from afc_ros.loop.plant import PlantCounters
+from afc_ros.protocol.status import label
+from afc_ros.protocol.plant import PlantCounters
 from afc_ros.nodes import qos
 
 from conftest import CONFIG, RosProbe, bag_diagnostics, max_error_after

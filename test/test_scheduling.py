@@ -1,4 +1,4 @@
-"""Real-time scheduling of a process (afc_ros.scheduling): the CPU list syntax, priority for
+"""Real-time scheduling of a process (afc_ros.system.scheduling): the CPU list syntax, priority for
 every thread (those alive and those started later), and back to how it was afterwards."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import threading
 
 import pytest
 
-from afc_ros import scheduling
+from afc_ros.system import scheduling
 from afc_ros.errors import ParameterError
-from afc_ros.scheduling import Scheduling
+from afc_ros.system.scheduling import Scheduling
 
 from conftest import fifo_allowed
 

@@ -248,7 +248,7 @@ def test_tuning_finds_a_feasible_trial_and_resumes(tmp_path, capsys):
     """afc_ros.tune on a small study: Optuna's journal in a file, trials on the embedded cluster;
     run again with more trials, it continues from the journal; the tuned file runs in
     afc_ros.sim and equals the best trial's nominal run."""
-    from afc_ros.tune import main as tune_main
+    from afc_ros.study.tune import main as tune_main
 
     path = _study(tmp_path, runs=1, laws=("afc",), grid=False, extra="""tune:
   trials: 3
@@ -283,7 +283,7 @@ def test_a_tuning_scored_on_its_nominal_run_against_another_law(tmp_path, capsys
     """objective {runs: nominal, relative_to: ct}: the value is the largest ratio of a joint's
     last-half RMS on the nominal run to ct's on the untuned base scenario, which afc_ros.sim
     of tuned.yaml and of the base scenario under ct reproduce; the draws only constrain."""
-    from afc_ros.tune import main as tune_main
+    from afc_ros.study.tune import main as tune_main
 
     path = _study(tmp_path, runs=1, laws=("afc",), grid=False, extra="""tune:
   trials: 2
@@ -314,7 +314,7 @@ def test_the_tuning_objective_judges_what_its_section_says():
     that did not track as a constraint, diverged ones too."""
     import math
 
-    from afc_ros.tune import Tuning, judge
+    from afc_ros.study.tune import Tuning, judge
 
     def row(a, b, tracked=1, diverged=0):
         return {"rms_error_last_half:j1": a, "rms_error_last_half:j2": b, "worst_rms_error_last_half": max(a, b),
@@ -340,7 +340,7 @@ def test_the_tuning_objective_judges_what_its_section_says():
     ("  objective: {mean: true}\n", "objective takes torque_penalty, runs and relative_to"),
 ])
 def test_a_bad_objective_is_refused(tmp_path, capsys, section, message):
-    from afc_ros.tune import main as tune_main
+    from afc_ros.study.tune import main as tune_main
 
     path = _study(tmp_path, laws=("afc",), grid=False,
                   extra="tune:\n  space:\n    controller_node.afc.eta_f: {loguniform: [1.0, 50.0]}\n" + section)
@@ -355,7 +355,7 @@ def test_a_bad_objective_is_refused(tmp_path, capsys, section, message):
     ("    controller_node.afc.eta_f: 3\n", False, "one of uniform"),
 ])
 def test_a_bad_tuning_section_is_refused(tmp_path, capsys, space, grid, message):
-    from afc_ros.tune import main as tune_main
+    from afc_ros.study.tune import main as tune_main
 
     path = _study(tmp_path, grid=grid, extra="tune:\n  space:\n" + space)
     assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2

@@ -14,9 +14,9 @@ from std_msgs.msg import String
 
 from afc_ros.configuration.files import load_scenario
 from afc_ros.errors import Rejected
-from afc_ros.messages import joint_state_to_x
+from afc_ros.protocol.messages import joint_state_to_x
 from afc_ros.nodes import qos
-from afc_ros.share import resolve
+from afc_ros.system.share import resolve
 from afc_ros.sim import run_offline
 
 from conftest import PROGRESS_TIMEOUT, SCENARIOS, RosProbe

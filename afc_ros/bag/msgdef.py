@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import List, Set, Tuple
 
 from ..errors import DefinitionNotFound
-from ..share import share_roots
+from ..system.share import share_roots
 
 DELIMITER = "=" * 80 + "\n"
 

@@ -13,8 +13,8 @@ from ..core.plant import Plant
 from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, read_urdf
 from ..errors import NotFound, ParameterError, UrdfError
-from ..laws import LAWS, LAW_NAMES, PLANT
-from ..share import resolve
+from ..core.laws import LAWS, LAW_NAMES, PLANT
+from ..system.share import resolve
 from .schema import ControllerConfig, PlantConfig, RobotDescriptionParams, check_arm_joints
 
 Arm = Union[TwoLinkArm, UrdfArm]

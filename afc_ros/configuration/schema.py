@@ -35,10 +35,10 @@ from ..core.interface import VELOCITY_SOURCES, InterfaceParams
 from ..core.plant import PayloadChange
 from ..core.reference import SinusoidReference
 from ..core.residual import ResidualParams
-from ..laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
-from ..loop.controller import ControllerLoopConfig
-from ..loop.plant import PlantLoopConfig
-from ..scheduling import Scheduling, parse_cpus
+from ..core.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
+from ..protocol.controller import ControllerLoopConfig
+from ..protocol.plant import PlantLoopConfig
+from ..system.scheduling import Scheduling, parse_cpus
 from .spec import BOOL, ParamSpec, group, param, positive, rule, specs
 
 TWO_LINK_JOINTS = 2  # the paper's closed-form arm; a URDF arm has as many as its joint_names
@@ -84,7 +84,7 @@ def _per_joint(default: Floats, description: str, **rule_: Any) -> Any:
 
 @_config
 class SchedulingParams:
-    """Real-time scheduling of the node's process (afc_ros.scheduling), as ros2_control's
+    """Real-time scheduling of the node's process (afc_ros.system.scheduling), as ros2_control's
     controller_manager offers it; the loop nodes apply it in realtime mode only."""
 
     thread_priority: int = param(
@@ -336,7 +336,7 @@ class FuzzyConfig:
 
 @_config
 class TripConfig:
-    """The divergence trip (loop.controller): what stops the controller commanding the arm."""
+    """The divergence trip (protocol.controller): what stops the controller commanding the arm."""
 
     max_error: float = param(0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops commanding "
                              "the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
@@ -383,7 +383,7 @@ AFC_RULES = {
 
 @_config
 class ControllerConfig:
-    """controller_node: one of the control laws of afc_ros.laws, at control_rate.
+    """controller_node: one of the control laws of afc_ros.core.laws, at control_rate.
 
     ``afc`` holds Λ and K0 as well (given from lambda_gains and k0_gains): every law reads them there."""
 

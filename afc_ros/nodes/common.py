@@ -21,10 +21,11 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
-from . import dds, qos, ros_params
-from .. import scheduling
+from ..system import dds
+from . import qos, ros_params
+from ..system import scheduling
 from ..errors import ParameterError
-from ..loop import WARN
+from ..protocol.status import WARN
 
 #: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that
 #: blocks (AckWindow) checks it, so that a stop is never held up by a subscriber.
@@ -100,7 +101,7 @@ class Health:
             self._node.get_logger().warning(f"rejected {key} ({self.rejected[key]} so far)")
 
     def publish(self, level: int, message: str, values: Mapping[str, object]) -> None:
-        """``level``: OK, WARN or ERROR (afc_ros.loop's ints; the message field is a byte)."""
+        """``level``: OK, WARN or ERROR (afc_ros.protocol.status's ints; the message field is a byte)."""
         status = DiagnosticStatus(level=bytes([level]), name=self._name, message=message,
                                   hardware_id=self._node.get_name())
         items = dict(values)
@@ -230,7 +231,7 @@ class AckWindow:
     speed: a recorder that falls behind holds the loop back.  An acknowledgement means the
     sample is in the subscriber's DDS history (up to 5000 samples for a KEEP_ALL reader, Fast
     DDS's default), so a recorder may lag that far before the wait bites.  With the package's
-    Fast DDS profile (dds.py) a wait takes about one 10 ms heartbeat; with Fast DDS's default
+    Fast DDS profile (system/dds.py) a wait takes about one 10 ms heartbeat; with Fast DDS's default
     3 s it would crawl.
 
     ``every`` = 0 turns it off (real time: it cannot slow down).  ``max_wait_s``: give up a
@@ -343,7 +344,7 @@ def events_executor(context=None):
 
 
 def apply_scheduling(node: Node, wanted: scheduling.Scheduling) -> None:
-    """Give the process the node's scheduling (afc_ros.scheduling) and say what it got: one
+    """Give the process the node's scheduling (afc_ros.system.scheduling) and say what it got: one
     info line when real time is on, one warning per refusal (the node runs on)."""
     if wanted.normal:
         return
@@ -381,7 +382,7 @@ def run_node(factory: Callable[..., Node], args: Optional[Sequence[str]] = None,
     the process's scheduling (thread_priority & co.), applied once the node and its DDS threads
     exist and before the executor's (which inherit it).  ``report(node)``: the node's last
     /diagnostics, after ``on_stop``, so that a recorder still running records the final counters
-    (the 1 Hz report can be a second old).  Fast DDS gets the package's profiles (dds.py) before
+    (the 1 Hz report can be a second old).  Fast DDS gets the package's profiles (system/dds.py) before
     ``rclpy.init``.
 
     SIGINT and SIGTERM only set a flag: the loop then stops the executor, reports, lets what

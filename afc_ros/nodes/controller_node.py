@@ -9,7 +9,7 @@ default) the node configures and activates itself, so ``ros2 run`` alone runs th
 set``, a launch file's lifecycle events, a manager).
 
 The protocol (which state to answer and when, lockstep and real time, trips, the state
-timeout, time jumps) is afc_ros.loop.controller.ControllerLoop; this node declares the
+timeout, time jumps) is afc_ros.protocol.controller.ControllerLoop; this node declares the
 parameters, converts messages, owns the timers and publishers, and holds back what DDS
 could lose: the first command until the plant's subscription is matched, the first update
 until the wait_for_node (a recorder) subscribes.
@@ -34,14 +34,14 @@ from ..configuration.schema import ControllerConfig
 from ..core.timing import ns_to_seconds
 from ..core.tracking import Controller
 from ..errors import ParameterError, Rejected, StaleState
-from ..loop import ERROR, OK
-from ..loop.controller import Command, ControllerLoop
-from ..messages import joint_state_to_x, trajectory_to_sampled
-from ..scheduling import Scheduling
+from ..protocol.status import ERROR, OK
+from ..protocol.controller import Command, ControllerLoop
+from ..protocol.messages import joint_state_to_x, trajectory_to_sampled
+from ..system.scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
                      loop_scheduling, on_time_jump_back, publisher_names, run_node, steady_clock)
-from .outgoing import CommandOut, LabelledArrayOut
+from ..protocol.outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE

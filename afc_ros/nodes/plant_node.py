@@ -3,7 +3,7 @@
 robot_state_publisher does (a viewer draws the arm from it and /joint_states).
 
 The protocol (lockstep alternation, real-time ticks with the command grace and the
-zero-order hold, re-sends, command timeout, divergence) is afc_ros.loop.plant.PlantLoop;
+zero-order hold, re-sends, command timeout, divergence) is afc_ros.protocol.plant.PlantLoop;
 this node declares the parameters, converts messages, owns the timers and publishers, and
 decides when the loop may start: the wait_for_node (a recorder) subscribes to its states and
 /clock, a controller publishes commands to it, and every subscriber the graph knows of its
@@ -26,14 +26,14 @@ from . import qos
 from ..configuration.build import build_plant, robot_description
 from ..configuration.schema import PlantConfig
 from ..errors import Rejected
-from ..loop import ERROR
-from ..loop.plant import PlantLoop, State
-from ..loop.source import SingleSource
-from ..messages import command_to_effort
-from ..scheduling import Scheduling
+from ..protocol.status import ERROR
+from ..protocol.plant import PlantLoop, State
+from ..protocol.source import SingleSource
+from ..protocol.messages import command_to_effort
+from ..system.scheduling import Scheduling
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, events_executor, log_numerics,
                      loop_ack_every, loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
-from .outgoing import JointStateOut, ns_to_stamp
+from ..protocol.outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
 POLL_S = 0.02
@@ -54,7 +54,7 @@ class PlantNode(Node):
             log_numerics(self, c.implementation)
         self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
-        # command_source: first: the one publisher whose commands are applied (loop.source)
+        # command_source: first: the one publisher whose commands are applied (protocol.source)
         self.source = SingleSource(qos.PER_TICK_HISTORY) if c.command_source == "first" else None
         self._log = LoopLog(self)  # every kind at most every 5 s
 
@@ -136,7 +136,7 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def _on_sourced_command(self, msg: Float64MultiArray, info: dict) -> None:
-        """command_source: first: only the locked publisher's commands (loop.source)."""
+        """command_source: first: only the locked publisher's commands (protocol.source)."""
         if self.source.accept(info.get("publication_sequence_number")):
             self._on_command(msg)
 

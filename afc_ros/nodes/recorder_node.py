@@ -39,7 +39,7 @@ from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..configuration.schema import RecorderConfig
 from ..errors import ParameterError
-from ..loop import ERROR, OK
+from ..protocol.status import ERROR, OK
 from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters
 

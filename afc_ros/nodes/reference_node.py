@@ -7,7 +7,7 @@ before that tick's state arrives; the first message goes out at start-up (the to
 latched, transient-local), or once the wait_for_node is matched.  While the node's clock
 stands still (a lockstep plant waiting) the horizon from now is re-sent every 0.5 s of wall
 time, for a controller that restarted and missed the history.  Which points go out when is
-afc_ros.loop.reference.ReferenceLoop.  On the grid the samples are those the offline
+afc_ros.protocol.reference.ReferenceLoop.  On the grid the samples are those the offline
 simulation uses, bit for bit.
 """
 
@@ -24,10 +24,10 @@ from . import qos
 from ..configuration.schema import ReferenceConfig
 from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
-from ..loop import OK, WARN
-from ..loop.reference import ReferenceLoop
+from ..protocol.status import OK, WARN
+from ..protocol.reference import ReferenceLoop
 from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
-from .outgoing import sampled_to_trajectory
+from ..protocol.outgoing import sampled_to_trajectory
 from .ros_params import NodeParameters
 
 REFERENCE_MAX_WAIT_S = 10.0  # wall seconds a recorded reference waits for acknowledgements at most

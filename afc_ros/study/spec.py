@@ -39,7 +39,7 @@ import yaml
 
 from ..configuration.files import NODES, Scenario, load_scenario, node_parameters, read_params_file
 from ..errors import ParameterError, StudyError
-from ..laws import LAW_NAMES
+from ..core.laws import LAW_NAMES
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
 RELATIVE = ("", "scale", "shift")  # the drawn value is the parameter's, or times / plus the base's

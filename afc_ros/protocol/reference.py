@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
-from . import counter, labelled
+from .status import counter, labelled
 
 RESEND_S = 0.5  # wall seconds of a standing clock, and since the last message, before the horizon is re-sent
 

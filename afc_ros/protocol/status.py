@@ -1,12 +1,6 @@
-"""The loop protocols of the nodes, without ROS: plain classes that take the decoded inputs
-(a state, a reference, a command, a tick of a timer, a time jump) with the times they need
-passed in, and return what to send.  The nodes convert messages and own timers and
-publishers; every rule of the protocol (lockstep handshake, duplicates, grids, timeouts,
-trips, the command grace) lives here and is tested by direct calls with a fake clock
-(test/test_loop_*.py).  What only DDS can tell stays in the nodes: whether a subscriber is
-matched (the first command waits for the plant's), whether a named node subscribed
-(wait_for_node).  doc/architecture.md shows how a state flows through them.
-"""
+"""The vocabulary every loop protocol reports in: the /diagnostics levels, the Notify a loop
+calls to say something, and counters dataclasses whose fields carry their /diagnostics
+labels (``label`` gives a reader one by name)."""
 
 from __future__ import annotations
 

@@ -16,10 +16,10 @@ import sys
 from pathlib import Path
 from typing import Iterator, List, Set
 
-from .errors import NotFound
+from ..errors import NotFound
 
 PACKAGE = "afc_ros"
-SOURCE_TREE = Path(__file__).resolve().parent.parent  # a checkout's top: package.xml, config/, launch/
+SOURCE_TREE = Path(__file__).resolve().parents[2]  # a checkout's top: package.xml, config/, launch/
 
 
 def share_roots() -> Iterator[Path]:

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Fast DDS settings of afc_ros's processes (afc_ros/nodes/dds.py loads this file unless
+<!-- Fast DDS settings of afc_ros's processes (afc_ros/system/dds.py loads this file unless
      FASTRTPS_DEFAULT_PROFILES_FILE is set).  Only the reliability protocol's timing and the
      participants' data locators change; every ROS QoS (history, depth, reliability,
      durability) still comes from the code.

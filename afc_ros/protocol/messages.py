@@ -4,7 +4,7 @@ rules for every reader: the nodes (live), the analysis (from bags) and the tests
 Attribute access only, no rclpy or message classes: a generated ROS message and a message
 decoded from a bag by mcap_ros2 read the same.  Every reader returns a value or raises
 Rejected with a short reason; the nodes count the rejections per reason on /diagnostics, so a
-malformed message can never become a NaN torque.  (Building messages: afc_ros.nodes.outgoing.)
+malformed message can never become a NaN torque.  (Building messages: afc_ros.protocol.outgoing.)
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import functools
 import math
 from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from .core.reference import SampledTrajectory, derivatives
-from .core.timing import NS_PER_S
-from .errors import Rejected
+from ..core.reference import SampledTrajectory, derivatives
+from ..core.timing import NS_PER_S
+from ..errors import Rejected
 
 MAX_JOINTS = 1000  # any message claiming more is malformed (protects the loop from huge arrays)
 
@@ -155,7 +155,7 @@ def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int]
 class LabelledArray:
     """The layout of the controller's ``~/state``: a Float64MultiArray whose single
     dimension's label lists the entries, ``t,kappa.0,kappa.1,...`` (std_msgs arrays have no
-    header, so the stamp is entry 0).  Building the message: afc_ros.nodes.outgoing."""
+    header, so the stamp is entry 0).  Building the message: afc_ros.protocol.outgoing."""
 
     @staticmethod
     def labels(values: Mapping[str, object]) -> List[str]:

@@ -1,6 +1,6 @@
 """Building the messages the nodes publish, reusing one message object per publisher where
 rclpy allows it (rclpy serialises in publish(), so refilling is safe).  Reading them:
-afc_ros.messages (no rclpy), one set of rules for nodes and analysis alike.
+afc_ros.protocol.messages (no rclpy), one set of rules for nodes and analysis alike.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..core.timing import NS_PER_S
-from ..messages import LabelledArray
+from .messages import LabelledArray
 
 
 def ns_to_stamp(ns: int) -> Time:

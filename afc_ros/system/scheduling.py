@@ -33,7 +33,7 @@ import threading
 from dataclasses import dataclass
 from typing import Iterator, List, Tuple
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 HOW_TO_ALLOW = ("allow it with an rtprio limit ('@realtime - rtprio 99' and '@realtime - memlock unlimited' in "
                 "/etc/security/limits.conf, the user in group realtime, then log in again), CAP_SYS_NICE "

@@ -25,7 +25,7 @@ from typing import List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
+from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 from ..core.plant import Plant
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..errors import SimulationDiverged

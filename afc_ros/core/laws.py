@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Callable, Dict, Optional, Tuple
 
-from .core import internals
-from .core.baselines import ComputedTorqueController, PdController
-from .core.controller import AdaptiveFuzzyController
-from .core.plant import Plant
-from .core.residual import ResidualFuzzyController
+from . import internals
+from .baselines import ComputedTorqueController, PdController
+from .controller import AdaptiveFuzzyController
+from .plant import Plant
+from .residual import ResidualFuzzyController
 
 IMPLEMENTATIONS: Tuple[str, ...] = ("compiled", "reference")
 
@@ -75,8 +75,8 @@ PLANT = Numerics(Plant, lambda m: m.CompiledPlant)
 def compiled_module() -> ModuleType:
     """core.compiled, imported on first use (it imports numba and prepares the kernels)."""
     try:
-        from .core import compiled
+        from . import compiled
     except ImportError as exc:
-        from .errors import ParameterError
+        from ..errors import ParameterError
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return compiled

@@ -29,7 +29,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
-from . import ERROR, OK, WARN, Notify, counter, labelled, quiet
+from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 from ..core.internals import SATURATED
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
