@@ -44,7 +44,9 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
-  <!-- the linter the suite runs (test/test_lint.py, setup.cfg [flake8]) -->
+  <!-- the linters the suite runs (test/test_lint.py, setup.cfg [flake8], [importlinter]);
+       import-linter has no rosdep key (not in rosdep/python.yaml when searched, 2026-12-22):
+       pip installs it from requirements/base.txt -->
   <test_depend>python3-flake8</test_depend>
   <!-- an independent engine for the URDF arms' dynamics (pip; the test arms' URDFs come from the
        example-robot-data wheel, which has no rosdep key: requirements/base.txt installs both) -->

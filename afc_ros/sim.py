@@ -14,37 +14,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Optional, Sequence
 
-from .configuration.build import build_controller, build_plant
-from .configuration.files import PAPER_LITERAL_OVERRIDES, Scenario, load_scenario
-from .core.simulate import SimResult, simulate
+from .configuration.build import run_offline
+from .configuration.files import DEFAULT_DURATION, PAPER_LITERAL_OVERRIDES, load_scenario
+from .core.laws import LAW_NAMES, controllers_to_run
 from .errors import ParameterError
-from .core.laws import LAW_NAMES
 from .results.report import run_metrics, write_runs
-
-
-def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:
-    """--controller values ('all' = every law), or the scenario's controller_type."""
-    if not requested:
-        return [default]
-    return list(LAW_NAMES) if "all" in requested else list(dict.fromkeys(requested))
-
-
-DEFAULT_DURATION = 20.0  # THEORY §7 (not in the seed)
-
-
-def run_offline(scenario: Scenario, kind: str, duration: float, implementation: Optional[str] = None) -> SimResult:
-    """One closed-loop run of ``scenario`` with control law ``kind``; ``implementation``
-    (compiled, reference) overrides the scenario's for plant and controller."""
-    plant, controller = scenario.plant, scenario.controller
-    if implementation is not None:
-        plant, controller = (replace(plant, implementation=implementation),
-                             replace(controller, implementation=implementation))
-    return simulate(build_plant(plant), build_controller(controller, kind), scenario.reference.shape, plant.x0,
-                    duration, scenario.control_period)
 
 
 def _parser() -> argparse.ArgumentParser:

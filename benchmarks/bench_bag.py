@@ -24,8 +24,8 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from afc_ros.bag import reader  # noqa: E402
 from afc_ros.bag.writer import BagWriter  # noqa: E402
-from afc_ros.run import run_pipeline  # noqa: E402
 from afc_ros.configuration.files import load_scenario  # noqa: E402
+from afc_ros.nodes.pipeline import run_pipeline  # noqa: E402
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
 PIPELINE_RATE = 5000.0  # messages per simulated second recorded by the main job (six topics)
 

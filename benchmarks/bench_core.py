@@ -26,16 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.build import build_controller, build_plant, run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core import compiled
 from afc_ros.core.compiled import CompiledAdaptiveFuzzyController
 from afc_ros.core.controller import AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
+from afc_ros.core.laws import IMPLEMENTATIONS
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.core.laws import IMPLEMENTATIONS
-from afc_ros.sim import run_offline
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 SUB = {name: load_scenario(SCENARIOS / f"{name}.yaml").plant.substeps for name in ("planar3", "ur5", "panda", "so101")}

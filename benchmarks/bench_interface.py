@@ -24,11 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.build import build_controller, build_plant, run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.compiled import run_whole
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.sim import run_offline
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 20.0
@@ -88,7 +87,7 @@ def main() -> None:
             targets.append((f"{name} behind {profile}: afc <= pd and <= ct on every joint",
                             bool(np.all(got["afc"] <= got["pd"]) and np.all(got["afc"] <= got["ct"]))))
     if not args.skip_ros:
-        from afc_ros.run import run_pipeline
+        from afc_ros.nodes.pipeline import run_pipeline
 
         s = scenario("paper_b", "encoder_1khz")
         offline = run_offline(s, "afc", DURATION)

@@ -47,14 +47,14 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from afc_ros.configuration.files import load_scenario  # noqa: E402
-from afc_ros.protocol.status import label  # noqa: E402
-from afc_ros.protocol.plant import PlantCounters  # noqa: E402
 from afc_ros.nodes import qos  # noqa: E402
 from afc_ros.nodes.common import events_executor  # noqa: E402
 from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402
+from afc_ros.nodes.pipeline import run_pipeline  # noqa: E402
 from afc_ros.nodes.plant_node import PlantNode  # noqa: E402
 from afc_ros.nodes.reference_node import ReferenceNode  # noqa: E402
-from afc_ros.run import run_pipeline  # noqa: E402
+from afc_ros.protocol.plant import PlantCounters  # noqa: E402
+from afc_ros.protocol.status import label  # noqa: E402
 
 HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
@@ -274,7 +274,7 @@ def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
     """The README's recorded recipe: recorder_node, then the three with config/record.yaml (and
     config/realtime.yaml), for ``sim_s`` of simulated time, stopped with SIGINT; what the bag
     holds and what was lost."""
-    from afc_ros.analyze import BagRun
+    from afc_ros.results.analysis import BagRun
 
     bag = tmp / f"recorded_{time.monotonic_ns()}"
     bin_dir = Path(sys.executable).parent

@@ -52,8 +52,8 @@ dds.configure()  # the package's Fast DDS profile for the in-process nodes too, 
 
 # kept below the DDS set-up above, like the dds import: no package import may load rclpy before it
 from afc_ros.bag import reader as bag_reader  # noqa: E402
+from afc_ros.configuration.build import run_offline  # noqa: E402
 from afc_ros.configuration.files import Scenario, load_scenario  # noqa: E402
-from afc_ros.sim import run_offline  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config"

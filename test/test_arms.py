@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from afc_ros.configuration.build import run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.sim import run_offline
 
 from conftest import SCENARIOS
 

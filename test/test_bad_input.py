@@ -19,7 +19,7 @@ import numpy as np
 
 from afc_ros.bag import reader
 from afc_ros.configuration.files import load_scenario
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import CONFIG, SCENARIOS, bag_diagnostics
 

@@ -17,14 +17,13 @@ import re
 import numpy as np
 import pytest
 
-from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.build import build_controller, build_plant, run_offline
 from afc_ros.configuration.files import PAPER_LITERAL_OVERRIDES, load_scenario
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.simulate import simulate
 from afc_ros.core.tracking import ControlOutput
 from afc_ros.errors import SimulationDiverged
 from afc_ros.results.report import run_metrics
-from afc_ros.sim import run_offline
 
 from conftest import CONFIG, SCENARIOS
 

@@ -20,9 +20,9 @@ from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
+from afc_ros.core.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.errors import SimulationDiverged
-from afc_ros.core.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
 
 from conftest import SCENARIOS
 

@@ -7,13 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from afc_ros.configuration.build import build_controller
+from afc_ros.configuration.build import build_controller, run_offline
 from afc_ros.core import linalg
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.reference import ReferenceSample, SinusoidReference
 from afc_ros.core.tracking import tracking_errors
-from afc_ros.sim import run_offline
 
 DT = 1e-3
 

@@ -21,8 +21,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from afc_ros.protocol.messages import LabelledArray
 from afc_ros.nodes import qos
+from afc_ros.protocol.messages import LabelledArray
 
 from conftest import RosProbe
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from afc_ros.bag import reader
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
 
 HERE = Path(__file__).with_name("foxglove")
 FILES = ("package.json", "package-lock.json", "read_bag.mjs")

@@ -9,14 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.build import build_controller, build_plant, run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.interface import RobotInterface
 from afc_ros.core.simulate import simulate
 from afc_ros.errors import ParameterError
-from afc_ros.protocol.status import ERROR
 from afc_ros.protocol.plant import PlantLoop
-from afc_ros.sim import run_offline
+from afc_ros.protocol.status import ERROR
 
 from conftest import CONFIG, SCENARIOS
 

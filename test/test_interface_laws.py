@@ -9,13 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from afc_ros.configuration.build import build_controller, build_plant
+from afc_ros.configuration.build import build_controller, build_plant, run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.controller import AfcParams, delay_layer, prediction_horizon, robust_delay
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.simulate import simulate
-from afc_ros.run import run_pipeline
-from afc_ros.sim import run_offline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import CONFIG, SCENARIOS
 

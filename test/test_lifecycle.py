@@ -18,8 +18,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.errors import Rejected
-from afc_ros.protocol.messages import LabelledArray, joint_state_to_x
 from afc_ros.nodes import qos
+from afc_ros.protocol.messages import LabelledArray, joint_state_to_x
 
 from conftest import PROGRESS_TIMEOUT, RosProbe
 

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from afc_ros.configuration.files import load_scenario
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import CONFIG, SCENARIOS, bag_diagnostics, fifo_allowed, max_error_after
 

@@ -10,8 +10,8 @@ from afc_ros.configuration.build import build_controller
 from afc_ros.core.reference import SampledTrajectory
 from afc_ros.core.timing import ns_to_seconds
 from afc_ros.errors import StaleState
-from afc_ros.protocol.status import ERROR, OK, WARN
 from afc_ros.protocol.controller import ControllerLoop
+from afc_ros.protocol.status import ERROR, OK, WARN
 
 MS = 1_000_000
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from afc_ros.configuration.build import build_plant
-from afc_ros.protocol.status import ERROR, OK, WARN, label
 from afc_ros.protocol.plant import PlantCounters, PlantLoop
+from afc_ros.protocol.status import ERROR, OK, WARN, label
 
 MS = 1_000_000
 

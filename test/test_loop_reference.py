@@ -6,9 +6,9 @@ from __future__ import annotations
 from afc_ros.configuration.build import build_controller
 from afc_ros.core.reference import SampledTrajectory
 from afc_ros.core.timing import ns_to_seconds
-from afc_ros.protocol.status import label
 from afc_ros.protocol.controller import ControllerLoop
 from afc_ros.protocol.reference import RESEND_S, Horizon, ReferenceCounters, ReferenceLoop
+from afc_ros.protocol.status import label
 
 MS = 1_000_000
 

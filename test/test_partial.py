@@ -17,10 +17,10 @@ from typing import Callable, Optional
 
 import pytest
 
-from afc_ros.analyze import BagRun, RunFacts
 from afc_ros.bag import coverage, reader
 from afc_ros.bag.writer import BagWriter
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
+from afc_ros.results.analysis import BagRun, RunFacts
 
 from conftest import REPO
 

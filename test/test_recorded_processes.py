@@ -25,11 +25,11 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 
-from afc_ros.analyze import BagRun
 from afc_ros.bag import coverage, reader
-from afc_ros.protocol.status import label
-from afc_ros.protocol.plant import PlantCounters
 from afc_ros.nodes import qos
+from afc_ros.protocol.plant import PlantCounters
+from afc_ros.protocol.status import label
+from afc_ros.results.analysis import BagRun
 
 from conftest import CONFIG, RosProbe, bag_diagnostics, max_error_after
 

@@ -22,7 +22,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from afc_ros.bag import reader
 from afc_ros.configuration.files import load_scenario
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import PROGRESS_TIMEOUT, SCENARIOS
 

@@ -18,8 +18,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from afc_ros.errors import Rejected
-from afc_ros.protocol.messages import joint_state_to_x
 from afc_ros.nodes import qos
+from afc_ros.protocol.messages import joint_state_to_x
 
 from conftest import CONFIG, PROGRESS_TIMEOUT, RosProbe
 

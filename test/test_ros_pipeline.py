@@ -9,7 +9,7 @@ from mcap.reader import make_reader
 
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.run import run_pipeline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import SCENARIOS, bag_diagnostics
 
@@ -97,8 +97,8 @@ def test_one_point_per_reference_message_does_not_starve_the_controller(tmp_path
 def test_effort_limits_in_lockstep_match_offline_and_are_counted(tmp_path):
     """Controller limit 200 N m, actuators 150 N m: the ROS loop still equals the offline loop
     sample for sample, and both nodes count their clamped ticks on /diagnostics."""
-    from afc_ros.analyze import BagRun
-    from afc_ros.sim import run_offline
+    from afc_ros.results.analysis import BagRun
+    from afc_ros.configuration.build import run_offline
 
     text = (SCENARIOS / "paper_b.yaml").read_text()
     text = text.replace("plant_node:\n  ros__parameters:\n", "plant_node:\n  ros__parameters:\n"

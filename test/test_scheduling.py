@@ -8,8 +8,8 @@ import threading
 
 import pytest
 
-from afc_ros.system import scheduling
 from afc_ros.errors import ParameterError
+from afc_ros.system import scheduling
 from afc_ros.system.scheduling import Scheduling
 
 from conftest import fifo_allowed

@@ -11,8 +11,8 @@ from sensor_msgs.msg import JointState
 
 from afc_ros.configuration.files import load_scenario
 from afc_ros.errors import ParameterError, Rejected
-from afc_ros.protocol.messages import joint_state_to_x
 from afc_ros.nodes import qos
+from afc_ros.protocol.messages import joint_state_to_x
 
 from conftest import SCENARIOS, RosProbe, ros2_run_path
 

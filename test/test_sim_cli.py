@@ -122,15 +122,16 @@ def test_a_run_that_fails_is_reported_and_the_finished_runs_are_kept(tmp_path, m
     invalid argument": exit status 1, the failure named with its traceback, the first run's
     results written."""
     from afc_ros import run as run_tool
+    from afc_ros.nodes import pipeline
 
-    real = run_tool.run_pipeline
+    real = pipeline.run_pipeline
 
     def second_fails(scenario, duration, bag, mode, rtf, kind, progress):
         if kind == "pd":
             raise ValueError("boom inside the run")
         return real(scenario, duration, bag, mode, rtf, kind, progress=progress)
 
-    monkeypatch.setattr(run_tool, "run_pipeline", second_fails)
+    monkeypatch.setattr(pipeline, "run_pipeline", second_fails)  # where the tool takes it from
     code = run_tool.main([str(SCENARIOS / "paper_a.yaml"), "--controller", "afc", "pd", "--duration", "0.3",
                           "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err

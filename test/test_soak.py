@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afc_ros.analyze import BagRun
+from afc_ros.results.analysis import BagRun
 
 from conftest import REPO, SCENARIOS
 

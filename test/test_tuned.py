@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from afc_ros.configuration.build import run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
-from afc_ros.run import run_pipeline
-from afc_ros.sim import run_offline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import SCENARIOS
 

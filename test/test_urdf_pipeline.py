@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from afc_ros.bag import reader as bag_reader
+from afc_ros.configuration.build import run_offline
 from afc_ros.configuration.files import load_scenario
-from afc_ros.run import run_pipeline
-from afc_ros.sim import run_offline
+from afc_ros.nodes.pipeline import run_pipeline
 
 from conftest import CONFIG, SCENARIOS
 

@@ -12,12 +12,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from afc_ros.configuration.build import run_offline
 from afc_ros.configuration.files import load_scenario
 from afc_ros.errors import Rejected
-from afc_ros.protocol.messages import joint_state_to_x
 from afc_ros.nodes import qos
+from afc_ros.protocol.messages import joint_state_to_x
 from afc_ros.system.share import resolve
-from afc_ros.sim import run_offline
 
 from conftest import PROGRESS_TIMEOUT, SCENARIOS, RosProbe
 

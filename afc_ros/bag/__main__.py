@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ..configuration.schema import parse_held_joints
 from . import coverage, frames, reader
+from ..configuration.schema import parse_held_joints
 
 
 def _seconds(ns: int) -> str:

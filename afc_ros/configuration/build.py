@@ -1,4 +1,5 @@
-"""The core objects a configuration describes, for the offline simulation and the nodes alike."""
+"""The core objects a configuration describes, for the offline simulation and the nodes alike,
+and one offline closed-loop run of a scenario built from them (``run_offline``)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,14 @@ from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
+from ..core.laws import LAWS, LAW_NAMES, PLANT
 from ..core.plant import Plant
+from ..core.simulate import SimResult, simulate
 from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, read_urdf
 from ..errors import NotFound, ParameterError, UrdfError
-from ..core.laws import LAWS, LAW_NAMES, PLANT
 from ..system.share import resolve
+from .files import Scenario
 from .schema import ControllerConfig, PlantConfig, RobotDescriptionParams, check_arm_joints
 
 Arm = Union[TwoLinkArm, UrdfArm]
@@ -145,3 +148,14 @@ def model_of_the_arm(c: ControllerConfig) -> Arm:
     robot = replace(c.robot, gravity=(0.0, 0.0, 0.0)) if c.gravity_compensation else c.robot
     arm = build_arm(robot, c.model, c.joint_names, c.NODE)
     return arm.scaled(s) if s != 1.0 else arm
+
+
+def run_offline(scenario: Scenario, kind: str, duration: float, implementation: Optional[str] = None) -> SimResult:
+    """One closed-loop run of ``scenario`` with control law ``kind``; ``implementation``
+    (compiled, reference) overrides the scenario's for plant and controller."""
+    plant, controller = scenario.plant, scenario.controller
+    if implementation is not None:
+        plant, controller = (replace(plant, implementation=implementation),
+                             replace(controller, implementation=implementation))
+    return simulate(build_plant(plant), build_controller(controller, kind), scenario.reference.shape, plant.x0,
+                    duration, scenario.control_period)

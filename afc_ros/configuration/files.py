@@ -28,6 +28,7 @@ from .schema import ALL_NODES, LOOP_CONFIGS, ROS_BUILTIN, TOOL_CONFIGS, Controll
 NODES = tuple(LOOP_CONFIGS)
 
 #: Controller parameters that reproduce the seed as printed (THEORY §6), for --paper-literal.
+DEFAULT_DURATION = 20.0  # s, of a run the tools make when not told: THEORY §7 (not in the seed)
 PAPER_LITERAL_OVERRIDES: Dict[str, Any] = {f"afc.{k}": v for k, v in PAPER_LITERAL.items()}
 
 

@@ -32,10 +32,10 @@ from ..core.arm import ArmParams
 from ..core.controller import AfcParams
 from ..core.disturbance import Friction, SinusoidalTorque
 from ..core.interface import VELOCITY_SOURCES, InterfaceParams
+from ..core.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES
 from ..core.plant import PayloadChange
 from ..core.reference import SinusoidReference
 from ..core.residual import ResidualParams
-from ..core.laws import IMPLEMENTATIONS, LAW_NAMES, LAWS
 from ..protocol.controller import ControllerLoopConfig
 from ..protocol.plant import PlantLoopConfig
 from ..system.scheduling import Scheduling, parse_cpus

@@ -20,18 +20,15 @@ from . import internals, kernels
 from .arm import TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams, prediction_horizon, robust_delay
-from .safety import rate_steps
 from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDisturbances
 from .fuzzy import FuzzyBasis
-from .kernels import afc as afc_kernel
-from .kernels import arm as arm_kernel
-from .kernels import baselines as baseline_kernels
-from .kernels import loop as loop_kernel
-from .kernels import residual as residual_kernel
 from .interface import VELOCITY_SOURCES, RobotInterface
+from .kernels import (afc as afc_kernel, arm as arm_kernel, baselines as baseline_kernels, loop as loop_kernel,
+                      residual as residual_kernel)
 from .plant import Plant, not_finite
 from .reference import ReferenceSample, SinusoidReference
 from .residual import ResidualFuzzyController, ResidualParams
+from .safety import rate_steps
 from .simulate import EFFORT_BOUND, ERROR_BOUND, SimResult, check_lockstep_periods, divergence
 from .timing import ns_to_seconds
 from .tracking import ControlOutput

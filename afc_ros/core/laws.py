@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Callable, Dict, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from . import internals
 from .baselines import ComputedTorqueController, PdController
@@ -80,3 +80,10 @@ def compiled_module() -> ModuleType:
         from ..errors import ParameterError
         raise ParameterError(f"implementation: compiled: {exc}") from None
     return compiled
+
+
+def controllers_to_run(requested: Optional[Sequence[str]], default: str) -> List[str]:
+    """--controller values ('all' = every law), or the scenario's controller_type."""
+    if not requested:
+        return [default]
+    return list(LAW_NAMES) if "all" in requested else list(dict.fromkeys(requested))

@@ -21,11 +21,10 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
-from ..system import dds
 from . import qos, ros_params
-from ..system import scheduling
 from ..errors import ParameterError
 from ..protocol.status import WARN
+from ..system import dds, scheduling
 
 #: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that
 #: blocks (AckWindow) checks it, so that a stop is never held up by a subscriber.

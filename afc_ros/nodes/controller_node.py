@@ -34,14 +34,14 @@ from ..configuration.schema import ControllerConfig
 from ..core.timing import ns_to_seconds
 from ..core.tracking import Controller
 from ..errors import ParameterError, Rejected, StaleState
-from ..protocol.status import ERROR, OK
 from ..protocol.controller import Command, ControllerLoop
 from ..protocol.messages import joint_state_to_x, trajectory_to_sampled
+from ..protocol.outgoing import CommandOut, LabelledArrayOut
+from ..protocol.status import ERROR, OK
 from ..system.scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
                      loop_scheduling, on_time_jump_back, publisher_names, run_node, steady_clock)
-from ..protocol.outgoing import CommandOut, LabelledArrayOut
 from .ros_params import NodeParameters
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE

@@ -26,14 +26,14 @@ from . import qos
 from ..configuration.build import build_plant, robot_description
 from ..configuration.schema import PlantConfig
 from ..errors import Rejected
-from ..protocol.status import ERROR
+from ..protocol.messages import command_to_effort
+from ..protocol.outgoing import JointStateOut, ns_to_stamp
 from ..protocol.plant import PlantLoop, State
 from ..protocol.source import SingleSource
-from ..protocol.messages import command_to_effort
+from ..protocol.status import ERROR
 from ..system.scheduling import Scheduling
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, events_executor, log_numerics,
                      loop_ack_every, loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
-from ..protocol.outgoing import JointStateOut, ns_to_stamp
 from .ros_params import NodeParameters
 
 POLL_S = 0.02

@@ -24,10 +24,10 @@ from . import qos
 from ..configuration.schema import ReferenceConfig
 from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
-from ..protocol.status import OK, WARN
-from ..protocol.reference import ReferenceLoop
-from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from ..protocol.outgoing import sampled_to_trajectory
+from ..protocol.reference import ReferenceLoop
+from ..protocol.status import OK, WARN
+from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .ros_params import NodeParameters
 
 REFERENCE_MAX_WAIT_S = 10.0  # wall seconds a recorded reference waits for acknowledgements at most

@@ -31,9 +31,9 @@ from . import qos
 from ..bag import reader
 from ..configuration.schema import ReplayConfig
 from ..errors import ParameterError
+from ..protocol.outgoing import ns_to_stamp
 from ..protocol.status import OK
 from .common import Health, message_class, run_node, steady_clock
-from ..protocol.outgoing import ns_to_stamp
 from .ros_params import NodeParameters
 
 MATCH_TIMEOUT_S = 30.0

@@ -29,13 +29,13 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
-from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 from ..core.internals import SATURATED
 from ..core.reference import ReferenceBuffer, SampledTrajectory
 from ..core.safety import trip_reason
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..core.tracking import Controller, Internals
 from ..errors import StaleState
+from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 
 
 REFERENCE_WAIT_S = 2.0  # wall seconds a state waits for its reference before the loop says why

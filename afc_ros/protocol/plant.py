@@ -25,10 +25,10 @@ from typing import List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 from ..core.plant import Plant
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..errors import SimulationDiverged
+from .status import ERROR, OK, WARN, Notify, counter, labelled, quiet
 
 RESEND_S = 0.5  # lockstep, and real time before the first command: re-send the state after this long
 

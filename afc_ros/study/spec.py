@@ -38,8 +38,8 @@ import numpy as np
 import yaml
 
 from ..configuration.files import NODES, Scenario, load_scenario, node_parameters, read_params_file
-from ..errors import ParameterError, StudyError
 from ..core.laws import LAW_NAMES
+from ..errors import ParameterError, StudyError
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
 RELATIVE = ("", "scale", "shift")  # the drawn value is the parameter's, or times / plus the base's

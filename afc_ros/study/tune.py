@@ -45,9 +45,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from ..core.laws import LAWS
 from ..core.simulate import ERROR_BOUND
 from ..errors import ParameterError, StudyError
-from ..core.laws import LAWS
 from .spec import RunKey, Study, load_study, parse_parameter, read_study_file, setting, with_changes
 
 JOURNAL = "optuna.journal"

@@ -23,8 +23,8 @@ import math
 import numpy as np
 
 from . import helper, kernel
-from .arm import within
 from .afc import fuzzy_basis
+from .arm import within
 
 R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY = range(6)  # R_DELAY: [R8] τ_d / (c π/2)
 N_SCALARS = 6
