@@ -5,3 +5,5 @@
 ``msgdef`` finds message definitions and type hashes in the installed ``share/`` trees.
 ``python -m afc_ros.bag info|recover BAG`` is the command-line face.
 """
+
+__all__ = ["coverage", "frames", "metadata", "msgdef", "reader", "writer"]

@@ -9,3 +9,5 @@
 
 No rclpy import anywhere here: nodes/ros_params.py is the ROS side of the same schema.
 """
+
+__all__ = ["build", "checks", "files", "schema", "spec"]
