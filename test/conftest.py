@@ -266,7 +266,7 @@ class RosProbe:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        from afc_ros.nodes.common import events_executor
+        from afc_ros.nodes.upstream import events_executor
 
         self._rclpy = rclpy
         self.ctx = rclpy.Context()

@@ -12,10 +12,10 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
 from afc_ros.errors import ParameterError
-from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.controller_node import ControllerNode
 from afc_ros.nodes.plant_node import PlantNode
 from afc_ros.nodes.reference_node import ReferenceNode
+from afc_ros.nodes.upstream import events_executor
 
 from conftest import PROGRESS_TIMEOUT, REPO, SCENARIOS
 

@@ -243,7 +243,7 @@ def test_replay_clock_offset_rate_filter_and_loop(tmp_path):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    from afc_ros.nodes.common import events_executor
+    from afc_ros.nodes.upstream import events_executor
     from afc_ros.nodes.replay_node import ReplayNode
 
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -23,10 +23,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.common import events_executor
 from afc_ros.nodes.controller_node import ControllerNode
 from afc_ros.nodes.plant_node import PlantNode
 from afc_ros.nodes.reference_node import ReferenceNode
+from afc_ros.nodes.upstream import events_executor
 
 from conftest import PROGRESS_TIMEOUT, SCENARIOS, spin_until
 

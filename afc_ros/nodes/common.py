@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import collections
-import contextlib
 import gc
 import importlib
 import math
@@ -25,6 +24,7 @@ from . import qos, ros_params
 from ..errors import ParameterError
 from ..protocol.status import WARN
 from ..system import dds, scheduling
+from .upstream import events_executor
 
 #: SIGINT or SIGTERM arrived (run_node): a process-wide fact, so one event.  A callback that
 #: blocks (AckWindow) checks it, so that a stop is never held up by a subscriber.
@@ -324,22 +324,6 @@ def release_heap() -> None:
     """Undo settle_heap once the loop is over: what it froze may be collected again."""
     gc.unfreeze()
     gc.collect()
-
-
-def events_executor(context=None):
-    """rclpy's EventsExecutor (about 6x faster than SingleThreadedExecutor for our loop).
-
-    It enables faulthandler on sys.stderr, which fails when stderr is not a real file (pytest
-    capture, notebooks); the process's original stderr is used then.
-    """
-    from rclpy.experimental.events_executor import EventsExecutor
-
-    try:
-        sys.stderr.fileno()
-    except (AttributeError, OSError, ValueError):
-        with contextlib.redirect_stderr(sys.__stderr__):
-            return EventsExecutor(context=context)
-    return EventsExecutor(context=context)
 
 
 def apply_scheduling(node: Node, wanted: scheduling.Scheduling) -> None:

@@ -19,16 +19,15 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, Optional, Sequence
+from typing import Callable, Dict, Optional, Sequence
 
-from lifecycle_msgs.srv import ChangeState
-from rclpy.lifecycle import LifecycleNode, LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from . import qos
+from . import qos, upstream
 from ..configuration.build import build_controller
 from ..configuration.schema import ControllerConfig
 from ..core.timing import ns_to_seconds
@@ -90,6 +89,7 @@ class Configured:
         self.cmd_pub.publish(self.command_out(effort))
 
 
+@upstream.refuse_unoffered_transitions
 class ControllerNode(LifecycleNode):
     def __init__(self, *, params_files: Sequence[str] = (), **kwargs) -> None:
         super().__init__("controller_node", **kwargs)
@@ -168,21 +168,10 @@ class ControllerNode(LifecycleNode):
         self.lifecycle_state = "unconfigured"
         return SUCCESS
 
-    def _LifecycleNodeMixin__on_change_state(self, request: ChangeState.Request,
-                                             response: ChangeState.Response) -> ChangeState.Response:
-        """The change_state service, refusing a transition the current state does not offer
-        (e.g. activate while unconfigured) with success = false, as rclcpp does.  rclpy 7.1
-        lets rcl's error escape the service callback and the node dies (ros2/rclpy#1209, fixed
-        after Jazzy's release); this overrides the mixin's private handler, which its
-        constructor binds to the service, and hands every valid request to it."""
-        offered = {t[0]: t[1] for t in self._state_machine.available_transitions}
-        wanted = request.transition.label or request.transition.id
-        if wanted not in offered and wanted not in offered.values():
-            self.get_logger().error(f"transition {wanted!r} refused: from {self.lifecycle_state} only "
-                                    + ", ".join(offered.values()))
-            response.success = False
-            return response
-        return LifecycleNodeMixin._LifecycleNodeMixin__on_change_state(self, request, response)
+    def transition_refused(self, wanted: str, offered: Dict[int, str]) -> None:
+        """A change_state request the current state does not offer (upstream.refuse_unoffered_transitions)."""
+        self.get_logger().error(f"transition {wanted!r} refused: from {self.lifecycle_state} only "
+                                + ", ".join(offered.values()))
 
     def stop(self) -> None:
         """SIGINT/SIGTERM (run_node's on_stop): the shutdown transition, whatever the state."""

@@ -32,9 +32,10 @@ from ..protocol.plant import PlantLoop, State
 from ..protocol.source import SingleSource
 from ..protocol.status import ERROR
 from ..system.scheduling import Scheduling
-from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, events_executor, log_numerics,
-                     loop_ack_every, loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
+from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
+                     loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
 from .ros_params import NodeParameters
+from .upstream import events_executor
 
 POLL_S = 0.02
 

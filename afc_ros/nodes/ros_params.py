@@ -28,6 +28,7 @@ from ..configuration.files import node_parameters, read_params_file
 from ..configuration.schema import ALL_NODES
 from ..configuration.spec import BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER, STRING, STRING_ARRAY, ParamSpec, check_joint_sizes
 from ..errors import ParameterError
+from .upstream import parameter_overrides
 
 _ROS_TYPE = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -66,15 +67,6 @@ def params_files(argv: Sequence[str]) -> List[str]:
     return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
 
 
-def overrides(node: Node) -> Mapping[str, Parameter]:
-    """The parameter values given to ``node`` (``--params-file``, ``-p``, ``parameter_overrides``),
-    declared or not.  rclcpp has a public get_parameter_overrides(); rclpy 7.1 has none, so this
-    is the one place that reads rclpy's ``Node._parameter_overrides`` (doc/decisions.md, "rclpy's
-    private names").  Read strictly: should rclpy rename it, the nodes fail at start (and
-    test_node_parameters with them) instead of dropping the unknown-key check in silence."""
-    return node._parameter_overrides
-
-
 def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, array.array) else value
 
@@ -110,7 +102,7 @@ class NodeParameters(Generic[Config]):
                 node.declare_parameter(spec.name, spec.default, descriptor(spec))
             except (InvalidParameterTypeException, InvalidParameterValueException):
                 # rclpy's own type or range check, or ours: one message form either way
-                given = overrides(node).get(spec.name)
+                given = parameter_overrides(node).get(spec.name)
                 value = _plain(given.value) if given is not None else "?"
                 raise ParameterError(f"{node.get_name()}.{spec.name}: must be {spec.rule()}, got {value!r}") from None
             self.values[spec.name] = spec.check(_plain(node.get_parameter(spec.name).value))
@@ -126,7 +118,7 @@ class NodeParameters(Generic[Config]):
         rclpy would silently ignore it; the offline loader refuses the same file the same way.
         """
         # A /** wildcard reaches every node: a name that some afc_ros node declares is fine.
-        check_known(self._schema, sorted(overrides(self._node)), any_node=True, name=self._node.get_name())
+        check_known(self._schema, sorted(parameter_overrides(self._node)), any_node=True, name=self._node.get_name())
 
     def _refuse_misplaced(self) -> None:
         """A key in this node's own section of a --params-file that this node does not declare
