@@ -48,13 +48,13 @@ from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from afc_ros.configuration.files import load_scenario  # noqa: E402
 from afc_ros.nodes import qos  # noqa: E402
-from afc_ros.nodes.common import events_executor  # noqa: E402
 from afc_ros.nodes.controller_node import ControllerNode  # noqa: E402
 from afc_ros.nodes.pipeline import run_pipeline  # noqa: E402
 from afc_ros.nodes.plant_node import PlantNode  # noqa: E402
 from afc_ros.nodes.reference_node import ReferenceNode  # noqa: E402
+from afc_ros.nodes.upstream import events_executor  # noqa: E402
 from afc_ros.protocol.plant import PlantCounters  # noqa: E402
-from afc_ros.protocol.status import label  # noqa: E402
+from afc_ros.protocol.status import BackPressure, label  # noqa: E402
 
 HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_b.yaml"
@@ -293,7 +293,7 @@ def recorded_processes(sim_s: float, realtime: bool, tmp: Path) -> dict:
     plant = diag.get("/plant_node", {})
     return {"rtf": rtf, "lost": lost, "code": code, "complete": checked.complete,
             "span": (checked.first_s, checked.last_s),
-            "waited": float(plant.get("back-pressure held [s]", 0.0)), "wall": wall}
+            "waited": float(plant.get(label(BackPressure, "held_s"), 0.0)), "wall": wall}
 
 
 def realtime_in_process(sim_s: float) -> dict:

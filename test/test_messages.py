@@ -176,3 +176,21 @@ def test_a_zero_stamp_starts_now_when_now_is_given():
     assert trajectory_to_sampled(msg, JOINTS).times_ns == [0, 10**9]
     stamped = positions_only([0, 10**9], [(0.0, 0.0), (1.0, 0.0)], stamp_ns=2 * 10**9)
     assert trajectory_to_sampled(stamped, JOINTS, now_ns=5 * 10**9).times_ns == [2 * 10**9, 3 * 10**9]
+
+
+def test_status_names_and_recorder_counters_read_back_as_they_are_written():
+    """protocol.status: the one home of the names the nodes report under and the analysis reads:
+    a status name carries its node (namespaced too) and what it is about; the recorder's
+    per-topic counters read back per topic, other keys of its report left alone."""
+    from afc_ros.protocol.status import LOOP_STATUSES, Status, topic_counter, topic_counters
+
+    assert Status.CONTROL_LOOP.of("/arm1/controller_node") == "/arm1/controller_node: control loop"
+    assert Status.parse("/arm1/controller_node: control loop") is Status.CONTROL_LOOP
+    assert Status.parse("/plant_node: plant") in LOOP_STATUSES
+    assert Status.parse("/recorder_node: recorder") not in LOOP_STATUSES
+    assert Status.parse("/some_other_node: its own") is None and Status.parse("no colon") is None
+    report = {topic_counter("/joint_states", "received"): 5, topic_counter("/joint_states", "written"): 4,
+              topic_counter("/arm1/reference", "lost"): 2, "waiting for": "-", "rejected /x: too short": 1}
+    assert topic_counters(report) == {"/joint_states": {"received": 5, "written": 4}, "/arm1/reference": {"lost": 2}}
+    with pytest.raises(KeyError, match="received, written, lost"):
+        topic_counter("/joint_states", "dropped")

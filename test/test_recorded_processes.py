@@ -28,7 +28,7 @@ from rosgraph_msgs.msg import Clock
 from afc_ros.bag import coverage, reader
 from afc_ros.nodes import qos
 from afc_ros.protocol.plant import PlantCounters
-from afc_ros.protocol.status import label
+from afc_ros.protocol.status import BackPressure, label
 from afc_ros.results.analysis import BagRun
 
 from conftest import CONFIG, RosProbe, bag_diagnostics, max_error_after
@@ -179,8 +179,8 @@ def test_sixty_seconds_of_lockstep_beside_a_busy_core_lose_nothing(domain, proce
     plant = bag_diagnostics(bag)["/plant_node"]
     with capsys.disabled():
         print(f"\n  lockstep, recorded, 4 processes beside a busy core: {n} states complete in {wall:.0f} s wall "
-              f"(with start-up); the recorder held the plant {plant['back-pressure holds']} times, "
-              f"{float(plant['back-pressure held [s]']):.2f} s in all")
+              f"(with start-up); the recorder held the plant {plant[label(BackPressure, 'holds')]} times, "
+              f"{float(plant[label(BackPressure, 'held_s')]):.2f} s in all")
 
 
 def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, processes, tmp_path):
@@ -224,7 +224,7 @@ def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, pro
     # whichever node reached its window first held the loop (the reference node's comes every 5
     # messages); the others waited for it
     diagnostics, loop = bag_diagnostics(bag), ("/plant_node", "/controller_node", "/reference_node")
-    held = sum(float(diagnostics[n]["back-pressure held [s]"]) for n in loop)
+    held = sum(float(diagnostics[n][label(BackPressure, "held_s")]) for n in loop)
     assert held >= 2.0, {n: diagnostics[n] for n in loop}
 
 

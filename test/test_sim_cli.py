@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+from afc_ros.protocol.status import Status
+
 from conftest import REPO, SCENARIOS
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -112,8 +114,9 @@ def test_ros_run_tool_reports_a_tripped_controller_as_a_failed_run(tmp_path):
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["diverged"] and "/controller_node: control loop: tripped at t = 0.000 s" in doc["message"]
     assert doc["errors_reported"] == [doc["message"].removeprefix("ERROR on /diagnostics: ")]
-    assert doc["final_diagnostics"]["/controller_node: control loop"]["level"] == "ERROR"
-    assert doc["final_diagnostics"]["/plant_node: plant"]["level"] == "OK" and doc["samples"] == 1500
+    final = doc["final_diagnostics"]
+    assert final[Status.CONTROL_LOOP.of("/controller_node")]["level"] == "ERROR"
+    assert final[Status.PLANT.of("/plant_node")]["level"] == "OK" and doc["samples"] == 1500
     assert "tripped at t = 0.000 s" in p.stderr and "Traceback" not in p.stderr
 
 

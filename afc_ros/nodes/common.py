@@ -22,7 +22,7 @@ from rclpy.publisher import Publisher
 
 from . import qos, ros_params
 from ..errors import ParameterError
-from ..protocol.status import WARN
+from ..protocol.status import WARN, BackPressure, Status, labelled
 from ..system import dds, scheduling
 from .upstream import events_executor
 
@@ -83,9 +83,9 @@ class LoopLog:
 class Health:
     """Counters and a status line of one node, published on /diagnostics at about 1 Hz (wall)."""
 
-    def __init__(self, node: Node, name: str) -> None:
+    def __init__(self, node: Node, status: Status) -> None:
         self._node = node
-        self._name = f"{node.get_fully_qualified_name()}: {name}"
+        self._name = status.of(node.get_fully_qualified_name())
         self.rejected: Dict[str, int] = collections.Counter()
         self._pub = node.create_publisher(DiagnosticArray, qos.DIAGNOSTICS_TOPIC, qos.DIAGNOSTICS)
         self._throttle: Dict[str, float] = {}
@@ -246,8 +246,7 @@ class AckWindow:
         self._node, self._publishers, self.every = node, tuple(publishers), every
         self._max_wait_s = max_wait_s
         self._ticks = 0
-        self.holds = 0
-        self.held_s = 0.0
+        self.counts = BackPressure()
 
     def tick(self) -> None:
         """One tick's messages were published: wait for the acknowledgements when due."""
@@ -265,7 +264,7 @@ class AckWindow:
         pending = [pub for pub in self._publishers if not pub.wait_for_all_acked(now)]
         if not pending:
             return
-        self.holds += 1
+        self.counts.holds += 1
         for pub in pending:
             while not pub.wait_for_all_acked(slice_):
                 held = time.monotonic() - start
@@ -280,13 +279,13 @@ class AckWindow:
                     self._node.get_logger().warning(
                         f"lockstep holds: {pub.topic_name} not acknowledged by every subscriber for {held:.0f} s "
                         "(a stopped subscriber stays matched for its lease, about 20 s)", throttle_duration_sec=5.0)
-        self.held_s += time.monotonic() - start
+        self.counts.held_s += time.monotonic() - start
 
     def values(self) -> Dict[str, object]:
         """/diagnostics entries (none when off)."""
         if self.every <= 0:
             return {}
-        return {"back-pressure holds": self.holds, "back-pressure held [s]": self.held_s}
+        return labelled(self.counts)
 
 
 def loop_ack_every(lockstep: bool, wait_for_node: str) -> int:

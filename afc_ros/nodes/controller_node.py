@@ -36,7 +36,7 @@ from ..errors import ParameterError, Rejected, StaleState
 from ..protocol.controller import Command, ControllerLoop
 from ..protocol.messages import joint_state_to_x, trajectory_to_sampled
 from ..protocol.outgoing import CommandOut, LabelledArrayOut
-from ..protocol.status import ERROR, OK
+from ..protocol.status import ERROR, OK, Status
 from ..system.scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
@@ -103,7 +103,7 @@ class ControllerNode(LifecycleNode):
         self._log = LoopLog(self, throttled=("off_period",))  # states off the period can come at every tick
         self.state_publishers: list = []  # lockstep: the nodes publishing joint_states, when more than one
         self._why_not_configured = ""
-        self.health = Health(self, "control loop")  # in every lifecycle state: says which one
+        self.health = Health(self, Status.CONTROL_LOOP)  # in every lifecycle state: says which one
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self.create_timer(1.0, self._periodic_diagnostics, clock=self.steady)
         self.params.on_change(self._prepare_params)

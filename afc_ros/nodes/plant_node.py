@@ -30,7 +30,7 @@ from ..protocol.messages import command_to_effort
 from ..protocol.outgoing import JointStateOut, ns_to_stamp
 from ..protocol.plant import PlantLoop, State
 from ..protocol.source import SingleSource
-from ..protocol.status import ERROR
+from ..protocol.status import ERROR, Status
 from ..system.scheduling import Scheduling
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
                      loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
@@ -74,7 +74,7 @@ class PlantNode(Node):
         self.cmd_sub = self.create_subscription(
             Float64MultiArray, qos.COMMANDS, self._on_command if self.source is None else self._on_sourced_command,
             qos.per_tick(qos.COMMAND, self.loop.config.lockstep))
-        self.health = Health(self, "plant")
+        self.health = Health(self, Status.PLANT)
         self._gate = MatchGate(self, self.state_pub)
         self._clock_gate = MatchGate(self, self.clock_pub, optional=True)  # the sim-time nodes hear t = 0
         self._named = NamedSubscriber(self, c.wait_for_node, (self.state_pub, self.clock_pub))

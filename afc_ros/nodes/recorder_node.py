@@ -39,7 +39,7 @@ from ..bag.msgdef import starts_with_stamp
 from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..configuration.schema import RecorderConfig
 from ..errors import ParameterError
-from ..protocol.status import ERROR, OK
+from ..protocol.status import ERROR, OK, Status, topic_counter
 from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters
 
@@ -148,7 +148,7 @@ class RecorderNode(Node):
                                     custom_data=data)
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"recorder_node.output: cannot create the bag: {exc}") from None
-        self.health = Health(self, "recorder")
+        self.health = Health(self, Status.RECORDER)
         known = {self.resolve_topic_name(name): spec for name, spec in qos.PUBLISHED.items()}
         for resolved in topics:
             if resolved in known:  # adapted to its publishers, or before them to what the package's nodes offer
@@ -284,9 +284,9 @@ class RecorderNode(Node):
 
     def _diagnostics(self) -> None:
         lost = self.lost
-        values = {f"{name} received": c.received for name, c in self.counts.items()}
-        values.update({f"{name} written": c.written for name, c in self.counts.items()})
-        values.update({f"{name} lost": c.missing for name, c in self.counts.items()})
+        values = {topic_counter(name, "received"): c.received for name, c in self.counts.items()}
+        values.update({topic_counter(name, "written"): c.written for name, c in self.counts.items()})
+        values.update({topic_counter(name, "lost"): c.missing for name, c in self.counts.items()})
         values["waiting for"] = ", ".join(self._pending) or "-"
         self.health.publish(ERROR if lost else OK, f"{lost} messages lost or not written" if lost else "recording",
                             values)

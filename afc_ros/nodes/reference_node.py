@@ -26,7 +26,7 @@ from ..core.reference import SinusoidReference
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..protocol.outgoing import sampled_to_trajectory
 from ..protocol.reference import ReferenceLoop
-from ..protocol.status import OK, WARN
+from ..protocol.status import OK, WARN, Status
 from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
 from .ros_params import NodeParameters
 
@@ -59,7 +59,7 @@ class ReferenceNode(Node):
         self._half_history = history.depth // 2
         self._acks = AckWindow(self, (self.pub,), self._half_history if c.wait_for_node else 0,
                                max_wait_s=REFERENCE_MAX_WAIT_S)
-        self.health = Health(self, "reference")
+        self.health = Health(self, Status.REFERENCE)
         self.create_timer(1.0 / c.publish_rate, self._publish)
         # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
         # the same idempotent publish as a safety net (doc/decisions.md).

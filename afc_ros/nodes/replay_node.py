@@ -32,7 +32,7 @@ from ..bag import reader
 from ..configuration.schema import ReplayConfig
 from ..errors import ParameterError
 from ..protocol.outgoing import ns_to_stamp
-from ..protocol.status import OK
+from ..protocol.status import OK, Status
 from .common import Health, message_class, run_node, steady_clock
 from .ros_params import NodeParameters
 
@@ -79,7 +79,7 @@ class ReplayNode(Node):
         self.loops = 0
         self.finished = threading.Event()
         self._stop = threading.Event()
-        self.health = Health(self, "replay")
+        self.health = Health(self, Status.REPLAY)
         self.create_timer(1.0, self._diagnostics, clock=self.steady)
         self._thread = threading.Thread(target=self._play, name="replay", daemon=True)
         self.get_logger().info(f"playing {len(chosen)} topics of {self.bag} at rate {c.rate:g}"

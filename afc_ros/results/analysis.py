@@ -41,6 +41,7 @@ from ..core.simulate import SimResult, divergence
 from ..core.timing import NS_PER_S, seconds_to_ns
 from ..errors import PartialRecord, Rejected
 from ..protocol.messages import LabelledArray, joint_state_sample, trajectory_to_sampled
+from ..protocol.status import LOOP_STATUSES, Status, topic_counters
 from .report import run_metrics, write_runs
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
@@ -48,7 +49,6 @@ REFERENCE_TYPE = "trajectory_msgs/msg/JointTrajectory"
 ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
-LOOP_STATUSES = (": control loop", ": plant")  # the status names of controller_node and plant_node
 
 
 @dataclass(frozen=True)
@@ -296,7 +296,7 @@ class BagRun:
 
     def _loop_errors(self) -> List[str]:
         """The ERRORs the loop's own nodes (controller, plant) reported."""
-        return [f"{name}: {text}" for name, text in self.errors if name.endswith(LOOP_STATUSES)]
+        return [f"{name}: {text}" for name, text in self.errors if Status.parse(name) in LOOP_STATUSES]
 
     def lost_messages(self) -> Dict[str, int]:
         """Per topic, messages the recorder counted as lost upstream or as received but not
@@ -306,13 +306,9 @@ class BagRun:
             counts = {name: int(d.get("lost", 0)) + int(d.get("received", 0)) - int(d.get("written", 0))
                       for name, d in docs.items()}
         else:
-            report = next((v for name, v in self.health.items() if name.endswith(": recorder")), {})
-            counts = {}
-            for key, value in report.items():
-                if key.endswith(" received"):
-                    name = key[:-len(" received")]
-                    counts[name] = (int(report.get(f"{name} lost", 0)) + int(value)
-                                    - int(report.get(f"{name} written", value)))
+            report = next((v for name, v in self.health.items() if Status.parse(name) is Status.RECORDER), {})
+            counts = {name: c.get("lost", 0) + c["received"] - c.get("written", c["received"])
+                      for name, c in topic_counters(report).items() if "received" in c}
         return {name: n for name, n in counts.items() if n}
 
     def label(self) -> str:
