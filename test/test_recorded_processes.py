@@ -31,7 +31,7 @@ from afc_ros.protocol.plant import PlantCounters
 from afc_ros.protocol.status import BackPressure, label
 from afc_ros.results.analysis import BagRun
 
-from conftest import CONFIG, RosProbe, bag_diagnostics, max_error_after
+from conftest import CONFIG, PROGRESS_TIMEOUT, RosProbe, bag_diagnostics, max_error_after
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 RECORD = str(CONFIG / "record.yaml")
@@ -87,8 +87,12 @@ def one_start(domain, processes, bag, recorder_first: bool = True, sim_s: float 
     processes.start(domain, "plant_node", *params)
     processes.start(domain, "reference_node", *params, "-p", "use_sim_time:=true")
     processes.start(domain, "controller_node", *params, "-p", "use_sim_time:=true")
-    if not recorder_first:
-        time.sleep(2.0)  # the loop is up and must wait
+    if not recorder_first:  # the loop is up and waits (a slow machine takes seconds to start three processes)
+        deadline = time.monotonic() + PROGRESS_TIMEOUT
+        while "waiting for recorder_node" not in processes.output("plant_node"):
+            assert time.monotonic() < deadline, "plant_node never said it waits for the recorder:\n" + \
+                processes.output("plant_node")[-2000:]
+            time.sleep(0.1)
         recorder()
     probe = ClockProbe(int(domain["ROS_DOMAIN_ID"]))
     try:

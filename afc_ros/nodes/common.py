@@ -129,15 +129,41 @@ class MatchGate:
     process the graph still lists — must not block for ever: after ``grace_s`` with at least
     one match, the gate opens with a warning naming the topic.  ``optional``: a topic nobody
     needs to hear (no subscriber at all is fine, e.g. /clock without sim time); its grace
-    period starts when a subscriber is known, matched or not."""
+    period starts when a subscriber is known, matched or not.
 
-    def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0, optional: bool = False) -> None:
+    ``required()``: nodes (``/ns/name``) that must be listed among the subscribers too.  The
+    graph learns of each subscription separately: "every known one matched" holds while the
+    one that matters is not known yet (the plant's, while the recorder's is), and a volatile
+    sample sent then never reaches it.  A required node not listed after ``grace_s`` (one that
+    never subscribes, e.g. a bag replayed into the controller) opens the gate with a warning."""
+
+    def __init__(self, node: Node, publisher: Publisher, grace_s: float = 2.0, optional: bool = False,
+                 required: Callable[[], Sequence[str]] = lambda: ()) -> None:
         self._node, self._pub, self._grace, self._optional = node, publisher, grace_s, optional
+        self._required = required
         self._first_match: Optional[float] = None
+        self._first_asked: Optional[float] = None
+
+    def _unlisted(self) -> List[str]:
+        wanted = self._required()
+        if not wanted:
+            return []
+        listed = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                  for i in self._node.get_subscriptions_info_by_topic(self._pub.topic_name)}
+        return [n for n in wanted if n not in listed]
 
     def open(self) -> bool:
         matched = self._pub.get_subscription_count()
         known = self._node.count_subscribers(self._pub.topic_name)
+        unlisted = self._unlisted()
+        if unlisted:
+            now = time.monotonic()
+            self._first_asked = self._first_asked or now
+            if now - self._first_asked < self._grace:
+                return False
+            self._node.get_logger().warning(
+                f"{', '.join(unlisted)} not subscribed to {self._pub.topic_name} after {self._grace:g} s; "
+                "sending without it", throttle_duration_sec=5.0)
         if matched >= known and (matched >= 1 or self._optional):
             return True
         if matched < 1 and not self._optional:

@@ -40,7 +40,8 @@ from ..protocol.status import ERROR, OK, Status
 from ..system.scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
 from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
-                     loop_scheduling, on_time_jump_back, publisher_names, run_node, steady_clock)
+                     loop_scheduling, on_time_jump_back, publisher_endpoints, publisher_names, run_node,
+                     steady_clock)
 from .ros_params import NodeParameters
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
@@ -69,7 +70,9 @@ class Configured:
                                                       qos.inbound(qos.REFERENCE))
         self.jump_handle = on_time_jump_back(node, lambda delta_ns: self.loop.on_time_jump(
             delta_ns, node.get_clock().now().nanoseconds))
-        self.gate = MatchGate(node, self.cmd_pub)
+        # the first command: to the plant whose states it answers, once that plant's subscription is matched
+        self.gate = MatchGate(node, self.cmd_pub, required=lambda: [
+            name for name, _ in publisher_endpoints(node, self.state_sub.topic_name)])
         self.named = NamedSubscriber(node, c.wait_for_node, (self.cmd_pub, self.state_pub))
         # lockstep, recorded: the recorder holds the loop back instead of losing what it lags behind
         self.acks = AckWindow(node, (self.cmd_pub, self.state_pub), loop_ack_every(c.loop.lockstep, c.wait_for_node))
