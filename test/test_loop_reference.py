@@ -29,18 +29,23 @@ def test_each_point_goes_out_once_and_ahead_of_time():
     assert loop.counters.messages == 3 and loop.counters.resent == 0
 
 
-def test_a_clock_standing_still_re_sends_the_horizon_from_now_every_resend_period():
+def test_a_clock_standing_still_re_sends_the_horizon_from_now_once_per_reader_that_joined():
     """A lockstep plant waits at t = 1.011 s for a restarted controller: /clock stops there, no
-    point falls due, and the horizon the controller needs is re-sent, the same points."""
+    point falls due, and when a reader joins (the publisher's matched count rises) the horizon
+    it needs is re-sent once, the same points, after a resend period of standstill; not again
+    for the same readers (each copy stays in the history a later reader must take), and again
+    for the next that joins, also after one left."""
     loop = ReferenceLoop(MS, 20)
-    loop.due(1010 * MS, 100.0)
-    assert loop.due(1011 * MS, 100.2) == Horizon(1030, 1031)  # the plant's re-send moved /clock 1 ms
-    assert loop.due(1011 * MS, 100.2 + RESEND_S / 2) is None
-    again = loop.due(1011 * MS, 100.2 + RESEND_S)
+    loop.due(1010 * MS, 100.0, readers=2)
+    assert loop.due(1011 * MS, 100.2, readers=2) == Horizon(1030, 1031)  # the plant's re-send moved /clock 1 ms
+    assert loop.due(1011 * MS, 100.2 + 5 * RESEND_S, readers=2) is None  # nobody new: nothing to re-send
+    assert loop.due(1011 * MS, 100.2 + 5 * RESEND_S, readers=1) is None  # the controller died
+    again = loop.due(1011 * MS, 100.2 + 6 * RESEND_S, readers=2)  # and came back
     assert again == Horizon(1011, 1031, resent=True)  # from now to what was published: nothing new
     assert loop.next_index == 1031
-    assert loop.due(1011 * MS, 100.2 + 1.5 * RESEND_S) is None  # a period after the copy, not before
-    assert loop.due(1011 * MS, 100.2 + 2 * RESEND_S).resent
+    assert loop.due(1011 * MS, 100.2 + 6.5 * RESEND_S, readers=3) is None  # a resend period after the copy
+    assert loop.due(1011 * MS, 100.2 + 7 * RESEND_S, readers=3).resent
+    assert loop.due(1011 * MS, 100.2 + 10 * RESEND_S, readers=3) is None  # once for those readers
     assert loop.counters.resent == 2 and loop.counters.messages == 4
     assert loop.values()[label(ReferenceCounters, "resent")] == 2
 
@@ -70,12 +75,12 @@ def test_a_restarted_controller_that_missed_the_history_answers_at_the_re_send(p
     ref = ReferenceLoop(MS, 20)
     for k in range(0, 1011, 10):
         ref.due(k * MS, k * 1e-3)
-    ref.due(1011 * MS, 1.2)
+    ref.due(1011 * MS, 1.2, readers=1)  # the recorder
     c = scenario.controller
     late = ControllerLoop(build_controller(c), c.loop, 2)
     x = tuple(scenario.plant.x0)
     assert late.on_state(1011 * MS, x, 1.3) is None and late.counters.reference_waits == 1
-    command = late.on_reference(points(scenario, ref.due(1011 * MS, 1.2 + RESEND_S)), 1.7)
+    command = late.on_reference(points(scenario, ref.due(1011 * MS, 1.2 + RESEND_S, readers=2)), 1.7)
     assert command is not None and command.t_ns == 1011 * MS
     assert late.on_state(1012 * MS, x, 1.8) is not None  # the re-sent horizon reaches ahead
 
@@ -91,7 +96,7 @@ def test_a_re_sent_horizon_changes_nothing_for_a_controller_that_has_it(paper):
             loop.on_reference(points(scenario, ref.due(k * MS, k * 1e-3)), 0.0)
         assert loop.on_state(k * MS, x, 0.0) is not None
     expected = [loop.references.sample(k * MS) for k in range(31, 50)]
-    copy = ref.due(30 * MS, 1.0)  # the plant waits at 30 ms (its controller answered 30: the command was lost)
+    copy = ref.due(30 * MS, 1.0, readers=1)  # the plant waits at 30 ms, another reader joined
     assert copy.resent and loop.on_reference(points(scenario, copy), 1.0) is None  # nothing pending to answer
     assert [loop.references.sample(k * MS) for k in range(31, 50)] == expected
     assert loop.on_state(30 * MS, x, 1.1) is None and loop.counters.duplicates == 1  # still answered once

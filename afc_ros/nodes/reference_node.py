@@ -5,10 +5,10 @@ samples of the grid k * sample_period that are not yet published, up to ``horizo
 ahead of now, stamped at the first of them, so the controller holds the sample for a tick
 before that tick's state arrives; the first message goes out at start-up (the topic is
 latched, transient-local), or once the wait_for_node is matched.  While the node's clock
-stands still (a lockstep plant waiting) the horizon from now is re-sent every 0.5 s of wall
-time, for a controller that restarted and missed the history.  Which points go out when is
-afc_ros.protocol.reference.ReferenceLoop.  On the grid the samples are those the offline
-simulation uses, bit for bit.
+stands still (a lockstep plant waiting) the horizon from now is re-sent, after 0.5 s of wall
+time, to each reader that joined since (a controller that restarted and may have missed the
+history).  Which points go out when is afc_ros.protocol.reference.ReferenceLoop.  On the grid
+the samples are those the offline simulation uses, bit for bit.
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ class ReferenceNode(Node):
         """
         if not self._named.open():  # wait_for_node: the catch-up timer retries
             return
-        due = self.loop.due(self.get_clock().now().nanoseconds, time.monotonic())
+        due = self.loop.due(self.get_clock().now().nanoseconds, time.monotonic(), self.pub.get_subscription_count())
         if due is None:
             return
         samples = [self.reference.sample(ns_to_seconds(i * self.step_ns)) for i in range(due.first, due.last)]
