@@ -152,14 +152,19 @@ class MatchGate:
                   for i in self._node.get_subscriptions_info_by_topic(self._pub.topic_name)}
         return [n for n in wanted if n not in listed]
 
+    def _waited(self, since: Optional[float]) -> Tuple[float, bool]:
+        """(when a wait began, ``since`` or now; whether grace_s has passed since then)."""
+        now = time.monotonic()
+        since = since or now
+        return since, now - since >= self._grace
+
     def open(self) -> bool:
         matched = self._pub.get_subscription_count()
         known = self._node.count_subscribers(self._pub.topic_name)
         unlisted = self._unlisted()
         if unlisted:
-            now = time.monotonic()
-            self._first_asked = self._first_asked or now
-            if now - self._first_asked < self._grace:
+            self._first_asked, over = self._waited(self._first_asked)
+            if not over:
                 return False
             self._node.get_logger().warning(
                 f"{', '.join(unlisted)} not subscribed to {self._pub.topic_name} after {self._grace:g} s; "
@@ -169,9 +174,8 @@ class MatchGate:
         if matched < 1 and not self._optional:
             self._first_match = None
             return False
-        now = time.monotonic()
-        self._first_match = self._first_match or now
-        if now - self._first_match < self._grace:
+        self._first_match, over = self._waited(self._first_match)
+        if not over:
             return False
         self._node.get_logger().warning(
             f"{known - matched} of {known} subscribers of {self._pub.topic_name} are not matched "
