@@ -106,9 +106,17 @@ def test_a_small_study_end_to_end(tmp_path, capsys):
     capsys.readouterr()
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C as in a terminal's foreground.  A suite started in the background by
+    a shell (`make test &`, a CI runner) inherits SIGINT ignored, and Python then installs no
+    KeyboardInterrupt handler: the tool would rightly ignore the test's Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _study_process(study: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([PYTHON, "-m", "afc_ros.study", str(study), "--out", str(out), "--batch", "1", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
 
 
 def _stored(out: Path) -> int:

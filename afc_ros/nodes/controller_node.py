@@ -211,23 +211,31 @@ class ControllerNode(LifecycleNode):
         return self.configured.law if self.configured is not None else None
 
     # ------------------------------------------------------------------ inputs
+    # A callback can still run after cleanup destroyed its subscription or timer (the
+    # EventsExecutor had already taken the event): it finds nothing configured and does nothing.
     def on_state(self, msg: JointState) -> None:
+        k = self.configured
+        if k is None:
+            return
         try:
             t_ns, x = joint_state_to_x(msg, self.joints)
-            self._send(self.configured.loop.on_state(t_ns, x, time.monotonic()))
+            self._send(k.loop.on_state(t_ns, x, time.monotonic()))
         except (Rejected, StaleState) as exc:
             self.health.reject("joint_states", str(exc))
 
     def on_reference(self, msg: JointTrajectory, latched: bool) -> None:
         """Latched (the reference node's convention): absolute stamps.  From a volatile
         publisher: joint_trajectory_controller's, a zero stamp starts the trajectory now."""
+        k = self.configured
+        if k is None:
+            return
         try:
             trajectory = trajectory_to_sampled(msg, self.joints,
                                                None if latched else self.get_clock().now().nanoseconds)
         except Rejected as exc:
             self.health.reject("reference", str(exc))
             return
-        self._send(self.configured.loop.on_reference(trajectory, time.monotonic()))
+        self._send(k.loop.on_reference(trajectory, time.monotonic()))
 
     def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self.loop is None:
@@ -240,6 +248,8 @@ class ControllerNode(LifecycleNode):
         """What the loop waits for besides messages: the named subscriber (then the held
         update), the plant's match (then the held first command), states that stopped."""
         now, k = time.monotonic(), self.configured
+        if k is None:
+            return
         if k.loop.hold and self.lifecycle_state == "active" and k.named.open():
             k.loop.hold = False
             self._send(k.loop.retry(now))
