@@ -55,8 +55,13 @@ class PlantNode(Node):
             log_numerics(self, c.implementation)
         self.loop = PlantLoop(plant, c.x0, c.loop, len(self.joints), notify=self._notify)
         self.command_publishers = 0  # lockstep: publishers of the command topic in the graph
-        # command_source: first: the one publisher whose commands are applied (protocol.source)
-        self.source = SingleSource(qos.PER_TICK_HISTORY) if c.command_source == "first" else None
+        # command_source: first: the one publisher whose commands are applied (protocol.source).
+        # Its stream's numbers may skip only what a reader drops: in real time up to the writer's
+        # history; in lockstep nothing (reliable, a deep queue, one command per state), so there
+        # the next number only: a foreign writer whose count ran a few hundred ahead fell inside
+        # the wider window beside a busy core, and its command was applied at t = 0.591 s
+        window = 1 if c.loop.lockstep else qos.PER_TICK_HISTORY
+        self.source = SingleSource(window) if c.command_source == "first" else None
         self._log = LoopLog(self)  # every kind at most every 5 s
 
         self.state_pub = self.create_publisher(JointState, qos.JOINT_STATES, qos.STATE)

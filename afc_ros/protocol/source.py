@@ -10,7 +10,8 @@ but it gives the writer's **publication sequence number**, which each DDS writer
 one per sample.  So the plant locks at a moment the graph shows exactly one publisher, takes
 that writer's next sample as the start of the stream, and then accepts a sample only if its
 number continues the stream: above the last one accepted, by at most ``window`` (samples the
-reader's history dropped in real time leave a gap; the writer's history is 1000).  A foreign
+reader's history dropped in real time leave a gap; the writer's history is 1000; in lockstep
+nothing is dropped, and plant_node's window is 1).  A foreign
 writer's numbers start at 1 and run on their own, so its samples fall outside; it is named
 from the graph.  When the locked publisher leaves the graph (a controller restarted), the lock
 is released and taken again once exactly one publisher remains.
