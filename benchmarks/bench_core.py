@@ -9,7 +9,7 @@ the readable numpy code; ``compiled``: the numba kernels):
 * the arms from their URDF (planar3, ur5, panda, so101): the update of each scenario's law and
   the plant period (Pinocchio) at the scenario's sub-steps, and 20 s offline as multiples of
   real time;
-* the targets of doc/decisions.md "Speed", met or not.
+* its targets, met or not.
 
 Ratios are what to compare across machines (this kind of machine varies 4-5x in speed).
 
@@ -153,7 +153,7 @@ def main() -> None:
         print(f"  {'':8s} {args.duration:g} s offline: " + ", ".join(
             f"{kind} {rtf[(name, kind, 'compiled')]:.1f}x" for kind in ("afc", "pd", "ct")))
 
-    print("\ntargets (doc/decisions.md, Speed)")
+    print("\ntargets")
     checks = [
         ("controller update >= 15x the reference", update_ratio >= 15.0, f"{update_ratio:.1f}x"),
         ("plant period >= 15x the reference", plant_ratio >= 15.0, f"{plant_ratio:.1f}x"),

@@ -9,7 +9,7 @@ Prints:
 * the robustness study (config/studies/paper_b_robustness.yaml) on 1 and 2 workers of the
   embedded Dask cluster: runs per second, the scaling, and the 10 002-run study's time from
   that rate;
-* the targets of issue 21: >= 200x real time per core for paper_b afc; the 10 002 runs in
+* its targets: >= 200x real time per core for paper_b afc; the 10 002 runs in
   <= 10 minutes on 2 cores.
 
 Usage: python benchmarks/bench_study.py [--draws 100]
@@ -111,7 +111,7 @@ def main() -> None:
     rtf = per_run(scenario)
     study_overhead(replace(study, laws=("afc",)))
     full = scaling(study, args.draws)
-    print("\ntargets (issue 21)")
+    print("\ntargets")
     print(f"  paper_b afc whole loop >= 200x real time: {rtf:.0f}x  {'met' if rtf >= 200 else 'NOT met'}")
     print(f"  10 002-run robustness study <= 10 min on 2 workers: {full / 60:.1f} min  "
           f"{'met' if full <= 600 else 'NOT met'}")

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..errors import StudyError
-from .spec import base_scenario, load_study
+from .spec import load_study
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -47,7 +47,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.export:
             return _export(study, args.out, args.export)
         if not args.report:
-            status = _run(study, args)
+            from .engine import run_study
+
+            status = run_study(study, args.out, runs=args.runs, workers=args.workers, scheduler=args.scheduler,
+                               batch=args.batch)
             if status:
                 return status
         from .report import write_report
@@ -71,51 +74,6 @@ def _export(study, out: Path, run_id: str) -> int:
     if row is None:
         print(f"note: {run_id} is not in {out / 'results.sqlite'}: the file has no measured figures", file=sys.stderr)
     print(f"{path}\n  python -m afc_ros.sim {path} --duration {study.duration:g}")
-    return 0
-
-
-def _run(study, args) -> int:
-    from . import engine
-    from .runs import metric_columns
-    from .store import ResultStore
-
-    joints = base_scenario(study).plant.joint_names
-    store = ResultStore(args.out, study, metric_columns(joints))
-    keys = study.keys(args.runs)
-    done = store.done()
-    todo = [k for k in keys if k.run_id not in done]
-    print(f"{study.name}: {len(keys)} runs ({', '.join(study.laws)} x {len(study.grid_points)} grid point(s) x "
-          f"{len(keys) // (len(study.laws) * len(study.grid_points))} draws), {len(keys) - len(todo)} stored, "
-          f"{len(todo)} to run; results in {store.path}", file=sys.stderr)
-    if not todo:
-        store.close()
-        return 0
-    progress = engine.Progress(len(keys), len(keys) - len(todo))
-
-    def on_rows(rows: list) -> None:
-        store.write(rows)
-        progress.update(rows)
-
-    try:
-        with engine.connect(args.workers, args.scheduler) as client:
-            workers = max(len(client.scheduler_info()["workers"]), 1)
-            errors = engine.run_batches(client, study, engine.batches(todo, workers, args.batch), on_rows)
-    except (OSError, TimeoutError) as exc:  # the scheduler cannot be reached
-        raise StudyError(f"--scheduler {args.scheduler}: cannot connect: {exc}" if args.scheduler else
-                         f"cannot start the local cluster: {exc}") from None
-    except KeyboardInterrupt:
-        progress.close()
-        print(f"interrupted: {progress.done} of {len(keys)} runs stored in {store.path}; run the same command "
-              "again for the rest", file=sys.stderr)
-        return 130
-    finally:
-        store.close()
-    progress.close()
-    for error in errors:
-        print(f"error: {error}", file=sys.stderr)
-    if errors:
-        print(f"{len(errors)} batch(es) failed; run again for their runs", file=sys.stderr)
-        return 1
     return 0
 
 

@@ -15,13 +15,16 @@ import os
 import sys
 import time
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Callable, Iterable, Iterator, List, Optional, Sequence, TextIO
 
 from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from .runs import execute
-from .spec import RunKey, Study
+from ..errors import StudyError
+from .runs import execute, metric_columns
+from .spec import RunKey, Study, base_scenario
+from .store import ResultStore
 
 
 def batches(keys: Sequence[RunKey], workers: int, largest: int = 8) -> List[List[RunKey]]:
@@ -126,3 +129,50 @@ def _duration(seconds: float) -> str:
     if seconds >= 3600:
         return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
     return f"{seconds // 60} min {seconds % 60:02d} s" if seconds >= 60 else f"{seconds} s"
+
+
+def run_study(study: Study, out: Path, *, runs: Optional[int] = None, workers: Optional[int] = None,
+              scheduler: Optional[str] = None, batch: int = 8) -> int:
+    """Every run of ``study`` (its first ``runs`` draws) that ``out/results.sqlite`` lacks, on
+    the embedded cluster (``workers`` processes, default one per core) or at ``scheduler``;
+    each batch's rows stored as it finishes, progress on stderr.  0: every run stored; 1: some
+    batches failed (run again for them); 130: interrupted (what finished is stored).  A
+    scheduler that cannot be reached raises StudyError."""
+    joints = base_scenario(study).plant.joint_names
+    store = ResultStore(out, study, metric_columns(joints))
+    keys = study.keys(runs)
+    done = store.done()
+    todo = [k for k in keys if k.run_id not in done]
+    print(f"{study.name}: {len(keys)} runs ({', '.join(study.laws)} x {len(study.grid_points)} grid point(s) x "
+          f"{len(keys) // (len(study.laws) * len(study.grid_points))} draws), {len(keys) - len(todo)} stored, "
+          f"{len(todo)} to run; results in {store.path}", file=sys.stderr)
+    if not todo:
+        store.close()
+        return 0
+    progress = Progress(len(keys), len(keys) - len(todo))
+
+    def on_rows(rows: list) -> None:
+        store.write(rows)
+        progress.update(rows)
+
+    try:
+        with connect(workers, scheduler) as client:
+            joined = max(len(client.scheduler_info()["workers"]), 1)
+            errors = run_batches(client, study, batches(todo, joined, batch), on_rows)
+    except (OSError, TimeoutError) as exc:  # the scheduler cannot be reached
+        raise StudyError(f"--scheduler {scheduler}: cannot connect: {exc}" if scheduler else
+                         f"cannot start the local cluster: {exc}") from None
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"interrupted: {progress.done} of {len(keys)} runs stored in {store.path}; run the same command "
+              "again for the rest", file=sys.stderr)
+        return 130
+    finally:
+        store.close()
+    progress.close()
+    for error in errors:
+        print(f"error: {error}", file=sys.stderr)
+    if errors:
+        print(f"{len(errors)} batch(es) failed; run again for their runs", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,22 @@
+"""Real arms' URDFs, and the form MuJoCo (the independent check of Pinocchio) reads them in."""
+
+from __future__ import annotations
+
+import re
+from importlib.metadata import distribution
+from pathlib import Path
+
+
+def robots() -> Path:
+    """The URDFs of the example-robot-data wheel (a cmeel package: files, no Python module)."""
+    return Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+def inertial_only(urdf: str) -> str:
+    """The URDF without its visual and collision elements (their meshes are not MuJoCo's formats
+    and do not enter the dynamics), with MuJoCo's compiler told to keep every body and the
+    URDF's inertias as they are."""
+    urdf = re.sub(r"<(visual|collision)\b.*?</\1>", "", urdf, flags=re.S)
+    keep = ('<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="false" '
+            'inertiafromgeom="false" angle="radian"/></mujoco>')
+    return re.sub(r"(<robot\b[^>]*>)", r"\1" + keep, urdf, count=1)
