@@ -12,7 +12,7 @@
   <license>Apache-2.0</license>
 
   <!-- Every key below is a rosdep key or a Jazzy package (rosdistro: rosdep/python.yaml,
-       jazzy/distribution.yaml); test/test_package.py checks them against what the code imports. -->
+       jazzy/distribution.yaml); test/package/test_package.py checks them against what the code imports. -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
@@ -44,7 +44,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-catkin-pkg</test_depend>
-  <!-- the linters the suite runs (test/test_lint.py, setup.cfg [flake8], [importlinter]);
+  <!-- the linters the suite runs (test/package/test_lint.py, setup.cfg [flake8], [importlinter]);
        import-linter has no rosdep key (not in rosdep/python.yaml when searched, 2026-12-22):
        pip installs it from requirements/base.txt -->
   <test_depend>python3-flake8</test_depend>

@@ -3,7 +3,7 @@ numba kernels of afc_ros.core.kernels.
 
 Each class is a subclass of its reference (same constructor, same parameters and learned
 state, same save/load), overriding only the per-tick method, so everything else is shared
-and the two can be compared tick by tick (test/test_compiled.py).  ``update(..., record=
+and the two can be compared tick by tick (test/unit/test_compiled.py).  ``update(..., record=
 False)`` leaves out the analysis-only internals (norms, σ_min): a node computes them only
 for the ticks whose internals it publishes.
 """

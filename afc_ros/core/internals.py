@@ -4,7 +4,7 @@ Every law's ``update`` returns its internals as a dict keyed by these names (the
 classes build it, core.compiled unpacks the kernels' output by a :class:`Layout` in this
 order); ``~/state`` labels them ``name`` or ``name.j`` per joint, the bag keeps those labels,
 and the analysis, the report and the plots ask for them by the names here, which
-:func:`known` checks at import.  A law's list is in afc_ros.core.laws; test/test_compiled.py
+:func:`known` checks at import.  A law's list is in afc_ros.core.laws; test/unit/test_compiled.py
 checks that both numerics of every law return exactly it.
 """
 

@@ -4,7 +4,7 @@ The parameter declarations (``controller_type`` and ``implementation`` choices,
 configuration/schema.py), the builders (configuration/build.py) and the command-line tools
 (``--controller`` of afc_ros.sim and afc_ros.run) read this table, so a law is added in one
 place.  Each law has its readable numpy class (core), its numba twin (core.compiled), which
-must agree to ~1e-12 (test/test_compiled.py), and the internals it reports (core.internals).
+must agree to ~1e-12 (test/unit/test_compiled.py), and the internals it reports (core.internals).
 
 No rclpy and no numba at import: core.compiled, which loads the kernels, is imported only
 when a compiled class is asked for, and a missing numba is then a configuration error

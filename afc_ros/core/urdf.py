@@ -5,7 +5,7 @@ Pinocchio's articulated-body algorithm (ABA) gives q'' without forming M⁻¹.  
 the integration follow the closed-form arm (core/arm.py): ``x = [q1, q1', q2, q2', …]``,
 classical RK4 over a control period with the torque held and the disturbance evaluated at
 every stage time, so both arms integrate the same way and agree where they describe the same
-arm (config/urdf/paper_two_link.urdf, test/test_urdf.py).
+arm (config/urdf/paper_two_link.urdf, test/unit/test_urdf_model.py).
 
 Only revolute and prismatic joints (the held ones too): a continuous joint is two coordinates (cos, sin) in
 Pinocchio, which the one-angle state of the controller does not have.  No rclpy import.

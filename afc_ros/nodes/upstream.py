@@ -1,6 +1,6 @@
 """Where rclpy 7.1 (Jazzy) falls short of what the nodes need: each name outside rclpy's
 public API that the package uses, behind one function here, with what it waits for upstream.
-test/test_upstream.py checks every one against the installed rclpy and fails naming it, so
+test/ros/test_upstream.py checks every one against the installed rclpy and fails naming it, so
 an rclpy update that moves one breaks that test, not a node at a user's start.
 
 * ``parameter_overrides``: the values a node was given (``--params-file``, ``-p``,

@@ -4,7 +4,7 @@ passed in, and return what to send; and the messages read (``messages``) and bui
 (``outgoing``) by attribute access on the ROS message types.  The nodes convert messages and
 own timers and publishers; every rule of the protocol (lockstep handshake, duplicates, grids,
 timeouts, trips, the command grace) lives here and is tested by direct calls with a fake clock
-(test/test_loop_*.py).  What only DDS can tell stays in the nodes: whether a subscriber is
+(test/unit/test_protocol_*.py).  What only DDS can tell stays in the nodes: whether a subscriber is
 matched (the first command waits for the plant's), whether a named node subscribed
 (wait_for_node).  doc/architecture.md shows how a state flows through them.
 

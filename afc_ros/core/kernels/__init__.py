@@ -3,7 +3,7 @@ adaptive update, the PD and computed-torque laws, and one plant period.
 
 The readable numpy/Python classes of afc_ros.core stay the reference implementation (they
 document the equations); afc_ros.core.compiled wraps these kernels behind the same
-interfaces and test/test_compiled.py holds the two together over whole runs.
+interfaces and test/unit/test_compiled.py holds the two together over whole runs.
 
 Kernels compile lazily, once, in :func:`ready` (afc_ros.core.compiled.ready supplies the
 warm-up): the first call of a process compiles them or
