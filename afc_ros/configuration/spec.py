@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import collections.abc
 import dataclasses
+import difflib
 import math
 import typing
 from dataclasses import dataclass, field, fields
@@ -136,7 +137,7 @@ class ParamSpec:
             each = "each " if self.type.endswith("_array") else ""
             parts.append(f"{each}in {lo}, {hi}")
         if self.choices:
-            parts.append("one of " + ", ".join(self.choices))
+            parts.append(("each " if self.type.endswith("_array") else "") + "one of " + ", ".join(self.choices))
         if self.unique:
             parts.append("all different")
         if self.empty:
@@ -157,6 +158,8 @@ class ParamSpec:
             if scalar == DOUBLE and not all(self._in_range(v) for v in items):
                 raise ParameterError(self._bad(value))
             if self.unique and len(set(items)) != len(items):
+                raise ParameterError(self._bad(value))
+            if self.choices and not all(v in self.choices for v in items):
                 raise ParameterError(self._bad(value))
             return items
         if self.empty and value == "":
@@ -313,6 +316,29 @@ def _build(cls: type, values: Mapping[str, Any], node: str, prefix: str, g: Opti
         return cls(**kwargs)
     except ValueError as exc:  # a rule across parameters (__post_init__), ParameterError included
         raise ParameterError(f"{node}: {_join(prefix, str(exc))}") from None
+
+
+def read_section(cls: type, doc: Mapping[str, Any], where: str, structured: Sequence[str] = ()) -> Any:
+    """A section of a file that is not a node's (a study's ``study:``, a tuning's ``tune:``),
+    declared like a node's parameters: ``cls`` a dataclass of ``param`` fields.  Every key known
+    (or one of ``structured``, the mappings the caller reads itself), every value within its
+    rule, the rest their defaults; ParameterError "<where>.<key>: must be ..." otherwise, the
+    message a node's parameter gets."""
+    declared = {s.name: s for s in specs(cls)}
+    known = list(declared) + list(structured)
+    for key in doc:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ParameterError(f"{where}: unknown key '{key}'{hint}; known: {', '.join(sorted(known))}")
+    values = {name: spec.default for name, spec in declared.items()}
+    for key, spec in declared.items():
+        if key in doc:
+            try:
+                values[key] = spec.check(doc[key])
+            except ParameterError as exc:
+                raise ParameterError(f"{where}.{key}: {exc}") from None
+    return build(cls, values, where)
 
 
 def _switched_off(name: str, values: Mapping[str, Any]) -> bool:

@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import json
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -38,13 +36,13 @@ import numpy as np
 import yaml
 
 from ..configuration.files import NODES, Scenario, load_scenario, node_parameters, read_params_file
-from ..core.laws import LAW_NAMES
 from ..errors import ParameterError, StudyError
+from . import sections
+from .draws import (Distribution, Options, Setting, Settings, label, named_options, parse_distribution,
+                    parse_parameter, plain, setting)
+from .sections import DEFAULT_SETTLING_TOLERANCE, DEFAULT_TRACKING_BOUND
 
-DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers", "choice")
 RELATIVE = ("", "scale", "shift")  # the drawn value is the parameter's, or times / plus the base's
-DEFAULT_TRACKING_BOUND = 0.05  # rad: max |e| over the last half of a run that tracked
-DEFAULT_SETTLING_TOLERANCE = 0.01  # rad: the band |e| stays in from the settling time on
 
 Changes = Dict[str, Dict[str, Any]]  # node -> {dotted parameter: value}
 
@@ -54,7 +52,7 @@ class GridFactor:
     """One grid axis: options (label, changes), every run takes one."""
 
     name: str
-    options: Tuple[Tuple[str, Tuple[Tuple[str, str, Any], ...]], ...]  # (label, ((node, param, value), ...))
+    options: Options  # (label, settings), in the file's order
 
     @property
     def labels(self) -> Tuple[str, ...]:
@@ -63,7 +61,8 @@ class GridFactor:
 
 @dataclass(frozen=True)
 class DrawFactor:
-    """One random factor: ``node.param`` drawn from ``distribution(*args)``."""
+    """One random factor: ``node.param`` drawn from ``distribution(*args)``, or (``node`` '')
+    one of named options, ``args`` then their (label, settings)."""
 
     name: str
     node: str
@@ -73,10 +72,28 @@ class DrawFactor:
     relative: str = ""
     per_joint: bool = False
 
+    @property
+    def law(self) -> Distribution:
+        """The distribution drawn from (draws.py): named options draw their label."""
+        if self.node:
+            return Distribution(self.distribution, self.args)
+        return Distribution("choice", tuple(lbl for lbl, _ in self.args), self.args)
+
+    @property
+    def parameters(self) -> Tuple[Tuple[str, str], ...]:
+        """The (node, parameter) pairs it sets, in one draw or another."""
+        if self.node:
+            return ((self.node, self.param),)
+        return tuple(dict.fromkeys((s.node, s.param) for _, option in self.args for s in option))
+
+    def settings(self, value: Any) -> Settings:
+        """What a drawn value sets: the parameter, or the chosen option's parameters."""
+        return dict(self.args)[value] if not self.node else (Setting(self.node, self.param, value),)
+
     def draw(self, rng: np.random.Generator, base: Any) -> Any:
         """The value of one draw (the base value: the scenario's, for ``relative``)."""
         size = len(base) if self.per_joint and isinstance(base, (tuple, list)) else None
-        value = _sample(rng, self.distribution, self.args, size)
+        value = self.law.sample(rng, size)
         if self.relative:
             if isinstance(base, (tuple, list)):
                 vs = value if size is not None else [value] * len(base)
@@ -85,19 +102,6 @@ class DrawFactor:
         if isinstance(base, (tuple, list)) and not isinstance(value, (tuple, list, np.ndarray)):
             return tuple([_plain(value)] * len(base))  # one draw for every joint
         return tuple(_plain(v) for v in value) if isinstance(value, (tuple, list, np.ndarray)) else _plain(value)
-
-
-def _sample(rng: np.random.Generator, distribution: str, args: Sequence[Any], size: Optional[int]) -> Any:
-    if distribution == "uniform":
-        return rng.uniform(args[0], args[1], size)
-    if distribution == "loguniform":
-        return np.exp(rng.uniform(math.log(args[0]), math.log(args[1]), size))
-    if distribution == "normal":
-        return rng.normal(args[0], args[1], size)
-    if distribution == "integers":
-        return rng.integers(args[0], args[1], size=size, endpoint=True)
-    index = rng.integers(0, len(args), size=size)
-    return [args[i] for i in index] if size is not None else args[int(index)]
 
 
 def _plain(v: Any) -> Any:
@@ -143,7 +147,7 @@ class Study:
     duration: float
     seed: int
     runs: int
-    fixed: Tuple[Tuple[str, str, Any], ...]  # (node, param, value) for every run
+    fixed: Settings  # for every run
     grid: Tuple[GridFactor, ...]
     draws: Tuple[DrawFactor, ...]
     tracking_bound: float = DEFAULT_TRACKING_BOUND
@@ -196,7 +200,8 @@ class Study:
             for node, param, value in f.options[i][1]:
                 out[node][param] = value
         for f in self.draws:
-            out[f.node][f.param] = drawn[f.name]
+            for node, param, value in f.settings(drawn[f.name]):
+                out[node][param] = value
         out["controller_node"]["controller_type"] = key.law
         return values, out
 
@@ -204,7 +209,7 @@ class Study:
         """Draw ``draw``'s values by factor name, from its own generator."""
         rng = np.random.default_rng([self.seed, draw])
         base = _base_values(self)
-        return {f.name: f.draw(rng, base[f.node][f.param]) for f in self.draws}
+        return {f.name: f.draw(rng, base[f.node][f.param] if f.node else None) for f in self.draws}
 
 
 _SCENARIOS: Dict[str, Tuple[str, Scenario]] = {}  # path -> (its text, the scenario), per process
@@ -236,10 +241,6 @@ def _base_values(study: "Study") -> Dict[str, Dict[str, Any]]:
             values[node][param] = value
         _BASES[key] = values
     return _BASES[key]
-
-
-_TOP = {"scenario", "params_files", "laws", "duration", "seed", "runs", "set", "grid", "draws", "tracking_bound",
-        "settling_tolerance", "map", "name"}
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -278,100 +279,50 @@ def read_study_file(path: Path) -> Tuple[str, Dict[str, Any]]:
 
 
 def load_study(path: str | Path, scenario: Optional[str | Path] = None, laws: Optional[Sequence[str]] = None) -> Study:
-    """Read and check a study file: every key known, every factor naming a parameter of a
-    node, every grid option and both ends of every draw accepted by the scenario's rules
-    (so that a bad factor is refused now, not in run 4 711).  ``scenario`` and ``laws``
-    replace the file's (the same draws over other settings, or for fewer laws)."""
+    """Read and check a study file: every key known and within its rule (sections.py), every
+    factor naming a parameter of a node, every grid option and both ends of every draw
+    accepted by the scenario's rules (so that a bad factor is refused now, not in run 4 711).
+    ``scenario`` and ``laws`` replace the file's (the same draws over other settings, or for
+    fewer laws)."""
     path = Path(path)
     text, doc = read_study_file(path)
-    s = doc["study"]
     where = f"{path}: study"
-    unknown = set(s) - _TOP
-    if unknown:
-        raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}; known: {sorted(_TOP)}")
-    if "scenario" not in s and scenario is None:
+    s = sections.read(sections.StudySection, doc["study"], where, sections.STUDY_MAPPINGS)
+    if laws is not None:
+        laws = sections.read(sections.StudySection, {"laws": list(laws)}, "--").laws
+    if not s.scenario and scenario is None:
         raise StudyError(f"{where}.scenario: name the base scenario file")
-    scenario = Path(scenario).resolve() if scenario is not None else (path.parent / str(s["scenario"])).resolve()
+    scenario = Path(scenario).resolve() if scenario is not None else (path.parent / s.scenario).resolve()
     try:
         scenario_text = scenario.read_text()
         read_params_file(scenario)
     except (OSError, ParameterError) as exc:
         raise StudyError(f"{where}.scenario: {exc}") from None
-    given = laws if laws is not None else s.get("laws", ["afc"])
-    laws_key = "--laws" if laws is not None else f"{where}.laws"
-    if not isinstance(given, (list, tuple)):
-        raise StudyError(f"{laws_key}: a list of laws, e.g. [afc, pd, ct], got {given!r}")
-    laws = tuple(given)
-    bad = [law for law in laws if law not in LAW_NAMES]
-    if not laws or bad or len(set(laws)) != len(laws):
-        raise StudyError(f"{laws_key}: distinct laws of {', '.join(LAW_NAMES)}, got {list(laws)}")
-    for key in ("set", "grid", "draws"):
-        if not isinstance(s.get(key) or {}, dict):
-            raise StudyError(f"{where}.{key}: a mapping of NODE.PARAMETER (or a grid's name) to its values, "
-                             f"got {s[key]!r}")
-    duration = _number(s.get("duration", 20.0), f"{where}.duration", low=1e-3, high=1e5)
-    seed = _integer(s.get("seed", 0), f"{where}.seed", 0, 2**63 - 1)
-    runs = _integer(s.get("runs", 1), f"{where}.runs", 1, 10**7)
-    files = s.get("params_files") or []
-    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        raise StudyError(f"{where}.params_files: a list of parameter files (a robot interface profile), relative "
-                         f"to the study file, got {files!r}")
+    mappings = {key: doc["study"].get(key) or {} for key in sections.STUDY_MAPPINGS}
+    for key, value in mappings.items():
+        if not isinstance(value, dict):
+            raise StudyError(f"{where}.{key}: a mapping of NODE.PARAMETER (or a factor's name) to its values, "
+                             f"got {value!r}")
     # a profile read over the scenario, as a --params-file: part of the base scenario, so that set, a grid
     # factor or a draw may give one of its parameters another value (a latency swept past it)
-    params_files = tuple(str((path.parent / f).resolve()) for f in files)
+    params_files = tuple(str((path.parent / f).resolve()) for f in s.params_files)
     for f in params_files:
         file_settings(Path(f), f"{where}.params_files")  # readable, and every key known
-    fixed = tuple(setting(k, v, f"{where}.set") for k, v in (s.get("set") or {}).items())
-    grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}", path.parent) for k, v in (s.get("grid") or {}).items())
-    draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in (s.get("draws") or {}).items())
+    fixed = tuple(setting(k, v, f"{where}.set") for k, v in mappings["set"].items())
+    grid = tuple(_grid_factor(k, v, f"{where}.grid.{k}", path.parent) for k, v in mappings["grid"].items())
+    draws = tuple(_draw_factor(k, v, f"{where}.draws.{k}") for k, v in mappings["draws"].items())
     _check_each_parameter_once(fixed, grid, draws, where)
-    axes = s.get("map", [f.name for f in grid[:2]])
-    if not isinstance(axes, list):
-        raise StudyError(f"{where}.map: a list of one or two grid factors, got {axes!r}")
-    axes = tuple(axes)
-    if len(axes) > 2 or len(set(axes)) != len(axes) or any(a not in [f.name for f in grid] for a in axes):
+    axes = s.map or tuple(f.name for f in grid[:2])
+    if len(axes) > 2 or any(a not in [f.name for f in grid] for a in axes):
         raise StudyError(f"{where}.map: one or two grid factors, got {list(axes)}")
     study = Study(
-        name=str(s.get("name", path.stem)), path=str(path.resolve()), scenario=str(scenario), laws=laws,
-        duration=duration, seed=seed, runs=runs, fixed=fixed, grid=grid, draws=draws,
-        tracking_bound=_number(s.get("tracking_bound", DEFAULT_TRACKING_BOUND), f"{where}.tracking_bound",
-                               low=0.0, high=100.0),
-        settling_tolerance=_number(s.get("settling_tolerance", DEFAULT_SETTLING_TOLERANCE),
-                                   f"{where}.settling_tolerance", low=0.0, high=100.0),
-        map=axes, text=text, scenario_text=scenario_text, params_files=params_files,
+        name=s.name or path.stem, path=str(path.resolve()), scenario=str(scenario), laws=laws or s.laws,
+        duration=s.duration, seed=s.seed, runs=s.runs, fixed=fixed, grid=grid, draws=draws,
+        tracking_bound=s.tracking_bound, settling_tolerance=s.settling_tolerance, map=axes, text=text,
+        scenario_text=scenario_text, params_files=params_files,
         params_files_text="".join(Path(f).read_text() for f in params_files))
     _check_against_the_scenario(study, where)
     return study
-
-
-def _number(v: Any, where: str, low: float, high: float) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not low <= v <= high:
-        raise StudyError(f"{where}: a number in [{low:g}, {high:g}], got {v!r}")
-    return float(v)
-
-
-def _integer(v: Any, where: str, low: int, high: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
-        raise StudyError(f"{where}: an integer in [{low}, {high}], got {v!r}")
-    return v
-
-
-def parse_parameter(name: str, where: str) -> Tuple[str, str]:
-    node, _, param = str(name).partition(".")
-    if node not in NODES or not param:
-        raise StudyError(f"{where}: name a parameter as NODE.PARAMETER with NODE one of {', '.join(NODES)}, "
-                         f"got {name!r}")
-    return node, param
-
-
-def _value(v: Any) -> Any:
-    return tuple(v) if isinstance(v, list) else v
-
-
-def setting(name: str, value: Any, where: str) -> Tuple[str, str, Any]:
-    """(node, parameter, value) of ``NODE.PARAMETER: value`` (a list as a tuple)."""
-    node, param = parse_parameter(name, f"{where}.{name}")
-    return node, param, _value(value)
 
 
 def _grid_factor(name: str, spec: Any, where: str, here: Path) -> GridFactor:
@@ -381,69 +332,51 @@ def _grid_factor(name: str, spec: Any, where: str, here: Path) -> GridFactor:
     reach as a --params-file over the scenario."""
     if isinstance(spec, list) and spec:
         node, param = parse_parameter(name, where)
-        labels = [_label(v) for v in spec]
+        labels = [label(v) for v in spec]
         if len(set(labels)) != len(labels):
             raise StudyError(f"{where}: a value given twice: {labels}")
-        return GridFactor(str(name), tuple((label, ((node, param, _value(v)),)) for label, v in zip(labels, spec)))
-    if isinstance(spec, dict) and spec and all((isinstance(o, dict) and o) or isinstance(o, str)
-                                               for o in spec.values()):
-        options = tuple((str(label), file_settings(here / option, f"{where}.{label}") if isinstance(option, str)
-                         else tuple(setting(k, v, f"{where}.{label}") for k, v in option.items()))
-                        for label, option in spec.items())
-        return GridFactor(str(name), options)
+        return GridFactor(str(name), tuple((lbl, (Setting(node, param, plain(v)),)) for lbl, v in zip(labels, spec)))
+    if isinstance(spec, dict) and spec:
+        files = {str(k): v for k, v in spec.items() if isinstance(v, str)}
+        rest = {k: v for k, v in spec.items() if str(k) not in files}
+        given = dict(named_options(rest, where) or ()) if rest else {}
+        if len(files) + len(given) == len(spec):
+            return GridFactor(str(name), tuple(
+                (str(lbl), file_settings(here / files[str(lbl)], f"{where}.{lbl}") if str(lbl) in files
+                 else given[str(lbl)]) for lbl in spec))
     raise StudyError(f"{where}: a list of values of a parameter, or named options each a mapping of parameters "
                      "or a parameter file")
 
 
-def file_settings(path: Path, where: str) -> Tuple[Tuple[str, str, Any], ...]:
-    """A parameter file's settings as (node, parameter, value), per loop node: its own section
-    over its ``/**`` keys that node declares (as ROS and files.node_parameters read it)."""
+def file_settings(path: Path, where: str) -> Settings:
+    """A parameter file's settings, per loop node: its own section over its ``/**`` keys that
+    node declares (as ROS and files.node_parameters read it)."""
     try:
         doc = read_params_file(path)
-        return tuple((node, param, _value(value)) for node in NODES
+        return tuple(Setting(node, param, plain(value)) for node in NODES
                      for param, value in node_parameters(doc, node, str(path)).items())
     except (OSError, ParameterError) as exc:
         raise StudyError(f"{where}: {exc}") from None
 
 
-def _label(v: Any) -> str:
-    return json.dumps(v) if isinstance(v, (list, tuple)) else f"{v:g}" if isinstance(v, float) else str(v)
-
-
 def _draw_factor(name: str, spec: Any, where: str) -> DrawFactor:
-    """``node.param: {DISTRIBUTION: args, relative: scale|shift, per_joint: bool}``."""
-    node, param = parse_parameter(name, where)
-    if not isinstance(spec, dict):
-        raise StudyError(f"{where}: a mapping {{one of {', '.join(DISTRIBUTIONS)}: arguments}}")
-    kinds = [k for k in spec if k in DISTRIBUTIONS]
-    extra = set(spec) - set(DISTRIBUTIONS) - {"relative", "per_joint"}
-    if len(kinds) != 1 or extra:
-        raise StudyError(f"{where}: exactly one of {', '.join(DISTRIBUTIONS)} (and relative, per_joint), "
-                         f"got {sorted(spec)}")
-    kind, args = kinds[0], spec[kinds[0]]
-    if not isinstance(args, list) or not args:
-        raise StudyError(f"{where}.{kind}: a list of arguments")
-    if kind != "choice":
-        if len(args) != 2 or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args):
-            raise StudyError(f"{where}.{kind}: two numbers, got {args!r}")
-        if kind in ("uniform", "loguniform", "integers") and not args[0] <= args[1]:
-            raise StudyError(f"{where}.{kind}: [low, high] with low <= high, got {args!r}")
-        if kind == "loguniform" and args[0] <= 0:
-            raise StudyError(f"{where}.{kind}: positive bounds, got {args!r}")
-        if kind == "normal" and args[1] < 0:
-            raise StudyError(f"{where}.{kind}: [mean, standard deviation >= 0], got {args!r}")
-        if kind == "integers" and not all(isinstance(a, int) for a in args):
-            raise StudyError(f"{where}.{kind}: two integers, got {args!r}")
-    relative = str(spec.get("relative", ""))
+    """``node.param: {DISTRIBUTION: args, relative: scale|shift, per_joint: bool}``, or ``label:
+    {choice: {option: {node.param: value, ...}, ...}}`` (draws.py: the one syntax)."""
+    law, extra = parse_distribution(spec, where, extra=("relative", "per_joint"))
+    relative, per_joint = extra.get("relative", ""), extra.get("per_joint", False)
     if relative not in RELATIVE:
         raise StudyError(f"{where}.relative: scale or shift, got {relative!r}")
-    per_joint = spec.get("per_joint", False)
     if not isinstance(per_joint, bool):
         raise StudyError(f"{where}.per_joint: true or false, got {per_joint!r}")
-    return DrawFactor(str(name), node, param, kind, tuple(_value(a) for a in args), relative, per_joint)
+    if law.options is not None:
+        if relative or per_joint:
+            raise StudyError(f"{where}: relative and per_joint are for a parameter's values, not named options")
+        return DrawFactor(str(name), "", "", "choice", law.options)
+    node, param = parse_parameter(name, where)
+    return DrawFactor(str(name), node, param, law.kind, law.args, relative, per_joint)
 
 
-def _check_each_parameter_once(fixed: Tuple[Tuple[str, str, Any], ...], grid: Tuple[GridFactor, ...],
+def _check_each_parameter_once(fixed: Settings, grid: Tuple[GridFactor, ...],
                                draws: Tuple[DrawFactor, ...], where: str) -> None:
     """Each parameter in one place only (set, one grid factor, or one draw): a second place
     would silently win over the first. controller_type is the study's laws."""
@@ -463,7 +396,8 @@ def _check_each_parameter_once(fixed: Tuple[Tuple[str, str, Any], ...], grid: Tu
             for node, param, _ in settings:
                 claim(node, param, f"{where}.grid.{f.name}")
     for f in draws:
-        claim(f.node, f.param, f"{where}.draws.{f.name}")
+        for node, param in f.parameters:
+            claim(node, param, f"{where}.draws.{f.name}")
     names = [f.name for f in grid] + [f.name for f in draws]
     if len(set(names)) != len(names):
         raise StudyError(f"{where}: a factor appears twice: {names}")
@@ -482,19 +416,26 @@ def _check_against_the_scenario(study: Study, where: str) -> None:
         fixed[node][param] = value
     trials.append((f"{where}.set", fixed))
     for f in study.grid:
-        for label, settings in f.options:
+        for lbl, settings in f.options:
             changes = {node: dict(v) for node, v in fixed.items()}
             for node, param, value in settings:
                 changes[node][param] = value
-            trials.append((f"{where}.grid.{f.name}: {label}", changes))
+            trials.append((f"{where}.grid.{f.name}: {lbl}", changes))
     values = _base_values(study)
     for f in study.draws:
+        if not f.node:  # named options: each one's settings, as a grid option's
+            for lbl, settings in f.args:
+                changes = {node: dict(v) for node, v in fixed.items()}
+                for node, param, value in settings:
+                    changes[node][param] = value
+                trials.append((f"{where}.draws.{f.name}: {lbl}", changes))
+            continue
         if f.param not in values[f.node]:
             raise StudyError(f"{where}.draws.{f.name}: {f.node} has no parameter '{f.param}'")
         if f.per_joint and not isinstance(values[f.node][f.param], (tuple, list)):
             raise StudyError(f"{where}.draws.{f.name}: per_joint is for a per-joint parameter; {f.node}.{f.param} "
                              "is one value")
-        for end in _extremes(f):
+        for end in f.law.extremes():
             changes = {node: dict(v) for node, v in fixed.items()}
             changes[f.node][f.param] = _at(f, end, values[f.node][f.param])
             trials.append((f"{where}.draws.{f.name} at {end!r}", changes))
@@ -512,17 +453,6 @@ def with_changes(scenario: Scenario, changes: Mapping[str, Mapping[str, Any]]) -
         if params:
             scenario = scenario.with_params(node, params)
     return scenario
-
-
-def _extremes(f: DrawFactor) -> Sequence[Any]:
-    """The values a draw reaches at its ends, of the type it draws (integers: int, else float)."""
-    if f.distribution == "choice":
-        return f.args
-    if f.distribution == "integers":
-        return tuple(int(a) for a in f.args)
-    if f.distribution == "normal":
-        return (f.args[0] - 4.0 * f.args[1], f.args[0] + 4.0 * f.args[1])  # ±4σ: 1 in 15 787 draws beyond
-    return tuple(float(a) for a in f.args)
 
 
 def _at(f: DrawFactor, value: Any, base: Any) -> Any:

@@ -45,12 +45,14 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
-from ..core.laws import LAWS
 from ..core.simulate import ERROR_BOUND
 from ..errors import ParameterError, StudyError
-from .spec import RunKey, Study, load_study, parse_parameter, read_study_file, setting, with_changes
+from . import sections
+from .draws import Distribution, Setting, Settings, label, parse_distribution, parse_parameter, plain
+from .spec import RunKey, Study, load_study, read_study_file, with_changes
 
 JOURNAL = "optuna.journal"
+SEARCHED = ("uniform", "loguniform", "integers", "choice")  # the draws' distributions that have bounds
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,7 @@ class Dimension:
     name: str
     kind: str  # uniform, loguniform, integers, choice
     args: Tuple[Any, ...]  # bounds, or the option labels
-    options: Dict[str, Tuple[Tuple[str, str, Any], ...]]  # choice: label -> settings
+    options: Dict[str, Settings]  # choice: label -> settings
 
     def suggest(self, trial) -> Any:
         if self.kind == "choice":
@@ -70,14 +72,16 @@ class Dimension:
         return trial.suggest_float(self.name, float(self.args[0]), float(self.args[1]),
                                    log=self.kind == "loguniform")
 
-    def holds(self, value: Any) -> bool:
-        """Whether ``value`` is one of this dimension's (an option's label, a number in range)."""
+    def point(self, value: Any) -> Any:
+        """A ``start:`` point's value as the trial's (an option's label, for a choice of values
+        also the value itself; a number within the bounds), or None if it is not this dimension's."""
         if self.kind == "choice":
-            return isinstance(value, str) and value in self.options
-        integer = isinstance(value, int) and not isinstance(value, bool)
-        if not (integer or (isinstance(value, float) and self.kind != "integers")):
-            return False
-        return self.args[0] <= value <= self.args[1]
+            if isinstance(value, str) and value in self.options:
+                return value
+            chosen = label(plain(value))
+            values_choice = all(len(o) == 1 and label(o[0].value) == lbl for lbl, o in self.options.items())
+            return chosen if values_choice and chosen in self.options else None
+        return value if Distribution(self.kind, self.args).holds(value) else None
 
 
 @dataclass(frozen=True)
@@ -109,57 +113,37 @@ class Tuning:
 
 
 def load_tuning(path: Path, study: Study) -> Tuning:
-    """The ``tune:`` section of the study file, checked: every dimension names a parameter,
-    and both ends of each (every option) pass the scenario's rules."""
+    """The ``tune:`` section of the study file, checked: every key known and within its rule
+    (sections.py), every dimension naming a parameter (draws.py: the draws' syntax), and both
+    ends of each (every option) passing the scenario's rules."""
     doc = read_study_file(path)[1].get("tune")
     where = f"{path}: tune"
     if not isinstance(doc, dict):
         raise StudyError(f"{where}: expected a 'tune:' mapping (doc/studies.md, Tuning)")
-    unknown = set(doc) - {"trials", "seed", "nominal", "space", "objective", "constraints", "start"}
-    if unknown:
-        raise StudyError(f"{where}: unknown key(s) {sorted(unknown)}")
+    t = sections.read(sections.TuneSection, doc, where, sections.TUNE_MAPPINGS)
+    objective = sections.read(sections.Objective, doc.get("objective"), f"{where}.objective")
+    constraints = sections.read(sections.Constraints, doc.get("constraints"), f"{where}.constraints")
     if study.grid:
         raise StudyError(f"{path}: study.grid: a tuning has no grid (the tuner chooses the values); use tune.space")
     if not isinstance(doc.get("space"), dict) or not doc["space"]:
         raise StudyError(f"{where}.space: a mapping of the parameters to tune to their ranges")
     space = tuple(_dimension(str(name), spec, f"{where}.space.{name}") for name, spec in doc["space"].items())
     given = {(node, param): "study.set" for node, param, _ in study.fixed}
-    given.update({(f.node, f.param): f"study.draws.{f.name}" for f in study.draws})
+    for f in study.draws:
+        given.update({pair: f"study.draws.{f.name}" for pair in f.parameters})
     for d in space:
         for option in d.options.values():
             for node, param, _ in option:
                 if (node, param) in given:
                     raise StudyError(f"{where}.space.{d.name}: {node}.{param} is also given by {given[(node, param)]}"
                                      "; give it in one place")
-    for key in ("objective", "constraints"):
-        if not isinstance(doc.get(key) or {}, dict):
-            raise StudyError(f"{where}.{key}: a mapping, got {doc[key]!r}")
-    if not isinstance(doc.get("nominal", True), bool):
-        raise StudyError(f"{where}.nominal: true or false, got {doc['nominal']!r}")
-    trials, seed = doc.get("trials", 50), doc.get("seed", 0)
-    if not isinstance(trials, int) or isinstance(trials, bool) or not 1 <= trials <= 100000:
-        raise StudyError(f"{where}.trials: an integer in [1, 100000], got {trials!r}")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise StudyError(f"{where}.seed: a non-negative integer, got {seed!r}")
-    objective, constraints = doc.get("objective") or {}, doc.get("constraints") or {}
-    if set(objective) - {"torque_penalty", "runs", "relative_to"} or set(constraints) - {"max_effort", "tracked"}:
-        raise StudyError(f"{where}: objective takes torque_penalty, runs and relative_to; constraints take "
-                         "max_effort and tracked")
-    scored = objective.get("runs", "all")
-    if scored not in ("all", "nominal"):
-        raise StudyError(f"{where}.objective.runs: all or nominal, got {scored!r}")
-    if scored == "nominal" and doc.get("nominal", True) is not True:
+    if objective.runs == "nominal" and not t.nominal:
         raise StudyError(f"{where}.objective.runs: nominal needs tune.nominal: true")
-    relative_to = objective.get("relative_to")
-    if relative_to is not None and (relative_to not in LAWS or relative_to == study.laws[0]):
-        raise StudyError(f"{where}.objective.relative_to: another law than {study.laws[0]} (one of "
-                         f"{', '.join(sorted(LAWS))}), got {relative_to!r}")
-    if not isinstance(constraints.get("tracked", False), bool):
-        raise StudyError(f"{where}.constraints.tracked: true or false, got {constraints['tracked']!r}")
-    tuning = Tuning(trials, seed, doc.get("nominal", True), space,
-                    _number(objective.get("torque_penalty", 0.0), f"{where}.objective.torque_penalty"),
-                    _number(constraints.get("max_effort", math.inf), f"{where}.constraints.max_effort"),
-                    scored, relative_to, constraints.get("tracked", False), _start(doc.get("start"), space, where))
+    if objective.relative_to == study.laws[0]:
+        raise StudyError(f"{where}.objective.relative_to: another law than {study.laws[0]}, the tuned one")
+    tuning = Tuning(t.trials, t.seed, t.nominal, space, objective.torque_penalty,
+                    constraints.max_effort or math.inf, objective.runs, objective.relative_to or None,
+                    constraints.tracked, _start(doc.get("start"), space, where))
     for d in tuning.space:  # each end (option) through the study's own checks
         for end in (d.args if d.kind == "choice" else d.args[:2]):
             try:
@@ -182,50 +166,39 @@ def _start(doc: Any, space: Sequence[Dimension], where: str) -> Tuple[Tuple[Tupl
         if set(point) != set(names):
             raise StudyError(f"{where}.start[{i}]: give exactly the dimensions of space ({', '.join(names)}); "
                              f"got {', '.join(map(str, point))}")
+        values = {d.name: d.point(point[d.name]) for d in space}
         for d in space:
-            if not d.holds(point[d.name]):
+            if values[d.name] is None:
                 raise StudyError(f"{where}.start[{i}].{d.name}: {point[d.name]!r} is outside the space "
                                  f"({d.kind} {list(d.args)})")
-        points.append(tuple((name, point[name]) for name in names))
+        points.append(tuple((name, values[name]) for name in names))
     return tuple(points)
 
 
-def _number(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
-        raise StudyError(f"{where}: a non-negative number, got {v!r}")
-    return float(v)
-
-
 def _dimension(name: str, spec: Any, where: str) -> Dimension:
-    if not isinstance(spec, dict) or len(spec) != 1:
-        raise StudyError(f"{where}: one of uniform, loguniform, integers, choice, with its arguments")
-    kind, args = next(iter(spec.items()))
-    if kind == "choice":
-        if not isinstance(args, dict) or not args or not all(isinstance(o, dict) for o in args.values()):
-            raise StudyError(f"{where}.choice: named options, each a mapping of NODE.PARAMETER: value")
-        options = {}
-        for label, option in args.items():
-            options[str(label)] = tuple(setting(k, v, f"{where}.choice.{label}") for k, v in option.items())
-        return Dimension(name, kind, tuple(options), options)
-    if kind not in ("uniform", "loguniform", "integers") or not isinstance(args, list) or len(args) != 2 \
-            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args) or args[0] >= args[1]:
-        raise StudyError(f"{where}: uniform, loguniform or integers with [low, high], low < high; got {spec!r}")
-    if kind == "loguniform" and args[0] <= 0:
-        raise StudyError(f"{where}: loguniform bounds must be positive")
+    """``NODE.PARAMETER: {uniform|loguniform|integers: [low, high]}``, ``NODE.PARAMETER: {choice:
+    [values]}`` or ``LABEL: {choice: {option: {NODE.PARAMETER: value, ...}}}``: a study's draw
+    syntax (draws.py), without ``normal`` (a search needs bounds)."""
+    law, _ = parse_distribution(spec, where, allowed=SEARCHED)
+    if law.options is not None:
+        return Dimension(name, law.kind, law.args, dict(law.options))
     node, param = parse_parameter(name, where)
-    return Dimension(name, kind, tuple(args), {"": ((node, param, None),)})
+    if law.kind == "choice":  # values of one parameter, searched by their labels (Optuna's categories)
+        options = {label(v): (Setting(node, param, v),) for v in law.args}
+        return Dimension(name, law.kind, tuple(options), options)
+    return Dimension(name, law.kind, law.args, {"": (Setting(node, param, None),)})
 
 
-def _settings(d: Dimension, value: Any) -> Tuple[Tuple[str, str, Any], ...]:
+def _settings(d: Dimension, value: Any) -> Settings:
     """The parameter values a dimension's value stands for (a scalar for a per-joint
     parameter: the same for every joint)."""
     if d.kind == "choice":
         return d.options[value]
     ((node, param, _),) = d.options[""]
-    return ((node, param, value),)
+    return (Setting(node, param, value),)
 
 
-def load_checked(study: Study, settings: Sequence[Tuple[str, str, Any]]) -> Study:
+def load_checked(study: Study, settings: Settings) -> Study:
     """The study with ``settings`` added to its fixed values, validated as the study's are."""
     from .spec import base_scenario
 
@@ -241,18 +214,18 @@ def load_checked(study: Study, settings: Sequence[Tuple[str, str, Any]]) -> Stud
     return replace(study, fixed=fixed)
 
 
-def _broadcast(fixed: Tuple[Tuple[str, str, Any], ...], base) -> Tuple[Tuple[str, str, Any], ...]:
+def _broadcast(fixed: Settings, base) -> Settings:
     """A scalar given to a per-joint array parameter: the same value for every joint."""
     out = []
     for node, param, value in fixed:
         current = base.values[node].get(param)
         if isinstance(current, (tuple, list)) and not isinstance(value, (tuple, list)):
             value = tuple([float(value)] * len(current))
-        out.append((node, param, value))
+        out.append(Setting(node, param, value))
     return tuple(out)
 
 
-def trial_settings(tuning: Tuning, params: Dict[str, Any]) -> Tuple[Tuple[str, str, Any], ...]:
+def trial_settings(tuning: Tuning, params: Dict[str, Any]) -> Settings:
     """The (node, parameter, value) a trial's values stand for."""
     return tuple(s for d in tuning.space for s in _settings(d, params[d.name]))
 

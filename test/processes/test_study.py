@@ -3,8 +3,8 @@ scheduler and two workers started as separate processes), real SQLite files, the
 
 A small study runs, reports and exports a run that afc_ros.sim reproduces; an interrupted
 study and one whose worker is killed lose no finished run and finish when run again; the
-local and the external cluster give the same results run for run; bad study files are
-refused with a message naming the key.
+local and the external cluster give the same results run for run.  What a study file may say
+is tested without a cluster, in unit/test_study_files.py.
 """
 
 from __future__ import annotations
@@ -29,30 +29,10 @@ from afc_ros.study.spec import RunKey, load_study
 from afc_ros.study.store import read_rows
 
 from support import SCENARIOS
+from support.studies import small_study as _study
 
 PYTHON = sys.executable
 DASK = str(Path(sys.executable).parent / "dask")
-
-
-def _study(tmp: Path, name: str = "small", runs: int = 3, laws=("afc", "pd", "ct"), extra: str = "",
-           grid: bool = True) -> Path:
-    path = tmp / f"{name}.yaml"
-    text = f"""study:
-  scenario: {SCENARIOS / 'paper_b.yaml'}
-  laws: [{', '.join(laws)}]
-  duration: 4.0
-  seed: 7
-  runs: {runs}
-  set: {{plant_node.disturbance.noise.enabled: true}}
-  grid:
-    controller_node.afc.eta_f: [0.5, 100.0]
-  draws:
-    controller_node.model_mass_scale: {{uniform: [0.8, 1.2]}}
-    plant_node.disturbance.torque.amplitude: {{uniform: [0.5, 1.5], relative: scale}}
-    plant_node.disturbance.noise.seed: {{integers: [0, 1000]}}
-{extra}"""
-    path.write_text(text if grid else text.replace("  grid:\n    controller_node.afc.eta_f: [0.5, 100.0]\n", ""))
-    return path
 
 
 def _rows(out: Path) -> dict:
@@ -203,47 +183,6 @@ def test_the_local_and_an_external_cluster_give_the_same_results(tmp_path):
     assert len({r["worker"] for r in external.values()}) == 2  # both workers ran some
 
 
-def test_draws_do_not_depend_on_the_run_count(tmp_path):
-    study = load_study(_study(tmp_path, runs=5))
-    grown = load_study(_study(tmp_path, name="grown", runs=50))
-    assert study.fingerprint == grown.fingerprint  # the same runs: the count is not part of the plan
-    for d in range(5):
-        key = RunKey("pd", 1, d)
-        assert study.factor_values(key) == grown.factor_values(key)
-    amplitude = [study.changes(RunKey("afc", 0, d))["plant_node"]["disturbance.torque.amplitude"] for d in range(5)]
-    for a1, a2 in amplitude:  # relative: the base [5, 2.5] times one draw in [0.5, 1.5]
-        assert 2.5 <= a1 <= 7.5 and a1 == pytest.approx(2.0 * a2)
-
-
-@pytest.mark.parametrize("extra, message", [
-    ("  colour: blue\n", "unknown key"),
-    ("  map: [controller_node.afc.eta_f, nothing]\n", "map: one or two grid factors"),
-    ("  seed: 8\n", "given twice: seed"),
-    ("  laws: afc\n", "given twice"),
-])
-def test_bad_study_files_are_refused(tmp_path, extra, message):
-    with pytest.raises(StudyError, match=message):
-        load_study(_study(tmp_path, extra=extra))
-
-
-@pytest.mark.parametrize("factor, message", [
-    ("    controller_node.afc.eta_g: {uniform: [0.5, 5000.0]}\n", r"eta_g at 5000.*must be a double in \[0, 1000\]"),
-    ("    controller_node.afc.eta_f: {uniform: [1.0, 5.0]}\n", r"afc.eta_f is also given by .*grid"),
-    ("    controller_node.controller_type: {choice: [pd]}\n", "set by the study's laws"),
-    ("    plant_node.disturbance.torque.omega: {uniform: [1.0, 2.0], per_joint: true}\n", "per_joint is for"),
-    ("    plant_node.no_such: {uniform: [0.0, 1.0]}\n", "plant_node has no parameter 'no_such'"),
-    ("    plant_node.step_size: {gaussian: [0.0, 1.0]}\n", "exactly one of uniform"),
-])
-def test_a_bad_factor_is_refused_before_any_run(tmp_path, capsys, factor, message):
-    path = _study(tmp_path)
-    path.write_text(path.read_text() + factor)
-    with pytest.raises(StudyError, match=message):
-        load_study(path)
-    assert study_main([str(path), "--out", str(tmp_path / "out")]) == 2
-    assert "error:" in capsys.readouterr().err
-    assert not (tmp_path / "out").exists()
-
-
 def test_another_study_in_the_same_directory_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     assert study_main([str(_study(tmp_path, runs=1, laws=("ct",))), "--out", str(out)]) == 0
@@ -314,60 +253,6 @@ def test_a_tuning_scored_on_its_nominal_run_against_another_law(tmp_path, capsys
                      "--out", str(tmp_path / "ct")]) == 0
     afc, ct = (json.loads((tmp_path / k / "metrics.json").read_text())["rms_error_last_half"] for k in ("afc", "ct"))
     assert float(best[1]) == pytest.approx(max(a / c for a, c in zip(afc, ct)), rel=1e-6)
-
-
-def test_the_tuning_objective_judges_what_its_section_says():
-    """judge(): the plain value is the worst joint over every run; runs: nominal takes the
-    first run alone; relative_to divides by the reference run's joints; tracked counts the runs
-    that did not track as a constraint, diverged ones too."""
-    import math
-
-    from afc_ros.study.tune import Tuning, judge
-
-    def row(a, b, tracked=1, diverged=0):
-        return {"rms_error_last_half:j1": a, "rms_error_last_half:j2": b, "worst_rms_error_last_half": max(a, b),
-                "max_effort": 100.0, "tracked": tracked, "diverged": diverged}
-
-    rows = [row(1e-3, 4e-3), row(2e-3, 1e-3, tracked=0), row(5e-3, 1e-3)]
-    plain = Tuning(1, 0, True, (), 0.0, math.inf)
-    assert judge(rows, plain)["value"] == 5e-3 and judge(rows, plain)["constraint"] == (0.0, -1.0, -1.0)
-    nominal = Tuning(1, 0, True, (), 1e-4, 150.0, "nominal", "ct", True)
-    result = judge(rows, nominal, [row(2e-3, 2e-3)])
-    assert result["value"] == pytest.approx(2.0 + 1e-4 * 100.0)  # joint 2: 4e-3 over ct's 2e-3
-    assert result["worst_rms"] == 5e-3 and result["constraint"] == (0.0, -50.0, 1.0)
-    rows[2] = {**row(1e-3, 1e-3), "worst_rms_error_last_half": None, "diverged": 1, "tracked": 0}
-    assert judge(rows, nominal, [row(2e-3, 2e-3)])["constraint"] == (1.0, -50.0, 2.0)
-
-
-@pytest.mark.parametrize("section, message", [
-    ("  objective: {runs: some}\n", "objective.runs: all or nominal"),
-    ("  objective: {relative_to: afc}\n", "another law than afc"),
-    ("  objective: {relative_to: lqr}\n", "another law than afc"),
-    ("  nominal: false\n  objective: {runs: nominal}\n", "nominal needs tune.nominal: true"),
-    ("  constraints: {tracked: 1}\n", "constraints.tracked: true or false"),
-    ("  objective: {mean: true}\n", "objective takes torque_penalty, runs and relative_to"),
-])
-def test_a_bad_objective_is_refused(tmp_path, capsys, section, message):
-    from afc_ros.study.tune import main as tune_main
-
-    path = _study(tmp_path, laws=("afc",), grid=False,
-                  extra="tune:\n  space:\n    controller_node.afc.eta_f: {loguniform: [1.0, 50.0]}\n" + section)
-    assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2
-    assert message in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("space, grid, message", [
-    ("    controller_node.afc.eta_f: {loguniform: [1.0, 5000.0]}\n", False, "eta_f at 5000"),
-    ("    controller_node.afc.eta_f: {loguniform: [1.0, 50.0]}\n", True, "a tuning has no grid"),
-    ("    controller_node.model_mass_scale: {uniform: [0.9, 1.1]}\n", False, "also given by study.draws"),
-    ("    controller_node.afc.eta_f: 3\n", False, "one of uniform"),
-])
-def test_a_bad_tuning_section_is_refused(tmp_path, capsys, space, grid, message):
-    from afc_ros.study.tune import main as tune_main
-
-    path = _study(tmp_path, grid=grid, extra="tune:\n  space:\n" + space)
-    assert tune_main([str(path), "--out", str(tmp_path / "t")]) == 2
-    assert message in capsys.readouterr().err
 
 
 def test_the_tool_refuses_what_it_cannot_do_in_one_line(tmp_path, capsys):
