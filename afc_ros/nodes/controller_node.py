@@ -99,7 +99,7 @@ class ControllerNode(LifecycleNode):
         self.steady = steady_clock()  # wall-clock timers (diagnostics, polling)
         self.params = NodeParameters(self, ControllerConfig, params_files)
         self.joints = self.params.config.joint_names  # a tuple: the key of the joint-order lookup
-        self.lifecycle_state = "unconfigured"
+        self.commanding = False  # active: the one fact of the lifecycle state the loop reads, per tick
         self.configured: Optional[Configured] = None  # made by on_configure, dropped by on_cleanup
         self._rate_mark = (time.monotonic(), 0, None)
         self._off_reported = 0  # off-period count at the last periodic report
@@ -129,14 +129,13 @@ class ControllerNode(LifecycleNode):
                 self.get_logger().error(f"configure failed: {self._why_not_configured}")
             return FAILURE
         self.configured = Configured(self, c, law)
-        self.lifecycle_state = "inactive"
         self.get_logger().info(f"{c.controller_type} law, {c.mode} mode, {c.control_rate:g} Hz"
                                + ("" if c.autostart else "; configured, inactive until activated"))
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Commands from now on: the held state (if any) is answered at the next tick."""
-        self.lifecycle_state = "active"
+        self.commanding = True
         result = super().on_activate(state)  # enables the lifecycle publishers
         self.configured.tick_timer.reset()  # lockstep cancels it once running
         if not self.params.config.autostart:
@@ -147,38 +146,37 @@ class ControllerNode(LifecycleNode):
         """Zero torque once, then no command (the arm is not left with the last torque); the
         law keeps what it learned."""
         self._command_zero("deactivated (the law keeps what it learned)")
-        self.lifecycle_state = "inactive"
+        self.commanding = False
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Back to unconfigured: the law, what it learned, the loop and the topics go."""
         self._close()
-        self.lifecycle_state = "unconfigured"
         self.get_logger().info("cleaned up: unconfigured")
         return SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Zero torque once if active; the publishers stay until the node is destroyed, so that
         the command can still be delivered (run_node waits for it)."""
-        if self.lifecycle_state == "active":
+        if state.label == "active":  # the state it shuts down from
             self._command_zero("shutting down")
-        self.lifecycle_state = "finalized"
+        self.commanding = False
         return SUCCESS
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f"lifecycle error in state {state.label}: back to unconfigured")
         self._close()
-        self.lifecycle_state = "unconfigured"
+        self.commanding = False
         return SUCCESS
 
     def transition_refused(self, wanted: str, offered: Dict[int, str]) -> None:
         """A change_state request the current state does not offer (upstream.refuse_unoffered_transitions)."""
-        self.get_logger().error(f"transition {wanted!r} refused: from {self.lifecycle_state} only "
+        self.get_logger().error(f"transition {wanted!r} refused: from {upstream.lifecycle_state(self)} only "
                                 + ", ".join(offered.values()))
 
     def stop(self) -> None:
         """SIGINT/SIGTERM (run_node's on_stop): the shutdown transition, whatever the state."""
-        if self.lifecycle_state == "finalized":
+        if upstream.lifecycle_state(self) == "finalized":
             return
         try:
             self.trigger_shutdown()
@@ -239,7 +237,7 @@ class ControllerNode(LifecycleNode):
 
     def _on_reset_trip(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self.loop is None:
-            response.success, response.message = False, f"not configured ({self.lifecycle_state})"
+            response.success, response.message = False, f"not configured ({upstream.lifecycle_state(self)})"
         else:
             response.success, response.message = True, self.loop.reset_trip()
         return response
@@ -250,7 +248,7 @@ class ControllerNode(LifecycleNode):
         now, k = time.monotonic(), self.configured
         if k is None:
             return
-        if k.loop.hold and self.lifecycle_state == "active" and k.named.open():
+        if k.loop.hold and self.commanding and k.named.open():
             k.loop.hold = False
             self._send(k.loop.retry(now))
         if k.unsent is not None and k.gate.open():
@@ -259,7 +257,7 @@ class ControllerNode(LifecycleNode):
             if k.plant_matched and not k.loop.hold:
                 k.tick_timer.cancel()  # lockstep: nothing more to wait for (states do not time out)
             return
-        if self.lifecycle_state != "active":
+        if not self.commanding:
             return
         self._send(k.loop.on_tick(now))
 
@@ -343,11 +341,11 @@ class ControllerNode(LifecycleNode):
     def publish_diagnostics(self) -> None:
         """/diagnostics, about once a second (wall) and on demand: at once on a fault, and
         from the run tool at the end of a run, so that a bag holds the final counters."""
-        now, c = time.monotonic(), self.params.config
+        now, c, state = time.monotonic(), self.params.config, upstream.lifecycle_state(self)
         facts = {"controller": c.controller_type, "mode": c.mode, "numerics": c.implementation,
-                 "lifecycle state": self.lifecycle_state}
-        if self.loop is None or self.lifecycle_state != "active":
-            self.health.publish(OK, f"{self.lifecycle_state}: commanding nothing", {
+                 "lifecycle state": state}
+        if self.loop is None or not self.commanding:
+            self.health.publish(OK, f"{state}: commanding nothing", {
                 **facts, **(self.loop.values() if self.loop is not None else {})})
             return
         mark_wall, mark_updates, mark_t = self._rate_mark

@@ -15,6 +15,10 @@ an rclpy update that moves one breaks that test, not a node at a user's start.
   dies (ros2/rclpy#1209, fixed after Jazzy's release); this replaces the mixin's private,
   name-mangled handler, which its constructor binds to the service, and hands every valid
   request to it.  Remove with an rclpy that has the fix.
+* ``lifecycle_state``: a lifecycle node's current state, by label, for what the node reports
+  (diagnostics, a refused transition).  rclcpp has ``LifecycleNode::get_current_state()``;
+  rclpy 7.1 has the ``~/get_state`` service only, so this reads ``_state_machine.current_state``
+  (about 2 µs a call: the 1 kHz loop keeps its own "commanding" flag instead).
 * ``events_executor``: rclpy's EventsExecutor, about 6x faster than the
   SingleThreadedExecutor for this loop, is ``rclpy.experimental`` in Jazzy.
 """
@@ -43,6 +47,13 @@ def available_transitions(node: LifecycleNodeMixin) -> Dict[int, str]:
     """The transitions (id -> label) the lifecycle node's current state offers (rclpy:
     ``_state_machine.available_transitions``)."""
     return {t[0]: t[1] for t in node._state_machine.available_transitions}
+
+
+def lifecycle_state(node: LifecycleNodeMixin) -> str:
+    """The lifecycle node's current state, by label: unconfigured, inactive, active, finalized
+    or a transition state (configuring, ...) while a transition runs (rclpy:
+    ``_state_machine.current_state``)."""
+    return node._state_machine.current_state[1]
 
 
 def refuse_unoffered_transitions(cls: type) -> type:

@@ -51,6 +51,7 @@ def test_a_transition_the_state_does_not_offer_is_refused_and_a_valid_one_goes_t
     node = cls(context)
     try:
         assert sorted(upstream.available_transitions(node).values()) == ["configure", "shutdown"]
+        assert upstream.lifecycle_state(node) == "unconfigured"
         request = ChangeState.Request()
         request.transition.label = "activate"
         assert not node._LifecycleNodeMixin__on_change_state(request, ChangeState.Response()).success
@@ -58,6 +59,7 @@ def test_a_transition_the_state_does_not_offer_is_refused_and_a_valid_one_goes_t
         request.transition.label = "configure"
         assert node._LifecycleNodeMixin__on_change_state(request, ChangeState.Response()).success
         assert "activate" in upstream.available_transitions(node).values()  # now inactive
+        assert upstream.lifecycle_state(node) == "inactive", "rclpy changed _state_machine.current_state"
     finally:
         node.destroy_node()
     with pytest.raises(TypeError, match="needs a transition_refused"):
