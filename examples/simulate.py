@@ -21,4 +21,4 @@ print(f"{scenario.name}, {seconds:g} s; RMS error over the last half per joint [
 for law in ("afc", "pd", "ct"):
     r = run_offline(scenario, law, seconds)  # the scenario's controller parameters, this law
     rms = tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"]
-    print(f"  {law:4s}", "  ".join(f"{e:.2e}" for e in rms), "(diverged)" if r.diverged else "")
+    print(f"  {law:4s}", "  ".join(f"{e:.2e}" for e in rms) + ("  (diverged)" if r.diverged else ""))

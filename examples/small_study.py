@@ -17,13 +17,18 @@ from afc_ros.study.store import read_rows
 
 STUDIES = Path(__file__).resolve().parents[1] / "config" / "studies"
 
-study = load_study(sys.argv[1] if len(sys.argv) > 1 else STUDIES / "paper_b_robustness.yaml")
-runs = int(sys.argv[2]) if len(sys.argv) > 2 else 4
-out = Path(tempfile.mkdtemp()) / study.name
-if run_study(study, out, runs=runs, workers=2) != 0:
-    sys.exit("some runs failed: run again for them")
-_, rows = read_rows(out)
-for law in study.laws:
-    mine = [r for r in rows if r["law"] == law]
-    print(f"{law}: {sum(bool(r['tracked']) for r in mine)} of {len(mine)} runs tracked")
-print(f"report: {write_report(out)}")
+
+def main() -> None:
+    study = load_study(sys.argv[1] if len(sys.argv) > 1 else STUDIES / "paper_b_robustness.yaml")
+    out = Path(tempfile.mkdtemp()) / study.name
+    if run_study(study, out, runs=int(sys.argv[2]) if len(sys.argv) > 2 else 4, workers=2) != 0:
+        sys.exit("some runs failed: run again for them")
+    _, rows = read_rows(out)
+    for law in study.laws:
+        mine = [r for r in rows if r["law"] == law]
+        print(f"{law}: {sum(bool(r['tracked']) for r in mine)} of {len(mine)} runs tracked")
+    print(f"report: {write_report(out)}")
+
+
+if __name__ == "__main__":  # the cluster's worker processes import this file: they must not run it
+    main()

@@ -25,4 +25,4 @@ print(f"{urdf}: joints {', '.join(scenario.plant.joint_names)}")
 for law in ("afc", "pd", "ct"):
     r = run_offline(scenario, law, seconds)
     rms = tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"]
-    print(f"  {law:4s} worst joint's RMS error over the last half {max(rms):.2e} rad", "(diverged)" * r.diverged)
+    print(f"  {law:4s} worst joint's RMS error over the last half {max(rms):.2e} rad" + " (diverged)" * r.diverged)
