@@ -1,7 +1,7 @@
 # Real-time operation: the limits a loop paced by the wall clock needs, read over a scenario.
 #   ros2 run afc_ros plant_node --ros-args --params-file config/scenarios/paper_b.yaml --params-file config/realtime.yaml
 #   python -m afc_ros.run config/scenarios/paper_b.yaml --params-file config/realtime.yaml --out runs/rt
-# Why these values (doc/decisions.md, "Real time: the loop delay and the shipped limits"):
+# Why these values (doc/decisions/0014-shipped-real-time-limits.md):
 # unlimited, the paper's law at 1 kHz tolerates one control period of loop delay and diverges
 # at two; with 200 N m per joint it tracks through 10 ms of delay (max |e| 0.056 rad).  The
 # paper's scenario files keep their unlimited torque so that lockstep runs stay the paper's.

@@ -14,7 +14,7 @@ offline, at a node's start and for every runtime change alike.
 Why dataclasses rather than a YAML file as generate_parameter_library has: the declaration and
 the type a node reads are then the same object, with no generated code to keep in step, and
 the core's own dataclasses (ArmParams, AfcParams, the disturbances, the reference) are groups
-as they are, with their fields' rules here (doc/decisions.md, "One declaration per parameter").
+as they are, with their fields' rules here (doc/decisions/0036-one-declaration-per-parameter.md).
 
 No rclpy import: the offline tools and the unit tests run without ROS.
 """

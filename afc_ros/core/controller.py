@@ -95,7 +95,7 @@ def robust_delay(p: AfcParams, dt: float) -> float:
     min(τ_d, T): the hold of the command being computed (T/2 on average: a prediction cannot
     contain the command it computes) and as much again for the prediction's own error (the
     learned model, the previous command assumed over the horizon).  T/2 alone was measured to
-    chatter at 2 ms of latency behind encoder_1khz (doc/decisions.md)."""
+    chatter at 2 ms of latency behind encoder_1khz (doc/decisions/0071-prediction-c16.md)."""
     return min(p.loop_delay, dt) if p.predict else p.loop_delay
 
 
@@ -138,7 +138,7 @@ class AdaptiveFuzzyController:
         """``effort_limit``: per joint, |u_j| ≤ limit_j (0 = unlimited); ``torque_rate_limit``:
         per joint, |u_j,k − u_j,k−1| ≤ rate_j dt (N m/s, 0 = none: the robot's [I5], commanded
         within); while any joint is clamped or rate-limited the adaptation is frozen (no
-        wind-up; doc/decisions.md "Effort saturation")."""
+        wind-up; doc/decisions/0010-effort-saturation.md, 0067-torque-rate-limit.md)."""
         m = params.n_joints
         if basis.n_inputs != 2 * m:
             raise ValueError(f"the fuzzy basis needs {2 * m} inputs (the state), has {basis.n_inputs}")

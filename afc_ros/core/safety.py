@@ -1,7 +1,7 @@
 """Safety rules shared by the control laws, the plant and the controller node (not in the paper).
 
-* ``saturate``: the effort limit (doc/decisions.md, "Effort saturation");
-* ``trip_reason``: the divergence trip (doc/decisions.md, "Divergence trip").
+* ``saturate``: the effort limit (doc/decisions/0010-effort-saturation.md);
+* ``trip_reason``: the divergence trip (doc/decisions/0011-divergence-trip.md).
 """
 
 from __future__ import annotations

@@ -62,7 +62,7 @@ class ReferenceNode(Node):
         self.health = Health(self, Status.REFERENCE)
         self.create_timer(1.0 / c.publish_rate, self._publish)
         # rclpy 7.1's EventsExecutor can stop firing a sim-time timer: a wall-clock timer calls
-        # the same idempotent publish as a safety net (doc/decisions.md).
+        # the same idempotent publish as a safety net (doc/decisions/0024-reference-timer-safety-net.md).
         self.create_timer(CATCH_UP_S, self._publish, clock=self.steady)
         self.create_timer(1.0, self.publish_diagnostics, clock=self.steady)
         self._jump_handle = on_time_jump_back(self, self._on_time_jump_back)

@@ -339,7 +339,7 @@ class ControllerLoop:
             # Drop the horizons of the old future, keep the new time's (the reference node may
             # have heard the jump first: its new horizon starts at or after now_ns).  Old ones
             # start within a horizon of old_ns: the midpoint of the jump separates the two
-            # when the jump is over twice a horizon (doc/decisions.md, "Time jumps").
+            # when the jump is over twice a horizon (doc/decisions/0012-time-jumps-back.md).
             self.references.forget_after(now_ns + max(old_ns - now_ns, 0) // 2)
         self._notify("time_jump", WARN, f"time jumped back by {-delta_ns / 1e9:.3f} s: following the new time "
                                         "(learned parameters kept)")

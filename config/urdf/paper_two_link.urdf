@@ -8,7 +8,7 @@
   torque on it: the paper's arm has none.  Link 2's centre of mass sits at lce from joint 2 at
   the angle -de from the link's axis: [P2]'s a3 = me l1 lce cos(de) and a4 = me l1 lce sin(de)
   enter M12 as a3 cos(q2) + a4 sin(q2), which is the cross term of a mass at -de
-  (doc/decisions.md, "The paper's arm as a URDF").  Inertias are about each centre of mass;
+  (doc/decisions/0051-paper-arm-as-urdf.md).  Inertias are about each centre of mass;
   only izz acts in the plane.  The limits are wide: the paper's arm has none.  Each link is
   drawn as a box (its visual), which a viewer shows and the dynamics ignore.  This is
   TwoLinkArm().to_urdf(), what plant_node publishes on robot_description (test_urdf_plant).
