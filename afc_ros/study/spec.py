@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -212,8 +213,24 @@ class Study:
         return {f.name: f.draw(rng, base[f.node][f.param] if f.node else None) for f in self.draws}
 
 
-_SCENARIOS: Dict[str, Tuple[str, Scenario]] = {}  # path -> (its text, the scenario), per process
-_BASES: Dict[Tuple[str, str, Tuple], Dict[str, Dict[str, Any]]] = {}
+class _Recent(OrderedDict):
+    """A per-process cache of the last ``size`` entries: a worker runs one study's batches after
+    another (and a tuning's trials, each with its own fixed values), so a cache that kept every
+    entry would grow for as long as the worker lives."""
+
+    def __init__(self, size: int) -> None:
+        super().__init__()
+        self.size = size
+
+    def __setitem__(self, key: Any, value: Any) -> None:
+        super().__setitem__(key, value)
+        self.move_to_end(key)
+        while len(self) > self.size:
+            self.popitem(last=False)
+
+
+_SCENARIOS: Dict[str, Tuple[str, Scenario]] = _Recent(8)  # path -> (its text, the scenario), per process
+_BASES: Dict[Tuple[str, str, Tuple], Dict[str, Dict[str, Any]]] = _Recent(32)
 
 
 def base_scenario(study: "Study") -> Scenario:

@@ -174,3 +174,17 @@ def test_a_tuning_searches_a_choice_of_values_and_starts_from_one_of_them(tmp_pa
     path.write_text(path.read_text().replace("width: 0.5}", "width: 0.55}"))
     with pytest.raises(StudyError, match=r"start\[0\].controller_node.fuzzy.width: 0.55 is outside the space"):
         load_tuning(path, load_study(path))
+
+
+def test_a_worker_s_caches_stay_bounded_over_many_trials(tmp_path):
+    """Each tuning trial is the study with its own fixed values: a worker that ran thousands of
+    them keeps the last few bases, not all."""
+    from dataclasses import replace
+
+    from afc_ros.study import spec
+
+    study = load_study(_study(tmp_path, grid=False))
+    for i in range(100):
+        trial = replace(study, fixed=study.fixed + (("controller_node", "afc.eta_f", 1.0 + i),))
+        assert spec._base_values(trial)["controller_node"]["afc.eta_f"] == 1.0 + i
+    assert len(spec._BASES) <= spec._BASES.size < 100
