@@ -231,6 +231,7 @@ def _three_joint_rms(eta: float) -> np.ndarray:
     return np.sqrt(np.mean(np.square(errors[-2000:]), axis=0))
 
 
+@pytest.mark.slow
 def test_general_in_the_number_of_joints():
     """m = 3, 64 rules: the same code learns an unknown coupled plant (adaptation halves the error)."""
     learned, frozen = _three_joint_rms(0.5), _three_joint_rms(0.0)

@@ -153,6 +153,7 @@ def test_recover_keeps_every_complete_chunk_in_order(tmp_path, fraction):
     assert reader.BagReader(broken).custom_data == {"scenario": "unit"}  # kept through the crash
 
 
+@pytest.mark.slow
 def test_recover_command_line(tmp_path):
     bag = write_bag(tmp_path / "ok", 50)
     run = lambda *a: subprocess.run([sys.executable, "-m", "afc_ros.bag", *a], capture_output=True, text=True,

@@ -53,6 +53,7 @@ def test_every_registered_law_builds_in_both_implementations(paper):
     assert LAWS["afc"].numerics.cls("reference") is AdaptiveFuzzyController
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])
 def test_whole_run_equals_the_reference_at_every_tick(name):
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -165,6 +166,7 @@ def test_the_compiled_plant_reports_divergence(paper):
     assert all(math.isfinite(v) for v in plant.step(0.25, paper["a"].plant.x0, (1e3, 0.0)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5", "panda", "ur5+ur_direct_torque"])
 def test_the_per_joint_rule_base_equals_its_reference_over_a_whole_run(name):
     """afc with residual.* (core.residual and its kernel): each implementation drives its own

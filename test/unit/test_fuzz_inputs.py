@@ -53,6 +53,7 @@ def mutations(rng: random.Random, base: dict, n: int):
         yield doc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])
 def test_malformed_scenario_files_fail_fast_with_one_clear_message(tmp_path, name):
     base = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())

@@ -56,6 +56,7 @@ def test_robust_term_matters_under_disturbance(paper):
     assert sum(on["rms_error_last_half"]) < 0.7 * sum(off["rms_error_last_half"])
 
 
+@pytest.mark.slow
 def test_case_b_stays_bounded_over_100_s(paper_runs):
     r = paper_runs("b", "afc", 100.0)
     assert not r.diverged

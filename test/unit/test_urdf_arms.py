@@ -39,6 +39,7 @@ def runs():
     return get
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5", "panda", "so101"])
 def test_afc_beats_pd_and_ct_on_every_joint_after_the_payload(runs, name):
     results = runs(name)
@@ -48,6 +49,7 @@ def test_afc_beats_pd_and_ct_on_every_joint_after_the_payload(runs, name):
     assert np.all(rms["afc"] < 0.1), rms["afc"]  # and it tracks: mrad to cm on a 0.3 rad motion
 
 
+@pytest.mark.slow
 def test_every_law_tracks_the_planar_three_link_arm(runs):
     for law, result in runs("planar3").items():
         assert not result.diverged, (law, result.message)

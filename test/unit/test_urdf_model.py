@@ -44,6 +44,7 @@ def test_the_paper_urdf_has_the_closed_form_dynamics(urdf_arm):
                                    rtol=1e-11, atol=1e-11)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_the_urdf_arm_follows_a_whole_run_tick_for_tick(urdf_arm, paper, case):
     """The closed loop of case (a) or (b) (its torque disturbance included) run with the

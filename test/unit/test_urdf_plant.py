@@ -58,6 +58,7 @@ def test_the_two_link_arm_describes_itself_as_a_urdf_with_its_own_dynamics():
                                        rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_the_paper_urdf_plant_from_its_parameters_follows_the_closed_form_run(paper):
     """The plant built from urdf_file (package://, the shipped URDF) with case (b)'s torque
     disturbance, fed the applied torques of a whole closed-form closed-loop run: the same

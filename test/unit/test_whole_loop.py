@@ -51,6 +51,7 @@ def _assert_same(runs, what):
     return slow_law, fast_law
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_a", "paper_b", "paper_b_harsh"])
 @pytest.mark.parametrize("kind", ["afc", "pd", "ct"])
 def test_a_whole_run_equals_the_reference(name, kind):
@@ -129,6 +130,7 @@ EVERYTHING = {"interface.enabled": True, "interface.position_resolution": 1e-5, 
               "interface.friction_compensation": 0.8, "interface.seed": 9}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, profile", [("paper_b", "encoder_1khz"), ("paper_b", "encoder_500hz"),
                                            ("paper_b_tuned", "encoder_1khz"), ("paper_b_harsh", "everything"),
                                            ("paper_b_harsh", "filtered")])
