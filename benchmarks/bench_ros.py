@@ -65,7 +65,7 @@ import signal, threading, rclpy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
 from afc_ros.nodes import qos
-from afc_ros.nodes.common import events_executor
+from afc_ros.nodes.upstream import events_executor
 
 rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
 stop = threading.Event()

@@ -39,9 +39,11 @@ from ..protocol.outgoing import CommandOut, LabelledArrayOut
 from ..protocol.status import ERROR, OK, Status
 from ..system.scheduling import Scheduling
 from .any_publisher import AnyPublisherSubscription
-from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
-                     loop_scheduling, on_time_jump_back, publisher_endpoints, publisher_names, run_node,
-                     steady_clock)
+from .backpressure import AckWindow, loop_ack_every
+from .clocks import on_time_jump_back, steady_clock
+from .graph import MatchGate, NamedSubscriber, publisher_endpoints, publisher_names
+from .health import Health, LoopLog, log_numerics
+from .process import loop_scheduling, run_node
 from .ros_params import NodeParameters
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE

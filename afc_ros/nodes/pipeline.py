@@ -29,9 +29,9 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..errors import BagError
 from ..results.analysis import Analysis, BagRun, RunFacts
 from ..system import dds, scheduling
-from .common import release_heap, settle_heap
 from .controller_node import ControllerNode
 from .plant_node import PlantNode
+from .process import release_heap, settle_heap
 from .recorder_node import RecorderNode
 from .reference_node import ReferenceNode
 

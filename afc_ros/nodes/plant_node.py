@@ -32,8 +32,11 @@ from ..protocol.plant import PlantLoop, State
 from ..protocol.source import SingleSource
 from ..protocol.status import ERROR, Status
 from ..system.scheduling import Scheduling
-from .common import (AckWindow, Health, LoopLog, MatchGate, NamedSubscriber, log_numerics, loop_ack_every,
-                     loop_scheduling, publisher_endpoints, publisher_names, run_node, steady_clock)
+from .backpressure import AckWindow, loop_ack_every
+from .clocks import steady_clock
+from .graph import MatchGate, NamedSubscriber, publisher_endpoints, publisher_names
+from .health import Health, LoopLog, log_numerics
+from .process import loop_scheduling, run_node
 from .ros_params import NodeParameters
 from .upstream import events_executor
 

@@ -4,7 +4,7 @@
   loop and the recorder must not lose one; volatile, so ``ros2 topic echo`` and
   robot_state_publisher (best effort) connect; a writer history of ``PER_TICK_HISTORY`` (1 s
   at 1 kHz): a sample a reader missed (its receive thread preempted) can be re-sent for that
-  long, and the lockstep back-pressure (common.AckWindow, every ``ACK_EVERY`` ticks) never
+  long, and the lockstep back-pressure (backpressure.AckWindow, every ``ACK_EVERY`` ticks) never
   lets the history overwrite an unacknowledged one.
 * ``COMMAND``: the ros2_control forward-command-controller profile (reliable, volatile), so a
   real JointGroupEffortController interoperates; the writer keeps ``PER_TICK_HISTORY`` as the
@@ -24,6 +24,7 @@
 
 from __future__ import annotations
 
+import importlib
 import math
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -104,3 +105,10 @@ PUBLISHED = {
     DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DIAGNOSTICS),
     ROBOT_DESCRIPTION_TOPIC: ("std_msgs/msg/String", ROBOT_DESCRIPTION),
 }
+
+
+def message_class(type_name: str) -> type:
+    """``sensor_msgs/msg/JointState`` -> the generated Python class (what a bag's topic names:
+    the recorder subscribes, the replay publishes by it)."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)

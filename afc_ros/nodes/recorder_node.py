@@ -40,7 +40,10 @@ from ..bag.writer import BagWriter, TopicInfo, qos_profile
 from ..configuration.schema import RecorderConfig
 from ..errors import ParameterError
 from ..protocol.status import ERROR, OK, Status, topic_counter
-from .common import Health, message_class, run_node, steady_clock
+from .clocks import steady_clock
+from .health import Health
+from .process import run_node
+from .qos import message_class
 from .ros_params import NodeParameters
 
 DISCOVERY_PERIOD_S = 0.1

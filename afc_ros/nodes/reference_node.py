@@ -27,7 +27,11 @@ from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..protocol.outgoing import sampled_to_trajectory
 from ..protocol.reference import ReferenceLoop
 from ..protocol.status import OK, WARN, Status
-from .common import AckWindow, Health, NamedSubscriber, on_time_jump_back, run_node, steady_clock
+from .backpressure import AckWindow
+from .clocks import on_time_jump_back, steady_clock
+from .graph import NamedSubscriber
+from .health import Health
+from .process import run_node
 from .ros_params import NodeParameters
 
 REFERENCE_MAX_WAIT_S = 10.0  # wall seconds a recorded reference waits for acknowledgements at most

@@ -33,7 +33,10 @@ from ..configuration.schema import ReplayConfig
 from ..errors import ParameterError
 from ..protocol.outgoing import ns_to_stamp
 from ..protocol.status import OK, Status
-from .common import Health, message_class, run_node, steady_clock
+from .clocks import steady_clock
+from .health import Health
+from .process import run_node
+from .qos import message_class
 from .ros_params import NodeParameters
 
 MATCH_TIMEOUT_S = 30.0

@@ -67,7 +67,7 @@ def quiet(kind: str, level: int, text: str) -> None:
 @dataclass
 class BackPressure:
     """How often and how long a node waited for every subscriber to acknowledge what it sent
-    (the lockstep back-pressure, nodes.common.AckWindow)."""
+    (the lockstep back-pressure, nodes.backpressure.AckWindow)."""
 
     holds: int = counter("back-pressure holds")
     held_s: float = field(default=0.0, metadata={"label": "back-pressure held [s]"})

@@ -4,7 +4,7 @@ rmw_fastrtps (Jazzy's default RMW) reads Fast DDS XML profiles from the file nam
 ``FASTRTPS_DEFAULT_PROFILES_FILE``; the package ships one (``fastdds_profiles.xml``, next to
 this module) that shortens the reliability protocol's heartbeat from 3 s to 10 ms, so that a
 sample dropped between processes is repaired before the writer's history overwrites it, and
-``wait_for_all_acked`` (the lockstep back-pressure, common.AckWindow) answers in about 10 ms;
+``wait_for_all_acked`` (the lockstep back-pressure, backpressure.AckWindow) answers in about 10 ms;
 and that sends the participants' data over UDP rather than shared memory, because a process
 that restarts after a SIGKILL takes over the dead one's shared-memory port, and Fast DDS 2.14
 can leave it listening on a segment another process's writer no longer writes to: a restarted

@@ -1,4 +1,4 @@
-"""nodes.common.MatchGate, the rule that holds a volatile sample back until its subscribers can
+"""nodes.graph.MatchGate, the rule that holds a volatile sample back until its subscribers can
 receive it (the controller's first command: lost, it stalls a lockstep loop for good), with
 real rclpy and DDS in one process: "every subscriber the graph knows is matched" is not enough
 while the one that matters is not known yet; a required subscriber that never comes opens the
@@ -14,7 +14,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from afc_ros.nodes import qos
-from afc_ros.nodes.common import MatchGate
+from afc_ros.nodes.graph import MatchGate
 from afc_ros.nodes.upstream import events_executor
 
 from support import PROGRESS_TIMEOUT
