@@ -7,7 +7,7 @@ reference sample for every state, nothing lost.
 * five short starts in a row on one domain (start-up and shutdown, each time);
 * a user's length of run beside a busy core (a process spinning on CPU 0): 60 s of simulated
   time in lockstep (the recorder holds the loop back, never loses), and 60 s in real time
-  with config/realtime.yaml, with the real-time priority it sets and without it.
+  with config/realtime.yaml and the real-time priority it sets; 20 s without it.
 """
 
 from __future__ import annotations
@@ -37,7 +37,8 @@ STORE = get_typestore(Stores.ROS2_JAZZY)
 RECORD = str(CONFIG / "record.yaml")
 REALTIME = str(CONFIG / "realtime.yaml")
 SIM_S = 1.0  # simulated seconds per short start
-LONG_S = 60.0  # simulated seconds of a user's run
+LONG_S = 60.0  # simulated seconds of a user's run: one such recipe per mode
+VARIANT_S = 20.0  # a variant of a recipe (another priority): as long as what it shows needs
 MS = 1_000_000
 HELD = label(PlantCounters, "held")  # the plant's /diagnostics key of held commands
 
@@ -232,16 +233,16 @@ def test_a_frozen_recorder_holds_the_lockstep_loop_and_loses_nothing(domain, pro
     assert held >= 2.0, {n: diagnostics[n] for n in loop}
 
 
-@pytest.mark.parametrize("priority", [50, 0], ids=["priority", "no_priority"])
-def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, processes, tmp_path, busy_core, capsys,
-                                                                    priority):
+@pytest.mark.parametrize("priority, sim_s", [(50, LONG_S), (0, VARIANT_S)], ids=["priority", "no_priority"])
+def test_real_time_beside_a_busy_core_loses_nothing(domain, processes, tmp_path, busy_core, capsys, priority, sim_s):
     """config/realtime.yaml (thread_priority 50 for the loop, 45 for its reference, 40 for the
-    recorder), and the same with the loop and its reference at normal scheduling: the bag is
-    complete either way; with the priority the arm tracks.  (The recorder keeps its 40 in both:
-    what is compared is the loop.)"""
-    bag = tmp_path / f"realtime_60_{priority}"
+    recorder) for a user's 60 s, and the same with the loop and its reference at normal
+    scheduling for 20 s (a variant: what it shows, a starved loop and a complete bag, shows in
+    20 s): the bag is complete either way; with the priority the arm tracks.  (The recorder
+    keeps its 40 in both: what is compared is the loop.)"""
+    bag = tmp_path / f"realtime_{sim_s:g}_{priority}"
     off = [] if priority else ["-p", "thread_priority:=0"]  # after the files: over them
-    one_start(domain, processes, bag, sim_s=LONG_S, files=[REALTIME], loop_args=off,
+    one_start(domain, processes, bag, sim_s=sim_s, files=[REALTIME], loop_args=off,
               recorder_args=["--params-file", REALTIME])
     granted = []
     for name in ("plant_node", "controller_node", "reference_node"):
@@ -254,7 +255,7 @@ def test_sixty_seconds_of_real_time_beside_a_busy_core_lose_nothing(domain, proc
     realtime = bool(priority) and all(granted)
     # with priority nearly every state is answered; without it, beside a busy core, what the
     # loop keeps is reported (the bag is complete either way)
-    n = assert_complete(bag, LONG_S, lockstep=False, answered=0.9 if realtime else 0.0)
+    n = assert_complete(bag, sim_s, lockstep=False, answered=0.9 if realtime else 0.0)
     answers = len(read_back(bag)[1]) - 1
     analysis = BagRun(bag).analysis()
     e = np.abs(analysis.result.qd - analysis.result.q)[analysis.result.t >= 2.0]

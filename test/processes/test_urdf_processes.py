@@ -1,6 +1,7 @@
 """A URDF arm through the colcon-built executables, as ``ros2 run`` starts them: the UR5
-scenario's three processes in lockstep for the whole 20 s equal the offline run, and the
-plant's robot_description reaches a late subscriber (latched, as robot_state_publisher's)."""
+scenario's three processes in lockstep for 10 s equal the offline run (the 60 s recipe across
+processes is processes/test_recorded_processes.py's), and the plant's robot_description reaches
+a late subscriber (latched, as robot_state_publisher's)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from afc_ros.system.share import resolve
 
 from support import PROGRESS_TIMEOUT, SCENARIOS, RosProbe
 
+SIM_S = 10.0  # simulated seconds
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
@@ -64,7 +66,7 @@ def test_the_ur5_through_three_processes_equals_offline(domain, processes):
         processes.start(domain, "controller_node", "-p", "use_sim_time:=true", scenario="ur5")
         processes.start(domain, "reference_node", "-p", "use_sim_time:=true", scenario="ur5")
         progress = Progress(lambda: len(watcher.states))  # a slow machine takes longer: only a stall fails
-        watcher.wait(lambda: max(watcher.states, default=-1) >= 20_000_000_000 or progress.stalled(),
+        watcher.wait(lambda: max(watcher.states, default=-1) >= SIM_S * 1_000_000_000 or progress.stalled(),
                      "the loop", timeout=3600.0)
         assert not progress.stalled(), (f"no new state for {PROGRESS_TIMEOUT:g} s at {len(watcher.states)} "
                                         "states\n" + processes.output("plant_node")
@@ -76,8 +78,9 @@ def test_the_ur5_through_three_processes_equals_offline(domain, processes):
         watcher.close()
     assert processes.stop() == {"plant_node": 0, "controller_node": 0, "reference_node": 0}
     assert late[0].data == resolve(scenario.plant.robot.urdf_file).read_text()
-    ticks = sorted(watcher.states)[:20001]
-    assert np.array_equal(np.array(ticks) // 1_000_000, np.arange(20001))  # every state, none skipped
-    offline = run_offline(scenario, "afc", 20.0)
-    x = np.array([watcher.states[t] for t in ticks[:20000]])
-    assert np.abs(x - offline.x[:20000]).max() <= 1e-9
+    n = int(SIM_S * 1000)
+    ticks = sorted(watcher.states)[:n + 1]
+    assert np.array_equal(np.array(ticks) // 1_000_000, np.arange(n + 1))  # every state, none skipped
+    offline = run_offline(scenario, "afc", SIM_S)
+    x = np.array([watcher.states[t] for t in ticks[:n]])
+    assert np.abs(x - offline.x[:n]).max() <= 1e-9

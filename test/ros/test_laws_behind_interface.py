@@ -124,13 +124,14 @@ def test_the_tuned_gains_beat_computed_torque_at_1khz_only_with_the_thin_layer()
 
 
 def test_through_ros_in_lockstep_the_interfaced_run_equals_offline(tmp_path):
-    """The nodes behind encoder_1khz for 20 s: the bag's truth (~/ground_truth) and commands are
-    the offline run's sample for sample, /joint_states is what the robot measured."""
+    """The nodes behind encoder_1khz for 10 s (the interface's effects all show in the first
+    second; 20 s lockstep runs: ros/test_pipeline.py): the bag's truth (~/ground_truth) and
+    commands are the offline run's sample for sample, /joint_states is what the robot measured."""
     scenario = on("encoder_1khz")
-    offline = run_offline(scenario, "afc", 20.0)
-    ros = run_pipeline(scenario, 20.0, tmp_path / "bag").result
+    offline = run_offline(scenario, "afc", 10.0)
+    ros = run_pipeline(scenario, 10.0, tmp_path / "bag").result
     assert not ros.diverged, ros.message
-    assert len(ros.t) == len(offline.t) == 20000
+    assert len(ros.t) == len(offline.t) == 10000
     assert np.abs(ros.x - offline.x).max() <= 1e-9
     assert np.abs(ros.u - offline.u).max() <= 1e-9
     assert ros.seen is not None and np.abs(ros.seen - offline.seen).max() <= 1e-9

@@ -22,8 +22,9 @@ def run(scenario, duration, bag, **kwargs):
 
 @pytest.fixture(scope="module")
 def case_b_lockstep(paper, tmp_path_factory):
-    """Two 20 s lockstep runs of case (b) through ROS, computed once for the module."""
-    return [run(paper["b"], 20.0, tmp_path_factory.mktemp("b") / f"run{i}") for i in range(2)]
+    """A user's 20 s lockstep run of case (b) through ROS, and a 5 s one for determinism (its
+    samples must be the first 5 s of the other's), computed once for the module."""
+    return [run(paper["b"], seconds, tmp_path_factory.mktemp("b") / f"run{i}") for i, seconds in enumerate((20.0, 5.0))]
 
 
 def test_lockstep_reproduces_the_offline_simulation(case_b_lockstep, paper_runs):
@@ -41,8 +42,9 @@ def test_lockstep_reproduces_the_offline_simulation(case_b_lockstep, paper_runs)
 
 def test_lockstep_is_deterministic(case_b_lockstep):
     a, b = case_b_lockstep
-    np.testing.assert_array_equal(a.x, b.x)
-    np.testing.assert_array_equal(a.u, b.u)
+    assert len(b.t) == 5000
+    np.testing.assert_array_equal(a.x[:5000], b.x)
+    np.testing.assert_array_equal(a.u[:5000], b.u)
 
 
 def test_lockstep_tracks(case_b_lockstep):

@@ -38,9 +38,11 @@ def test_the_tuned_afc_beats_exact_computed_torque_on_both_joints(offline):
 
 
 def test_the_tuned_scenario_through_ros_in_lockstep_equals_offline(offline, tmp_path):
-    ros = run_pipeline(load_scenario(SCENARIOS / "paper_b_tuned.yaml"), 20.0, tmp_path / "bag").result
+    """The nodes read the tuned file as the offline loop does: 5 s through ROS are the first 5 s
+    of the offline run (20 s lockstep runs of other files: ros/test_pipeline.py)."""
+    ros = run_pipeline(load_scenario(SCENARIOS / "paper_b_tuned.yaml"), 5.0, tmp_path / "bag").result
     reference = offline["tuned"]
     assert not ros.diverged, ros.message
-    np.testing.assert_array_equal(ros.t, reference.t)
-    assert np.abs(ros.x - reference.x).max() <= 1e-9
-    assert np.abs(ros.u - reference.u).max() <= 1e-9
+    np.testing.assert_array_equal(ros.t, reference.t[:5000])
+    assert np.abs(ros.x - reference.x[:5000]).max() <= 1e-9
+    assert np.abs(ros.u - reference.u[:5000]).max() <= 1e-9

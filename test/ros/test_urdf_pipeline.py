@@ -15,14 +15,15 @@ from afc_ros.nodes.pipeline import run_pipeline
 from support import CONFIG, SCENARIOS
 
 
-@pytest.mark.parametrize("controller", ["afc", "ct"])
-def test_planar3_in_lockstep_through_ros_equals_offline(controller, tmp_path):
-    """The whole 20 s of a user's run: states, commands and the law's internals."""
+@pytest.mark.parametrize("controller, seconds", [("afc", 20.0), ("ct", 5.0)])
+def test_planar3_in_lockstep_through_ros_equals_offline(controller, seconds, tmp_path):
+    """afc (its 729 rules) for the whole 20 s of a user's run, ct (the URDF model through the
+    nodes) for 5: states, commands and the law's internals."""
     scenario = load_scenario(SCENARIOS / "planar3.yaml")
-    ros = run_pipeline(scenario, 20.0, tmp_path / "bag", controller=controller).result
-    offline = run_offline(scenario, controller, 20.0)
+    ros = run_pipeline(scenario, seconds, tmp_path / "bag", controller=controller).result
+    offline = run_offline(scenario, controller, seconds)
     assert not ros.diverged and not offline.diverged, ros.message
-    assert ros.q.shape == (20000, 3)
+    assert ros.q.shape == (int(seconds * 1000), 3)
     np.testing.assert_array_equal(ros.t, offline.t)
     assert np.abs(ros.x - offline.x).max() <= 1e-9  # in practice 0.0
     assert np.abs(ros.u - offline.u).max() <= 1e-9
