@@ -7,7 +7,8 @@ targets (met or not); this script only runs them one after the other, shows thei
 it comes, and writes it down unchanged.  Compare ratios of one run, not absolute times across
 machines: machines of one kind differ several times in speed.
 
-Usage: python benchmarks/speed_report.py --out RUN_DIR [--page doc/speed.md] [--quick] [NAME ...]
+Usage: python benchmarks/speed_report.py --out RUN_DIR [--page doc/speed.md] [--quick]
+       [--args NAME="ARGS"] [NAME ...]
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import argparse
 import datetime
 import os
 import platform
+import shlex
 import subprocess
 import sys
 import time
@@ -90,15 +92,23 @@ def main(argv: Sequence[str] = ()) -> int:
     p.add_argument("--out", type=Path, required=True, help="run directory: one log per benchmark")
     p.add_argument("--page", type=Path, default=REPO / "doc" / "speed.md", help="the page to write")
     p.add_argument("--quick", action="store_true", help="short variants of the long benchmarks (minutes, not an hour)")
+    p.add_argument("--args", action="append", default=[], metavar='NAME="ARGS"',
+                   help="other arguments for one benchmark, e.g. bench_ros=\"--starts 3\" (the page shows them)")
     p.add_argument("names", nargs="*", help="only these benchmarks (default: all)")
     args = p.parse_args(argv or None)
     chosen = [b for b in BENCHES if not args.names or b[0] in args.names]
+    given = {}
+    for item in args.args:
+        name, _, rest = item.partition("=")
+        if name not in {b[0] for b in BENCHES}:
+            p.error(f"--args {item!r}: no benchmark {name!r}")
+        given[name] = tuple(shlex.split(rest))
     args.out.mkdir(parents=True, exist_ok=True)
     started = datetime.datetime.now(datetime.timezone.utc)
     load_before = os.getloadavg()
     sections, failed = [], []
     for name, full, quick in chosen:
-        bench_args = quick if args.quick else full
+        bench_args = given.get(name, quick if args.quick else full)
         code, seconds, output = run_one(name, bench_args, args.out / f"{name}.txt")
         if code:
             failed.append(name)
