@@ -22,7 +22,7 @@ from afc_ros.core.urdf import GRAVITY, UrdfArm
 from afc_ros.errors import UrdfError
 
 from support import CONFIG
-from support.urdfs import inertial_only, robots
+from support.urdfs import assert_same_dynamics, inertial_only, robots
 
 PAPER_URDF = CONFIG / "urdf" / "paper_two_link.urdf"
 
@@ -36,12 +36,7 @@ def test_the_paper_urdf_has_the_closed_form_dynamics(urdf_arm):
     """[P3]-[P5]: the same M(q) and q'' at random states (gravity acts along −z, off the plane)."""
     arm = TwoLinkArm(ArmParams())
     assert urdf_arm.joint_names == ("joint1", "joint2") and urdf_arm.n_joints == 2
-    rng = np.random.default_rng(7)
-    for _ in range(500):
-        q, dq, tau = rng.uniform(-3.0, 3.0, 2), rng.uniform(-5.0, 5.0, 2), rng.uniform(-50.0, 50.0, 2)
-        np.testing.assert_allclose(urdf_arm.mass_matrix(q), arm.mass_matrix(q), rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(urdf_arm.forward_dynamics(q, dq, tau), arm.forward_dynamics(q, dq, tau),
-                                   rtol=1e-11, atol=1e-11)
+    assert_same_dynamics(urdf_arm, arm, np.random.default_rng(7), 500, rtol=1e-11)
 
 
 @pytest.mark.slow

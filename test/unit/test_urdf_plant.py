@@ -18,7 +18,7 @@ from afc_ros.core.urdf import UrdfArm
 from afc_ros.errors import ParameterError
 
 from support import CONFIG
-from support.urdfs import inertial_only, robots
+from support.urdfs import assert_same_dynamics, inertial_only, robots
 
 PAPER = "package://afc_ros/config/urdf/paper_two_link.urdf"
 UR5 = "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
@@ -51,11 +51,7 @@ def test_the_two_link_arm_describes_itself_as_a_urdf_with_its_own_dynamics():
     for _ in range(5):
         params = ArmParams(*rng.uniform(0.2, 3.0, 7), de=float(rng.uniform(-1.0, 1.0)))
         closed, urdf = TwoLinkArm(params), UrdfArm(TwoLinkArm(params).to_urdf())
-        for _ in range(50):
-            q, dq, tau = rng.uniform(-3.0, 3.0, 2), rng.uniform(-5.0, 5.0, 2), rng.uniform(-50.0, 50.0, 2)
-            np.testing.assert_allclose(urdf.mass_matrix(q), closed.mass_matrix(q), rtol=1e-12, atol=1e-12)
-            np.testing.assert_allclose(urdf.forward_dynamics(q, dq, tau), closed.forward_dynamics(q, dq, tau),
-                                       rtol=1e-10, atol=1e-10)
+        assert_same_dynamics(urdf, closed, rng, 50, rtol=1e-10)
 
 
 @pytest.mark.slow
