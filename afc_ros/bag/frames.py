@@ -27,6 +27,7 @@ import pinocchio as pin
 from mcap.writer import CompressionType, IndexType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 
+from ..core.urdf import joint_coordinates
 from . import msgdef
 from ..errors import BagError
 from .reader import FRAMES_FILE, BagReader, pick_states, pick_topic
@@ -61,8 +62,8 @@ class Kinematics:
         for name, value in {**self.held, **positions}.items():
             if self.model.existJointName(name):
                 j = self.model.joints[self.model.getJointId(name)]
-                if j.nq == 1:
-                    q[j.idx_q] = value
+                if j.nv == 1:  # a revolute, prismatic or continuous joint, [P7]
+                    q[j.idx_q:j.idx_q + j.nq] = joint_coordinates(j.nq, value)
         return q
 
     def transforms(self, positions: Mapping[str, float], fixed: bool) -> List[Tuple[Joint, pin.SE3]]:

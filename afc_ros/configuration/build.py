@@ -11,7 +11,7 @@ from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
 from ..core.laws import LAWS, LAW_NAMES, PLANT
-from ..core.plant import Plant
+from ..core.plant import Plant, stable_substeps
 from ..core.simulate import SimResult, simulate
 from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, read_urdf
@@ -64,17 +64,25 @@ def effort_limits(given: Sequence[float], m: int, urdf: Optional[Sequence[float]
 
 def build_plant(c: PlantConfig) -> Plant:
     """The plant of [P1] with the disturbances the configuration enables (in the compiled
-    kernel's order: torque, friction, noise), then a URDF's own joint friction (its
-    ``<dynamics damping friction>``, which Pinocchio's ABA leaves out).  The two-link arm runs
-    on the chosen implementation; a URDF arm on Pinocchio (compiled C++) either way."""
+    kernel's order: torque, friction, noise).  The two-link arm runs on the chosen
+    implementation, its friction one of the disturbances, explicit in RK4 (its time constants
+    are checked against the sub-step: ``check_explicit_friction``).  A URDF arm runs on
+    Pinocchio (compiled C++) either way, its joints' friction (the configured one and the URDF's
+    ``<dynamics damping friction>``, which Pinocchio's ABA leaves out) integrated implicitly by
+    the arm, [P6], since a URDF's light links make it stiff."""
     arm = build_arm(c.robot, c.arm, c.joint_names, c.NODE)
-    parts: list[Any] = [d for d in (c.torque, c.friction) if d is not None]
-    if c.noise is not None:
-        parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
+    frictions: list[Friction] = [c.friction] if c.friction is not None else []
     if isinstance(arm, UrdfArm):
         viscous, coulomb = arm.joint_friction
         if any(viscous) or any(coulomb):
-            parts.append(Friction(viscous, coulomb))
+            frictions.append(Friction(viscous, coulomb))
+        arm = arm.with_friction(frictions)
+        parts: list[Any] = [d for d in (c.torque,) if d is not None]
+    else:
+        check_explicit_friction(arm, c.friction, c)
+        parts = [d for d in (c.torque, c.friction) if d is not None]
+    if c.noise is not None:
+        parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
     limit = effort_limits(c.effort_limit, arm.n_joints, arm.effort_limit if isinstance(arm, UrdfArm) else None)
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
     cls = PLANT.cls(c.implementation) if isinstance(arm, TwoLinkArm) else Plant
@@ -82,22 +90,34 @@ def build_plant(c: PlantConfig) -> Plant:
         plant = cls(arm, c.step_size, c.substeps, disturbance, c.payload, limit)
     except UrdfError as exc:  # the payload's frame
         raise ParameterError(f"{c.NODE}.disturbance.payload.frame: {exc}") from None
-    return plant if c.interface is None else behind_interface(c, plant, parts)
+    return plant if c.interface is None else behind_interface(c, plant, frictions)
 
 
-def behind_interface(c: PlantConfig, plant: Plant, disturbances: Sequence[Any]) -> RobotInterface:
+def behind_interface(c: PlantConfig, plant: Plant, frictions: Sequence[Friction]) -> RobotInterface:
     """``plant`` behind the robot interface c.interface describes; the robot's compensation
     model [I7] is the arm with its masses and inertias times compensation_mass_scale (no
     payload), and the friction it compensates a share of is the plant's own friction models."""
     p = c.interface
     s = p.compensation_mass_scale
     model = plant.nominal_arm if s == 1.0 else _scaled(plant.nominal_arm, s)
-    frictions = tuple(d for d in disturbances if isinstance(d, Friction))
-    friction = frictions[0] if len(frictions) == 1 else (SumOfDisturbances(frictions) if frictions else None)
+    friction = frictions[0] if len(frictions) == 1 else (SumOfDisturbances(tuple(frictions)) if frictions else None)
     try:
         return RobotInterface(plant, p, model, friction)
     except ValueError as exc:  # the per-joint sizes
         raise ParameterError(f"{c.NODE}.interface.{exc}") from None
+
+
+def check_explicit_friction(arm: TwoLinkArm, friction: Optional[Friction], c: PlantConfig) -> None:
+    """Refuse sub-steps that RK4 cannot take with ``friction`` explicit, naming the count that
+    it can (core.plant.stable_substeps)."""
+    if friction is None:
+        return
+    need, tau = stable_substeps(arm, friction, c.step_size)
+    if c.substeps < need:
+        raise ParameterError(
+            f"{c.NODE}.substeps: {c.substeps} RK4 sub-steps per {c.step_size * 1e3:g} ms are unstable with this "
+            f"friction (time constant {tau * 1e3:.3g} ms: its slope at rest, viscous + coulomb / smoothing, over "
+            f"the arm's inertia); take substeps ≥ {need}, or a larger disturbance.friction.smoothing")
 
 
 def _scaled(arm: Arm, s: float) -> Arm:

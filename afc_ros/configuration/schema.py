@@ -436,7 +436,7 @@ class ControllerConfig:
                                     "> 0) [rad or m]", low=-100.0, high=100.0, per_joint=1),
             "position_span": rule("s_i: position memberships span c_i ± s_i (fuzzy.centers on the normalised "
                                   "(q_i − c_i) / s_i); 0 = half the URDF's position range, centred on its middle "
-                                  "[rad or m]", low=0.0, high=100.0, per_joint=1),
+                                  "(a continuous joint: ±π about 0) [rad or m]", low=0.0, high=100.0, per_joint=1),
             "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]",
                                   low=0.0, high=1e3, per_joint=1)})
     gravity_compensation: bool = param(

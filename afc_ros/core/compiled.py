@@ -382,6 +382,7 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
                          torque_rate_limit)
         m = self.n_joints
         self._pin, self._model, self._data = pin, model.model, model.data
+        self._configuration = model.configuration  # [P7] a continuous joint's (cos, sin)
         self._inp = np.empty(5 * m)
         self._out = np.zeros(residual_kernel.out_size(m))  # [u, internals]
         self._internals = internals.Layout(internals.RESIDUAL, m)
@@ -407,7 +408,7 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         m, pin, model, data = self.n_joints, self._pin, self._model, self._data
         _pack(self._inp, x, ref)
-        q, dq = self._inp[0:2 * m:2].copy(), self._inp[1:2 * m:2].copy()
+        q, dq = self._configuration(self._inp[0:2 * m:2].copy()), self._inp[1:2 * m:2].copy()
         mass = pin.crba(model, data, q)  # the upper triangle: the kernel reads only that
         coriolis = pin.computeCoriolisMatrix(model, data, q, dq)
         gravity = pin.computeGeneralizedGravity(model, data, q)

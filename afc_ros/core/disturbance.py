@@ -51,6 +51,32 @@ class Friction:
         vs = self.smoothing
         return tuple(-(b * v + c * math.tanh(v / vs)) for b, c, v in zip(self.viscous, self.coulomb, dq))
 
+    def torque(self, dq: np.ndarray) -> np.ndarray:
+        """d_i at the velocities ``dq`` as an array (``__call__`` without the time and positions
+        it ignores)."""
+        v = np.asarray(dq, dtype=float)
+        return -(np.asarray(self.viscous) * v + np.asarray(self.coulomb) * np.tanh(v / self.smoothing))
+
+    def damping(self, dq: np.ndarray) -> np.ndarray:
+        """−∂d_i/∂q'_i ≥ 0 at ``dq``, [P6].  Its peak, at rest, is viscous_i + coulomb_i /
+        smoothing: the tanh that keeps RK4's right-hand side smooth is a steep one."""
+        th = np.tanh(np.asarray(dq, dtype=float) / self.smoothing)
+        return np.asarray(self.viscous) + np.asarray(self.coulomb) / self.smoothing * (1.0 - th * th)
+
+    def dissipation(self, dq: np.ndarray) -> float:
+        """Σ_i Φ_i(q'_i), the convex potential whose gradient is −d, [P6]:
+        Φ_i(w) = viscous_i w²/2 + coulomb_i smoothing log cosh(w / smoothing)."""
+        v = np.asarray(dq, dtype=float)
+        x = np.abs(v) / self.smoothing
+        log_cosh = x + np.log1p(np.exp(-2.0 * x)) - math.log(2.0)  # without overflow at large x
+        return float(np.sum(0.5 * np.asarray(self.viscous) * v * v
+                            + np.asarray(self.coulomb) * self.smoothing * log_cosh))
+
+    @property
+    def linear(self) -> bool:
+        """Viscous only: the implicit step's equation is linear, one Newton step solves it."""
+        return not any(self.coulomb)
+
 
 @dataclass
 class RandomTorqueNoise:

@@ -9,6 +9,7 @@ ROS plant_node integrate identically (a requirement for the lockstep equality te
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any, Optional, Sequence, Tuple
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..errors import SimulationDiverged
 from .arm import TorqueDisturbance, TwoLinkArm
+from .disturbance import Friction
 from .safety import saturate
 
 
@@ -104,6 +106,22 @@ class Plant:
         except OverflowError as exc:  # a float power past 1e308 raises instead of giving inf
             raise SimulationDiverged(f"integration failed at t = {t:.3f} s under torque {_fmt(torque)} N m: "
                                      f"{exc}") from exc
+
+
+#: h / τ up to which classical RK4 is stable on a decay of time constant τ (2.785 exactly),
+#: with a margin.
+RK4_REAL_LIMIT = 2.5
+
+
+def stable_substeps(arm: TwoLinkArm, friction: Friction, step_size: float) -> Tuple[int, float]:
+    """The fewest RK4 sub-steps per ``step_size`` with ``friction`` explicit in the right-hand
+    side, and the friction's steepest time constant τ = 1 / max over q of λ_max(M(q)⁻¹ D), D
+    its slope at rest (where the tanh is steepest).  The two-link arm's M depends on q2 alone,
+    which a 5° grid covers."""
+    slope = np.diag(friction.damping(np.zeros(arm.n_joints)))
+    rate = max(float(np.max(np.linalg.eigvals(np.linalg.solve(arm.mass_matrix((0.0, q2)), slope)).real))
+               for q2 in np.linspace(-np.pi, np.pi, 73))
+    return max(1, math.ceil(step_size * rate / RK4_REAL_LIMIT)), 1.0 / rate if rate > 0.0 else math.inf
 
 
 def not_finite(t: float, applied: Sequence[float]) -> SimulationDiverged:

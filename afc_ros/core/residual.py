@@ -37,7 +37,8 @@ class ResidualParams:
     """The per-joint structure's design parameters (controller_node's residual.*).
 
     Per-joint arrays are one entry per joint; 0 in ``position_span`` or ``velocity_span``
-    takes the URDF's limits (the arm's ``position_limits`` / ``velocity_limit``)."""
+    takes the URDF's limits (the arm's ``position_limits`` / ``velocity_limit``; a continuous
+    joint, which has none, one turn: ±π about 0)."""
 
     eta: float = 50.0  # [R5] rate of θ_i, per unit of the joint's nominal inertia [1/s²]
     eta_rho: float = 1.0  # [R6] rate of ρ_i, per unit of nominal inertia [1/s]
@@ -67,9 +68,11 @@ class ResidualFuzzyController:
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
         self._lam, self._k0 = np.asarray(lam, dtype=float), np.asarray(k0, dtype=float)
         low, high = (np.asarray(v, dtype=float) for v in model.position_limits)
+        bounded = np.isfinite(low) & np.isfinite(high)  # a continuous joint's are not: one turn about 0
+        low_b, high_b = np.where(bounded, low, -math.pi), np.where(bounded, high, math.pi)
         span = np.asarray(params.position_span)
-        self.center = np.where(span > 0.0, params.position_center, 0.5 * (low + high))
-        self.span = np.where(span > 0.0, span, 0.5 * (high - low))
+        self.center = np.where(span > 0.0, params.position_center, 0.5 * (low_b + high_b))
+        self.span = np.where(span > 0.0, span, 0.5 * (high_b - low_b))
         self.velocity_span = np.where(np.asarray(params.velocity_span) > 0.0, params.velocity_span,
                                       model.velocity_limit)
         home = np.clip(self.center, low, high)

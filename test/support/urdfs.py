@@ -22,13 +22,14 @@ def inertial_only(urdf: str) -> str:
     return re.sub(r"(<robot\b[^>]*>)", r"\1" + keep, urdf, count=1)
 
 
-def assert_same_dynamics(arm, reference, rng, samples: int, rtol: float) -> None:
+def assert_same_dynamics(arm, reference, rng, samples: int, rtol: float, reach: float = 3.0) -> None:
     """``arm`` and ``reference`` give the same M(q) and q'' at ``samples`` random states
-    (|q| <= 3 rad, |dq| <= 5 rad/s, |tau| <= 50 N m), to ``rtol`` (M(q): 1e-12)."""
+    (|q| <= reach rad, |dq| <= 5 rad/s, |tau| <= 50 N m), to ``rtol`` (M(q): 1e-12)."""
     import numpy as np
 
+    m = arm.n_joints
     for _ in range(samples):
-        q, dq, tau = rng.uniform(-3.0, 3.0, 2), rng.uniform(-5.0, 5.0, 2), rng.uniform(-50.0, 50.0, 2)
+        q, dq, tau = rng.uniform(-reach, reach, m), rng.uniform(-5.0, 5.0, m), rng.uniform(-50.0, 50.0, m)
         np.testing.assert_allclose(arm.mass_matrix(q), reference.mass_matrix(q), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(arm.forward_dynamics(q, dq, tau), reference.forward_dynamics(q, dq, tau),
                                    rtol=rtol, atol=rtol)

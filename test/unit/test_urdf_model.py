@@ -61,9 +61,9 @@ def test_the_urdf_arm_follows_a_whole_run_tick_for_tick(urdf_arm, paper, case):
 def test_a_urdf_it_cannot_use_is_refused_with_the_reason(tmp_path):
     with pytest.raises(UrdfError, match="not a URDF"):
         UrdfArm("<robot name='x'><link name='a'/><joint name='j' type='revolute'></robot>", source="bad.urdf")
-    continuous = PAPER_URDF.read_text().replace('name="joint2" type="revolute"', 'name="joint2" type="continuous"')
-    with pytest.raises(UrdfError, match=r"joint2: JointModelRUBZ.*continuous joint is two coordinates"):
-        UrdfArm(continuous)
+    planar = PAPER_URDF.read_text().replace('name="joint2" type="revolute"', 'name="joint2" type="planar"')
+    with pytest.raises(UrdfError, match=r"more than one degree of freedom \(joint2: JointModelPlanar\).*fix the base"):
+        UrdfArm(planar)
     with pytest.raises(UrdfError, match="cannot read"):
         UrdfArm.from_file(tmp_path / "missing.urdf")
 

@@ -114,20 +114,22 @@ def test_a_payload_at_a_frame_weighs_as_a_point_mass_there():
 
 def test_limits_and_joint_friction_come_from_the_urdf_unless_given():
     """effort_limit 0 takes the URDF's <limit effort>; a value given wins. The Panda's
-    <dynamics damping> becomes a viscous Friction of the plant (ABA leaves it out)."""
+    <dynamics damping> becomes a viscous Friction of the plant's arm, integrated implicitly
+    there ([P6]; ABA leaves it out), not one of the disturbances RK4 evaluates."""
     base = dict(urdf_file=UR5, joint_names=list(UR5_JOINTS))
     assert build_plant(plant_config(**base)).effort_limit == (150.0,) * 3 + (28.0,) * 3
     assert build_plant(plant_config(**base, effort_limit=[10.0] + six(0.0)[1:])).effort_limit[:2] == (10.0, 150.0)
-    assert build_plant(plant_config(**base)).disturbance is None  # the UR5's URDF has no joint friction
+    ur5 = build_plant(plant_config(**base))
+    assert ur5.disturbance is None and ur5.nominal_arm.friction == ()  # the UR5's URDF has no joint friction
 
     torque = {"disturbance.torque.enabled": True, "disturbance.torque.bias": [1.0] * 7,
               "disturbance.torque.amplitude": [0.0] * 7}
     panda = build_plant(plant_config(urdf_file=PANDA, joint_names=list(PANDA_ARM), held_joints=FINGERS, **torque))
-    assert isinstance(panda.disturbance, SumOfDisturbances)
-    friction = panda.disturbance.parts[-1]
+    assert not isinstance(panda.disturbance, (SumOfDisturbances, Friction))  # the torque alone
+    assert panda.disturbance(0.0, (0.0,) * 7, (2.0,) * 7) == pytest.approx((1.0,) * 7)
+    (friction,) = panda.nominal_arm.friction
     assert isinstance(friction, Friction) and friction.viscous == (0.003,) * 7
-    d = panda.disturbance(0.0, (0.0,) * 7, (2.0,) * 7)
-    assert d == pytest.approx((1.0 - 0.006,) * 7)  # the torque's bias and the damping, on every joint
+    assert friction.torque(np.full(7, 2.0)) == pytest.approx(np.full(7, -0.006))
 
 
 def test_the_description_a_plant_publishes():
