@@ -12,6 +12,7 @@ from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
 from ..core.laws import LAWS, LAW_NAMES, PLANT
 from ..core.plant import Plant, stable_substeps
+from ..core.safety import JointLimits
 from ..core.simulate import SimResult, simulate
 from ..core.tracking import Controller
 from ..core.urdf import UrdfArm, read_urdf
@@ -86,8 +87,13 @@ def build_plant(c: PlantConfig) -> Plant:
     limit = effort_limits(c.effort_limit, arm.n_joints, arm.effort_limit if isinstance(arm, UrdfArm) else None)
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
     cls = PLANT.cls(c.implementation) if isinstance(arm, TwoLinkArm) else Plant
+    limits = arm.joint_limits if isinstance(arm, UrdfArm) and c.joint_limits else None
+    start = None if limits is None else limits.violation(0.0, c.x0)
+    if start is not None:  # a run that would stop before its first step
+        raise ParameterError(f"{c.NODE}.initial_positions / initial_velocities: {start.split(';')[0]}; start inside "
+                             "the limits (or set joint_limits false)")
     try:
-        plant = cls(arm, c.step_size, c.substeps, disturbance, c.payload, limit)
+        plant = cls(arm, c.step_size, c.substeps, disturbance, c.payload, limit, limits)
     except UrdfError as exc:  # the payload's frame
         raise ParameterError(f"{c.NODE}.disturbance.payload.frame: {exc}") from None
     return plant if c.interface is None else behind_interface(c, plant, frictions)
@@ -157,6 +163,14 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     # a URDF arm: Pinocchio (C++) computes the model, the kernels are the two-link arm's; pd per joint
     extra = {"coupled": False} if kind == "pd" else {}
     return law.numerics.reference(model, c.afc.lam, c.afc.k0, limit, **extra)
+
+
+def controller_limits(c: ControllerConfig) -> Optional[JointLimits]:
+    """The joints' limits the controller trips before (trip.position_margin,
+    trip.velocity_margin): the URDF's; None for the two-link arm, which has none."""
+    if not c.robot.urdf:
+        return None
+    return build_arm(c.robot, c.model, c.joint_names, c.NODE).joint_limits
 
 
 def model_of_the_arm(c: ControllerConfig) -> Arm:

@@ -228,6 +228,10 @@ class PlantConfig:
         "effort> (none for the two-link arm: the paper); with a URDF the smaller of the two; one value: the same for "
         "every joint [N m or N]", low=0.0, high=1e6, broadcast=True)
     substeps: int = param(10, "RK4 sub-steps per plant step (THEORY §7: 10)", low=1, high=1000)
+    joint_limits: bool = param(
+        True, "A URDF arm stops at its joints' limits, as a real arm's protective stop: past a position or velocity "
+        "<limit> the arm is braked there (a position at the limit), the stop named on /diagnostics, and the run "
+        "ends; false: it moves through them (none for the two-link arm: the paper's has none)")
     implementation: str = _implementation()
     threads: SchedulingParams = group(SchedulingParams, prefix="")
     torque: Optional[SinusoidalTorque] = group(
@@ -336,13 +340,21 @@ class FuzzyConfig:
 
 @_config
 class TripConfig:
-    """The divergence trip (protocol.controller): what stops the controller commanding the arm."""
+    """The trip (protocol.controller): what stops the controller commanding the arm, on divergence or
+    before a joint's limit."""
 
     max_error: float = param(0.0, "Divergence trip: when max_j |e_j| exceeds this the controller stops commanding "
                              "the arm (trip.action), keeps its parameters and waits for ~/reset_trip; 0 = off [rad]",
                              low=0.0, high=1e3, read_only=False)
     max_kappa: float = param(0.0, "Divergence trip on the filtered error ‖κ‖ [C2]; 0 = off [rad/s]", low=0.0,
                              high=1e6, read_only=False)
+    position_margin: float = param(
+        0.05, "Limit trip: when a joint comes within this of its URDF position limit the controller trips "
+        "(trip.action), before the arm's own stop at the limit (plant_node.joint_limits); 0 = off [rad or m]",
+        low=0.0, high=10.0, read_only=False)
+    velocity_margin: float = param(
+        0.05, "Limit trip on speed: when a joint is faster than (1 - this) of its URDF velocity limit; 0 = off",
+        low=0.0, high=0.99, read_only=False)
     action: str = param("zero", "What a tripped controller commands: zero torque or hold the last one",
                         choices=("zero", "hold"))
 
@@ -463,6 +475,7 @@ class ControllerConfig:
         return ControllerLoopConfig(
             lockstep=self.mode == "lockstep", control_rate=self.control_rate, lambda_gains=self.afc.lam,
             trip_max_error=self.trip.max_error, trip_max_kappa=self.trip.max_kappa, trip_action=self.trip.action,
+            trip_position_margin=self.trip.position_margin, trip_velocity_margin=self.trip.velocity_margin,
             state_timeout=self.state_timeout, state_publish_rate=self.state_publish_rate)
 
     @property

@@ -29,7 +29,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .plant import Plant, not_finite
+from .plant import Plant, braked, not_finite
 from .safety import limit_command, saturate
 
 VELOCITY_SOURCES = ("true", "difference", "filtered")
@@ -156,7 +156,7 @@ class RobotInterface:
         p = self.params
         self.cycles += 1
         if self.stopped is not None:
-            return self._braked(x)
+            return braked(x, None)
         arrived = fresh and u is not None
         if arrived and p.command_loss > 0.0 and self._rng[LOSS].random() < p.command_loss:
             arrived = False
@@ -176,20 +176,16 @@ class RobotInterface:
             self.missed += 1
             if p.watchdog_cycles and self.missed >= p.watchdog_cycles:
                 self.stopped = self.watchdog_stop(t)
-                return self._braked(x)
-        return self._integrate(t, np.asarray(x, dtype=float))
+                return braked(x, None)
+        x_next = self._integrate(t, np.asarray(x, dtype=float))
+        x_next, self.stopped = self.plant.limit_stop(t + self.step_size, x_next)  # the joints' limits
+        return x_next
 
     def watchdog_stop(self, t: float) -> str:
         """[I8] the robot's word for the stop at ``t``."""
         p = self.params
         return (f"{p.watchdog_reason}: {p.watchdog_cycles} consecutive cycles without a command (the robot "
                 f"tolerates {p.watchdog_cycles - 1}); stopped at t = {t:.3f} s")
-
-    def _braked(self, x: Sequence[float]) -> np.ndarray:
-        """The arm held by its brakes: where it stands, at rest."""
-        out = np.array(x, dtype=float)
-        out[1::2] = 0.0
-        return out
 
     def _compensation_torque(self, x: np.ndarray) -> np.ndarray:
         """[I7] what the robot adds, from the state at the start of its cycle: its model's

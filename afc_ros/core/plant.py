@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import SimulationDiverged
 from .arm import TorqueDisturbance, TwoLinkArm
 from .disturbance import Friction
-from .safety import saturate
+from .safety import JointLimits, saturate
 
 
 @dataclass(frozen=True)
@@ -58,10 +58,12 @@ class Plant:
         disturbance: Optional[TorqueDisturbance] = None,
         payload: Optional[PayloadChange] = None,
         effort_limit: Optional[Sequence[float]] = None,
+        limits: Optional[JointLimits] = None,
     ) -> None:
         """``arm``: a TwoLinkArm or a UrdfArm (anything with ``step`` and ``n_joints``).
         ``effort_limit``: what the actuators deliver, |u_j| ≤ limit_j (0 = unlimited),
-        independent of any limit in the controller."""
+        independent of any limit in the controller.  ``limits``: the joints' position and
+        velocity limits, where the arm stops for good (``limit_stop``); None: it has none."""
         self.step_size = step_size
         self.effort_limit = None if effort_limit is None else tuple(float(v) for v in effort_limit)
         self.substeps = substeps
@@ -70,6 +72,8 @@ class Plant:
         self.nominal_arm = arm
         self.loaded_arm = loaded(arm, payload) if payload else None
         self.n_joints: int = arm.n_joints
+        self.limits = limits if limits is not None and limits.any else None
+        self.stopped: Optional[str] = None  # why the arm stopped at a limit, for good
 
     def arm_at(self, t: float) -> Any:
         """The arm model in force for a step starting at ``t``."""
@@ -91,11 +95,25 @@ class Plant:
         actuators make of ``u`` (``actuate``).  Raises SimulationDiverged rather than return
         a state that is not finite.  ``fresh``: whether ``u`` came this cycle or is held (only
         a robot's interface, whose watchdog counts the held ones, tells them apart)."""
+        if self.stopped is not None:
+            return braked(x, None)
         applied, _ = self.actuate(u)
         x_next = self.advance(t, x, applied, self.step_size, self.substeps)
         if not np.all(np.isfinite(x_next)):
             raise not_finite(t, applied)
+        x_next, self.stopped = self.limit_stop(t + self.step_size, x_next)
         return x_next
+
+    def limit_stop(self, t: float, x: np.ndarray) -> Tuple[np.ndarray, Optional[str]]:
+        """The state at ``t`` as the robot leaves it, and why it stopped (None: it did not):
+        past a joint's position or velocity limit the robot brakes the arm where it stands,
+        a position past its limit at the limit (a hard stop), every joint at rest; the run
+        ends there, as a real arm's protective stop ends it.  One home for the plant and a
+        robot's interface around it."""
+        if self.limits is None:
+            return x, None
+        reason = self.limits.violation(t, x)
+        return (x, None) if reason is None else (braked(x, self.limits), reason)
 
     def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
         """``x`` from ``t`` to ``t + dt`` with ``substeps`` RK4 steps under ``torque`` held (as
@@ -122,6 +140,15 @@ def stable_substeps(arm: TwoLinkArm, friction: Friction, step_size: float) -> Tu
     rate = max(float(np.max(np.linalg.eigvals(np.linalg.solve(arm.mass_matrix((0.0, q2)), slope)).real))
                for q2 in np.linspace(-np.pi, np.pi, 73))
     return max(1, math.ceil(step_size * rate / RK4_REAL_LIMIT)), 1.0 / rate if rate > 0.0 else math.inf
+
+
+def braked(x: Sequence[float], limits: Optional[JointLimits]) -> np.ndarray:
+    """The arm held by its brakes: where it stands (inside ``limits``, if given), at rest."""
+    out = np.array(x, dtype=float)
+    if limits is not None:
+        out[0::2] = np.clip(out[0::2], limits.lower, limits.upper)
+    out[1::2] = 0.0
+    return out
 
 
 def not_finite(t: float, applied: Sequence[float]) -> SimulationDiverged:

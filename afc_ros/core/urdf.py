@@ -26,6 +26,7 @@ import pinocchio as pin
 from ..errors import UrdfError
 from .arm import TorqueDisturbance
 from .disturbance import Friction
+from .safety import JointLimits
 
 #: Standard gravity along −z, the URDF convention for a robot standing on its base.
 GRAVITY = (0.0, 0.0, -9.81)
@@ -107,6 +108,19 @@ class UrdfArm:
     def velocity_limit(self) -> Tuple[float, ...]:
         """The URDF's ``<limit velocity>`` per joint."""
         return tuple(float(v) for v in self.model.velocityLimit)
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The position and velocity limits a real arm stops at (core.safety.JointLimits): the
+        URDF's ``<limit>``; none for a continuous joint's position, a velocity of 0 or a range
+        that is empty (lower ≥ upper: a URDF that gives no limit)."""
+        low, high = (np.asarray(v) for v in self.position_limits)
+        none = ~(low < high)
+        low, high = np.where(none, -np.inf, low), np.where(none, np.inf, high)
+        velocity = np.asarray(self.velocity_limit)
+        velocity = np.where(velocity > 0.0, velocity, np.inf)
+        return JointLimits(self.joint_names, tuple(float(v) for v in low), tuple(float(v) for v in high),
+                           tuple(float(v) for v in velocity))
 
     @property
     def joint_friction(self) -> Tuple[Tuple[float, ...], Tuple[float, ...]]:

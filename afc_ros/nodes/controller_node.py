@@ -28,7 +28,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from . import qos, upstream
-from ..configuration.build import build_controller
+from ..configuration.build import build_controller, controller_limits
 from ..configuration.schema import ControllerConfig
 from ..core.timing import ns_to_seconds
 from ..core.tracking import Controller
@@ -61,7 +61,7 @@ class Configured:
         self.state_pub = node.create_lifecycle_publisher(Float64MultiArray, qos.CONTROLLER_STATE, qos.STATE)
         self.loop = ControllerLoop(law, c.loop, len(c.joint_names),
                                    internals_wanted=lambda: self.state_pub.get_subscription_count() > 0,
-                                   notify=node.notify)
+                                   notify=node.notify, limits=controller_limits(c))
         self.loop.hold = True  # until activate (and the named subscriber)
         self.unsent: Optional[Sequence[float]] = None  # first command awaiting a matched plant
         self.plant_matched = False

@@ -14,8 +14,10 @@ order messages across topics, so a state whose reference has not arrived yet wai
   zero torque once when the states stop for ``state_timeout`` (wall time).
 * The first update after a start or a time jump is made as soon as state and reference are
   there: a waiting plant starts its clock with that first command.
-* A divergence trip stops commanding the arm (zero or the last torque, trip.action), keeps
-  the learned parameters, and answers every state so that lockstep goes on.
+* A trip stops commanding the arm (zero or the last torque, trip.action), keeps the learned
+  parameters, and answers every state so that lockstep goes on: on divergence (trip.max_error,
+  trip.max_kappa) or before a joint's limit, by a margin (trip.position_margin,
+  trip.velocity_margin), ahead of the arm's own stop there.
 * The analysis-only internals are computed only for the updates whose ``~/state`` is due
   (state_publish_rate on the states' time) and wanted (someone subscribes).
 * A wrong set-up is named once, with what to change: a state that waits more than 2 s for
@@ -31,7 +33,7 @@ from typing import Callable, Dict, NamedTuple, Optional, Tuple
 
 from ..core.internals import SATURATED
 from ..core.reference import ReferenceBuffer, SampledTrajectory
-from ..core.safety import trip_reason
+from ..core.safety import JointLimits, trip_reason
 from ..core.timing import ns_to_seconds, seconds_to_ns
 from ..core.tracking import Controller, Internals
 from ..errors import StaleState
@@ -52,6 +54,8 @@ class ControllerLoopConfig:
     trip_max_error: float = 0.0  # rad, 0 = off
     trip_max_kappa: float = 0.0  # rad/s, 0 = off
     trip_action: str = "zero"  # or "hold"
+    trip_position_margin: float = 0.0  # within this of a joint's position limit, 0 = off
+    trip_velocity_margin: float = 0.0  # beyond (1 - this) of a joint's velocity limit, 0 = off
     state_timeout: float = 0.1  # real time: wall s without a state before the zero command, 0 = never
     state_publish_rate: float = 1000.0  # Hz of ~/state on the states' time, 0 = never
 
@@ -234,8 +238,10 @@ class ControllerLoop:
     """
 
     def __init__(self, law: Controller, config: ControllerLoopConfig, n_joints: int, *,
-                 internals_wanted: Callable[[], bool] = lambda: True, notify: Notify = quiet) -> None:
+                 internals_wanted: Callable[[], bool] = lambda: True, notify: Notify = quiet,
+                 limits: Optional[JointLimits] = None) -> None:
         self.law, self.config, self.n_joints = law, config, n_joints
+        self.limits = limits if limits is not None and limits.any else None  # the arm's, for the limit trip
         self._internals_wanted, self._notify = internals_wanted, notify
         self.counters = ControllerCounters()
         self.references = ReferenceBuffer()
@@ -259,6 +265,8 @@ class ControllerLoop:
         rate = config.state_publish_rate
         self._state_every_ns = seconds_to_ns(1.0 / rate) if rate > 0.0 else None  # None: never
         self._trips_on = config.trip_max_error > 0.0 or config.trip_max_kappa > 0.0
+        self._limit_trips_on = self.limits is not None and (config.trip_position_margin > 0.0
+                                                            or config.trip_velocity_margin > 0.0)
 
     def reconfigure(self, config: ControllerLoopConfig) -> None:
         """Runtime changes (the trip bounds): the next check uses them."""
@@ -379,6 +387,10 @@ class ControllerLoop:
             reason = trip_reason(x, ref, c.lambda_gains, c.trip_max_error, c.trip_max_kappa)
             if reason is not None:
                 self._trip(t_ns, reason)
+        if self.tripped is None and self._limit_trips_on:  # before the arm's own stop at a limit
+            reason = self.limits.trip_reason(x, c.trip_position_margin, c.trip_velocity_margin)
+            if reason is not None:
+                self._trip(t_ns, "limit: " + reason)
         if self.tripped is not None:
             # safe state: answer the state (lockstep goes on) without updating the law
             return Command((0.0,) * self.n_joints if c.trip_action == "zero" else self.last_effort, t_ns)
@@ -404,7 +416,7 @@ class ControllerLoop:
         if self.config.trip_action == "zero":
             self.zero_commanded()
         action = "zero torque" if self.config.trip_action == "zero" else "the last torque"
-        self._notify("trip", ERROR, f"divergence trip at {self.tripped}; commanding {action}, parameters kept; "
+        self._notify("trip", ERROR, f"trip at {self.tripped}; commanding {action}, parameters kept; "
                                     "call reset_trip to resume")
 
     # ------------------------------------------------------------------ status

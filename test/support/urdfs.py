@@ -6,6 +6,9 @@ import re
 from importlib.metadata import distribution
 from pathlib import Path
 
+from afc_ros.core.disturbance import Friction
+from afc_ros.core.urdf import UrdfArm
+
 
 def robots() -> Path:
     """The URDFs of the example-robot-data wheel (a cmeel package: files, no Python module)."""
@@ -33,3 +36,20 @@ def assert_same_dynamics(arm, reference, rng, samples: int, rtol: float, reach: 
         np.testing.assert_allclose(arm.mass_matrix(q), reference.mass_matrix(q), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(arm.forward_dynamics(q, dq, tau), reference.forward_dynamics(q, dq, tau),
                                    rtol=rtol, atol=rtol)
+
+
+def turntable(inertia: float, damping: float = 0.0, friction: float = 0.0, lower: float = -100.0,
+              upper: float = 100.0, velocity: float = 10.0) -> UrdfArm:
+    """One link turning about the vertical (gravity does no work on it), q'' = (u + d) / inertia,
+    its <dynamics> friction attached to the arm as the plant attaches a URDF's ([P6])."""
+    urdf = f"""<robot name="turntable">
+      <link name="base"/>
+      <link name="disc"><inertial><mass value="1"/><origin xyz="0 0 0"/>
+        <inertia ixx="1" iyy="1" izz="{inertia}" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="spin" type="revolute"><parent link="base"/><child link="disc"/><axis xyz="0 0 1"/>
+        <limit lower="{lower}" upper="{upper}" effort="10" velocity="{velocity}"/>
+        <dynamics damping="{damping}" friction="{friction}"/></joint>
+    </robot>"""
+    arm = UrdfArm(urdf, source="turntable")
+    viscous, coulomb = arm.joint_friction
+    return arm.with_friction([Friction(viscous, coulomb)])

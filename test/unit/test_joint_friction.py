@@ -20,24 +20,9 @@ from afc_ros.core.plant import Plant
 from afc_ros.core.urdf import UrdfArm
 from afc_ros.errors import ParameterError
 
-from support.urdfs import robots
+from support.urdfs import robots, turntable
 
 XARM7 = "xarm_description/urdf/xarm7.urdf"
-
-
-def turntable(inertia: float, damping: float = 0.0, friction: float = 0.0) -> UrdfArm:
-    """One link turning about the vertical (gravity does no work on it): q'' = (u + d) / inertia."""
-    urdf = f"""<robot name="turntable">
-      <link name="base"/>
-      <link name="disc"><inertial><mass value="1"/><origin xyz="0 0 0"/>
-        <inertia ixx="1" iyy="1" izz="{inertia}" ixy="0" ixz="0" iyz="0"/></inertial></link>
-      <joint name="spin" type="revolute"><parent link="base"/><child link="disc"/><axis xyz="0 0 1"/>
-        <limit lower="-100" upper="100" effort="10" velocity="10"/>
-        <dynamics damping="{damping}" friction="{friction}"/></joint>
-    </robot>"""
-    arm = UrdfArm(urdf, source="turntable")
-    viscous, coulomb = arm.joint_friction
-    return arm.with_friction([Friction(viscous, coulomb)])
 
 
 def spin_down(arm: UrdfArm, v0: float, periods: int, substeps: int = 2, torque: float = 0.0) -> np.ndarray:

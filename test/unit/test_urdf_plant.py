@@ -124,7 +124,8 @@ def test_limits_and_joint_friction_come_from_the_urdf_unless_given():
 
     torque = {"disturbance.torque.enabled": True, "disturbance.torque.bias": [1.0] * 7,
               "disturbance.torque.amplitude": [0.0] * 7}
-    panda = build_plant(plant_config(urdf_file=PANDA, joint_names=list(PANDA_ARM), held_joints=FINGERS, **torque))
+    panda = build_plant(plant_config(urdf_file=PANDA, joint_names=list(PANDA_ARM), held_joints=FINGERS, **torque,
+                                     initial_positions=[0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0]))  # inside its limits
     assert not isinstance(panda.disturbance, (SumOfDisturbances, Friction))  # the torque alone
     assert panda.disturbance(0.0, (0.0,) * 7, (2.0,) * 7) == pytest.approx((1.0,) * 7)
     (friction,) = panda.nominal_arm.friction
