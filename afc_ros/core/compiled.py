@@ -16,7 +16,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from . import internals, kernels
+from . import internals, kernels, tree
 from .arm import TwoLinkArm
 from .baselines import ComputedTorqueController, PdController
 from .controller import AdaptiveFuzzyController, AfcParams, prediction_horizon, robust_delay
@@ -55,6 +55,7 @@ def _warm_up() -> None:
     r_design = np.ones(residual_kernel.N_SCALARS + residual_kernel.N_BLOCKS * m + 4 * n_sets)
     residual_kernel.residual_update(np.zeros(5 * m), np.eye(m), np.zeros((m, m)), np.zeros(m), r_design,
                                     np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
+    tree.warm_up()
     cfg = plant_config(Plant(TwoLinkArm(), 1e-3, 1))
     arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, cfg, np.zeros((2, 2)), np.zeros(4))
     arrays = {loop_kernel.LAW_AFC: (design, np.zeros((m + m * m, basis.n_rules)), work),
