@@ -7,8 +7,8 @@ the readable numpy code; ``compiled``: the numba kernels):
 * whole 20 s scenarios offline (20 000 ticks) as multiples of real time;
 * the compiled update at 81, 243 and 729 rules (3 and 4 joints' grids) against the 1 ms period;
 * the arms from their URDF (planar3, ur5, panda, so101): the update of each scenario's law and
-  the plant period (Pinocchio) at the scenario's sub-steps, and 20 s offline as multiples of
-  real time;
+  the plant period (the URDF plant kernel over the arm's tree) at the scenario's sub-steps, and
+  20 s offline as multiples of real time;
 * its targets, met or not.
 
 Ratios are what to compare across machines (this kind of machine varies 4-5x in speed).
@@ -137,7 +137,8 @@ def main() -> None:
         print(f"  {m} joints x {sets} sets per input = {rules:4d} rules: {cost[rules]:7.1f} µs "
               f"({cost[rules] / period_us:.1%} of the period)")
 
-    print("\narms from their URDF: per tick in the scenario's closed loop (compiled; the plant is Pinocchio's)")
+    print("\narms from their URDF: per tick in the scenario's closed loop (compiled: the laws' kernels, the URDF plant "
+          "kernel)")
     arms, rms = {}, {}
     for name in ("planar3", "ur5", "panda", "so101"):
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -149,7 +150,8 @@ def main() -> None:
         for kind in ("afc", "pd", "ct"):
             r = run_offline(scenario, kind, args.duration)
             rtf[(name, kind, "compiled")] = args.duration / r.wall_time_s
-            rms[(name, kind)] = np.asarray(tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"])
+            rms[(name, kind)] = (np.full(r.q.shape[1], np.inf) if r.diverged else  # stopped at a limit: lost
+                                 np.asarray(tracking_metrics(r.t, r.q, r.dq, r.qd, r.dqd, r.u)["rms_error_last_half"]))
         print(f"  {'':8s} {args.duration:g} s offline: " + ", ".join(
             f"{kind} {rtf[(name, kind, 'compiled')]:.1f}x" for kind in ("afc", "pd", "ct")))
 
@@ -167,7 +169,7 @@ def main() -> None:
            "worst ratio to the better baseline "
            f"{float(np.max(rms[(name, 'afc')] / np.minimum(rms[(name, 'pd')], rms[(name, 'ct')]))):.2f}")
           for name in ("ur5", "panda")),
-        *((f"plant period <= 250 µs ({name}, {SUB[name]} sub-steps)", arms[name][1]["median"] <= 250.0,
+        *((f"plant period <= 100 µs ({name}, {SUB[name]} sub-steps)", arms[name][1]["median"] <= 100.0,
            f"{arms[name][1]['median']:.1f} µs") for name in ("ur5", "panda", "so101", "planar3")),
     ]
     for what, ok, value in checks:

@@ -10,7 +10,7 @@ from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
-from ..core.laws import LAWS, LAW_NAMES, PLANT
+from ..core.laws import LAWS, LAW_NAMES, PLANT, URDF_PLANT
 from ..core.plant import Plant, stable_substeps
 from ..core.safety import JointLimits
 from ..core.simulate import SimResult, simulate
@@ -86,7 +86,7 @@ def build_plant(c: PlantConfig) -> Plant:
         parts.append(RandomTorqueNoise(c.noise.std, c.noise.sample_period, c.noise.seed))
     limit = effort_limits(c.effort_limit, arm.n_joints, arm.effort_limit if isinstance(arm, UrdfArm) else None)
     disturbance = parts[0] if len(parts) == 1 else (SumOfDisturbances(tuple(parts)) if parts else None)
-    cls = PLANT.cls(c.implementation) if isinstance(arm, TwoLinkArm) else Plant
+    cls = (PLANT if isinstance(arm, TwoLinkArm) else URDF_PLANT).cls(c.implementation)
     limits = arm.joint_limits if isinstance(arm, UrdfArm) and c.joint_limits else None
     start = None if limits is None else limits.violation(0.0, c.x0)
     if start is not None:  # a run that would stop before its first step

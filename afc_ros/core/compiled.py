@@ -24,7 +24,7 @@ from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDis
 from .fuzzy import FuzzyBasis
 from .interface import VELOCITY_SOURCES, RobotInterface
 from .kernels import (afc as afc_kernel, arm as arm_kernel, baselines as baseline_kernels, loop as loop_kernel,
-                      residual as residual_kernel)
+                      residual as residual_kernel, urdf_plant as urdf_kernel)
 from .plant import Plant, not_finite
 from .reference import ReferenceSample, SinusoidReference
 from .residual import ResidualFuzzyController, ResidualParams
@@ -32,6 +32,8 @@ from .safety import rate_steps
 from .simulate import EFFORT_BOUND, ERROR_BOUND, SimResult, check_lockstep_periods, divergence
 from .timing import ns_to_seconds
 from .tracking import ControlOutput
+from .tree import KinematicTree
+from .urdf import UrdfArm
 
 
 def ready() -> kernels.Readiness:
@@ -56,6 +58,12 @@ def _warm_up() -> None:
     residual_kernel.residual_update(np.zeros(5 * m), np.eye(m), np.zeros((m, m)), np.zeros(m), r_design,
                                     np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
     tree.warm_up()
+    small, two = tree.tiny(), np.zeros(2)
+    urdf_kernel.urdf_plant_period(0.0, np.zeros(4), two, np.array([1e-3, 1.0, math.inf, 0, 0, 0, 0, 1.0]),
+                                  np.zeros((urdf_kernel.J_SIZE, 2)), small.parent, small.kind, small.frames,
+                                  small.axes, small.inertia, small.inertia, small.gravity, np.ones((1, 2, 2)),
+                                  np.ones(1), False, np.zeros((2, 2)), small.work, small.composite, small.square,
+                                  np.zeros((urdf_kernel.N_VECTORS, 2)), np.zeros(4))
     cfg = plant_config(Plant(TwoLinkArm(), 1e-3, 1))
     arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, cfg, np.zeros((2, 2)), np.zeros(4))
     arrays = {loop_kernel.LAW_AFC: (design, np.zeros((m + m * m, basis.n_rules)), work),
@@ -284,6 +292,62 @@ class CompiledPlant(Plant):
                                        cfg, noise, x_next):
             raise not_finite(t, self.actuate(u)[0])
         return x_next
+
+
+class CompiledUrdfPlant(Plant):
+    """Plant of a URDF arm whose period (or a robot interface's piece of one) runs in one
+    kernel call (urdf_plant.urdf_plant_period) over the arm's tree (core.tree): RK4 with the
+    friction implicit around each step as UrdfArm.step ([P6]), the torque and the noise, the
+    payload's body from its time.  Everything else (the effort limit, the joints' limits, the
+    divergence check) is Plant's."""
+
+    def __init__(self, arm: UrdfArm, *args, **kwargs) -> None:
+        if not isinstance(arm, UrdfArm):
+            raise TypeError(f"the compiled URDF plant is a URDF arm's, not a {type(arm).__name__}'s")
+        ready()
+        super().__init__(arm, *args, **kwargs)
+        m = self.n_joints
+        self._tree = KinematicTree(arm.model)
+        self._loaded = KinematicTree(self.loaded_arm.model).inertia if self.loaded_arm else self._tree.inertia
+        self._cfg = np.zeros(urdf_kernel.U_SIZE)
+        self._cfg[urdf_kernel.U_DT], self._cfg[urdf_kernel.U_SUBSTEPS] = self.step_size, self.substeps
+        self._cfg[urdf_kernel.U_PAYLOAD_TIME] = self.payload.time if self.payload is not None else math.inf
+        self._joint = np.zeros((urdf_kernel.J_SIZE, m))  # the limit row stays 0: advance takes the torque as given
+        self._noise = None
+        for part in _disturbance_parts(self):
+            if isinstance(part, SinusoidalTorque):
+                self._cfg[urdf_kernel.U_TORQUE] = 1.0
+                self._cfg[urdf_kernel.U_OMEGA], self._cfg[urdf_kernel.U_PHASE] = part.omega, part.phase
+                self._joint[urdf_kernel.J_BIAS], self._joint[urdf_kernel.J_AMPLITUDE] = part.bias, part.amplitude
+            elif isinstance(part, RandomTorqueNoise) and self._noise is None:
+                self._cfg[urdf_kernel.U_NOISE], self._cfg[urdf_kernel.U_NOISE_PERIOD] = 1.0, part.sample_period
+                self._noise = part
+            else:
+                raise TypeError(f"the compiled URDF plant has no kernel for the disturbance {type(part).__name__}"
+                                " (or a second one of its kind)")
+        frictions = arm.friction
+        self._friction = np.array([(f.viscous, f.coulomb) for f in frictions], dtype=float).reshape(-1, 2, m)
+        self._smoothing = np.array([f.smoothing for f in frictions], dtype=float)
+        self._linear = all(f.linear for f in frictions)
+        self._no_noise = np.zeros((2, m))
+        self._vectors = np.zeros((urdf_kernel.N_VECTORS, m))
+        self._x_next = np.empty(2 * m)
+
+    def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
+        """Plant.advance by the URDF plant kernel (``torque`` as given)."""
+        cfg = self._cfg
+        if dt != cfg[urdf_kernel.U_DT] or substeps != cfg[urdf_kernel.U_SUBSTEPS]:  # a robot interface's piece
+            cfg = cfg.copy()
+            cfg[urdf_kernel.U_DT], cfg[urdf_kernel.U_SUBSTEPS] = dt, substeps
+        # a stage time may round past t + dt: samples up to two periods ahead
+        noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
+        tree, out = self._tree, np.empty(2 * self.n_joints)
+        urdf_kernel.urdf_plant_period(
+            float(t), np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(torque, dtype=np.float64), cfg,
+            self._joint, tree.parent, tree.kind, tree.frames, tree.axes, tree.inertia, self._loaded, tree.gravity,
+            self._friction, self._smoothing, self._linear, noise, tree.work, tree.composite, tree.square,
+            self._vectors, out)
+        return out
 
 
 def runs_whole(plant: Plant, controller: object, reference: object) -> bool:

@@ -70,6 +70,7 @@ LAWS: Dict[str, Law] = {law.name: law for law in (
 LAW_NAMES: Tuple[str, ...] = tuple(LAWS)
 
 PLANT = Numerics(Plant, lambda m: m.CompiledPlant)
+URDF_PLANT = Numerics(Plant, lambda m: m.CompiledUrdfPlant)  # a URDF arm's: the reference is Pinocchio's
 
 
 def compiled_module() -> ModuleType:

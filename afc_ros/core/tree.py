@@ -46,15 +46,16 @@ class KinematicTree:
                                 for j in range(1, n + 1)])
         self.inertia = np.array([model.inertias[j].matrix() for j in range(1, n + 1)])
         self.gravity = np.array(model.gravity.linear, dtype=float)
-        self._work = np.zeros((n, 6, kernel.WORK))
-        self._composite = np.zeros((n, 6, 6))
-        self._square = np.zeros((3, n, n))
+        # scratch of the kernels (KinematicTree's calls, and the URDF plant kernel's)
+        self.work = np.zeros((n, 6, kernel.WORK))
+        self.composite = np.zeros((n, 6, 6))
+        self.square = np.zeros((3, n, n))
 
     def inverse_dynamics(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float]) -> np.ndarray:
         """M q'' + C q' + g (RNEA)."""
         tau = np.empty(self.n_joints)
         kernel.rnea(self.parent, self.kind, self.frames, self.axes, self.inertia, self.gravity, _vector(q),
-                    _vector(dq), _vector(ddq), self._work, tau)
+                    _vector(dq), _vector(ddq), self.work, tau)
         return tau
 
     def gravity_torque(self, q: Sequence[float]) -> np.ndarray:
@@ -65,8 +66,8 @@ class KinematicTree:
     def mass_matrix(self, q: Sequence[float]) -> np.ndarray:
         """M(q) (CRBA), both triangles."""
         mass = np.empty((self.n_joints, self.n_joints))
-        kernel.crba(self.parent, self.kind, self.frames, self.axes, self.inertia, _vector(q), self._work,
-                    self._composite, mass)
+        kernel.crba(self.parent, self.kind, self.frames, self.axes, self.inertia, _vector(q), self.work,
+                    self.composite, mass)
         return mass
 
     def forward_dynamics(self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> np.ndarray:
@@ -74,15 +75,14 @@ class KinematicTree:
         definite (a body without mass on a joint's axis)."""
         ddq = np.empty(self.n_joints)
         if not kernel.forward_dynamics(self.parent, self.kind, self.frames, self.axes, self.inertia, self.gravity,
-                                       _vector(q), _vector(dq), _vector(tau), self._work, self._composite,
-                                       self._square, ddq):
+                                       _vector(q), _vector(dq), _vector(tau), self.work, self.composite,
+                                       self.square, ddq):
             raise ValueError("the mass matrix is not positive definite")
         return ddq
 
 
-def warm_up() -> None:
-    """One call of each tree kernel with the argument types KinematicTree passes, on a tree of
-    a revolute and a prismatic joint (compiled.ready's warm-up)."""
+def tiny() -> KinematicTree:
+    """A tree of a revolute and a prismatic joint, for the kernels' warm-up (compiled.ready)."""
     tree = KinematicTree.__new__(KinematicTree)
     tree.n_joints = 2
     tree.parent = np.array([-1, 0], dtype=np.int64)
@@ -90,8 +90,14 @@ def warm_up() -> None:
     tree.axes = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
     tree.frames = np.tile(np.concatenate([np.eye(3).ravel(), np.zeros(3)]), (2, 1))
     tree.inertia, tree.gravity = np.tile(np.eye(6), (2, 1, 1)), np.array([0.0, 0.0, -9.81])
-    tree._work, tree._composite = np.zeros((2, 6, kernel.WORK)), np.zeros((2, 6, 6))
-    tree._square = np.zeros((3, 2, 2))
+    tree.work, tree.composite = np.zeros((2, 6, kernel.WORK)), np.zeros((2, 6, 6))
+    tree.square = np.zeros((3, 2, 2))
+    return tree
+
+
+def warm_up() -> None:
+    """One call of each tree kernel with the argument types KinematicTree passes."""
+    tree = tiny()
     tree.forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))  # crba and rnea inside
     tree.mass_matrix(np.zeros(2))
     tree.inverse_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))

@@ -266,6 +266,8 @@ class UrdfArm:
             step = np.linalg.solve(system, -gradient)
             if all(f.linear for f in friction):
                 return w + step  # a linear equation: solved
+            if float(np.max(np.abs(step))) <= NEWTON_TOLERANCE * (1.0 + float(np.max(np.abs(w)))):
+                return w + step  # converged: the full Newton step is below the tolerance
             length, slope = 1.0, float(gradient @ step)
             while True:
                 trial = w + length * step
@@ -274,8 +276,6 @@ class UrdfArm:
                     break
                 length *= 0.5
             w, value = trial, trial_value
-            if float(np.max(np.abs(length * step))) <= NEWTON_TOLERANCE * (1.0 + float(np.max(np.abs(w)))):
-                break
         return w
 
 

@@ -16,11 +16,12 @@ import pytest
 from afc_ros.configuration.build import build_controller, build_plant
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core import compiled, internals
-from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant
+from afc_ros.core.compiled import CompiledAdaptiveFuzzyController, CompiledPlant, CompiledUrdfPlant
 from afc_ros.core.controller import AdaptiveFuzzyController, AfcParams
 from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.kernels import afc as afc_kernel
 from afc_ros.core.laws import IMPLEMENTATIONS, LAWS, LAW_NAMES, PLANT
+from afc_ros.core.plant import Plant
 from afc_ros.core.reference import ReferenceSample
 from afc_ros.errors import SimulationDiverged
 
@@ -50,6 +51,9 @@ def test_every_registered_law_builds_in_both_implementations(paper):
             assert type(law) is expected and expected.__name__.startswith(
                 "Compiled" if implementation == "compiled" else expected.__name__)
     assert LAWS["afc"].numerics.cls("compiled") is CompiledAdaptiveFuzzyController
+    ur5 = load_scenario(SCENARIOS / "ur5.yaml").plant  # a URDF arm: its own plant kernel
+    assert type(build_plant(replace(ur5, implementation="compiled"))) is CompiledUrdfPlant
+    assert type(build_plant(replace(ur5, implementation="reference"))) is Plant
     assert LAWS["afc"].numerics.cls("reference") is AdaptiveFuzzyController
 
 

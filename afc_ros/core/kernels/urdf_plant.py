@@ -1,0 +1,199 @@
+"""Compiled plant period of a URDF arm: ``substeps`` RK4 steps of [P1] over the arm's tree
+(kernels/tree.py) under the held torque plus the sinusoidal torque and the noise, each
+between two half steps of the torque and the joints' friction by backward Euler, [P6]; as
+afc_ros.core.urdf.UrdfArm.step with the disturbances of afc_ros.core.disturbance (the
+reference), in the same order of operations.
+
+``cfg`` holds the scalars (the ``U_*`` offsets), ``joint`` the per-joint rows (the ``J_*``
+rows: the torque's bias and amplitude, the effort limit), ``friction`` (F, 2, n) the viscous
+and Coulomb coefficients of each friction model and ``smoothing`` (F) their tanh scales,
+``noise`` the noise samples (rows of n, reaching the sample after ``t + dt``), ``vectors``
+(N_VECTORS, n) the scratch of the stages and the Newton iterations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import helper, kernel
+from .tree import cholesky_solve, crba, forward_dynamics
+
+U_DT, U_SUBSTEPS, U_PAYLOAD_TIME = 0, 1, 2  # +inf: no payload change
+U_TORQUE, U_OMEGA, U_PHASE = 3, 4, 5  # SinusoidalTorque
+U_NOISE, U_NOISE_PERIOD = 6, 7  # RandomTorqueNoise
+U_SIZE = 8
+J_BIAS, J_AMPLITUDE, J_LIMIT = 0, 1, 2
+J_SIZE = 3
+N_VECTORS = 18
+NEWTON_ITERATIONS, NEWTON_TOLERANCE = 50, 1e-12  # as core.urdf's [P6]
+
+
+@helper
+def _disturbance(cfg: np.ndarray, joint: np.ndarray, noise: np.ndarray, t: float, out: np.ndarray) -> None:
+    """out = d(t): the sinusoidal torque, then the interpolated noise (SumOfDisturbances' order)."""
+    n = out.shape[0]
+    for j in range(n):
+        out[j] = 0.0
+    if cfg[U_TORQUE] != 0.0:
+        s = math.sin(cfg[U_OMEGA] * t + cfg[U_PHASE])
+        for j in range(n):
+            out[j] += joint[J_BIAS, j] + joint[J_AMPLITUDE, j] * s
+    if cfg[U_NOISE] != 0.0:
+        s = max(t, 0.0) / cfg[U_NOISE_PERIOD]
+        k = int(s)
+        a = s - k
+        for j in range(n):
+            out[j] += noise[k, j] + a * (noise[k + 1, j] - noise[k, j])
+
+
+@helper
+def _dissipation(friction: np.ndarray, smoothing: np.ndarray, w: np.ndarray) -> float:
+    """Σ over the models and joints of Φ(w) = b w²/2 + c φ log cosh(w/φ), [P6]."""
+    total = 0.0
+    for f in range(friction.shape[0]):
+        vs = smoothing[f]
+        for j in range(w.shape[0]):
+            x = abs(w[j]) / vs
+            log_cosh = x + math.log1p(math.exp(-2.0 * x)) - math.log(2.0)
+            total += 0.5 * friction[f, 0, j] * w[j] * w[j] + friction[f, 1, j] * vs * log_cosh
+    return total
+
+
+@helper
+def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, friction: np.ndarray,
+                  smoothing: np.ndarray, linear: bool, square: np.ndarray, vectors: np.ndarray,
+                  out: np.ndarray) -> None:
+    """out = the velocities after ``tau`` s of ``u`` and the friction alone, backward Euler by
+    damped Newton on ½ (w − v)ᵀ M (w − v) + tau (Σ Φ(w) − uᵀ w), [P6] (UrdfArm.friction_step)."""
+    n = v.shape[0]
+    w, gradient, step, trial, diff = vectors[8], vectors[9], vectors[10], vectors[11], vectors[12]
+    system, factor = square[1], square[2]  # square[0] is M's
+    for j in range(n):
+        w[j] = v[j]
+    value = 0.0
+    if not linear:
+        value = tau * (_dissipation(friction, smoothing, w) - _dot(u, w))  # w = v: the quadratic term is 0
+    for _ in range(NEWTON_ITERATIONS):
+        for j in range(n):
+            diff[j] = w[j] - v[j]
+        for r in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += mass[r, k] * diff[k]
+                system[r, k] = mass[r, k]
+            d = 0.0
+            slope = 0.0
+            for f in range(friction.shape[0]):
+                th = math.tanh(w[r] / smoothing[f])
+                d -= friction[f, 0, r] * w[r] + friction[f, 1, r] * th
+                slope += friction[f, 0, r] + friction[f, 1, r] / smoothing[f] * (1.0 - th * th)
+            gradient[r] = acc - tau * (u[r] + d)
+            system[r, r] += tau * slope
+            trial[r] = -gradient[r]
+        cholesky_solve(system, trial, factor, step)
+        biggest, largest_w = 0.0, 0.0
+        for j in range(n):
+            biggest = max(biggest, abs(step[j]))
+            largest_w = max(largest_w, abs(w[j]))
+        if linear or biggest <= NEWTON_TOLERANCE * (1.0 + largest_w):  # solved, or converged
+            for j in range(n):
+                out[j] = w[j] + step[j]
+            return
+        length, slope_along = 1.0, _dot(gradient, step)
+        while True:
+            for j in range(n):
+                trial[j] = w[j] + length * step[j]
+                diff[j] = trial[j] - v[j]
+            quadratic = 0.0
+            for r in range(n):
+                acc = 0.0
+                for k in range(n):
+                    acc += mass[r, k] * diff[k]
+                quadratic += diff[r] * acc
+            trial_value = 0.5 * quadratic + tau * (_dissipation(friction, smoothing, trial) - _dot(u, trial))
+            if trial_value <= value + 1e-4 * length * slope_along or length < 1e-6:
+                break
+            length *= 0.5
+        for j in range(n):
+            w[j] = trial[j]
+        value = trial_value
+    for j in range(n):
+        out[j] = w[j]
+
+
+@helper
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    acc = 0.0
+    for j in range(a.shape[0]):
+        acc += a[j] * b[j]
+    return acc
+
+
+@kernel
+def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray, joint: np.ndarray,
+                      parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
+                      inertia: np.ndarray, loaded: np.ndarray, gravity: np.ndarray, friction: np.ndarray,
+                      smoothing: np.ndarray, linear: bool, noise: np.ndarray, work: np.ndarray,
+                      composite: np.ndarray, square: np.ndarray, vectors: np.ndarray, x_next: np.ndarray) -> bool:
+    """x(t) -> x_next = x(t + dt) under the torque the actuators make of ``u_in`` (zero-order
+    hold), the disturbances at every RK4 stage time, the friction implicit around each RK4
+    step ([P6]; with no friction model, u in RK4); the loaded body's inertia from the first
+    period starting at the payload's time.  Returns whether x_next is finite."""
+    n = parent.shape[0]
+    body = loaded if t >= cfg[U_PAYLOAD_TIME] - 1e-12 else inertia
+    substeps = int(cfg[U_SUBSTEPS])
+    h = cfg[U_DT] / substeps
+    hh, h6 = 0.5 * h, h / 6.0
+    rubs = friction.shape[0] > 0
+    q, v, u, d = vectors[0], vectors[1], vectors[2], vectors[3]
+    qs, vs, tau = vectors[4], vectors[5], vectors[6]
+    a1, a2, a3, a4 = vectors[13], vectors[14], vectors[15], vectors[7]
+    for j in range(n):
+        q[j], v[j] = x[2 * j], x[2 * j + 1]
+        lim = joint[J_LIMIT, j]
+        u[j] = max(-lim, min(lim, u_in[j])) if lim > 0.0 and math.isfinite(u_in[j]) else u_in[j]
+    driven = 0.0 if rubs else 1.0  # with friction, u is in the half steps [P6]
+    dq2, dq3 = vectors[16], vectors[17]  # the velocities of stages 2 and 3
+    for i in range(substeps):
+        ts = t + i * h
+        if rubs:
+            crba(parent, kind, frames, axes, body, q, work, composite, square[0])
+            friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs)
+            for j in range(n):
+                v[j] = vs[j]
+        _disturbance(cfg, joint, noise, ts, d)
+        for j in range(n):
+            tau[j] = driven * u[j] + d[j]
+        forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, a1)
+        for j in range(n):
+            qs[j], vs[j] = q[j] + hh * v[j], v[j] + hh * a1[j]
+            dq2[j] = vs[j]
+        _disturbance(cfg, joint, noise, ts + hh, d)
+        for j in range(n):
+            tau[j] = driven * u[j] + d[j]
+        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a2)
+        for j in range(n):
+            qs[j], vs[j] = q[j] + hh * dq2[j], v[j] + hh * a2[j]
+            dq3[j] = vs[j]
+        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a3)
+        for j in range(n):
+            qs[j], vs[j] = q[j] + h * dq3[j], v[j] + h * a3[j]
+        _disturbance(cfg, joint, noise, ts + h, d)
+        for j in range(n):
+            tau[j] = driven * u[j] + d[j]
+        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a4)
+        for j in range(n):
+            q[j] += h6 * (v[j] + 2.0 * (dq2[j] + dq3[j]) + vs[j])
+            v[j] += h6 * (a1[j] + 2.0 * (a2[j] + a3[j]) + a4[j])
+        if rubs:
+            crba(parent, kind, frames, axes, body, q, work, composite, square[0])
+            friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs)
+            for j in range(n):
+                v[j] = vs[j]
+    finite = True
+    for j in range(n):
+        x_next[2 * j], x_next[2 * j + 1] = q[j], v[j]
+        finite = finite and math.isfinite(q[j]) and math.isfinite(v[j])
+    return finite
