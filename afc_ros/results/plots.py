@@ -131,9 +131,18 @@ def _internals(runs: Sequence[Run], path: Path, title: str) -> Path:
     return _save(fig, path, title)
 
 
+#: The margins of every figure [inches]: the y labels and tick labels on the left, the title and
+#: the legend above; fixed rather than tight_layout's, which draws the whole figure once more to
+#: measure it (half of a figure's time, seconds per run).
+_MARGINS = {"left": 1.0, "right": 0.25, "top": 0.75, "bottom": 0.55}
+
+
 def _save(fig, path: Path, title: str) -> Path:
     fig.suptitle(title)
-    fig.tight_layout()
+    width, height = fig.get_size_inches()
+    fig.subplots_adjust(left=_MARGINS["left"] / width, right=1.0 - _MARGINS["right"] / width,
+                        top=1.0 - _MARGINS["top"] / height, bottom=_MARGINS["bottom"] / height,
+                        hspace=0.3, wspace=0.2)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
