@@ -9,6 +9,8 @@ the readable numpy code; ``compiled``: the numba kernels):
 * the arms from their URDF (planar3, ur5, panda, so101): the update of each scenario's law and
   the plant period (the URDF plant kernel over the arm's tree) at the scenario's sub-steps, and
   20 s offline as multiples of real time;
+* ``afc_ros.sim``'s start-up on ur5: its wall time as a user runs it (a fresh process) beyond
+  the run's own loop, and where it goes (imports, the kernels from the cache, the figures);
 * its targets, met or not.
 
 Ratios are what to compare across machines (this kind of machine varies 4-5x in speed).
@@ -19,7 +21,11 @@ Usage: python benchmarks/bench_core.py [--duration 20]
 from __future__ import annotations
 
 import argparse
+import json
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -35,6 +41,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.laws import IMPLEMENTATIONS
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.reference import ReferenceSample
+from afc_ros.results.plots import write_figures
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 SUB = {name: load_scenario(SCENARIOS / f"{name}.yaml").plant.substeps for name in ("planar3", "ur5", "panda", "so101")}
@@ -89,6 +96,31 @@ def scaling(n_joints: int, sets: int, repeats: int = 3000) -> float:
         law.update(t, x, ref, record=False)
         samples.append(time.perf_counter_ns() - t0)
     return float(np.median(samples)) / 1e3
+
+
+def startup(scenario: Path, duration: float) -> dict:
+    """Seconds of ``python -m afc_ros.sim SCENARIO --duration D`` beyond its loop (the loop's
+    own wall time is in its metrics.json), and three parts of them, each in a fresh process
+    or measured directly: importing afc_ros.sim, the kernels' readiness (from the cache), the
+    run's figures."""
+    def fresh(*args: str) -> float:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, *args], check=True, capture_output=True)
+        return time.perf_counter() - start
+
+    with tempfile.TemporaryDirectory() as out:
+        wall = fresh("-m", "afc_ros.sim", str(scenario), "--duration", str(duration), "--out", out)
+        loop = json.loads((Path(out) / "metrics.json").read_text())["wall_time_s"]
+        imports = fresh("-c", "import afc_ros.sim")
+        ready = fresh("-c", "from afc_ros.core import compiled; compiled.ready()") - \
+            fresh("-c", "import afc_ros.core.compiled")
+        loaded = load_scenario(scenario)
+        result = run_offline(loaded, loaded.controller.controller_type, duration)
+        start = time.perf_counter()
+        write_figures([(loaded.controller.controller_type, result)], Path(out) / "again", "bench",
+                      loaded.plant.joint_names)
+        figures = time.perf_counter() - start
+    return {"beyond": wall - loop, "imports": imports, "ready": ready, "figures": figures}
 
 
 def main() -> None:
@@ -155,6 +187,12 @@ def main() -> None:
         print(f"  {'':8s} {args.duration:g} s offline: " + ", ".join(
             f"{kind} {rtf[(name, kind, 'compiled')]:.1f}x" for kind in ("afc", "pd", "ct")))
 
+    up = startup(SCENARIOS / "ur5.yaml", args.duration)
+    print(f"\nafc_ros.sim ur5 --duration {args.duration:g}: {up['beyond']:.1f} s beyond the run's loop; of them "
+          f"importing {up['imports']:.1f} s, the kernels from the cache {up['ready']:.1f} s, the figures "
+          f"{up['figures']:.1f} s, the rest (the scenario, building the laws, metrics) "
+          f"{up['beyond'] - up['imports'] - up['ready'] - up['figures']:.1f} s")
+
     print("\ntargets")
     checks = [
         ("controller update >= 15x the reference", update_ratio >= 15.0, f"{update_ratio:.1f}x"),
@@ -171,6 +209,7 @@ def main() -> None:
           for name in ("ur5", "panda")),
         *((f"plant period <= 100 µs ({name}, {SUB[name]} sub-steps)", arms[name][1]["median"] <= 100.0,
            f"{arms[name][1]['median']:.1f} µs") for name in ("ur5", "panda", "so101", "planar3")),
+        ("afc_ros.sim start-up <= 3 s beyond the run (ur5)", up["beyond"] <= 3.0, f"{up['beyond']:.1f} s"),
     ]
     for what, ok, value in checks:
         print(f"  {'met    ' if ok else 'NOT met'}  {what}: {value}")
