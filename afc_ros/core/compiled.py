@@ -55,10 +55,12 @@ def _warm_up() -> None:
     baseline_kernels.ct_update(np.zeros(10), np.ones(4), lim, lim, lim, out)
     n_sets = 3
     r_design = np.ones(residual_kernel.N_SCALARS + residual_kernel.N_BLOCKS * m + 4 * n_sets)
-    residual_kernel.residual_update(np.zeros(5 * m), np.eye(m), np.zeros((m, m)), np.zeros(m), r_design,
+    small = tree.tiny()
+    residual_kernel.residual_update(np.zeros(5 * m), small.parent, small.kind, small.frames, small.axes,
+                                    small.inertia, small.gravity, small.work, r_design,
                                     np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
     tree.warm_up()
-    small, two = tree.tiny(), np.zeros(2)
+    two = np.zeros(2)
     urdf_kernel.urdf_plant_period(0.0, np.zeros(4), two, np.array([1e-3, 1.0, math.inf, 0, 0, 0, 0, 1.0]),
                                   np.zeros((urdf_kernel.J_SIZE, 2)), small.parent, small.kind, small.frames,
                                   small.axes, small.inertia, small.inertia, small.gravity, np.ones((1, 2, 2)),
@@ -331,7 +333,6 @@ class CompiledUrdfPlant(Plant):
         self._linear = all(f.linear for f in frictions)
         self._no_noise = np.zeros((2, m))
         self._vectors = np.zeros((urdf_kernel.N_VECTORS, m))
-        self._x_next = np.empty(2 * m)
 
     def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
         """Plant.advance by the URDF plant kernel (``torque`` as given)."""
@@ -341,11 +342,11 @@ class CompiledUrdfPlant(Plant):
             cfg[urdf_kernel.U_DT], cfg[urdf_kernel.U_SUBSTEPS] = dt, substeps
         # a stage time may round past t + dt: samples up to two periods ahead
         noise = self._no_noise if self._noise is None else self._noise.samples_until(t + 2.0 * self.step_size)
-        tree, out = self._tree, np.empty(2 * self.n_joints)
+        arm, out = self._tree, np.empty(2 * self.n_joints)
         urdf_kernel.urdf_plant_period(
             float(t), np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(torque, dtype=np.float64), cfg,
-            self._joint, tree.parent, tree.kind, tree.frames, tree.axes, tree.inertia, self._loaded, tree.gravity,
-            self._friction, self._smoothing, self._linear, noise, tree.work, tree.composite, tree.square,
+            self._joint, arm.parent, arm.kind, arm.frames, arm.axes, arm.inertia, self._loaded, arm.gravity,
+            self._friction, self._smoothing, self._linear, noise, arm.work, arm.composite, arm.square,
             self._vectors, out)
         return out
 
@@ -433,21 +434,18 @@ def run_whole(
 
 
 class CompiledResidualFuzzyController(ResidualFuzzyController):
-    """ResidualFuzzyController whose update is three Pinocchio calls (M0 by CRBA, C0, g0, into
-    Pinocchio's own arrays) and one kernel call (residual_kernel.residual_update)."""
+    """ResidualFuzzyController whose update is one kernel call (residual_kernel.residual_update),
+    the nominal model's terms from its tree (core.tree) inside it."""
 
     def __init__(self, model, lam: Sequence[float], k0: Sequence[float], params: ResidualParams,
                  centers: Sequence[float], width: float, dt: float,
                  effort_limit: Optional[Sequence[float]] = None, loop_delay: float = 0.0,
                  delay_margin: float = 0.5, torque_rate_limit: Optional[Sequence[float]] = None) -> None:
-        import pinocchio as pin  # a URDF arm's model: Pinocchio is there
-
         ready()
         super().__init__(model, lam, k0, params, centers, width, dt, effort_limit, loop_delay, delay_margin,
                          torque_rate_limit)
         m = self.n_joints
-        self._pin, self._model, self._data = pin, model.model, model.data
-        self._configuration = model.configuration  # [P7] a continuous joint's (cos, sin)
+        self._tree = KinematicTree(model.model)  # the nominal model's (its masses scaled, gravity as configured)
         self._inp = np.empty(5 * m)
         self._out = np.zeros(residual_kernel.out_size(m))  # [u, internals]
         self._internals = internals.Layout(internals.RESIDUAL, m)
@@ -471,14 +469,10 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
         self._out[:self.n_joints] = 0.0  # the kernel's last command
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        m, pin, model, data = self.n_joints, self._pin, self._model, self._data
+        m, arm = self.n_joints, self._tree
         _pack(self._inp, x, ref)
-        q, dq = self._configuration(self._inp[0:2 * m:2].copy()), self._inp[1:2 * m:2].copy()
-        mass = pin.crba(model, data, q)  # the upper triangle: the kernel reads only that
-        coriolis = pin.computeCoriolisMatrix(model, data, q, dq)
-        gravity = pin.computeGeneralizedGravity(model, data, q)
-        residual_kernel.residual_update(self._inp, mass, coriolis, gravity, self._design[record], self.state,
-                                        self._out)
+        residual_kernel.residual_update(self._inp, arm.parent, arm.kind, arm.frames, arm.axes, arm.inertia,
+                                        arm.gravity, arm.work, self._design[record], self.state, self._out)
         values = self._out.tolist()
         u, saturated = tuple(values[:m]), values[-1]
         if not record:

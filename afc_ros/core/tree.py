@@ -58,6 +58,15 @@ class KinematicTree:
                     _vector(dq), _vector(ddq), self.work, tau)
         return tau
 
+    def reference_dynamics(self, q: Sequence[float], dq: Sequence[float], dq_r: Sequence[float],
+                           ddq_r: Sequence[float]) -> np.ndarray:
+        """M q_r'' + C(q, q') q_r' + g, C the factorisation with Ṁ − 2C skew ([R2]'s model
+        terms; rnea_reference)."""
+        tau = np.empty(self.n_joints)
+        kernel.rnea_reference(self.parent, self.kind, self.frames, self.axes, self.inertia, self.gravity, _vector(q),
+                              _vector(dq), _vector(dq_r), _vector(ddq_r), self.work, tau)
+        return tau
+
     def gravity_torque(self, q: Sequence[float]) -> np.ndarray:
         """g(q): RNEA at rest."""
         zero = np.zeros(self.n_joints)
@@ -101,6 +110,7 @@ def warm_up() -> None:
     tree.forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))  # crba and rnea inside
     tree.mass_matrix(np.zeros(2))
     tree.inverse_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))
+    tree.reference_dynamics(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
 
 
 def _vector(values: Sequence[float]) -> np.ndarray:

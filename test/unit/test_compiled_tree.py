@@ -1,6 +1,8 @@
 """The compiled dynamics of a URDF arm's tree (afc_ros.core.tree, kernels/tree.py) against
-Pinocchio, the reference: inverse dynamics (RNEA), the mass matrix (CRBA), gravity and forward
-dynamics, to 1e-10 relative at random states, for the arms the project ships or names.
+Pinocchio, the reference: inverse dynamics (RNEA), the per-joint law's model terms
+M a + C(q, v) w + g with Pinocchio's Coriolis matrix (the factorisation whose Ṁ − 2C is skew),
+the mass matrix (CRBA), gravity and forward dynamics, to 1e-10 relative at random states, for
+the arms the project ships or names.
 
 The arms cover what the tree must take: revolute joints about every axis (UR, Panda, SO-101,
 xArm7, Z1), continuous joints as their angle (Kinova, [P7]), prismatic joints (the Panda's
@@ -52,9 +54,11 @@ def agree(arm: UrdfArm, samples: int = 200, seed: int = 7) -> None:
     low, high = np.where(short, low, -3.0), np.where(short, high, 3.0)
     for _ in range(samples):
         q = rng.uniform(low, high)
-        dq, ddq = rng.uniform(-3.0, 3.0, (2, arm.n_joints))
+        dq, ddq, dq_r = rng.uniform(-3.0, 3.0, (3, arm.n_joints))
         tau = arm.inverse_dynamics(q, dq, ddq)
+        model_terms = arm.mass_matrix(q) @ ddq + arm.coriolis_matrix(q, dq) @ dq_r + arm.gravity(q)
         checks = [("rnea", tau, tree.inverse_dynamics(q, dq, ddq)),
+                  ("M a + C(q, v) w + g", model_terms, tree.reference_dynamics(q, dq, dq_r, ddq)),
                   ("crba", arm.mass_matrix(q), tree.mass_matrix(q)),
                   ("gravity", arm.gravity(q), tree.gravity_torque(q)),
                   ("aba", arm.forward_dynamics(q, dq, tau), tree.forward_dynamics(q, dq, tau))]

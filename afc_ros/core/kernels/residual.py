@@ -1,9 +1,10 @@
 """Compiled per-joint adaptive fuzzy update: THEORY [R1]-[R7], as afc_ros.core.residual (the
 reference implementation), operation for operation.
 
-The nominal model's M0(q), C0(q, q') and g0(q) come from Pinocchio (C++, called by
-afc_ros.core.compiled just before): the kernel takes Pinocchio's own arrays, M0 as CRBA leaves
-it (the upper triangle), so nothing is copied.  Argument layout (built by afc_ros.core.compiled):
+The nominal model's terms M0(q) q_r'' + C0(q, q') q_r' + g0(q) of [R2] come from the model's
+kinematic tree (core.tree, taken once from Pinocchio's model) by one recursive pass
+(tree.rnea_reference), with the Coriolis factorisation Pinocchio's computeCoriolisMatrix gives:
+no Pinocchio call in the tick.  Argument layout (built by afc_ros.core.compiled):
 
 * ``inp``: ``[x (2m), q_d (m), q_d' (m), q_d'' (m)]``;
 * ``design``: the scalars at the ``R_*`` offsets, then per-joint blocks (m each) at the
@@ -25,6 +26,7 @@ import numpy as np
 from . import helper, kernel
 from .afc import fuzzy_basis
 from .arm import within
+from .tree import rnea_reference
 
 R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY = range(6)  # R_DELAY: [R8] τ_d / (c π/2)
 N_SCALARS = 6
@@ -43,11 +45,13 @@ def block(design: np.ndarray, which: int, m: int) -> np.ndarray:
 
 
 @kernel
-def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarray, gravity: np.ndarray,
-                    design: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
+def residual_update(inp: np.ndarray, parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
+                    inertia_tree: np.ndarray, gravity: np.ndarray, work: np.ndarray, design: np.ndarray,
+                    state: np.ndarray, out: np.ndarray) -> None:
     """One tick: u from θ, ρ before the tick ([R1]-[R4]), then one forward-Euler step of
-    [R5], [R6] unless a joint was clamped, and the projection [R7]."""
-    m = gravity.size
+    [R5], [R6] unless a joint was clamped, and the projection [R7].  The nominal model's tree:
+    ``parent`` … ``gravity`` and its ``work`` (kernels/tree.py)."""
+    m = parent.shape[0]
     n_rules = state.shape[1] - 1
     lam, gain, inertia = block(design, B_LAM, m), block(design, B_GAIN, m), block(design, B_INERTIA, m)
     bound, center, inv_span = block(design, B_BOUND, m), block(design, B_CENTER, m), block(design, B_INV_SPAN, m)
@@ -59,21 +63,16 @@ def residual_update(inp: np.ndarray, mass_upper: np.ndarray, coriolis: np.ndarra
     sizes[0] = sizes[1] = n_sets
     kappa, u_model, w_hat = out[m:2 * m], out[2 * m:3 * m], out[3 * m:4 * m]
     u_r, rho_out = out[4 * m:5 * m], out[5 * m:6 * m]
-    chi, dq_r = np.empty(m), np.empty(m)
+    chi, dq_r, q, dq = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     for i in range(m):
+        q[i], dq[i] = inp[2 * i], inp[2 * i + 1]
         e = inp[2 * m + i] - inp[2 * i]  # [C1]
         de = inp[3 * m + i] - inp[2 * i + 1]
         kappa[i] = de + lam[i] * e  # [C2]
         chi[i] = inp[4 * m + i] + lam[i] * de  # [C3]: q_r''
         dq_r[i] = inp[3 * m + i] + lam[i] * e  # [R1]: q_r'
-    for i in range(m):  # [R2] M0 q_r'' + C0 q_r' + g0, M0 symmetric from its upper triangle
-        s = 0.0
-        for j in range(m):
-            s += (mass_upper[i, j] if j >= i else mass_upper[j, i]) * chi[j]
-        c = 0.0
-        for j in range(m):
-            c += coriolis[i, j] * dq_r[j]
-        u_model[i] = s + c + gravity[i]
+    # [R2] M0 q_r'' + C0(q, q') q_r' + g0
+    rnea_reference(parent, kind, frames, axes, inertia_tree, gravity, q, dq, dq_r, chi, work, u_model)
     xi = np.empty((m, n_rules))
     z = np.empty(2)
     boundary = design[R_BOUNDARY]

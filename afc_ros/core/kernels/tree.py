@@ -163,6 +163,81 @@ def rnea(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndar
 
 
 @kernel
+def rnea_reference(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
+                   inertia: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, w: np.ndarray,
+                   a: np.ndarray, work: np.ndarray, tau: np.ndarray) -> None:
+    """tau = M(q) a + C(q, v) w + g(q) with C the factorisation for which Ṁ − 2C is skew
+    ([R2]'s M0 q_r'' + C0 q_r' + g0 with v = q', w = q_r', a = q_r''), by the recursive
+    algorithm of Niemeyer and Slotine: each body's reference velocity ω_i = X ω_p + S w_i and
+    its rate in the body's frame ω̇_i = X ω̇_p + S a_i + ω_i × S v_i, and the force
+    f_i = I ω̇_i + ½ (ν_i ×* I ω_i + ω_i ×* I ν_i + I (ν_i × ω_i)), ν_i the body's velocity:
+    the body-level factorisation B(ν) = ½ ((ν×*) I + (Iν)×̄ − I (ν×)) of the ground frame
+    (whose İ − 2B is skew), carried into the body's frame, where the frame's own motion adds
+    I (ν × ω).  With w = v it is rnea.  ``work``: (n, 6, WORK) scratch; the reference velocities take the
+    temporaries' columns of every joint."""
+    n = parent.shape[0]
+    X = work[:, :, :6]
+    S, vel, acc, force, ref = work[:, :, 6], work[:, :, 7], work[:, :, 8], work[:, :, 9], work[:, :, 10]
+    t1, t2, t3 = work[0, :, 11], work[0, :, 12], work[0, :, 13]
+    for i in range(n):
+        joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
+        subspace(kind[i], axes[i], S[i])
+        p = parent[i]
+        for r in range(6):
+            vp = 0.0
+            wp = 0.0
+            ap = 0.0
+            for k in range(6):
+                if p >= 0:
+                    vp += X[i, r, k] * vel[p, k]
+                    wp += X[i, r, k] * ref[p, k]
+                    ap += X[i, r, k] * acc[p, k]
+                elif k < 3:
+                    ap -= X[i, r, k] * gravity[k]
+            vel[i, r] = vp + S[i, r] * v[i]
+            ref[i, r] = wp + S[i, r] * w[i]
+            acc[i, r] = ap + S[i, r] * a[i]
+        for r in range(6):
+            t1[r] = S[i, r] * v[i]
+        _motion_cross(ref[i], t1, t2)  # ω_i × S v_i
+        for r in range(6):
+            acc[i, r] += t2[r]
+        for r in range(6):  # t1 = I ω_i, t2 = I ν_i, force = I ω̇_i
+            iw = 0.0
+            iv = 0.0
+            fa = 0.0
+            for k in range(6):
+                iw += inertia[i, r, k] * ref[i, k]
+                iv += inertia[i, r, k] * vel[i, k]
+                fa += inertia[i, r, k] * acc[i, k]
+            t1[r], t2[r], force[i, r] = iw, iv, fa
+        _force_cross(vel[i], t1, t3)  # ν ×* I ω
+        for r in range(6):
+            force[i, r] += 0.5 * t3[r]
+        _force_cross(ref[i], t2, t3)  # ω ×* I ν
+        for r in range(6):
+            force[i, r] += 0.5 * t3[r]
+        _motion_cross(vel[i], ref[i], t1)  # ν × ω, then + ½ I (ν × ω)
+        for r in range(6):
+            acc_r = 0.0
+            for k in range(6):
+                acc_r += inertia[i, r, k] * t1[k]
+            force[i, r] += 0.5 * acc_r
+    for i in range(n - 1, -1, -1):
+        acc_tau = 0.0
+        for r in range(6):
+            acc_tau += S[i, r] * force[i, r]
+        tau[i] = acc_tau
+        p = parent[i]
+        if p >= 0:
+            for k in range(6):
+                fk = 0.0
+                for r in range(6):
+                    fk += X[i, r, k] * force[i, r]
+                force[p, k] += fk
+
+
+@kernel
 def crba(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray, inertia: np.ndarray,
          q: np.ndarray, work: np.ndarray, composite: np.ndarray, mass: np.ndarray) -> None:
     """M(q), [P3] generalised, by the composite-rigid-body algorithm (Pinocchio's crba, both
