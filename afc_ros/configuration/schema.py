@@ -450,7 +450,14 @@ class ControllerConfig:
                                   "(q_i − c_i) / s_i); 0 = half the URDF's position range, centred on its middle "
                                   "(a continuous joint: ±π about 0) [rad or m]", low=0.0, high=100.0, per_joint=1),
             "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]",
-                                  low=0.0, high=1e3, per_joint=1)})
+                                  low=0.0, high=1e3, per_joint=1),
+            "payload_rating": rule("[R9] the load the arm is rated for (its datasheet's payload) [kg]: each joint's "
+                                   "design inertia, which the gain K, eta, eta_rho and rho0 are per unit of, is M0_ii "
+                                   "at the home pose with this mass at payload_frame, so that one set of values "
+                                   "carries over to arms whose load dominates a light joint; 0 = the arm's own",
+                                   low=0.0, high=1e4),
+            "payload_frame": rule("[R9] the frame the rated load sits at; '' = the arm's tip (the last link the "
+                                  "last joint carries)", empty=True)})
     gravity_compensation: bool = param(
         False, "The robot compensates gravity itself (a UR's or a Franka's torque interface; plant_node's "
         "interface.gravity_compensation: give both in /**): the model-based laws (pd, ct, afc's nominal model) "

@@ -47,10 +47,24 @@ class ResidualParams:
     position_center: Sequence[float] = (0.0, 0.0)  # c_i where position_span_i > 0 [rad]
     position_span: Sequence[float] = (0.0, 0.0)  # s_i, 0 = half the URDF's range, centred [rad]
     velocity_span: Sequence[float] = (0.0, 0.0)  # v_i, 0 = the URDF's velocity limit [rad/s]
+    payload_rating: float = 0.0  # [R9] the load the arm is rated for [kg]: in the design inertia, 0 = none
+    payload_frame: str = ""  # [R9] where the rated load sits; "" = the arm's tip (UrdfArm.tip_frame)
 
     def __post_init__(self) -> None:
         for name in ("position_center", "position_span", "velocity_span"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+
+
+def design_inertia(model: Any, home: np.ndarray, params: ResidualParams) -> np.ndarray:
+    """[R9] each joint's design inertia: M0_ii at the home pose with the load the arm is rated
+    for held at ``payload_frame`` (a point mass), so that the gain, the rates and the delay
+    layer, all per unit of it, cover a load that dominates a light joint (a UR10's first wrist
+    joint holding its 10 kg: 21 times its own inertia).  Without a rating, the nominal model's
+    own."""
+    if params.payload_rating <= 0.0:
+        return np.diag(model.mass_matrix(home)).copy()
+    loaded = model.with_payload(params.payload_frame or model.tip_frame, params.payload_rating, 0.0)
+    return np.diag(loaded.mass_matrix(home)).copy()
 
 
 class ResidualFuzzyController:
@@ -76,7 +90,7 @@ class ResidualFuzzyController:
         self.velocity_span = np.where(np.asarray(params.velocity_span) > 0.0, params.velocity_span,
                                       model.velocity_limit)
         home = np.clip(self.center, low, high)
-        self.inertia = np.diag(model.mass_matrix(home)).copy()  # nominal M0_ii at the home pose
+        self.inertia = design_inertia(model, home, params)  # [R9] M0_ii at the home pose, the rated load held
         self.gain = self._k0 * self.inertia  # [R2] K = diag(k0_i M0_ii(home))
         self.bound = np.asarray(model.effort_limit, dtype=float)  # [R7] |θ_il|, ρ_i within the effort limit
         self.delay = loop_delay / (delay_margin * 0.5 * math.pi)  # [R8] τ_d / (c π/2); 0: the boundary as given

@@ -110,6 +110,14 @@ class UrdfArm:
         return tuple(float(v) for v in self.model.velocityLimit)
 
     @property
+    def tip_frame(self) -> str:
+        """The arm's tip: the last frame of a link (a tool or flange, merged into the last
+        joint's body by Pinocchio's parser) that the last movable joint carries."""
+        last = self.model.njoints - 1
+        tips = [f.name for f in self.model.frames if f.parentJoint == last and f.type == pin.FrameType.BODY]
+        return tips[-1]
+
+    @property
     def joint_limits(self) -> JointLimits:
         """The position and velocity limits a real arm stops at (core.safety.JointLimits): the
         URDF's ``<limit>``; none for a continuous joint's position, a velocity of 0 or a range

@@ -33,6 +33,7 @@ controller_node:
     model_mass_scale: 0.8
     residual:
       enabled: true
+      payload_rating: 0.2        # [R9] LeRobot publishes none: twice the 100 g load [kg]
       eta: 200.0
       eta_rho: 5.0
       rho0: 0.0

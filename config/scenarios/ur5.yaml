@@ -33,6 +33,7 @@ controller_node:
     model_mass_scale: 0.8
     residual:
       enabled: true
+      payload_rating: 5.0        # [R9] the UR5's datasheet payload [kg]: the gain and rates cover it
       eta: 200.0
       eta_rho: 5.0
       rho0: 0.0

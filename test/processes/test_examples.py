@@ -39,10 +39,13 @@ def test_analyse_bag_records_a_run_and_reads_it_back_complete():
 
 
 def test_your_own_arm_runs_the_ur5_scenario_on_the_ur10():
+    """The UR5's file on the UR10 with its rating, half of it picked up: afc tracks to 2 cm
+    and below pd and ct (a law the arm stops at a limit counts as lost)."""
     out = run("your_own_arm.py")
-    assert "ur10_robot.urdf: joints shoulder_pan_joint" in out, out
-    worst = {line.split()[0]: numbers(line)[0] for line in out.splitlines()[1:]}
-    assert worst["afc"] < 1e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
+    assert "ur10_robot.urdf: joints shoulder_pan_joint" in out and "5 kg picked up at 5 s" in out, out
+    worst = {line.split()[0]: (numbers(line) or [float("inf")])[0] for line in out.splitlines()[1:]}
+    assert set(worst) == {"afc", "pd", "ct"}, out
+    assert worst["afc"] < 2e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
 
 
 def test_small_study_runs_every_law_on_a_local_cluster():
