@@ -453,10 +453,12 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
             raise AssertionError("the residual kernel's output layout differs from core.internals.RESIDUAL")
         k = residual_kernel
         scalars = np.zeros(k.N_SCALARS)
-        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY, k.R_DELAY]] = (
-            self.dt, params.eta, params.eta_rho, params.boundary, self.delay)
+        friction = self.friction or Friction((0.0,) * m, (0.0,) * m)
+        scalars[[k.R_DT, k.R_ETA, k.R_ETA_RHO, k.R_BOUNDARY, k.R_DELAY, k.R_SMOOTHING]] = (
+            self.dt, params.eta, params.eta_rho, params.boundary, self.delay, friction.smoothing)
         blocks = (self._lam, self.gain, self.inertia, self.bound, self.center, 1.0 / self.span,
-                  1.0 / self.velocity_span, _limits(effort_limit, m), np.array(self.max_change or (0.0,) * m))
+                  1.0 / self.velocity_span, _limits(effort_limit, m), np.array(self.max_change or (0.0,) * m),
+                  np.asarray(friction.viscous, dtype=float), np.asarray(friction.coulomb, dtype=float))
         design = np.concatenate((scalars, *blocks, *self.basis.centers, 1.0 / np.concatenate(self.basis.widths)))
         self._design = {}
         for record in (False, True):

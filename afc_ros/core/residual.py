@@ -23,6 +23,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from .disturbance import Friction
 from .fuzzy import FuzzyBasis
 from .reference import ReferenceSample
 from .safety import limit_command, rate_steps
@@ -91,6 +92,8 @@ class ResidualFuzzyController:
                                       model.velocity_limit)
         home = np.clip(self.center, low, high)
         self.inertia = design_inertia(model, home, params)  # [R9] M0_ii at the home pose, the rated load held
+        viscous, coulomb = model.joint_friction  # [R2] the URDF's <dynamics>: part of the nominal model
+        self.friction = Friction(viscous, coulomb) if any(viscous) or any(coulomb) else None
         self.gain = self._k0 * self.inertia  # [R2] K = diag(k0_i M0_ii(home))
         self.bound = np.asarray(model.effort_limit, dtype=float)  # [R7] |θ_il|, ρ_i within the effort limit
         self.delay = loop_delay / (delay_margin * 0.5 * math.pi)  # [R8] τ_d / (c π/2); 0: the boundary as given
@@ -126,6 +129,8 @@ class ResidualFuzzyController:
         e, _, kappa, chi = (np.asarray(v) for v in tracking_errors(x, ref, self._lam))  # [C1]-[C3]
         dq_r = np.asarray(ref.dq) + self._lam * e  # [R1] q_r' = q_d' + Λ e; q_r'' = χ
         u_model = self.model.mass_matrix(q) @ chi + self.model.coriolis_matrix(q, dq) @ dq_r + self.model.gravity(q)
+        if self.friction is not None:  # [R2] the model's friction at q_r': −d_f(q_r')
+            u_model = u_model - self.friction.torque(dq_r)
         xi = self.memberships(x)
         theta, rho = self.state[:, :-1], self.state[:, -1]
         w_hat = np.einsum("il,il->i", theta, xi)  # [R3]

@@ -7,6 +7,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 from support import REPO
 
 
@@ -46,6 +48,18 @@ def test_your_own_arm_runs_the_ur5_scenario_on_the_ur10():
     worst = {line.split()[0]: (numbers(line) or [float("inf")])[0] for line in out.splitlines()[1:]}
     assert set(worst) == {"afc", "pd", "ct"}, out
     assert worst["afc"] < 2e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
+
+
+@pytest.mark.parametrize("robot, rating, held", [("xarm_description/urdf/xarm7.urdf", "3.5", ""),
+                                                 ("z1_description/urdf/z1.urdf", "2.0", "jointGripper=0.0")])
+def test_any_arm_runs_on_the_ur5_settings(robot, rating, held):
+    """The UFactory xArm7 (7 joints, its URDF's damping up to 10 N m s and friction 1 N m) and
+    the Unitree Z1 (gripper held) on ur5.yaml's gains and rates, with their datasheet payloads,
+    half of it picked up: afc tracks every joint to 1 cm RMS over the last half, below pd and ct."""
+    out = run("any_arm.py", robot, rating, held)
+    worst = {line.split()[0]: (numbers(line) or [float("inf")])[0] for line in out.splitlines()[1:]}
+    assert set(worst) == {"afc", "pd", "ct"}, out
+    assert worst["afc"] < 1e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
 
 
 def test_small_study_runs_every_law_on_a_local_cluster():

@@ -9,7 +9,8 @@ no Pinocchio call in the tick.  Argument layout (built by afc_ros.core.compiled)
 * ``inp``: ``[x (2m), q_d (m), q_d' (m), q_d'' (m)]``;
 * ``design``: the scalars at the ``R_*`` offsets, then per-joint blocks (m each) at the
   ``B_*`` indices: λ, K, nominal inertia, bound, centre, 1/span, 1/velocity span, effort
-  limit, the largest change of the command per tick (0 = none); then the membership centres
+  limit, the largest change of the command per tick (0 = none), the model's viscous and
+  Coulomb friction (its tanh's smoothing a scalar); then the membership centres
   of the two inputs (N each: the same), then their inverse widths (the layout of afc's
   fuzzy_basis);
 * ``state`` (m × (N² + 1)): θ_i then ρ_i per row, updated in place;
@@ -28,10 +29,10 @@ from .afc import fuzzy_basis
 from .arm import within
 from .tree import rnea_reference
 
-R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY = range(6)  # R_DELAY: [R8] τ_d / (c π/2)
-N_SCALARS = 6
-B_LAM, B_GAIN, B_INERTIA, B_BOUND, B_CENTER, B_INV_SPAN, B_INV_VSPAN, B_LIMIT, B_RATE = range(9)
-N_BLOCKS = 9
+R_DT, R_ETA, R_ETA_RHO, R_BOUNDARY, R_INTERNALS, R_DELAY, R_SMOOTHING = range(7)  # R_DELAY: [R8] τ_d / (c π/2)
+N_SCALARS = 7
+B_LAM, B_GAIN, B_INERTIA, B_BOUND, B_CENTER, B_INV_SPAN, B_INV_VSPAN, B_LIMIT, B_RATE, B_VISCOUS, B_COULOMB = range(11)
+N_BLOCKS = 11
 
 
 def out_size(m: int) -> int:
@@ -73,6 +74,9 @@ def residual_update(inp: np.ndarray, parent: np.ndarray, kind: np.ndarray, frame
         dq_r[i] = inp[3 * m + i] + lam[i] * e  # [R1]: q_r'
     # [R2] M0 q_r'' + C0(q, q') q_r' + g0
     rnea_reference(parent, kind, frames, axes, inertia_tree, gravity, q, dq, dq_r, chi, work, u_model)
+    viscous, coulomb = block(design, B_VISCOUS, m), block(design, B_COULOMB, m)
+    for i in range(m):  # and the model's friction at q_r' (the URDF's <dynamics>; zeros without)
+        u_model[i] += viscous[i] * dq_r[i] + coulomb[i] * math.tanh(dq_r[i] / design[R_SMOOTHING])
     xi = np.empty((m, n_rules))
     z = np.empty(2)
     boundary = design[R_BOUNDARY]
