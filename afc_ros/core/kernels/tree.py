@@ -28,34 +28,43 @@ WORK = 18  # the last size of the work array: X (6 columns), S, v, a, f, two tem
 
 
 @helper
-def joint_transform(frame: np.ndarray, axis: np.ndarray, kind: int, qi: float, X: np.ndarray) -> None:
-    """X (6 × 6): the motion transform parent → child for the joint at ``qi``: with the
-    child's pose in the parent's frame R = R0 R_J(q), p = p0 + R0 p_J(q),
-    X = [[Rᵀ, −Rᵀ p̂], [0, Rᵀ]].  R_J (Rodrigues' formula, revolute) is built in X's lower
-    left block, which ends zero."""
+def joint_pose(frame: np.ndarray, axis: np.ndarray, kind: int, qi: float, R: np.ndarray, p: np.ndarray) -> None:
+    """The child's pose in the parent's frame at ``qi``: R = R0 R_J(q), p = p0 + R0 p_J(q), with
+    R_J by Rodrigues' formula (revolute: I + sin q â + (1 − cos q) â²) or p_J = a q (prismatic)."""
     ax, ay, az = axis[0], axis[1], axis[2]
-    J = X[3:6, 0:3]
-    if kind == REVOLUTE:  # R_J = I + sin q â + (1 − cos q) â²
+    if kind == REVOLUTE:
         s, c = math.sin(qi), math.cos(qi)
         t = 1.0 - c
-        J[0, 0], J[0, 1], J[0, 2] = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
-        J[1, 0], J[1, 1], J[1, 2] = t * ax * ay + s * az, c + t * ay * ay, t * ay * az - s * ax
-        J[2, 0], J[2, 1], J[2, 2] = t * ax * az - s * ay, t * ay * az + s * ax, c + t * az * az
+        j00, j01, j02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
+        j10, j11, j12 = t * ax * ay + s * az, c + t * ay * ay, t * ay * az - s * ax
+        j20, j21, j22 = t * ax * az - s * ay, t * ay * az + s * ax, c + t * az * az
         d0 = d1 = d2 = 0.0
-    else:  # R_J = I, p_J = a q
-        for r in range(3):
-            for k in range(3):
-                J[r, k] = 1.0 if r == k else 0.0
+    else:
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
         d0, d1, d2 = ax * qi, ay * qi, az * qi
-    p0 = frame[9] + frame[0] * d0 + frame[1] * d1 + frame[2] * d2
-    p1 = frame[10] + frame[3] * d0 + frame[4] * d1 + frame[5] * d2
-    p2 = frame[11] + frame[6] * d0 + frame[7] * d1 + frame[8] * d2
     for r in range(3):
-        for k in range(3):  # X[r, k] = R[k, r] = Σ_m R0[k, m] R_J[m, r]
-            X[r, k] = frame[3 * k] * J[0, r] + frame[3 * k + 1] * J[1, r] + frame[3 * k + 2] * J[2, r]
+        f0, f1, f2 = frame[3 * r], frame[3 * r + 1], frame[3 * r + 2]
+        R[r, 0] = f0 * j00 + f1 * j10 + f2 * j20
+        R[r, 1] = f0 * j01 + f1 * j11 + f2 * j21
+        R[r, 2] = f0 * j02 + f1 * j12 + f2 * j22
+        p[r] = frame[9 + r] + f0 * d0 + f1 * d1 + f2 * d2
+
+
+@helper
+def joint_transform(frame: np.ndarray, axis: np.ndarray, kind: int, qi: float, X: np.ndarray) -> None:
+    """X (6 × 6): the motion transform parent → child for the joint at ``qi``,
+    X = [[Rᵀ, −Rᵀ p̂], [0, Rᵀ]] of the child's pose (R, p) in the parent's frame (joint_pose;
+    R built in X's lower left block, which ends zero, p in its last column's upper half, which
+    is overwritten last)."""
+    R = X[3:6, 0:3]
+    joint_pose(frame, axis, kind, qi, R, X[0:3, 5])
+    p0, p1, p2 = X[0, 5], X[1, 5], X[2, 5]
     for r in range(3):
         for k in range(3):
-            J[r, k] = 0.0
+            X[r, k] = R[k, r]  # Rᵀ
+    for r in range(3):
+        for k in range(3):
+            R[r, k] = 0.0
             X[3 + r, 3 + k] = X[r, k]
     for r in range(3):  # row r of −Rᵀ p̂ is −(c × p)ᵀ, c = column r of R (row r of Rᵀ)
         c0, c1, c2 = X[r, 0], X[r, 1], X[r, 2]
@@ -71,15 +80,6 @@ def subspace(kind: int, axis: np.ndarray, S: np.ndarray) -> None:
         S[r] = 0.0
     o = 3 if kind == REVOLUTE else 0
     S[o], S[o + 1], S[o + 2] = axis[0], axis[1], axis[2]
-
-
-@helper
-def transforms(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray, q: np.ndarray,
-               X: np.ndarray, S: np.ndarray) -> None:
-    """Every joint's X[i] at q and S[i]."""
-    for i in range(parent.shape[0]):
-        joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
-        subspace(kind[i], axes[i], S[i])
 
 
 @helper
@@ -241,54 +241,75 @@ def rnea_reference(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axe
 def crba(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray, inertia: np.ndarray,
          q: np.ndarray, work: np.ndarray, composite: np.ndarray, mass: np.ndarray) -> None:
     """M(q), [P3] generalised, by the composite-rigid-body algorithm (Pinocchio's crba, both
-    triangles filled).  ``work``: (n, 6, WORK) scratch; ``composite``: (n, 6, 6)."""
+    triangles filled), on rotations and translations rather than 6 × 6 products: each composite
+    inertia as (m, h = m c, Ī about the body's origin), carried into the parent's frame as
+    m, R h + m p, R Ī Rᵀ − ((R h)^ p̂ + p̂ (R h)^) − m p̂ p̂; each column's force F = I_i S_i carried
+    up as (R f, R n + p × R f).  ``work``: (n, 6, WORK) scratch (each joint's R and p in its
+    last columns); ``composite``: (n, 6, 6), row 0 (m, h), rows 3-5 Ī."""
     n = parent.shape[0]
-    X = work[:, :, :6]
-    S, F, G, Z = work[:, :, 6], work[0, :, 10], work[0, :, 11], work[0, :, 12:18]
     for i in range(n):
-        joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
-        subspace(kind[i], axes[i], S[i])
-        composite[i, :, :] = inertia[i]
-    for i in range(n - 1, -1, -1):
-        p = parent[i]
-        if p >= 0:  # I_p += Xᵀ (I_i X), I_i X first (in Z): 2 × 216 products
-            for a in range(6):
-                for k in range(6):
-                    acc = 0.0
-                    for b in range(6):
-                        acc += composite[i, a, b] * X[i, b, k]
-                    F[k] = acc
-                for k in range(6):
-                    Z[a, k] = F[k]
-            for r in range(6):
-                for k in range(6):
-                    acc = 0.0
-                    for a in range(6):
-                        acc += X[i, a, r] * Z[a, k]
-                    composite[p, r, k] += acc
+        joint_pose(frames[i], axes[i], kind[i], q[i], work[i, 0:3, 12:15], work[i, 0:3, 15])
+        c, I6 = composite[i], inertia[i]
+        c[0, 0] = I6[0, 0]  # m
+        c[0, 1], c[0, 2], c[0, 3] = I6[5, 1], I6[3, 2], I6[4, 0]  # h from the lower-left ĥ
+        for r in range(3):
+            for k in range(3):
+                c[3 + r, k] = I6[3 + r, 3 + k]  # Ī
+    for i in range(n - 1, 0, -1):
+        par = parent[i]
+        if par < 0:
+            continue
+        R, p, c, d = work[i, 0:3, 12:15], work[i, 0:3, 15], composite[i], composite[par]
+        m = c[0, 0]
+        rh0 = R[0, 0] * c[0, 1] + R[0, 1] * c[0, 2] + R[0, 2] * c[0, 3]
+        rh1 = R[1, 0] * c[0, 1] + R[1, 1] * c[0, 2] + R[1, 2] * c[0, 3]
+        rh2 = R[2, 0] * c[0, 1] + R[2, 1] * c[0, 2] + R[2, 2] * c[0, 3]
+        p0, p1, p2 = p[0], p[1], p[2]
+        d[0, 0] += m
+        d[0, 1] += rh0 + m * p0
+        d[0, 2] += rh1 + m * p1
+        d[0, 3] += rh2 + m * p2
+        dot, pp = rh0 * p0 + rh1 * p1 + rh2 * p2, p0 * p0 + p1 * p1 + p2 * p2
+        rh, pv = (rh0, rh1, rh2), (p0, p1, p2)
+        for r in range(3):
+            for k in range(3):  # (R Ī Rᵀ)[r, k]
+                acc = 0.0
+                for a in range(3):
+                    ra = R[r, a]
+                    acc += ra * (c[3 + a, 0] * R[k, 0] + c[3 + a, 1] * R[k, 1] + c[3 + a, 2] * R[k, 2])
+                # − ((Rh)^ p̂ + p̂ (Rh)^) − m p̂ p̂, with â b̂ = b aᵀ − (a·b) E
+                shift = pv[r] * rh[k] + rh[r] * pv[k] + m * pv[r] * pv[k]
+                if r == k:
+                    shift -= 2.0 * dot + m * pp
+                d[3 + r, k] += acc - shift
+    F = work[0, 0:6, 10]
+    G = work[0, 0:6, 11]
     for i in range(n):
-        for r in range(6):
-            acc = 0.0
-            for k in range(6):
-                acc += composite[i, r, k] * S[i, k]
-            F[r] = acc
-        m_ii = 0.0
-        for r in range(6):
-            m_ii += S[i, r] * F[r]
-        mass[i, i] = m_ii
+        c, a0, a1, a2 = composite[i], axes[i, 0], axes[i, 1], axes[i, 2]
+        m, h0, h1, h2 = c[0, 0], c[0, 1], c[0, 2], c[0, 3]
+        if kind[i] == REVOLUTE:  # F = I (0; a) = (a × h; Ī a)
+            F[0], F[1], F[2] = a1 * h2 - a2 * h1, a2 * h0 - a0 * h2, a0 * h1 - a1 * h0
+            for r in range(3):
+                F[3 + r] = c[3 + r, 0] * a0 + c[3 + r, 1] * a1 + c[3 + r, 2] * a2
+            mass[i, i] = a0 * F[3] + a1 * F[4] + a2 * F[5]
+        else:  # F = I (a; 0) = (m a; h × a)
+            F[0], F[1], F[2] = m * a0, m * a1, m * a2
+            F[3], F[4], F[5] = h1 * a2 - h2 * a1, h2 * a0 - h0 * a2, h0 * a1 - h1 * a0
+            mass[i, i] = a0 * F[0] + a1 * F[1] + a2 * F[2]
         j = i
         while parent[j] >= 0:
-            for k in range(6):  # F in the parent's frame: Xᵀ F
-                acc = 0.0
-                for r in range(6):
-                    acc += X[j, r, k] * F[r]
-                G[k] = acc
-            F[:] = G
-            j = parent[j]
-            m_ij = 0.0
+            R, p = work[j, 0:3, 12:15], work[j, 0:3, 15]
+            for r in range(3):  # f' = R f, n' = R n + p × f'
+                G[r] = R[r, 0] * F[0] + R[r, 1] * F[1] + R[r, 2] * F[2]
+                G[3 + r] = R[r, 0] * F[3] + R[r, 1] * F[4] + R[r, 2] * F[5]
+            G[3] += p[1] * G[2] - p[2] * G[1]
+            G[4] += p[2] * G[0] - p[0] * G[2]
+            G[5] += p[0] * G[1] - p[1] * G[0]
             for r in range(6):
-                m_ij += S[j, r] * F[r]
-            mass[i, j] = mass[j, i] = m_ij
+                F[r] = G[r]
+            j = parent[j]
+            o = 3 if kind[j] == REVOLUTE else 0
+            mass[i, j] = mass[j, i] = axes[j, 0] * F[o] + axes[j, 1] * F[o + 1] + axes[j, 2] * F[o + 2]
 
 
 @helper
