@@ -106,18 +106,73 @@ def _force_cross(v: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     out[5] = w0 * f[4] - w1 * f[3] + l0 * f[1] - l1 * f[0]
 
 
+@helper
+def _carry(X: np.ndarray, S: np.ndarray, i: int, p: int, rows: np.ndarray, rate: float, out: np.ndarray) -> None:
+    """out[i] = X[i] rows[p] + S[i] rate: a motion of the parent's carried into joint i's
+    frame, plus the joint's own (a root's parent is at rest)."""
+    for r in range(6):
+        acc = S[i, r] * rate
+        if p >= 0:
+            for k in range(6):
+                acc += X[i, r, k] * rows[p, k]
+        out[i, r] = acc
+
+
+@helper
+def _carry_rate(X: np.ndarray, S: np.ndarray, i: int, p: int, rows: np.ndarray, gravity: np.ndarray, rate: float,
+                out: np.ndarray) -> None:
+    """_carry for an acceleration: a root's parent accelerates at −gravity, so that every body
+    feels its weight."""
+    if p >= 0:
+        _carry(X, S, i, p, rows, rate, out)
+        return
+    for r in range(6):
+        acc = S[i, r] * rate
+        for k in range(3):
+            acc -= X[i, r, k] * gravity[k]
+        out[i, r] = acc
+
+
+@helper
+def _apply(inertia: np.ndarray, i: int, motion: np.ndarray, out: np.ndarray) -> None:
+    """out = I_i motion."""
+    for r in range(6):
+        acc = 0.0
+        for k in range(6):
+            acc += inertia[i, r, k] * motion[k]
+        out[r] = acc
+
+
+@helper
+def _backward(parent: np.ndarray, X: np.ndarray, S: np.ndarray, force: np.ndarray, tau: np.ndarray) -> None:
+    """tau_i = S_iᵀ f_i from the tips to the base, each f_i added to its parent's (Xᵀ f_i)."""
+    for i in range(parent.shape[0] - 1, -1, -1):
+        acc_tau = 0.0
+        for r in range(6):
+            acc_tau += S[i, r] * force[i, r]
+        tau[i] = acc_tau
+        p = parent[i]
+        if p >= 0:
+            for k in range(6):
+                fk = 0.0
+                for r in range(6):
+                    fk += X[i, r, k] * force[i, r]
+                force[p, k] += fk
+
+
 @kernel
 def rnea(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray, inertia: np.ndarray,
          gravity: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray, work: np.ndarray,
          tau: np.ndarray) -> None:
     """tau = M(q) a + C(q, v) v + g(q), [P1] generalised, by the recursive Newton–Euler
-    algorithm (Pinocchio's rnea; the base accelerates at −gravity so that every body feels
-    it).  ``work``: (n, 6, WORK) scratch (X, then S, v, a, f, two temporaries and a 6 × 6)."""
-    n = parent.shape[0]
+    algorithm (Pinocchio's rnea): v_i = X v_p + S q'_i, a_i = X a_p + S q''_i + v_i × S q'_i,
+    f_i = I a_i + v_i ×* I v_i.  The plant's forward dynamics runs it eight times a period, so
+    its products stay fused by hand (rnea_reference, once a tick, is written with the helpers).
+    ``work``: (n, 6, WORK) scratch (X, then S, v, a, f and temporaries)."""
     X = work[:, :, :6]
     S, vel, acc, force = work[:, :, 6], work[:, :, 7], work[:, :, 8], work[:, :, 9]
     t1, t2 = work[0, :, 10], work[0, :, 11]
-    for i in range(n):
+    for i in range(parent.shape[0]):
         joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
         subspace(kind[i], axes[i], S[i])
         p = parent[i]
@@ -148,18 +203,7 @@ def rnea(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndar
         _force_cross(vel[i], t1, t2)
         for r in range(6):
             force[i, r] += t2[r]
-    for i in range(n - 1, -1, -1):
-        acc_tau = 0.0
-        for r in range(6):
-            acc_tau += S[i, r] * force[i, r]
-        tau[i] = acc_tau
-        p = parent[i]
-        if p >= 0:
-            for k in range(6):  # f_p += Xᵀ f_i
-                fk = 0.0
-                for r in range(6):
-                    fk += X[i, r, k] * force[i, r]
-                force[p, k] += fk
+    _backward(parent, X, S, force, tau)
 
 
 @kernel
@@ -173,68 +217,36 @@ def rnea_reference(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axe
     f_i = I ω̇_i + ½ (ν_i ×* I ω_i + ω_i ×* I ν_i + I (ν_i × ω_i)), ν_i the body's velocity:
     the body-level factorisation B(ν) = ½ ((ν×*) I + (Iν)×̄ − I (ν×)) of the ground frame
     (whose İ − 2B is skew), carried into the body's frame, where the frame's own motion adds
-    I (ν × ω).  With w = v it is rnea.  ``work``: (n, 6, WORK) scratch; the reference velocities take the
-    temporaries' columns of every joint."""
-    n = parent.shape[0]
+    I (ν × ω).  With w = v it is rnea.  ``work``: (n, 6, WORK) scratch; the reference
+    velocities take column 10 of every joint."""
     X = work[:, :, :6]
     S, vel, acc, force, ref = work[:, :, 6], work[:, :, 7], work[:, :, 8], work[:, :, 9], work[:, :, 10]
     t1, t2, t3 = work[0, :, 11], work[0, :, 12], work[0, :, 13]
-    for i in range(n):
+    for i in range(parent.shape[0]):
         joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
         subspace(kind[i], axes[i], S[i])
-        p = parent[i]
-        for r in range(6):
-            vp = 0.0
-            wp = 0.0
-            ap = 0.0
-            for k in range(6):
-                if p >= 0:
-                    vp += X[i, r, k] * vel[p, k]
-                    wp += X[i, r, k] * ref[p, k]
-                    ap += X[i, r, k] * acc[p, k]
-                elif k < 3:
-                    ap -= X[i, r, k] * gravity[k]
-            vel[i, r] = vp + S[i, r] * v[i]
-            ref[i, r] = wp + S[i, r] * w[i]
-            acc[i, r] = ap + S[i, r] * a[i]
+        _carry(X, S, i, parent[i], vel, v[i], vel)
+        _carry(X, S, i, parent[i], ref, w[i], ref)
+        _carry_rate(X, S, i, parent[i], acc, gravity, a[i], acc)
         for r in range(6):
             t1[r] = S[i, r] * v[i]
         _motion_cross(ref[i], t1, t2)  # ω_i × S v_i
         for r in range(6):
             acc[i, r] += t2[r]
-        for r in range(6):  # t1 = I ω_i, t2 = I ν_i, force = I ω̇_i
-            iw = 0.0
-            iv = 0.0
-            fa = 0.0
-            for k in range(6):
-                iw += inertia[i, r, k] * ref[i, k]
-                iv += inertia[i, r, k] * vel[i, k]
-                fa += inertia[i, r, k] * acc[i, k]
-            t1[r], t2[r], force[i, r] = iw, iv, fa
+        _apply(inertia, i, acc[i], force[i])  # I ω̇
+        _apply(inertia, i, ref[i], t1)  # I ω
         _force_cross(vel[i], t1, t3)  # ν ×* I ω
         for r in range(6):
             force[i, r] += 0.5 * t3[r]
+        _apply(inertia, i, vel[i], t2)  # I ν
         _force_cross(ref[i], t2, t3)  # ω ×* I ν
         for r in range(6):
             force[i, r] += 0.5 * t3[r]
-        _motion_cross(vel[i], ref[i], t1)  # ν × ω, then + ½ I (ν × ω)
+        _motion_cross(vel[i], ref[i], t1)  # ν × ω
+        _apply(inertia, i, t1, t2)  # I (ν × ω)
         for r in range(6):
-            acc_r = 0.0
-            for k in range(6):
-                acc_r += inertia[i, r, k] * t1[k]
-            force[i, r] += 0.5 * acc_r
-    for i in range(n - 1, -1, -1):
-        acc_tau = 0.0
-        for r in range(6):
-            acc_tau += S[i, r] * force[i, r]
-        tau[i] = acc_tau
-        p = parent[i]
-        if p >= 0:
-            for k in range(6):
-                fk = 0.0
-                for r in range(6):
-                    fk += X[i, r, k] * force[i, r]
-                force[p, k] += fk
+            force[i, r] += 0.5 * t2[r]
+    _backward(parent, X, S, force, tau)
 
 
 @kernel
