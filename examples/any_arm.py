@@ -8,7 +8,8 @@
 What a user changes in a copy of config/scenarios/ur5.yaml (doc/urdf_arms.md): the URDF, its
 movable joints (a gripper held: HELD, ``name=position, ...``), one entry per joint in every
 per-joint array, the work pose (here the middle of each joint's limits, 0 for a continuous
-joint, each joint swinging 0.3 rad about it), and the arm's datasheet payload
+joint, each joint swinging 0.3 rad about it, the arm starting on the reference at its speed),
+and the arm's datasheet payload
 (``residual.payload_rating``, doc/theory.md [R9]); half of it is picked up at the arm's tip at
 half time.  Everything else (gains, rates, memberships, the 20 % model error) stays ur5.yaml's.
 """
@@ -36,7 +37,7 @@ phase = [(i + math.pi) % (2.0 * math.pi) - math.pi for i in range(m)]  # i rad, 
 described = {"urdf_file": robot, "joint_names": list(arm.joint_names),
              "held_joints": ", ".join(f"{name}={value}" for name, value in held.items())}
 plant = {**described, "initial_positions": [c + 0.3 * math.sin(p) for c, p in zip(pose, phase)],
-         "initial_velocities": [0.0] * m, "effort_limit": [0.0] * m,
+         "initial_velocities": [0.3 * math.cos(p) for p in phase], "effort_limit": [0.0] * m,
          "disturbance.payload.mass": rating / 2, "disturbance.payload.time": seconds / 2,
          "disturbance.payload.frame": arm.tip_frame}
 controller = {**described, "lambda_gains": [30.0] * m, "k0_gains": [5.0] * m, "effort_limit": [0.0] * m,
