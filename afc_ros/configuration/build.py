@@ -64,13 +64,15 @@ def effort_limits(given: Sequence[float], m: int, urdf: Optional[Sequence[float]
 
 
 def build_plant(c: PlantConfig) -> Plant:
-    """The plant of [P1] with the disturbances the configuration enables (in the compiled
-    kernel's order: torque, friction, noise).  The two-link arm runs on the chosen
-    implementation, its friction one of the disturbances, explicit in RK4 (its time constants
-    are checked against the sub-step: ``check_explicit_friction``).  A URDF arm runs on
-    Pinocchio (compiled C++) either way, its joints' friction (the configured one and the URDF's
-    ``<dynamics damping friction>``, which Pinocchio's ABA leaves out) integrated implicitly by
-    the arm, [P6], since a URDF's light links make it stiff."""
+    """The plant of [P1] with the disturbances the configuration enables, in the chosen
+    implementation, and the joints' limits a URDF gives (``plant_node.joint_limits``).  The
+    two-link arm's friction is one of its disturbances (the compiled kernel's order: torque,
+    friction, noise), explicit in RK4, its time constants checked against the sub-step
+    (``check_explicit_friction``).  A URDF arm's joint friction (the configured one and the
+    URDF's ``<dynamics damping friction>``, which Pinocchio's ABA leaves out) belongs to the arm
+    and is integrated implicitly, [P6], since a URDF's light links make it stiff; its
+    disturbances are the torque and the noise; compiled, its period is one kernel call over its
+    tree (CompiledUrdfPlant), else Pinocchio's calls (the reference)."""
     arm = build_arm(c.robot, c.arm, c.joint_names, c.NODE)
     frictions: list[Friction] = [c.friction] if c.friction is not None else []
     if isinstance(arm, UrdfArm):
@@ -153,8 +155,11 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
     limit = effort_limits(c.effort_limit, m, model.effort_limit if isinstance(model, UrdfArm) else None)
     if not law.model_based and c.residual is not None:  # afc, per joint: linear in m around the URDF model
         cls = law.per_joint.numerics.cls(c.implementation)
-        return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period, limit,
-                   c.afc.loop_delay, c.afc.delay_margin, c.torque_rate_limit)
+        try:
+            return cls(model, c.afc.lam, c.afc.k0, c.residual, c.fuzzy.centers, c.fuzzy.width, c.control_period,
+                       limit, c.afc.loop_delay, c.afc.delay_margin, c.torque_rate_limit)
+        except UrdfError as exc:  # the rated payload's frame [R9]
+            raise ParameterError(f"{c.NODE}.residual.payload_frame: {exc}") from None
     if not law.model_based:  # afc: the paper's full grid from fuzzy.*, for any number of joints
         basis = FuzzyBasis.uniform(2 * m, c.fuzzy.centers, c.fuzzy.width)
         return cls(c.afc, basis, c.control_period, limit, c.torque_rate_limit)

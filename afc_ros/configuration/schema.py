@@ -350,7 +350,9 @@ class TripConfig:
                              high=1e6, read_only=False)
     position_margin: float = param(
         0.05, "Limit trip: when a joint comes within this of its URDF position limit the controller trips "
-        "(trip.action), before the arm's own stop at the limit (plant_node.joint_limits); 0 = off [rad or m]",
+        "(trip.action), before the arm's own stop at the limit (the URDF's limits, whether or not "
+        "plant_node.joint_limits stops the simulated arm); a joint whose range is no wider than twice this has no "
+        "position check; 0 = off [rad or m]",
         low=0.0, high=10.0, read_only=False)
     velocity_margin: float = param(
         0.05, "Limit trip on speed: when a joint is faster than (1 - this) of its URDF velocity limit; 0 = off",

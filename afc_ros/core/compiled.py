@@ -314,10 +314,10 @@ class CompiledUrdfPlant(Plant):
         self._cfg = np.zeros(urdf_kernel.U_SIZE)
         self._cfg[urdf_kernel.U_DT], self._cfg[urdf_kernel.U_SUBSTEPS] = self.step_size, self.substeps
         self._cfg[urdf_kernel.U_PAYLOAD_TIME] = self.payload.time if self.payload is not None else math.inf
-        self._joint = np.zeros((urdf_kernel.J_SIZE, m))  # the limit row stays 0: advance takes the torque as given
+        self._joint = np.zeros((urdf_kernel.J_SIZE, m))
         self._noise = None
         for part in _disturbance_parts(self):
-            if isinstance(part, SinusoidalTorque):
+            if isinstance(part, SinusoidalTorque) and not self._cfg[urdf_kernel.U_TORQUE]:
                 self._cfg[urdf_kernel.U_TORQUE] = 1.0
                 self._cfg[urdf_kernel.U_OMEGA], self._cfg[urdf_kernel.U_PHASE] = part.omega, part.phase
                 self._joint[urdf_kernel.J_BIAS], self._joint[urdf_kernel.J_AMPLITUDE] = part.bias, part.amplitude
@@ -335,7 +335,8 @@ class CompiledUrdfPlant(Plant):
         self._vectors = np.zeros((urdf_kernel.N_VECTORS, m))
 
     def advance(self, t: float, x: Sequence[float], torque: Sequence[float], dt: float, substeps: int) -> np.ndarray:
-        """Plant.advance by the URDF plant kernel (``torque`` as given)."""
+        """Plant.advance by the URDF plant kernel (``torque`` as given); NaN where a solve
+        failed (a mass matrix not positive definite), which Plant.step reports as diverged."""
         cfg = self._cfg
         if dt != cfg[urdf_kernel.U_DT] or substeps != cfg[urdf_kernel.U_SUBSTEPS]:  # a robot interface's piece
             cfg = cfg.copy()

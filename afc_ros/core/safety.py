@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -104,9 +104,12 @@ class JointLimits:
     def trip_reason(self, x: Sequence[float], position_margin: float, velocity_margin: float) -> Optional[str]:
         """Why a controller must stop before a limit, or None: a joint within
         ``position_margin`` of a position limit, or faster than (1 − ``velocity_margin``) of
-        its velocity limit (0: that check off)."""
-        hit = self._first(x, position_margin if position_margin > 0.0 else -math.inf,
-                          velocity_margin if velocity_margin > 0.0 else -math.inf)
+        its velocity limit (0: that check off).  A joint whose range is no wider than twice
+        the margin (a gripper's finger: 4 cm) has no position check: it would always trip."""
+        low, high, _ = self._bounds
+        margin = np.where(high - low > 2.0 * position_margin, position_margin, -math.inf) \
+            if position_margin > 0.0 else np.full(len(self.names), -math.inf)
+        hit = self._first(x, margin, velocity_margin if velocity_margin > 0.0 else -math.inf)
         if hit is None:
             return None
         j, kind, value, bound = hit
@@ -116,10 +119,11 @@ class JointLimits:
         return (f"{self.names[j]} at {value:.6g}, within trip.position_margin {position_margin:g} of its {kind} "
                 f"limit {bound:.6g}")
 
-    def _first(self, x: Sequence[float], margin: float, share: float) -> Optional[Tuple[int, str, float, float]]:
+    def _first(self, x: Sequence[float], margin: Any, share: float) -> Optional[Tuple[int, str, float, float]]:
         """(joint, "lower" | "upper" | "velocity", its position or velocity, the limit) of the
-        first joint within ``margin`` of a position limit or faster than (1 − ``share``) of
-        its velocity limit; None if none is (a margin or share of −inf: that check off)."""
+        first joint within ``margin`` (one value, or one per joint) of a position limit or
+        faster than (1 − ``share``) of its velocity limit; None if none is (a margin or share
+        of −inf: that check off)."""
         low, high, fast = self._bounds
         x = np.asarray(x, dtype=float)
         q, dq = x[0::2], x[1::2]

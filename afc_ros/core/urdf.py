@@ -115,6 +115,9 @@ class UrdfArm:
         joint's body by Pinocchio's parser) that the last movable joint carries."""
         last = self.model.njoints - 1
         tips = [f.name for f in self.model.frames if f.parentJoint == last and f.type == pin.FrameType.BODY]
+        if not tips:
+            raise UrdfError(f"{self.source}: no link on the last joint {self.joint_names[-1]!r} to call its tip; "
+                            "name the frame")
         return tips[-1]
 
     @property
@@ -271,7 +274,10 @@ class UrdfArm:
             gradient = mass @ (w - v) - tau * (u + sum(f.torque(w) for f in friction))
             system = mass.copy()
             system[np.diag_indices_from(system)] += tau * sum(f.damping(w) for f in friction)
-            step = np.linalg.solve(system, -gradient)
+            try:
+                step = np.linalg.solve(system, -gradient)
+            except np.linalg.LinAlgError:  # a body without inertia on a joint's axis: Plant.step reports it
+                return np.full_like(v, np.nan)
             if all(f.linear for f in friction):
                 return w + step  # a linear equation: solved
             if float(np.max(np.abs(step))) <= NEWTON_TOLERANCE * (1.0 + float(np.max(np.abs(w)))):

@@ -24,6 +24,12 @@ def numbers(line: str) -> list:
     return [float(v) for v in re.findall(r"\d+\.\d+e[-+]\d+", line)]
 
 
+def rms_or_lost(line: str) -> float:
+    """A law's line of the arm examples: its worst RMS, or inf for a run the arm stopped (or
+    that diverged), whatever numbers its message holds."""
+    return numbers(line)[0] if "worst joint's RMS" in line else float("inf")
+
+
 def test_simulate_compares_the_laws_on_the_paper_case():
     out = run("simulate.py", "config/scenarios/paper_b.yaml", "20")
     rows = {line.split()[0]: numbers(line) for line in out.splitlines()[1:]}
@@ -45,7 +51,7 @@ def test_your_own_arm_runs_the_ur5_scenario_on_the_ur10():
     and below pd and ct (a law the arm stops at a limit counts as lost)."""
     out = run("your_own_arm.py")
     assert "ur10_robot.urdf: joints shoulder_pan_joint" in out and "5 kg picked up at 5 s" in out, out
-    worst = {line.split()[0]: (numbers(line) or [float("inf")])[0] for line in out.splitlines()[1:]}
+    worst = {line.split()[0]: rms_or_lost(line) for line in out.splitlines()[1:]}
     assert set(worst) == {"afc", "pd", "ct"}, out
     assert worst["afc"] < 2e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
 
@@ -57,7 +63,7 @@ def test_any_arm_runs_on_the_ur5_settings(robot, rating, held):
     the Unitree Z1 (gripper held) on ur5.yaml's gains and rates, with their datasheet payloads,
     half of it picked up: afc tracks every joint to 1 cm RMS over the last half, below pd and ct."""
     out = run("any_arm.py", robot, rating, held)
-    worst = {line.split()[0]: (numbers(line) or [float("inf")])[0] for line in out.splitlines()[1:]}
+    worst = {line.split()[0]: rms_or_lost(line) for line in out.splitlines()[1:]}
     assert set(worst) == {"afc", "pd", "ct"}, out
     assert worst["afc"] < 1e-2 and worst["afc"] < min(worst["pd"], worst["ct"]), out
 

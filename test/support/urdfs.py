@@ -52,4 +52,4 @@ def turntable(inertia: float, damping: float = 0.0, friction: float = 0.0, lower
     </robot>"""
     arm = UrdfArm(urdf, source="turntable")
     viscous, coulomb = arm.joint_friction
-    return arm.with_friction([Friction(viscous, coulomb)])
+    return arm.with_friction([Friction(viscous, coulomb)] if damping or friction else [])

@@ -20,7 +20,7 @@ from afc_ros.core.tree import KinematicTree
 from afc_ros.core.urdf import UrdfArm
 
 from support import CONFIG
-from support.urdfs import robots
+from support.urdfs import robots, turntable
 
 FINGERS = {"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03}
 
@@ -79,6 +79,15 @@ def test_a_payload_gravity_sideways_and_the_planar_arms():
     agree(ur5, samples=100)
     for urdf in ("paper_two_link.urdf", "planar3.urdf"):
         agree(UrdfArm.from_file(CONFIG / "urdf" / urdf), samples=100)
+
+
+def test_one_joint_and_a_body_without_inertia():
+    """A one-joint arm (the smallest tree: every scratch array 1 × 1) agrees; a joint whose body
+    has no inertia about its axis is refused by the solve (ValueError), not turned into a
+    number."""
+    agree(turntable(0.02), samples=50)
+    with pytest.raises(ValueError, match="not positive definite"):
+        KinematicTree(turntable(0.0).model).forward_dynamics([0.0], [0.0], [1.0])
 
 
 def test_the_tree_reads_the_joints_pinocchio_has():

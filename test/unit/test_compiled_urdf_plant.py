@@ -14,9 +14,12 @@ import pytest
 from afc_ros.configuration.build import build_plant
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.compiled import CompiledUrdfPlant
+from afc_ros.core.disturbance import Friction
 from afc_ros.core.plant import Plant
+from afc_ros.errors import SimulationDiverged
 
 from support import CONFIG, SCENARIOS
+from support.urdfs import turntable
 
 
 def pair(scenario):
@@ -66,7 +69,7 @@ def test_each_period_is_the_reference_one(name, scale):
 def test_coulomb_friction_is_the_reference_newton(tmp_path):
     """The UR5 with viscous and Coulomb friction on every joint (disturbance.friction, steep:
     smoothing 0.001 rad/s, a slope of 3000 N m s at rest): the Newton iterations of [P6] agree
-    to 1e-10, each solve converged to 1e-12 of the velocity, four solves a period."""
+    to 1e-10 of the state (each stops at 1e-12 of the velocity, four a period)."""
     scenario = disturbed("ur5").with_params("plant_node", {
         "disturbance.friction.enabled": True, "disturbance.friction.viscous": [2.0] * 6,
         "disturbance.friction.coulomb": [3.0] * 6, "disturbance.friction.smoothing": 0.001})
@@ -88,3 +91,23 @@ def test_behind_a_robot_interface_the_pieces_are_the_reference_ones():
             seen = robot.sense(k * 1e-3, x[impl])
             x[impl] = robot.step(k * 1e-3, x[impl], arm.gravity(seen[0::2]) * 0.1)
     assert np.max(np.abs(x["reference"] - x["compiled"])) <= 1e-10 * max(1.0, np.max(np.abs(x["reference"])))
+
+
+def test_one_joint_two_frictions_and_a_failed_solve():
+    """A one-joint arm (every scratch array 1 × 1) with two friction models of different
+    smoothing (its URDF's and a configured one, steep: 0.002 rad/s): the compiled periods are
+    the reference's to 1e-10, as the UR5's with Coulomb friction; a body with no inertia about
+    its joint makes both plants report divergence, not a number."""
+    arm = turntable(0.02, damping=0.5, friction=0.3)
+    arm = arm.with_friction([*arm.friction, Friction((0.2,), (1.0,), 0.002)])
+    plants = {"reference": Plant(arm, 1e-3, 2), "compiled": CompiledUrdfPlant(arm, 1e-3, 2)}
+    rng, x = np.random.default_rng(5), np.array([0.0, 2.0])
+    for k in range(1000):
+        u = [float(rng.normal(0.0, 2.0))]
+        a, b = plants["reference"].step(k * 1e-3, x, u), plants["compiled"].step(k * 1e-3, x, u)
+        assert np.max(np.abs(a - b)) <= 1e-10 * max(1.0, np.max(np.abs(a))), k
+        x = a
+    for massless in (turntable(0.0), turntable(0.0, damping=0.5)):
+        for plant in (Plant(massless, 1e-3, 2), CompiledUrdfPlant(massless, 1e-3, 2)):
+            with pytest.raises(SimulationDiverged):
+                plant.step(0.0, np.array([0.0, 0.0]), [1.0])

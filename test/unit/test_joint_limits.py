@@ -87,6 +87,19 @@ def test_a_continuous_joint_has_no_position_limit():
     assert limits.violation(1.0, x) is None
 
 
+def test_a_short_joint_has_no_position_trip():
+    """The Panda with its fingers moving: their 4 cm range is narrower than twice the 0.05
+    margin, so a finger anywhere in it does not trip; a wrist 0.03 rad from its limit does."""
+    arm = UrdfArm.from_file(robots() / "panda_description/urdf/panda.urdf")
+    limits = arm.joint_limits
+    x = np.zeros(2 * arm.n_joints)
+    x[0::2] = [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0, 0.02, 0.001]
+    assert limits.trip_reason(x, 0.05, 0.05) is None
+    x[12] = 2.8973 - 0.03  # panda_joint7
+    assert "panda_joint7 at 2.8673, within trip.position_margin 0.05 of its upper limit 2.8973" in \
+        limits.trip_reason(x, 0.05, 0.05)
+
+
 @pytest.fixture(scope="module")
 def ur5():
     return load_scenario(SCENARIOS / "ur5.yaml")
@@ -106,7 +119,6 @@ def test_an_offline_run_past_a_limit_ends_there_as_the_robot_stops(ur5):
     assert stopped.diverged and stopped.message.startswith("robot stopped: elbow_joint at 3.14")
     assert "past its upper limit 3.14159 (the URDF's <limit>)" in stopped.message
     assert 0.5 < stopped.t[-1] < 2.0  # q_d reaches π at t = asin(0.6) = 0.64 s
-    assert stopped.x[-1, 4] <= np.pi
     through = run_offline(past.with_params("plant_node", {"joint_limits": False}), "ct", 3.0)
     assert not through.diverged and through.q[:, 2].max() > 3.25
 

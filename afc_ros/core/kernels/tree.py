@@ -24,7 +24,8 @@ import numpy as np
 from . import helper, kernel
 
 REVOLUTE, PRISMATIC = 0, 1
-WORK = 18  # the last size of the work array: X (6 columns), S, v, a, f, two temporaries, a 6 × 6
+WORK = 16  # the last size of the work array: X (columns 0-5), S, v, a, f (6-9), the reference velocity and
+#            temporaries (10-13), CRBA's R and p (12-15, its own pass)
 
 
 @helper
@@ -358,12 +359,13 @@ def forward_dynamics(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, a
                      inertia: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                      work: np.ndarray, composite: np.ndarray, square: np.ndarray, ddq: np.ndarray) -> bool:
     """q'' = M⁻¹ (tau − C q' − g), [P5] generalised: CRBA, the bias by RNEA at q'' = 0, and a
-    Cholesky solve.  ``square``: (3, n, n) scratch (M, L, and the bias in row 0 of the third).
+    Cholesky solve.  ``square``: (4, n, n) scratch (M, L, the bias in row 0 of the third, zeros
+    in row 0 of the fourth).
     False if M is not positive definite."""
     n = parent.shape[0]
     mass, factor, bias = square[0], square[1], square[2, 0]
     crba(parent, kind, frames, axes, inertia, q, work, composite, mass)
-    zero = square[2, 1]
+    zero = square[3, 0]
     for i in range(n):
         zero[i] = 0.0
     rnea(parent, kind, frames, axes, inertia, gravity, q, v, zero, work, bias)

@@ -5,7 +5,7 @@ afc_ros.core.urdf.UrdfArm.step with the disturbances of afc_ros.core.disturbance
 reference), in the same order of operations.
 
 ``cfg`` holds the scalars (the ``U_*`` offsets), ``joint`` the per-joint rows (the ``J_*``
-rows: the torque's bias and amplitude, the effort limit), ``friction`` (F, 2, n) the viscous
+rows: the torque's bias and amplitude), ``friction`` (F, 2, n) the viscous
 and Coulomb coefficients of each friction model and ``smoothing`` (F) their tanh scales,
 ``noise`` the noise samples (rows of n, reaching the sample after ``t + dt``), ``vectors``
 (N_VECTORS, n) the scratch of the stages and the Newton iterations.
@@ -24,8 +24,8 @@ U_DT, U_SUBSTEPS, U_PAYLOAD_TIME = 0, 1, 2  # +inf: no payload change
 U_TORQUE, U_OMEGA, U_PHASE = 3, 4, 5  # SinusoidalTorque
 U_NOISE, U_NOISE_PERIOD = 6, 7  # RandomTorqueNoise
 U_SIZE = 8
-J_BIAS, J_AMPLITUDE, J_LIMIT = 0, 1, 2
-J_SIZE = 3
+J_BIAS, J_AMPLITUDE = 0, 1
+J_SIZE = 2
 N_VECTORS = 18
 NEWTON_ITERATIONS, NEWTON_TOLERANCE = 50, 1e-12  # as core.urdf's [P6]
 
@@ -64,9 +64,10 @@ def _dissipation(friction: np.ndarray, smoothing: np.ndarray, w: np.ndarray) -> 
 @helper
 def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, friction: np.ndarray,
                   smoothing: np.ndarray, linear: bool, square: np.ndarray, vectors: np.ndarray,
-                  out: np.ndarray) -> None:
+                  out: np.ndarray) -> bool:
     """out = the velocities after ``tau`` s of ``u`` and the friction alone, backward Euler by
-    damped Newton on ½ (w − v)ᵀ M (w − v) + tau (Σ Φ(w) − uᵀ w), [P6] (UrdfArm.friction_step)."""
+    damped Newton on ½ (w − v)ᵀ M (w − v) + tau (Σ Φ(w) − uᵀ w), [P6] (UrdfArm.friction_step);
+    False if M + tau D is not positive definite (out then undefined)."""
     n = v.shape[0]
     w, gradient, step, trial, diff = vectors[8], vectors[9], vectors[10], vectors[11], vectors[12]
     system, factor = square[1], square[2]  # square[0] is M's
@@ -92,7 +93,8 @@ def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, fr
             gradient[r] = acc - tau * (u[r] + d)
             system[r, r] += tau * slope
             trial[r] = -gradient[r]
-        cholesky_solve(system, trial, factor, step)
+        if not cholesky_solve(system, trial, factor, step):
+            return False
         biggest, largest_w = 0.0, 0.0
         for j in range(n):
             biggest = max(biggest, abs(step[j]))
@@ -100,7 +102,7 @@ def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, fr
         if linear or biggest <= NEWTON_TOLERANCE * (1.0 + largest_w):  # solved, or converged
             for j in range(n):
                 out[j] = w[j] + step[j]
-            return
+            return True
         length, slope_along = 1.0, _dot(gradient, step)
         while True:
             for j in range(n):
@@ -121,6 +123,15 @@ def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, fr
         value = trial_value
     for j in range(n):
         out[j] = w[j]
+    return True
+
+
+@helper
+def _failed(x_next: np.ndarray) -> bool:
+    """A period whose solve failed: NaN, so that the plant reports it as diverged."""
+    for j in range(x_next.shape[0]):
+        x_next[j] = math.nan
+    return False
 
 
 @helper
@@ -137,10 +148,11 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
                       inertia: np.ndarray, loaded: np.ndarray, gravity: np.ndarray, friction: np.ndarray,
                       smoothing: np.ndarray, linear: bool, noise: np.ndarray, work: np.ndarray,
                       composite: np.ndarray, square: np.ndarray, vectors: np.ndarray, x_next: np.ndarray) -> bool:
-    """x(t) -> x_next = x(t + dt) under the torque the actuators make of ``u_in`` (zero-order
-    hold), the disturbances at every RK4 stage time, the friction implicit around each RK4
-    step ([P6]; with no friction model, u in RK4); the loaded body's inertia from the first
-    period starting at the payload's time.  Returns whether x_next is finite."""
+    """x(t) -> x_next = x(t + dt) under the torque ``u_in`` held (as given: Plant.step has made
+    it the actuators'), the disturbances at every RK4 stage time, the friction implicit around
+    each RK4 step ([P6]; with no friction model, u in RK4); the loaded body's inertia from the
+    first period starting at the payload's time.  Returns whether x_next is finite; a mass
+    matrix that is not positive definite (a solve that fails) makes it NaN."""
     n = parent.shape[0]
     body = loaded if t >= cfg[U_PAYLOAD_TIME] - 1e-12 else inertia
     substeps = int(cfg[U_SUBSTEPS])
@@ -151,45 +163,49 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
     qs, vs, tau = vectors[4], vectors[5], vectors[6]
     a1, a2, a3, a4 = vectors[13], vectors[14], vectors[15], vectors[7]
     for j in range(n):
-        q[j], v[j] = x[2 * j], x[2 * j + 1]
-        lim = joint[J_LIMIT, j]
-        u[j] = max(-lim, min(lim, u_in[j])) if lim > 0.0 and math.isfinite(u_in[j]) else u_in[j]
+        q[j], v[j], u[j] = x[2 * j], x[2 * j + 1], u_in[j]
     driven = 0.0 if rubs else 1.0  # with friction, u is in the half steps [P6]
     dq2, dq3 = vectors[16], vectors[17]  # the velocities of stages 2 and 3
     for i in range(substeps):
         ts = t + i * h
         if rubs:
             crba(parent, kind, frames, axes, body, q, work, composite, square[0])
-            friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs)
+            if not friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs):
+                return _failed(x_next)
             for j in range(n):
                 v[j] = vs[j]
         _disturbance(cfg, joint, noise, ts, d)
         for j in range(n):
             tau[j] = driven * u[j] + d[j]
-        forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, a1)
+        if not forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, a1):
+            return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * v[j], v[j] + hh * a1[j]
             dq2[j] = vs[j]
         _disturbance(cfg, joint, noise, ts + hh, d)
         for j in range(n):
             tau[j] = driven * u[j] + d[j]
-        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a2)
+        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a2):
+            return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * dq2[j], v[j] + hh * a2[j]
             dq3[j] = vs[j]
-        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a3)
+        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a3):
+            return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + h * dq3[j], v[j] + h * a3[j]
         _disturbance(cfg, joint, noise, ts + h, d)
         for j in range(n):
             tau[j] = driven * u[j] + d[j]
-        forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a4)
+        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a4):
+            return _failed(x_next)
         for j in range(n):
             q[j] += h6 * (v[j] + 2.0 * (dq2[j] + dq3[j]) + vs[j])
             v[j] += h6 * (a1[j] + 2.0 * (a2[j] + a3[j]) + a4[j])
         if rubs:
             crba(parent, kind, frames, axes, body, q, work, composite, square[0])
-            friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs)
+            if not friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs):
+                return _failed(x_next)
             for j in range(n):
                 v[j] = vs[j]
     finite = True
