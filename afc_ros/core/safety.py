@@ -82,6 +82,7 @@ class JointLimits:
         object.__setattr__(self, "_bounds", (np.asarray(self.lower, dtype=float),  # arrays once, for every tick
                                              np.asarray(self.upper, dtype=float),
                                              np.asarray(self.velocity, dtype=float)))
+        object.__setattr__(self, "_span", np.asarray(self.upper, dtype=float) - np.asarray(self.lower, dtype=float))
 
     @property
     def any(self) -> bool:
@@ -106,8 +107,7 @@ class JointLimits:
         ``position_margin`` of a position limit, or faster than (1 − ``velocity_margin``) of
         its velocity limit (0: that check off).  A joint whose range is no wider than twice
         the margin (a gripper's finger: 4 cm) has no position check: it would always trip."""
-        low, high, _ = self._bounds
-        margin = np.where(high - low > 2.0 * position_margin, position_margin, -math.inf) \
+        margin = np.where(self._span > 2.0 * position_margin, position_margin, -math.inf) \
             if position_margin > 0.0 else np.full(len(self.names), -math.inf)
         hit = self._first(x, margin, velocity_margin if velocity_margin > 0.0 else -math.inf)
         if hit is None:

@@ -127,6 +127,19 @@ def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, fr
 
 
 @helper
+def _stage(cfg: np.ndarray, joint: np.ndarray, noise: np.ndarray, ts: float, driven: float, u: np.ndarray,
+           d: np.ndarray, tau: np.ndarray, parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
+           body: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, work: np.ndarray,
+           composite: np.ndarray, square: np.ndarray, out: np.ndarray) -> bool:
+    """One RK4 stage: out = q'' at (q, v) under the torque driven · u plus the disturbances at
+    ``ts`` (UrdfArm.step's accel); False if the solve failed."""
+    _disturbance(cfg, joint, noise, ts, d)
+    for j in range(u.shape[0]):
+        tau[j] = driven * u[j] + d[j]
+    return forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, out)
+
+
+@helper
 def _failed(x_next: np.ndarray) -> bool:
     """A period whose solve failed: NaN, so that the plant reports it as diverged."""
     for j in range(x_next.shape[0]):
@@ -169,35 +182,31 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
     for i in range(substeps):
         ts = t + i * h
         if rubs:
-            crba(parent, kind, frames, axes, body, q, work, composite, square[0])
+            if i == 0:  # later sub-steps start where the last one's friction step left M(q)
+                crba(parent, kind, frames, axes, body, q, work, composite, square[0])
             if not friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs):
                 return _failed(x_next)
             for j in range(n):
                 v[j] = vs[j]
-        _disturbance(cfg, joint, noise, ts, d)
-        for j in range(n):
-            tau[j] = driven * u[j] + d[j]
-        if not forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, a1):
+        if not _stage(cfg, joint, noise, ts, driven, u, d, tau, parent, kind, frames, axes, body, gravity, q, v,
+                      work, composite, square, a1):
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * v[j], v[j] + hh * a1[j]
             dq2[j] = vs[j]
-        _disturbance(cfg, joint, noise, ts + hh, d)
-        for j in range(n):
-            tau[j] = driven * u[j] + d[j]
-        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a2):
+        if not _stage(cfg, joint, noise, ts + hh, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
+                      vs, work, composite, square, a2):
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * dq2[j], v[j] + hh * a2[j]
             dq3[j] = vs[j]
-        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a3):
+        if not _stage(cfg, joint, noise, ts + hh, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
+                      vs, work, composite, square, a3):
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + h * dq3[j], v[j] + h * a3[j]
-        _disturbance(cfg, joint, noise, ts + h, d)
-        for j in range(n):
-            tau[j] = driven * u[j] + d[j]
-        if not forward_dynamics(parent, kind, frames, axes, body, gravity, qs, vs, tau, work, composite, square, a4):
+        if not _stage(cfg, joint, noise, ts + h, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
+                      vs, work, composite, square, a4):
             return _failed(x_next)
         for j in range(n):
             q[j] += h6 * (v[j] + 2.0 * (dq2[j] + dq3[j]) + vs[j])
