@@ -10,7 +10,7 @@ from ..core.arm import ArmParams, TwoLinkArm
 from ..core.disturbance import Friction, RandomTorqueNoise, SumOfDisturbances
 from ..core.fuzzy import FuzzyBasis
 from ..core.interface import RobotInterface
-from ..core.laws import LAWS, LAW_NAMES, PLANT, URDF_PLANT
+from ..core.laws import LAWS, LAW_NAMES, PLANT, URDF_PLANT, compiled_module
 from ..core.plant import Plant, stable_substeps
 from ..core.safety import JointLimits
 from ..core.simulate import SimResult, simulate
@@ -104,10 +104,13 @@ def build_plant(c: PlantConfig) -> Plant:
 def behind_interface(c: PlantConfig, plant: Plant, frictions: Sequence[Friction]) -> RobotInterface:
     """``plant`` behind the robot interface c.interface describes; the robot's compensation
     model [I7] is the arm with its masses and inertias times compensation_mass_scale (no
-    payload), and the friction it compensates a share of is the plant's own friction models."""
+    payload; compiled, its gravity by the kernels over its tree), and the friction it compensates
+    a share of is the plant's own friction models."""
     p = c.interface
     s = p.compensation_mass_scale
     model = plant.nominal_arm if s == 1.0 else _scaled(plant.nominal_arm, s)
+    if isinstance(model, UrdfArm) and c.implementation == "compiled":  # g(q) by the kernels, as the whole loop's
+        model = compiled_module().TreeGravity(model)
     friction = frictions[0] if len(frictions) == 1 else (SumOfDisturbances(tuple(frictions)) if frictions else None)
     try:
         return RobotInterface(plant, p, model, friction)
@@ -165,9 +168,9 @@ def build_controller(c: ControllerConfig, kind: Optional[str] = None) -> Control
         return cls(c.afc, basis, c.control_period, limit, c.torque_rate_limit)
     if isinstance(model, TwoLinkArm):
         return cls(model, c.afc.lam, c.afc.k0, limit)
-    # a URDF arm: Pinocchio (C++) computes the model, the kernels are the two-link arm's; pd per joint
+    # a URDF arm: Pinocchio's model (reference) or its tree in the kernels (compiled); pd per joint
     extra = {"coupled": False} if kind == "pd" else {}
-    return law.numerics.reference(model, c.afc.lam, c.afc.k0, limit, **extra)
+    return law.tree.cls(c.implementation)(model, c.afc.lam, c.afc.k0, limit, **extra)
 
 
 def controller_limits(c: ControllerConfig) -> Optional[JointLimits]:

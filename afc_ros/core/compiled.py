@@ -24,7 +24,7 @@ from .disturbance import Friction, RandomTorqueNoise, SinusoidalTorque, SumOfDis
 from .fuzzy import FuzzyBasis
 from .interface import VELOCITY_SOURCES, RobotInterface
 from .kernels import (afc as afc_kernel, arm as arm_kernel, baselines as baseline_kernels, loop as loop_kernel,
-                      residual as residual_kernel, urdf_plant as urdf_kernel)
+                      residual as residual_kernel, urdf_loop as urdf_loop_kernel, urdf_plant as urdf_kernel)
 from .plant import Plant, not_finite
 from .reference import ReferenceSample, SinusoidReference
 from .residual import ResidualFuzzyController, ResidualParams
@@ -60,19 +60,41 @@ def _warm_up() -> None:
                                     small.inertia, small.gravity, small.work, r_design,
                                     np.zeros((m, n_sets * n_sets + 1)), np.zeros(residual_kernel.out_size(m)))
     tree.warm_up()
+    model = model_arrays(small)
+    scratch, out_m = np.zeros((4, m)), np.zeros(2 * m + 1)
+    baseline_kernels.pd_tree_update(np.zeros(5 * m), k2, k2, lim, lim, model, scratch, out_m)
+    baseline_kernels.ct_tree_update(np.zeros(5 * m), lim, lim, lim, model, scratch, out_m)
     two = np.zeros(2)
     urdf_kernel.urdf_plant_period(0.0, np.zeros(4), two, np.array([1e-3, 1.0, math.inf, 0, 0, 0, 0, 1.0]),
                                   np.zeros((urdf_kernel.J_SIZE, 2)), small.parent, small.kind, small.frames,
                                   small.axes, small.inertia, small.inertia, small.gravity, np.ones((1, 2, 2)),
                                   np.ones(1), False, np.zeros((2, 2)), small.work, small.composite, small.square,
                                   np.zeros((urdf_kernel.N_VECTORS, 2)), np.zeros(4))
+    plant = (np.array([1e-3, 1.0, math.inf, 0, 0, 0, 0, 1.0]), np.zeros((urdf_kernel.J_SIZE, 2)), small.parent,
+             small.kind, small.frames, small.axes, small.inertia, small.inertia, small.gravity, np.ones((1, 2, 2)),
+             np.ones(1), np.zeros((2, 2)), small.work, small.composite, small.square,
+             np.zeros((urdf_kernel.N_VECTORS, 2)))
+    tree_laws = {loop_kernel.LAW_AFC: (r_design, np.zeros((m, n_sets * n_sets + 1)),
+                                       np.zeros(residual_kernel.out_size(m))),
+                 loop_kernel.LAW_PD: (np.zeros(2 * m), np.zeros((2 * m, m)), out_m),
+                 loop_kernel.LAW_CT: (np.zeros(3 * m), np.zeros((1, 1)), out_m)}
+    for law, (law_design, theta, law_out) in tree_laws.items():
+        for on in (0.0, 1.0):  # the ideal interface and a robot's: both branches compile
+            icfg = np.zeros(loop_kernel.i_size(m))
+            icfg[loop_kernel.I_ON] = on
+            urdf_loop_kernel.urdf_closed_loop(
+                law, model, law_design, theta, law_out, scratch, np.zeros(4 * m), plant, False, lim, np.zeros(2 * m),
+                1_000_000, np.ones(2), np.full((3, m), math.inf), True, icfg, np.zeros((2, loop_kernel.n_draws(m))),
+                np.zeros((4, 1 + m)), model, on != 0.0, np.zeros((2, urdf_loop_kernel.log_size(m))),
+                np.zeros(2 * m))
     cfg = plant_config(Plant(TwoLinkArm(), 1e-3, 1))
     arm_kernel.plant_period(0.0, np.zeros(4), 0.0, 0.0, cfg, np.zeros((2, 2)), np.zeros(4))
     arrays = {loop_kernel.LAW_AFC: (design, np.zeros((m + m * m, basis.n_rules)), work),
               loop_kernel.LAW_PD: (np.zeros(4), np.zeros((4, 2)), np.zeros(1)),
               loop_kernel.LAW_CT: (np.ones(10), np.zeros((1, 1)), np.zeros(1))}
     for law, (law_design, theta, law_work) in arrays.items():
-        icfg, draws, pending = np.zeros(loop_kernel.I_SIZE), np.zeros((2, loop_kernel.N_DRAWS)), np.zeros((4, 3))
+        icfg, draws, pending = np.zeros(loop_kernel.i_size(m)), np.zeros((2, loop_kernel.n_draws(m))), \
+            np.zeros((4, 1 + m))
         loop_kernel.closed_loop(law, law_design, theta, law_work, np.zeros(4 * m), cfg, np.zeros((2, 2)),
                                 np.zeros(4), 1_000_000, np.ones(2), icfg, draws, pending,
                                 np.zeros((2, loop_kernel.N_LOG)))
@@ -351,24 +373,122 @@ class CompiledUrdfPlant(Plant):
             self._vectors, out)
         return out
 
+    def loop_arrays(self, until: float) -> tuple:
+        """(plant, linear, limit, limits, check_limits) for the whole-loop kernel
+        (urdf_loop_kernel.urdf_closed_loop) over a run to ``until`` s: urdf_plant_period's
+        arrays, the effort limit, the joints' limits as a (3, m) array and whether to check them."""
+        arm, m = self._tree, self.n_joints
+        noise = self._no_noise if self._noise is None else self._noise.samples_until(until + 2.0 * self.step_size)
+        plant = (self._cfg, self._joint, arm.parent, arm.kind, arm.frames, arm.axes, arm.inertia, self._loaded,
+                 arm.gravity, self._friction, self._smoothing, noise, arm.work, arm.composite, arm.square,
+                 self._vectors)
+        limits = np.array((self.limits.lower, self.limits.upper, self.limits.velocity), dtype=float) \
+            if self.limits is not None else np.zeros((3, m))
+        return plant, self._linear, _limits(self.effort_limit, m), limits, self.limits is not None
+
+    def tree_arrays(self) -> tuple:
+        """The arm's tree as the tree kernels take it (model_arrays)."""
+        return model_arrays(self._tree)
+
+
+class TreeGravity:
+    """A URDF model's g(q) by RNEA over its tree (UrdfArm.gravity's compiled twin): the robot's
+    own gravity compensation [I7] behind a compiled plant, the same numbers per tick as in the
+    whole-loop kernel."""
+
+    def __init__(self, arm: UrdfArm) -> None:
+        ready()
+        self.tree = KinematicTree(arm.model)
+
+    def gravity(self, q: Sequence[float]) -> np.ndarray:
+        return self.tree.gravity_torque(q)
+
+
+def model_arrays(tree: KinematicTree) -> tuple:
+    """(parent, kind, frames, axes, inertia, gravity, work): a model's tree as the laws'
+    kernels take it (kernels/baselines.py, kernels/urdf_loop.py)."""
+    return tree.parent, tree.kind, tree.frames, tree.axes, tree.inertia, tree.gravity, tree.work
+
+
+class CompiledTreePdController(PdController):
+    """PdController of a URDF arm in one kernel call (baseline_kernels.pd_tree_update): the
+    model's gravity by RNEA over its tree (core.tree), no Pinocchio call in the tick."""
+
+    def __init__(self, model: UrdfArm, lam: Sequence[float], k0: Sequence[float],
+                 effort_limit: Optional[Sequence[float]] = None, coupled: bool = True) -> None:
+        ready()
+        super().__init__(model, lam, k0, effort_limit, coupled)
+        m = self.n_joints
+        self._model = model_arrays(KinematicTree(model.model))
+        self._gains = np.ascontiguousarray(np.vstack((self.kp, self.kd)))
+        self._design = np.concatenate((self._lam, _limits(effort_limit, m)))
+        self._inp, self._out, self._scratch = np.empty(5 * m), np.zeros(2 * m + 1), np.zeros((4, m))
+        self._layout = internals.Layout(internals.BASELINE, m)
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        m = self.n_joints
+        _pack(self._inp, x, ref)
+        baseline_kernels.pd_tree_update(self._inp, self._gains[:m], self._gains[m:], self._design[:m],
+                                        self._design[m:], self._model, self._scratch, self._out)
+        values = self._out.tolist()
+        return ControlOutput(tuple(values[:m]), self._layout.unpack(values[m:]))
+
+    def loop_arrays(self) -> tuple:
+        """(law, model, design, theta, out, scratch) for urdf_loop_kernel.urdf_closed_loop."""
+        return loop_kernel.LAW_PD, self._model, self._design, self._gains, self._out, self._scratch
+
+
+class CompiledTreeComputedTorqueController(ComputedTorqueController):
+    """ComputedTorqueController of a URDF arm in one kernel call (baseline_kernels.ct_tree_update):
+    M v + C q' + g by RNEA over the model's tree."""
+
+    def __init__(self, model: UrdfArm, lam: Sequence[float], k0: Sequence[float],
+                 effort_limit: Optional[Sequence[float]] = None) -> None:
+        ready()
+        super().__init__(model, lam, k0, effort_limit)
+        m = self.n_joints
+        self._model = model_arrays(KinematicTree(model.model))
+        self._design = np.concatenate((self._lam, self._k0, _limits(effort_limit, m)))
+        self._inp, self._out, self._scratch = np.empty(5 * m), np.zeros(2 * m + 1), np.zeros((4, m))
+        self._layout = internals.Layout(internals.BASELINE, m)
+
+    def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
+        m = self.n_joints
+        _pack(self._inp, x, ref)
+        d = self._design
+        baseline_kernels.ct_tree_update(self._inp, d[:m], d[m:2 * m], d[2 * m:], self._model, self._scratch,
+                                        self._out)
+        values = self._out.tolist()
+        return ControlOutput(tuple(values[:m]), self._layout.unpack(values[m:]))
+
+    def loop_arrays(self) -> tuple:
+        """(law, model, design, theta, out, scratch) for urdf_loop_kernel.urdf_closed_loop."""
+        return loop_kernel.LAW_CT, self._model, self._design, np.zeros((1, 1)), self._out, self._scratch
+
 
 def runs_whole(plant: Plant, controller: object, reference: object) -> bool:
-    """Whether :func:`run_whole` takes this loop: the compiled two-link plant (behind a robot
-    interface or not), a compiled two-link law (afc's full grid, pd, ct) and the sinusoid
-    reference."""
+    """Whether :func:`run_whole` takes this loop (behind a robot interface or not), with the
+    sinusoid reference: the compiled two-link plant with a compiled two-link law (afc's full
+    grid, pd, ct), or the compiled URDF plant with a compiled law of its tree (afc's per-joint
+    rule base, pd, ct)."""
     arm = plant.plant if isinstance(plant, RobotInterface) else plant
-    return (isinstance(arm, CompiledPlant) and hasattr(controller, "loop_arrays")
-            and isinstance(reference, SinusoidReference) and reference.n_joints == 2)
+    if not isinstance(reference, SinusoidReference) or reference.n_joints != plant.n_joints:
+        return False
+    if isinstance(arm, CompiledPlant):
+        return isinstance(controller, (CompiledAdaptiveFuzzyController, CompiledPdController,
+                                       CompiledComputedTorqueController)) and controller.n_joints == 2
+    return isinstance(arm, CompiledUrdfPlant) and isinstance(controller, (
+        CompiledResidualFuzzyController, CompiledTreePdController, CompiledTreeComputedTorqueController))
 
 
 def interface_arrays(plant: Plant, n: int) -> tuple:
-    """(icfg, draws, pending) of the whole-loop kernel (layout in loop_kernel) for ``plant``:
+    """(icfg, draws, pending) of the whole-loop kernels (layout in loop_kernel) for ``plant``:
     a fresh RobotInterface's parameters and the numbers its streams will draw over ``n``
     cycles, or the ideal interface's (icfg[I_ON] = 0)."""
-    k = loop_kernel
-    icfg = np.zeros(k.I_SIZE)
+    k, m = loop_kernel, plant.n_joints
+    icfg = np.zeros(k.i_size(m))
     if not isinstance(plant, RobotInterface):
-        return icfg, np.zeros((1, k.N_DRAWS)), np.zeros((1, 3))
+        return icfg, np.zeros((1, k.n_draws(m))), np.zeros((1, 1 + m))
     if plant.cycles:
         raise ValueError("the whole-loop kernel runs a fresh robot interface: this one has stepped already")
     p = plant.params
@@ -377,13 +497,13 @@ def interface_arrays(plant: Plant, n: int) -> tuple:
         1.0, p.position_resolution, p.position_noise, VELOCITY_SOURCES.index(p.velocity), p.velocity_noise,
         plant.alpha, p.latency, p.latency_jitter, p.actuator_lag, p.friction_compensation if plant.friction else 0.0,
         p.command_loss, p.watchdog_cycles)
-    icfg[k.I_RATE:k.I_RATE + 2] = plant.max_change
+    icfg[k.I_RATE:k.I_RATE + m] = plant.max_change or (0.0,) * m
     rows = int(math.ceil((p.latency + p.latency_jitter) / plant.step_size)) + 3
-    return icfg, plant.draws_ahead(n), np.zeros((rows, 3))
+    return icfg, plant.draws_ahead(n), np.zeros((rows, 1 + m))
 
 
 def run_whole(
-    plant: "CompiledPlant",
+    plant: Plant,
     controller: object,
     reference: SinusoidReference,
     x0: np.ndarray,
@@ -392,45 +512,61 @@ def run_whole(
     error_bound: float = ERROR_BOUND,
     effort_bound: float = EFFORT_BOUND,
 ) -> SimResult:
-    """simulate(...) in one kernel call (loop_kernel.closed_loop): the same samples, stops
-    and messages, without the internals (the studies read the tracking only).  The
-    controller's learned state is left as simulate leaves it."""
+    """simulate(...) in one kernel call (loop_kernel.closed_loop for the two-link arm,
+    urdf_loop_kernel.urdf_closed_loop for a URDF arm): the same samples, stops and messages,
+    without the internals (the studies read the tracking only).  The controller's learned
+    state is left as simulate leaves it, and a plant stopped at a joint's limit says why
+    (``stopped``)."""
     if not runs_whole(plant, controller, reference):
-        raise TypeError("the whole-loop kernel runs the compiled two-link plant and laws with the sinusoid "
-                        "reference; use core.simulate.simulate")
+        raise TypeError("the whole-loop kernels run a compiled plant (two-link or URDF) with a compiled law of the "
+                        "same arm and the sinusoid reference; use core.simulate.simulate")
     period_ns = check_lockstep_periods(control_period, plant.step_size)
-    n = int(round(duration / control_period))
+    n, m = int(round(duration / control_period)), plant.n_joints
     icfg, draws, pending = interface_arrays(plant, n)
     arm = plant.plant if isinstance(plant, RobotInterface) else plant
-    noise = arm.noise_until(ns_to_seconds(n * period_ns))
-    law, design, theta, work = controller.loop_arrays()
     ref = np.array((*reference.amplitude, *reference.omega, *reference.phase, *reference.offset))
-    log = np.empty((n, loop_kernel.N_LOG))
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    bounds = np.array((error_bound, effort_bound))
+    log, last = np.empty((n, urdf_loop_kernel.log_size(m))), np.empty(2 * m)
     start = time.perf_counter()
-    recorded, status = loop_kernel.closed_loop(law, design, theta, work, ref, arm.kernel_config, noise,
-                                               np.ascontiguousarray(x0, dtype=np.float64), period_ns,
-                                               np.array((error_bound, effort_bound)), icfg, draws, pending, log)
+    if isinstance(arm, CompiledPlant):
+        law, design, theta, work = controller.loop_arrays()
+        recorded, status = loop_kernel.closed_loop(law, design, theta, work, ref, arm.kernel_config,
+                                                   arm.noise_until(ns_to_seconds(n * period_ns)), x0, period_ns,
+                                                   bounds, icfg, draws, pending, log)
+        if law == loop_kernel.LAW_AFC:
+            controller.loop_done()
+    else:
+        law, model, design, theta, out, scratch = controller.loop_arrays()
+        arrays, linear, limit, limits, check_limits = arm.loop_arrays(ns_to_seconds(n * period_ns))
+        compensation = plant.compensation if isinstance(plant, RobotInterface) else None
+        robot_model = model if compensation is None else model_arrays(
+            compensation.tree if isinstance(compensation, TreeGravity) else KinematicTree(compensation.model))
+        recorded, status = urdf_loop_kernel.urdf_closed_loop(
+            law, model, design, theta, out, scratch, ref, arrays, linear, limit, x0, period_ns, bounds, limits,
+            check_limits, icfg, draws, pending, robot_model, compensation is not None, log, last)
     wall = time.perf_counter() - start
-    if law == loop_kernel.LAW_AFC:
-        controller.loop_done()
     message, stopped_at = "", None
     if status != loop_kernel.OK:
         k = recorded - 1 if status >= loop_kernel.STOP_EFFORT_BOUND else recorded  # the tick that stopped it
         t, row = ns_to_seconds(k * period_ns), log[k]
         if status == loop_kernel.STOP_STEP:
-            message = f"diverged: {not_finite(t, tuple(row[8:10]))}"
+            message = f"diverged: {not_finite(t, tuple(row[4 * m:5 * m]))}"
         elif status == loop_kernel.STOP_ROBOT:
             message = f"robot stopped: {plant.watchdog_stop(t)}"
+        elif status == loop_kernel.STOP_LIMIT:
+            _, plant.stopped = arm.limit_stop(t + arm.step_size, last)
+            message = f"robot stopped: {plant.stopped}"
         else:
-            reason, _ = divergence(row[0:4], row[8:10], row[4:6], error_bound, effort_bound)
+            reason, _ = divergence(row[0:2 * m], row[4 * m:5 * m], row[2 * m:3 * m], error_bound, effort_bound)
             message = f"diverged at t = {t:.3f} s: {reason}"
         stopped_at = t
     log = log[:recorded]
     # ns_to_seconds of each tick: an exact double divided by 1e9, as Python divides the ints
     ts = np.arange(recorded, dtype=np.int64) * period_ns / 1e9
-    seen = log[:, 10:14].copy() if isinstance(plant, RobotInterface) else None
-    return SimResult(t=ts, x=log[:, 0:4].copy(), qd=log[:, 4:6].copy(), dqd=log[:, 6:8].copy(),
-                     u=log[:, 8:10].copy(), seen=seen, diverged=status != loop_kernel.OK, message=message,
+    seen = log[:, 5 * m:7 * m].copy() if isinstance(plant, RobotInterface) else None
+    return SimResult(t=ts, x=log[:, 0:2 * m].copy(), qd=log[:, 2 * m:3 * m].copy(), dqd=log[:, 3 * m:4 * m].copy(),
+                     u=log[:, 4 * m:5 * m].copy(), seen=seen, diverged=status != loop_kernel.OK, message=message,
                      stopped_at=stopped_at, wall_time_s=wall)
 
 
@@ -470,6 +606,12 @@ class CompiledResidualFuzzyController(ResidualFuzzyController):
     def forget_command(self) -> None:
         super().forget_command()
         self._out[:self.n_joints] = 0.0  # the kernel's last command
+
+    def loop_arrays(self) -> tuple:
+        """(law, model, design, theta, out, scratch) for urdf_loop_kernel.urdf_closed_loop, which
+        updates the learned state (θ, ρ) and the last command (out) in place."""
+        return (loop_kernel.LAW_AFC, model_arrays(self._tree), self._design[False], self.state, self._out,
+                np.zeros((4, self.n_joints)))
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
         m, arm = self.n_joints, self._tree

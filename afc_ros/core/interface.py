@@ -110,6 +110,11 @@ class RobotInterface:
         self.stopped: Optional[str] = None  # [I8] why the robot stopped the arm
 
     @property
+    def compensation(self) -> Optional[Any]:
+        """[I7] the robot's model whose gravity it compensates, or None (it compensates none)."""
+        return self._compensation
+
+    @property
     def torque(self) -> np.ndarray:
         """[I6] the actuators' torque now (the command, past the lag)."""
         return self._torque.copy()
@@ -231,18 +236,19 @@ class RobotInterface:
 
     def draws_ahead(self, n: int) -> np.ndarray:
         """The random numbers a fresh interface draws over ``n`` cycles of an offline run (every
-        command arrives, one loss draw per cycle), for the whole-loop kernel: (n, 6), position
-        noise (2), velocity noise (2), loss, jitter; zeros where a stream is not drawn.  Two-joint."""
-        p, out = self.params, np.zeros((n, 6))
+        command arrives, one loss draw per cycle), for the whole-loop kernels: (n, 2m + 2),
+        position noise (m), velocity noise (m), loss, jitter; zeros where a stream is not drawn."""
+        p, m = self.params, self.n_joints
+        out = np.zeros((n, 2 * m + 2))
         rng = [np.random.default_rng([p.seed, i]) for i in range(len(STREAMS))]
         if p.position_noise > 0.0:
-            out[:, 0:2] = rng[POSITION].standard_normal((n, 2))
+            out[:, 0:m] = rng[POSITION].standard_normal((n, m))
         if p.velocity == "true" and p.velocity_noise > 0.0:
-            out[:, 2:4] = rng[VELOCITY].standard_normal((n, 2))
+            out[:, m:2 * m] = rng[VELOCITY].standard_normal((n, m))
         if p.command_loss > 0.0:
-            out[:, 4] = rng[LOSS].random(n)
+            out[:, 2 * m] = rng[LOSS].random(n)
         if p.latency_jitter > 0.0:
-            out[:, 5] = rng[JITTER].random(n)
+            out[:, 2 * m + 1] = rng[JITTER].random(n)
         return out
 
     def values(self) -> dict:

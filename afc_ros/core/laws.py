@@ -3,8 +3,10 @@
 The parameter declarations (``controller_type`` and ``implementation`` choices,
 configuration/schema.py), the builders (configuration/build.py) and the command-line tools
 (``--controller`` of afc_ros.sim and afc_ros.run) read this table, so a law is added in one
-place.  Each law has its readable numpy class (core), its numba twin (core.compiled), which
-must agree to ~1e-12 (test/unit/test_compiled.py), and the internals it reports (core.internals).
+place.  Each law has its readable numpy class (core) and its numba twin (core.compiled; a
+model-based law has one for the two-link arm's closed form and one for a URDF arm's tree),
+which must agree to ~1e-12 (test/unit/test_compiled.py), and the internals it reports
+(core.internals).
 
 No rclpy and no numba at import: core.compiled, which loads the kernels, is imported only
 when a compiled class is asked for, and a missing numba is then a configuration error
@@ -54,6 +56,7 @@ class Law:
     model_based: bool  # uses a model of the arm (the URDF, or the two-link arm of model.*)
     internals: Tuple[str, ...]  # what update() reports beside the torque (core.internals)
     per_joint: Optional[Structure] = None  # afc with residual.enabled: the rule base linear in m
+    tree: Optional[Numerics] = None  # a model-based law on a URDF arm: the compiled twin runs the model's tree
 
 
 LAWS: Dict[str, Law] = {law.name: law for law in (
@@ -63,9 +66,11 @@ LAWS: Dict[str, Law] = {law.name: law for law in (
             Numerics(ResidualFuzzyController, lambda m: m.CompiledResidualFuzzyController), internals.RESIDUAL)),
     Law("pd", "PD + gravity, gains matched on the model at its home pose",
         Numerics(PdController, lambda m: m.CompiledPdController),
-        model_based=True, internals=internals.BASELINE),
+        model_based=True, internals=internals.BASELINE,
+        tree=Numerics(PdController, lambda m: m.CompiledTreePdController)),
     Law("ct", "computed torque", Numerics(ComputedTorqueController, lambda m: m.CompiledComputedTorqueController),
-        model_based=True, internals=internals.BASELINE),
+        model_based=True, internals=internals.BASELINE,
+        tree=Numerics(ComputedTorqueController, lambda m: m.CompiledTreeComputedTorqueController)),
 )}
 LAW_NAMES: Tuple[str, ...] = tuple(LAWS)
 

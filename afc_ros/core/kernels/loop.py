@@ -18,15 +18,16 @@ Argument layout (built by afc_ros.core.compiled.run_whole, the only caller):
 * ``x0``; ``period_ns``; ``bounds``: [error bound (rad), effort bound (N m)];
 * ``icfg``, ``draws``, ``pending``: the robot's interface (core.interface.RobotInterface,
   doc/theory.md [I1]-[I8]), ``icfg[I_ON] = 0`` for none (the ideal interface, the plant itself):
-  its parameters at the ``I_*`` offsets; the random numbers its streams draw, drawn ahead (row
-  k: position noise (2), velocity noise (2), loss; the jitter column is read one row per
-  command that arrived); ``pending``: work space for the commands not yet acting (rows of acts
-  at, command (2));
+  its parameters at the ``I_*`` offsets (i_size(m) in all); the random numbers its streams
+  draw, drawn ahead (row k: position noise (m), velocity noise (m), loss; the jitter column is
+  read one row per command that arrived; n_draws(m) columns); ``pending``: work space for the
+  commands not yet acting (rows of acts at, command (m));
 * ``log`` (N x 14): per tick x (4), q_d (2), q_d' (2), the applied torque (2), the state the
   controller saw (4).
 
 Returns (samples recorded, status): status OK, or why the run stopped (the STOP_* codes,
-which simulate's messages name).
+which simulate's messages name).  The interface's helpers take m joints: the URDF arms' loop
+(kernels/urdf_loop.py) shares them.
 """
 
 from __future__ import annotations
@@ -41,70 +42,103 @@ from .arm import P_COULOMB, P_DT, P_FRICTION, P_LIMIT, P_SMOOTHING, P_SUBSTEPS, 
 from .baselines import ct_update, pd_update
 
 LAW_AFC, LAW_PD, LAW_CT = 0, 1, 2
-OK, STOP_STATE, STOP_EFFORT, STOP_EFFORT_BOUND, STOP_ERROR_BOUND, STOP_STEP, STOP_ROBOT = range(7)
+OK, STOP_STATE, STOP_EFFORT, STOP_EFFORT_BOUND, STOP_ERROR_BOUND, STOP_STEP, STOP_ROBOT, STOP_LIMIT = range(8)
 N_LOG = 14  # x (4), q_d (2), q_d' (2), u applied (2), the state seen (4)
 # icfg offsets: on, [I1] resolution and noise, [I2] velocity source (0 true, 1 difference, 2 filtered) and
-# noise, [I3] the filter's α, [I4] latency and jitter, [I5] largest change per cycle (2), [I6] lag,
-# [I7] friction share, [I8] loss probability and watchdog cycles
-I_ON, I_RES, I_PNOISE, I_VEL, I_VNOISE, I_ALPHA, I_LATENCY, I_JITTER, I_RATE = 0, 1, 2, 3, 4, 5, 6, 7, 8
-I_LAG, I_FRICTION, I_LOSS, I_WATCHDOG = 10, 11, 12, 13
-I_SIZE = 14
-D_LOSS, D_JITTER = 4, 5  # draws columns after position (0, 1) and velocity (2, 3) noise
-N_DRAWS = 6
+# noise, [I3] the filter's α, [I4] latency and jitter, [I6] lag, [I7] friction share, [I8] loss probability
+# and watchdog cycles; then [I5] the largest change per cycle (m, from I_RATE)
+I_ON, I_RES, I_PNOISE, I_VEL, I_VNOISE, I_ALPHA, I_LATENCY, I_JITTER = 0, 1, 2, 3, 4, 5, 6, 7
+I_LAG, I_FRICTION, I_LOSS, I_WATCHDOG = 8, 9, 10, 11
+I_RATE = 12
+
+
+def i_size(m: int) -> int:
+    """The length of ``icfg`` for m joints."""
+    return I_RATE + m
+
+
+def n_draws(m: int) -> int:
+    """The columns of ``draws`` for m joints: position noise (m), velocity noise (m), loss, jitter."""
+    return 2 * m + 2
 
 
 @helper
 def sense(k: int, x: np.ndarray, icfg: np.ndarray, draws: np.ndarray, T: float, mem: np.ndarray,
           seen: np.ndarray) -> None:
-    """RobotInterface.sense, [I1]-[I3], into ``seen``; ``mem``: [have last q, last q (2), have
-    filter, filter (2)], updated."""
-    for i in range(2):
+    """RobotInterface.sense, [I1]-[I3], into ``seen``; ``mem`` (2m + 2): [have last q, last q
+    (m), have filter, filter (m)], updated."""
+    m = seen.shape[0] // 2
+    for i in range(m):
         q, dq = x[2 * i], x[2 * i + 1]
         if icfg[I_PNOISE] > 0.0:
             q = q + icfg[I_PNOISE] * draws[k, i]
         if icfg[I_RES] > 0.0:
             q = np.round(q / icfg[I_RES]) * icfg[I_RES]  # [I1]
         if icfg[I_VEL] == 0.0:
-            v = dq + icfg[I_VNOISE] * draws[k, 2 + i] if icfg[I_VNOISE] > 0.0 else dq
+            v = dq + icfg[I_VNOISE] * draws[k, m + i] if icfg[I_VNOISE] > 0.0 else dq
         else:
             v = dq if mem[0] == 0.0 else (q - mem[1 + i]) / T  # [I2]
             if icfg[I_VEL] == 2.0:  # [I3]
-                v = v if mem[3] == 0.0 else mem[4 + i] + icfg[I_ALPHA] * (v - mem[4 + i])
-                mem[4 + i] = v
+                v = v if mem[m + 1] == 0.0 else mem[m + 2 + i] + icfg[I_ALPHA] * (v - mem[m + 2 + i])
+                mem[m + 2 + i] = v
         mem[1 + i] = q
         seen[2 * i], seen[2 * i + 1] = q, v
     mem[0] = 1.0
     if icfg[I_VEL] == 2.0:
-        mem[3] = 1.0
+        mem[m + 1] = 1.0
 
 
 @helper
-def accept(u: np.ndarray, accepted: np.ndarray, icfg: np.ndarray, cfg: np.ndarray, out: np.ndarray) -> None:
+def accept(u: np.ndarray, accepted: np.ndarray, icfg: np.ndarray, limit: np.ndarray, out: np.ndarray) -> None:
     """RobotInterface.actuate: [I5] the rate limit from the last accepted command, then the
     effort limit, into ``out``."""
-    for i in range(2):
-        out[i] = within(u[i], accepted[i], icfg[I_RATE + i], cfg[P_LIMIT + i])
+    for i in range(u.shape[0]):
+        out[i] = within(u[i], accepted[i], icfg[I_RATE + i], limit[i])
 
 
 @helper
-def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray, piece: np.ndarray,
-                     noise: np.ndarray, pending: np.ndarray, state: np.ndarray, x_next: np.ndarray) -> bool:
-    """RobotInterface._integrate over [t, t + T): the pieces between the activation times [I4]
-    (and the sub-steps, with a lag [I6]), the friction share compensated from the cycle's start
-    [I7], the total clamped; ``state``: [head, tail, active (2), torque (2)] of the pending rows.
-    ``piece``: a copy of cfg whose period, sub-steps and limit each piece sets.  Whether x_next
-    is finite."""
-    T = cfg[P_DT]
-    substeps = int(cfg[P_SUBSTEPS])
+def command_sent(k: int, t: float, icfg: np.ndarray, draws: np.ndarray, applied: np.ndarray, accepted: np.ndarray,
+                 pending: np.ndarray, istate: np.ndarray, clock: np.ndarray) -> bool:
+    """RobotInterface.step's command: lost ([I8], False: the watchdog's count goes on) or
+    accepted and queued to act after the latency [I4]; ``clock``: [the last activation time,
+    cycles missed, jitter rows read].  False when the watchdog stops the robot."""
+    m = applied.shape[0]
+    if icfg[I_LOSS] > 0.0 and draws[k, 2 * m] < icfg[I_LOSS]:
+        clock[1] += 1.0
+        return not (icfg[I_WATCHDOG] > 0.0 and clock[1] >= icfg[I_WATCHDOG])  # [I8]
+    clock[1] = 0.0
+    for i in range(m):
+        accepted[i] = applied[i]
+    delay = icfg[I_LATENCY]
+    if icfg[I_JITTER] > 0.0:
+        delay += icfg[I_JITTER] * (2.0 * draws[int(clock[2]), 2 * m + 1] - 1.0)
+        clock[2] += 1.0
+    acts = max(t + delay, clock[0])  # [I4]
+    clock[0] = acts
+    tail = int(istate[1])
+    if tail == pending.shape[0]:  # compact the rows already acting
+        head = int(istate[0])
+        for r in range(head, tail):
+            pending[r - head] = pending[r]
+        istate[0], istate[1], tail = 0.0, tail - head, tail - head
+    pending[tail, 0] = acts
+    for i in range(m):
+        pending[tail, 1 + i] = accepted[i]
+    istate[1] = tail + 1
+    return True
+
+
+@helper
+def interface_pieces(t: float, T: float, substeps: int, lag: float, extra: np.ndarray, limit: np.ndarray,
+                     pending: np.ndarray, state: np.ndarray) -> tuple:
+    """RobotInterface._integrate's pieces of [t, t + T): cut at the activation times [I4]
+    (and at the sub-steps, with a lag [I6]); per piece its start offset, span and sub-steps,
+    and the torque over it (the command past the lag, plus the robot's compensation ``extra``
+    [I7] held from the cycle's start, clamped).  ``state``: [head, tail, active (m), torque
+    (m)] of the pending rows (rows of acts at, command (m)), updated.  Returns (count, starts,
+    spans, sub-steps, torques)."""
+    m = extra.shape[0]
     h = T / substeps
-    lag = icfg[I_LAG]
-    extra = np.zeros(2)
-    if icfg[I_FRICTION] > 0.0 and cfg[P_FRICTION] != 0.0:
-        vs = cfg[P_SMOOTHING]
-        for i in range(2):
-            v = x[2 * i + 1]
-            friction = -(cfg[P_VISCOUS + i] * v + cfg[P_COULOMB + i] * math.tanh(v / vs))
-            extra[i] = extra[i] - icfg[I_FRICTION] * friction
     head, tail = int(state[0]), int(state[1])
     n_cuts = substeps - 1 if lag > 0.0 else 0
     cand = np.empty(n_cuts + tail - head)
@@ -117,34 +151,56 @@ def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray,
             cand[c] = off
             c += 1
     cuts = np.unique(cand[:c])
+    count = cuts.size + 1
+    starts, spans, steps, torques = np.empty(count), np.empty(count), np.empty(count, np.int64), np.empty((count, m))
     begin = 0.0
-    y = x.copy()
-    for j in range(cuts.size + 1):
+    for j in range(count):
         end = cuts[j] if j < cuts.size else T
         while head < tail and pending[head, 0] <= t + begin + 1e-12:
-            state[2], state[3] = pending[head, 1], pending[head, 2]
+            for i in range(m):
+                state[2 + i] = pending[head, 1 + i]
             head += 1
         span = end - begin
-        total = np.empty(2)
-        for i in range(2):
+        for i in range(m):
             target = state[2 + i]
             if lag > 0.0:  # [I6]
                 decay = math.exp(-span / lag)
-                torque = target + (state[4 + i] - target) * (lag / span) * (1.0 - decay)
-                state[4 + i] = target + (state[4 + i] - target) * decay
+                torque = target + (state[2 + m + i] - target) * (lag / span) * (1.0 - decay)
+                state[2 + m + i] = target + (state[2 + m + i] - target) * decay
             else:
-                state[4 + i] = target
+                state[2 + m + i] = target
                 torque = target
-            total[i] = actuate(torque + extra[i], cfg[P_LIMIT + i])
-        piece[P_DT] = span
-        piece[P_SUBSTEPS] = substeps if span == T else max(1, round(span / h))
-        if not plant_period(t + begin, y, total[0], total[1], piece, noise, x_next):
-            state[0] = head
+            torques[j, i] = actuate(torque + extra[i], limit[i])
+        starts[j], spans[j] = begin, span
+        steps[j] = substeps if span == T else max(1, round(span / h))
+        begin = end
+    state[0] = head
+    return count, starts, spans, steps, torques
+
+
+@helper
+def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray, piece: np.ndarray,
+                     noise: np.ndarray, pending: np.ndarray, state: np.ndarray, x_next: np.ndarray) -> bool:
+    """RobotInterface._integrate over [t, t + T) of the two-link arm: its pieces
+    (interface_pieces), the friction share compensated from the cycle's start [I7], each
+    piece one plant period (``piece``: a copy of cfg whose period, sub-steps and limit each
+    piece sets).  Whether x_next is finite."""
+    extra = np.zeros(2)
+    if icfg[I_FRICTION] > 0.0 and cfg[P_FRICTION] != 0.0:
+        vs = cfg[P_SMOOTHING]
+        for i in range(2):
+            v = x[2 * i + 1]
+            friction = -(cfg[P_VISCOUS + i] * v + cfg[P_COULOMB + i] * math.tanh(v / vs))
+            extra[i] = extra[i] - icfg[I_FRICTION] * friction
+    count, starts, spans, steps, torques = interface_pieces(t, cfg[P_DT], int(cfg[P_SUBSTEPS]), icfg[I_LAG], extra,
+                                                            cfg[P_LIMIT:P_LIMIT + 2], pending, state)
+    y = x.copy()
+    for j in range(count):
+        piece[P_DT], piece[P_SUBSTEPS] = spans[j], steps[j]
+        if not plant_period(t + starts[j], y, torques[j, 0], torques[j, 1], piece, noise, x_next):
             return False
         for i in range(4):
             y[i] = x_next[i]
-        begin = end
-    state[0] = head
     return True
 
 
@@ -167,8 +223,8 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
     istate = np.zeros(6)  # [head, tail, active (2), torque (2)]
     piece = cfg.copy()
     piece[P_LIMIT], piece[P_LIMIT + 1] = 0.0, 0.0
-    last_act = -np.inf
-    missed, jitter_row = 0, 0
+    clock = np.zeros(3)  # [the last activation time, cycles missed, jitter rows read]
+    clock[0] = -np.inf
     T = cfg[P_DT]
     for k in range(log.shape[0]):
         t = (k * period_ns) / 1e9  # timing.ns_to_seconds: the int is exact in a double, one rounding
@@ -204,7 +260,7 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
             row[10 + i] = seen[i]
             finite_x = finite_x and math.isfinite(x[i])
         if robot:
-            accept(u, accepted, icfg, cfg, applied)
+            accept(u, accepted, icfg, cfg[P_LIMIT:P_LIMIT + 2], applied)
         else:
             for i in range(m):
                 applied[i] = actuate(u[i], cfg[P_LIMIT + i])
@@ -228,29 +284,8 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
             if not plant_period(t, x, u[0], u[1], cfg, noise, x_next):
                 return k + 1, STOP_STEP
         else:  # RobotInterface.step
-            arrived = not (icfg[I_LOSS] > 0.0 and draws[k, D_LOSS] < icfg[I_LOSS])
-            if arrived:
-                missed = 0
-                for i in range(m):
-                    accepted[i] = applied[i]
-                delay = icfg[I_LATENCY]
-                if icfg[I_JITTER] > 0.0:
-                    delay += icfg[I_JITTER] * (2.0 * draws[jitter_row, D_JITTER] - 1.0)
-                    jitter_row += 1
-                acts = max(t + delay, last_act)  # [I4]
-                last_act = acts
-                tail = int(istate[1])
-                if tail == pending.shape[0]:  # compact the rows already acting
-                    head = int(istate[0])
-                    for r in range(head, tail):
-                        pending[r - head] = pending[r]
-                    istate[0], istate[1], tail = 0.0, tail - head, tail - head
-                pending[tail, 0], pending[tail, 1], pending[tail, 2] = acts, accepted[0], accepted[1]
-                istate[1] = tail + 1
-            else:
-                missed += 1
-                if icfg[I_WATCHDOG] > 0.0 and missed >= icfg[I_WATCHDOG]:
-                    return k + 1, STOP_ROBOT  # [I8]
+            if not command_sent(k, t, icfg, draws, applied, accepted, pending, istate, clock):
+                return k + 1, STOP_ROBOT  # [I8]
             if not interface_period(t, x, icfg, cfg, piece, noise, pending, istate, x_next):
                 return k + 1, STOP_STEP
         for i in range(2 * m):
