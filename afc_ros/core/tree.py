@@ -49,7 +49,7 @@ class KinematicTree:
         # scratch of the kernels (KinematicTree's calls, and the URDF plant kernel's)
         self.work = np.zeros((n, 6, kernel.WORK))
         self.composite = np.zeros((n, 6, 6))
-        self.square = np.zeros((4, n, n))
+        self.square = np.zeros((3, n, n))
 
     def inverse_dynamics(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float]) -> np.ndarray:
         """M q'' + C q' + g (RNEA)."""
@@ -100,7 +100,7 @@ def tiny() -> KinematicTree:
     tree.frames = np.tile(np.concatenate([np.eye(3).ravel(), np.zeros(3)]), (2, 1))
     tree.inertia, tree.gravity = np.tile(np.eye(6), (2, 1, 1)), np.array([0.0, 0.0, -9.81])
     tree.work, tree.composite = np.zeros((2, 6, kernel.WORK)), np.zeros((2, 6, 6))
-    tree.square = np.zeros((4, 2, 2))
+    tree.square = np.zeros((3, 2, 2))
     return tree
 
 

@@ -354,21 +354,104 @@ def cholesky_solve(mass: np.ndarray, rhs: np.ndarray, factor: np.ndarray, out: n
     return True
 
 
+@helper
+def _bias(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.ndarray, gravity: np.ndarray,
+          v: np.ndarray, work: np.ndarray, tau: np.ndarray) -> None:
+    """tau = C(q, v) v + g(q): rnea at q'' = 0 on the poses (R, p) crba left in ``work`` (its
+    columns 12-15), rather than on 6 × 6 transforms: a parent's motion (l; ω) reaches the child
+    as (Rᵀ (l + ω × p); Rᵀ ω), a child's force (f; n) its parent as (R f; R n + p × R f), and a
+    body's inertia acts as I (l; ω) = (m l + ω × h; h × l + Ī ω) with its (m, h = m c, Ī about
+    its origin).  The velocities, accelerations and forces take columns 7-9."""
+    n = parent.shape[0]
+    for i in range(n):
+        R, p, vel, acc = work[i, 0:3, 12:15], work[i, 0:3, 15], work[i, :, 7], work[i, :, 8]
+        par = parent[i]
+        if par >= 0:  # the parent's velocity and acceleration in this frame
+            pv, pa = work[par, :, 7], work[par, :, 8]
+            vl0 = pv[0] + pv[4] * p[2] - pv[5] * p[1]
+            vl1 = pv[1] + pv[5] * p[0] - pv[3] * p[2]
+            vl2 = pv[2] + pv[3] * p[1] - pv[4] * p[0]
+            al0 = pa[0] + pa[4] * p[2] - pa[5] * p[1]
+            al1 = pa[1] + pa[5] * p[0] - pa[3] * p[2]
+            al2 = pa[2] + pa[3] * p[1] - pa[4] * p[0]
+            for r in range(3):
+                vel[r] = R[0, r] * vl0 + R[1, r] * vl1 + R[2, r] * vl2
+                vel[3 + r] = R[0, r] * pv[3] + R[1, r] * pv[4] + R[2, r] * pv[5]
+                acc[r] = R[0, r] * al0 + R[1, r] * al1 + R[2, r] * al2
+                acc[3 + r] = R[0, r] * pa[3] + R[1, r] * pa[4] + R[2, r] * pa[5]
+        else:  # a root's parent is at rest, accelerating at −gravity
+            for r in range(3):
+                vel[r] = vel[3 + r] = acc[3 + r] = 0.0
+                acc[r] = -(R[0, r] * gravity[0] + R[1, r] * gravity[1] + R[2, r] * gravity[2])
+        a0, a1, a2 = axes[i, 0] * v[i], axes[i, 1] * v[i], axes[i, 2] * v[i]  # S q'
+        if kind[i] == REVOLUTE:  # acc += vel × (0; a q'), vel += (0; a q')
+            acc[0] += vel[1] * a2 - vel[2] * a1
+            acc[1] += vel[2] * a0 - vel[0] * a2
+            acc[2] += vel[0] * a1 - vel[1] * a0
+            acc[3] += vel[4] * a2 - vel[5] * a1
+            acc[4] += vel[5] * a0 - vel[3] * a2
+            acc[5] += vel[3] * a1 - vel[4] * a0
+            vel[3] += a0
+            vel[4] += a1
+            vel[5] += a2
+        else:  # acc += vel × (a q'; 0) = (ω × a q'; 0), vel += (a q'; 0)
+            acc[0] += vel[4] * a2 - vel[5] * a1
+            acc[1] += vel[5] * a0 - vel[3] * a2
+            acc[2] += vel[3] * a1 - vel[4] * a0
+            vel[0] += a0
+            vel[1] += a1
+            vel[2] += a2
+        I6, force = inertia[i], work[i, :, 9]
+        m, h0, h1, h2 = I6[0, 0], I6[5, 1], I6[3, 2], I6[4, 0]
+        w0, w1, w2, l0, l1, l2 = vel[3], vel[4], vel[5], vel[0], vel[1], vel[2]
+        # I v = (m l + ω × h; h × l + Ī ω), I a likewise
+        p0, p1, p2 = m * l0 + w1 * h2 - w2 * h1, m * l1 + w2 * h0 - w0 * h2, m * l2 + w0 * h1 - w1 * h0
+        n0 = h1 * l2 - h2 * l1 + I6[3, 3] * w0 + I6[3, 4] * w1 + I6[3, 5] * w2
+        n1 = h2 * l0 - h0 * l2 + I6[4, 3] * w0 + I6[4, 4] * w1 + I6[4, 5] * w2
+        n2 = h0 * l1 - h1 * l0 + I6[5, 3] * w0 + I6[5, 4] * w1 + I6[5, 5] * w2
+        b0, b1, b2, c0, c1, c2 = acc[3], acc[4], acc[5], acc[0], acc[1], acc[2]
+        # f = I a + v ×* (I v), v ×* (P; N) = (ω × P; ω × N + l × P)
+        force[0] = m * c0 + b1 * h2 - b2 * h1 + (w1 * p2 - w2 * p1)
+        force[1] = m * c1 + b2 * h0 - b0 * h2 + (w2 * p0 - w0 * p2)
+        force[2] = m * c2 + b0 * h1 - b1 * h0 + (w0 * p1 - w1 * p0)
+        force[3] = (h1 * c2 - h2 * c1 + I6[3, 3] * b0 + I6[3, 4] * b1 + I6[3, 5] * b2
+                    + (w1 * n2 - w2 * n1 + l1 * p2 - l2 * p1))
+        force[4] = (h2 * c0 - h0 * c2 + I6[4, 3] * b0 + I6[4, 4] * b1 + I6[4, 5] * b2
+                    + (w2 * n0 - w0 * n2 + l2 * p0 - l0 * p2))
+        force[5] = (h0 * c1 - h1 * c0 + I6[5, 3] * b0 + I6[5, 4] * b1 + I6[5, 5] * b2
+                    + (w0 * n1 - w1 * n0 + l0 * p1 - l1 * p0))
+    for i in range(n - 1, -1, -1):  # tau_i = S_iᵀ f_i, f_i into the parent's frame
+        force = work[i, :, 9]
+        o = 3 if kind[i] == REVOLUTE else 0
+        tau[i] = axes[i, 0] * force[o] + axes[i, 1] * force[o + 1] + axes[i, 2] * force[o + 2]
+        par = parent[i]
+        if par >= 0:
+            R, p, up = work[i, 0:3, 12:15], work[i, 0:3, 15], work[par, :, 9]
+            f0 = R[0, 0] * force[0] + R[0, 1] * force[1] + R[0, 2] * force[2]
+            f1 = R[1, 0] * force[0] + R[1, 1] * force[1] + R[1, 2] * force[2]
+            f2 = R[2, 0] * force[0] + R[2, 1] * force[1] + R[2, 2] * force[2]
+            up[0] += f0
+            up[1] += f1
+            up[2] += f2
+            for r in range(3):
+                up[3 + r] += R[r, 0] * force[3] + R[r, 1] * force[4] + R[r, 2] * force[5]
+            up[3] += p[1] * f2 - p[2] * f1
+            up[4] += p[2] * f0 - p[0] * f2
+            up[5] += p[0] * f1 - p[1] * f0
+
+
 @kernel
 def forward_dynamics(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
                      inertia: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                      work: np.ndarray, composite: np.ndarray, square: np.ndarray, ddq: np.ndarray) -> bool:
-    """q'' = M⁻¹ (tau − C q' − g), [P5] generalised: CRBA, the bias by RNEA at q'' = 0, and a
-    Cholesky solve.  ``square``: (4, n, n) scratch (M, L, the bias in row 0 of the third, zeros
-    in row 0 of the fourth).
+    """q'' = M⁻¹ (tau − C q' − g), [P5] generalised: CRBA, the bias by RNEA at q'' = 0 on
+    CRBA's poses (_bias), and a Cholesky solve.  ``square``: (3, n, n) scratch (M, L, the bias
+    in row 0 of the third).
     False if M is not positive definite."""
     n = parent.shape[0]
     mass, factor, bias = square[0], square[1], square[2, 0]
     crba(parent, kind, frames, axes, inertia, q, work, composite, mass)
-    zero = square[3, 0]
-    for i in range(n):
-        zero[i] = 0.0
-    rnea(parent, kind, frames, axes, inertia, gravity, q, v, zero, work, bias)
+    _bias(parent, kind, axes, inertia, gravity, v, work, bias)  # on crba's poses
     for i in range(n):
         bias[i] = tau[i] - bias[i]
     return cholesky_solve(mass, bias, factor, ddq)
