@@ -322,3 +322,27 @@ def test_a_sweep_behind_a_profile_reports_the_margin_and_exports_the_profiled_ru
     bad.write_text(sweep.read_text().replace("encoder_1khz.yaml", "no_such_profile.yaml"))
     with pytest.raises(StudyError, match="params_files"):
         load_study(bad)
+
+
+def test_the_ur5_study_runs_in_the_urdf_kernel_and_its_runs_reproduce(tmp_path, capsys):
+    """config/studies/ur5_robustness.yaml, two draws: each run one call of the URDF arms'
+    whole-loop kernel; an exported run, run by afc_ros.sim tick by tick, has its metrics."""
+    study = SCENARIOS.parent / "studies" / "ur5_robustness.yaml"
+    out = tmp_path / "out"
+    assert study_main([str(study), "--out", str(out), "--runs", "2", "--workers", "2"]) == 0
+    rows = _rows(out)
+    assert len(rows) == 3 * 2
+    joints = [c.split(":", 1)[1] for c in rows["afc-g0-d1"] if c.startswith("rms_error_last_half:")]
+    assert len(joints) == 6
+    for r in rows.values():
+        assert r["error"] is None and r["diverged"] == 0
+        worst = max(r[f"max_error_last_half:{j}"] for j in joints)
+        assert worst < (0.05 if r["law"] == "afc" else 0.5), r["run_id"]
+    run_id = "afc-g0-d1"
+    assert study_main([str(study), "--out", str(out), "--export", run_id]) == 0
+    assert sim_main([str(out / "exported" / f"{run_id}.yaml"), "--out", str(tmp_path / "sim")]) == 0
+    metrics = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    for i, j in enumerate(joints):
+        assert metrics["rms_error_last_half"][i] == pytest.approx(rows[run_id][f"rms_error_last_half:{j}"], rel=1e-9)
+        assert metrics["max_effort"][i] == pytest.approx(rows[run_id][f"max_effort:{j}"], rel=1e-9)
+    capsys.readouterr()
