@@ -1,7 +1,10 @@
 # A Franka Panda (7 arm joints) from its URDF (example-robot-data), gravity on, its two fingers
 # held at 3 cm (held_joints: Pinocchio's reduced model; they are not controlled).  Every arm joint
-# tracks q_d,i = q0_i + 0.3 sin(t + i) about q0 = (0, -0.3, 0, -2.0, 0, 1.8, 0.8) rad, inside the
-# joint limits and away from singularities; at t = 10 s the hand picks up 2 kg.  The URDF's joint
+# tracks q_d,i = q0_i + 0.3 sin(t + i) about q0 = (0, -0.6, 0, -2.0, 0, 1.8, 0.8) rad, inside the
+# joint limits and away from singularities: joint 2 stays below -0.3 rad, off q2 = 0, where joints 1
+# and 3 are coaxial and their difference moves only links 1-2 (0.03 kg m^2 against joint 1's 1.1;
+# the per-joint gains of afc and pd there excite it until a joint passes its speed limit, within
+# 13-60 s; doc/urdf_arms.md); at t = 10 s the hand picks up 2 kg.  The URDF's joint
 # damping acts on the plant (its <dynamics damping>); every model-based part knows the arm 20 %
 # light (model_mass_scale 0.8) and knows neither the load nor the damping.  afc runs the rule base
 # linear in the joints (residual.*: 7 x 9 rules), doc/theory.md §8.
@@ -14,7 +17,7 @@
 
 plant_node:
   ros__parameters:
-    initial_positions: [0.0, -0.047559, 0.272789, -1.957664, -0.227041, 1.512323, 0.716175]   # q_d(0)
+    initial_positions: [0.0, -0.347559, 0.272789, -1.957664, -0.227041, 1.512323, 0.716175]   # q_d(0)
     initial_velocities: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # the URDF's: 87 N m (joints 1-4), 12 (5-7)
     step_size: 0.001
@@ -38,7 +41,7 @@ controller_node:
       eta_rho: 5.0
       rho0: 0.0
       boundary: 0.02
-      position_center: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]   # q0: the memberships cover the work range
+      position_center: [0.0, -0.6, 0.0, -2.0, 0.0, 1.8, 0.8]   # q0: the memberships cover the work range
       position_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
       velocity_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
     fuzzy:
@@ -51,4 +54,4 @@ reference_node:
     amplitude: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
     omega: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     phase: [0.0, 1.0, 2.0, 3.0, -2.283185307179586, -1.283185307179586, -0.28318530717958623]   # i rad
-    offset: [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]
+    offset: [0.0, -0.6, 0.0, -2.0, 0.0, 1.8, 0.8]

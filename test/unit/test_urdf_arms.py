@@ -3,8 +3,9 @@ per-joint rule base meets the targets.
 
 ur5, panda and so101: over the last half (after the payload change), with the scenario's model
 error in every model-based part, afc's RMS error is at most pd's (PD + gravity) and ct's on
-every joint, or the arm stops the law at its limits (pd on the Panda).  planar3 (the paper's
-full grid, 729 rules): every law tracks.  Whole 20 s runs, the user's duration.
+every joint.  planar3 (the paper's full grid, 729 rules): every law tracks.  Whole 20 s runs,
+the user's duration, and 120 s ones of afc (the whole-loop kernel), ideal and behind the
+robots' profiles: a law that holds for 20 s may not for two minutes.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from afc_ros.configuration.build import build_controller, model_of_the_arm, run_
 from afc_ros.configuration.files import load_scenario
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.residual import design_inertia
+from afc_ros.study.runs import simulate_run
 
 from support import SCENARIOS
 
@@ -40,24 +42,30 @@ def runs():
     return get
 
 
-#: Runs the arm itself stops (its joints' limits, decision 0073), and why.  On the Panda pd's
-#: independent-joint gains drive joints 1 and 3, nearly coaxial at this pose, into a chatter at
-#: the effort limit (±87 N m) whose speed passes joint 1's limit within 0.05 s: a real Panda's
-#: reflex stops it there.
-STOPPED = {"panda": {"pd": "robot stopped: panda_joint1 at 2.2"}}
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5", "panda", "so101"])
 def test_afc_beats_pd_and_ct_on_every_joint_after_the_payload(runs, name):
-    """A law the arm stops has lost; the others are compared over the last half."""
-    results, stops = runs(name), STOPPED.get(name, {})
+    results = runs(name)
     for law, result in results.items():
-        assert result.diverged == (law in stops) and result.message.startswith(stops.get(law, "")), \
-            (law, result.message)
-    rms = {law: last_half_rms(r) for law, r in results.items() if law not in stops}
+        assert not result.diverged, (law, result.message)
+    rms = {law: last_half_rms(r) for law, r in results.items()}
     assert all(np.all(rms["afc"] <= other) for other in rms.values()), rms
     assert np.all(rms["afc"] < 0.1), rms["afc"]  # and it tracks: mrad to cm on a 0.3 rad motion
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ur5", "panda", "ur5+ur_direct_torque", "panda+franka"])
+def test_afc_holds_for_two_minutes(name):
+    """120 s of afc, the payload held from 10 s: no stop, and the last half's RMS as small as
+    the 20 s run's (a thin robust layer on a weakly inertial mode shows only after tens of
+    seconds: the Panda through q2 = 0 stopped at 51 s, 13 s behind Franka's interface)."""
+    arm, _, profile = name.partition("+")
+    layers = [SCENARIOS.parent / "interfaces" / f"{profile}.yaml"] if profile else []
+    scenario = load_scenario(SCENARIOS / f"{arm}.yaml", layers=layers)
+    result = simulate_run(scenario, "afc", 120.0)
+    assert not result.diverged, result.message
+    assert len(result.t) == int(round(120.0 / scenario.control_period))
+    assert np.all(last_half_rms(result) < 0.01), last_half_rms(result)
 
 
 @pytest.mark.slow

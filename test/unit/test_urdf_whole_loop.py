@@ -76,11 +76,7 @@ def test_a_whole_run_equals_the_reference(name, kind):
     scenario = _scenario(name)
     runs = _runs(scenario, kind, against="reference")
     _assert_same(runs, (name, kind))
-    fast, plant, law = runs["whole"]
-    if name == "panda" and kind == "pd":  # independent-joint PD throws the Panda's base past its speed limit
-        assert fast.message.startswith("robot stopped: panda_joint1 at ") and "velocity limit 2.175" in fast.message
-        assert plant.stopped in fast.message and fast.stopped_at < 0.2
-        return
+    fast, _, law = runs["whole"]
     assert not fast.diverged, fast.message
     assert len(fast.t) == 20000 and np.ptp(fast.q) > 0.5  # a real run, not an arm at rest
     if kind == "afc":  # the learned state is left as simulate leaves it
