@@ -444,13 +444,20 @@ def _bias(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.nd
 def forward_dynamics(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
                      inertia: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                      work: np.ndarray, composite: np.ndarray, square: np.ndarray, ddq: np.ndarray) -> bool:
-    """q'' = M⁻¹ (tau − C q' − g), [P5] generalised: CRBA, the bias by RNEA at q'' = 0 on
-    CRBA's poses (_bias), and a Cholesky solve.  ``square``: (3, n, n) scratch (M, L, the bias
-    in row 0 of the third).
-    False if M is not positive definite."""
+    """q'' = M⁻¹ (tau − C q' − g), [P5] generalised: CRBA, then accelerations (the bias by
+    RNEA at q'' = 0 on CRBA's poses, and a Cholesky solve).  ``square``: (3, n, n) scratch (M,
+    L, the bias in row 0 of the third).  False if M is not positive definite."""
+    crba(parent, kind, frames, axes, inertia, q, work, composite, square[0])
+    return accelerations(parent, kind, axes, inertia, gravity, v, tau, work, square, ddq)
+
+
+@helper
+def accelerations(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.ndarray, gravity: np.ndarray,
+                  v: np.ndarray, tau: np.ndarray, work: np.ndarray, square: np.ndarray, ddq: np.ndarray) -> bool:
+    """forward_dynamics after its CRBA (M in square[0], the poses in ``work``): a caller that
+    has just computed M at this q (the plant's friction step) does not compute it again."""
     n = parent.shape[0]
     mass, factor, bias = square[0], square[1], square[2, 0]
-    crba(parent, kind, frames, axes, inertia, q, work, composite, mass)
     _bias(parent, kind, axes, inertia, gravity, v, work, bias)  # on crba's poses
     for i in range(n):
         bias[i] = tau[i] - bias[i]

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from . import helper, kernel
-from .tree import cholesky_solve, crba, forward_dynamics
+from .tree import accelerations, cholesky_solve, crba, forward_dynamics
 
 U_DT, U_SUBSTEPS, U_PAYLOAD_TIME = 0, 1, 2  # +inf: no payload change
 U_TORQUE, U_OMEGA, U_PHASE = 3, 4, 5  # SinusoidalTorque
@@ -130,12 +130,15 @@ def friction_step(mass: np.ndarray, v: np.ndarray, u: np.ndarray, tau: float, fr
 def _stage(cfg: np.ndarray, joint: np.ndarray, noise: np.ndarray, ts: float, driven: float, u: np.ndarray,
            d: np.ndarray, tau: np.ndarray, parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndarray,
            body: np.ndarray, gravity: np.ndarray, q: np.ndarray, v: np.ndarray, work: np.ndarray,
-           composite: np.ndarray, square: np.ndarray, out: np.ndarray) -> bool:
+           composite: np.ndarray, square: np.ndarray, mass_at_q: bool, out: np.ndarray) -> bool:
     """One RK4 stage: out = q'' at (q, v) under the torque driven · u plus the disturbances at
-    ``ts`` (UrdfArm.step's accel); False if the solve failed."""
+    ``ts`` (UrdfArm.step's accel); ``mass_at_q``: M(q) and the poses are already in square[0]
+    and ``work`` (the friction step's).  False if the solve failed."""
     _disturbance(cfg, joint, noise, ts, d)
     for j in range(u.shape[0]):
         tau[j] = driven * u[j] + d[j]
+    if mass_at_q:
+        return accelerations(parent, kind, axes, body, gravity, v, tau, work, square, out)
     return forward_dynamics(parent, kind, frames, axes, body, gravity, q, v, tau, work, composite, square, out)
 
 
@@ -189,24 +192,24 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
             for j in range(n):
                 v[j] = vs[j]
         if not _stage(cfg, joint, noise, ts, driven, u, d, tau, parent, kind, frames, axes, body, gravity, q, v,
-                      work, composite, square, a1):
+                      work, composite, square, rubs, a1):  # with friction, M(q) is the friction step's
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * v[j], v[j] + hh * a1[j]
             dq2[j] = vs[j]
         if not _stage(cfg, joint, noise, ts + hh, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
-                      vs, work, composite, square, a2):
+                      vs, work, composite, square, False, a2):
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + hh * dq2[j], v[j] + hh * a2[j]
             dq3[j] = vs[j]
         if not _stage(cfg, joint, noise, ts + hh, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
-                      vs, work, composite, square, a3):
+                      vs, work, composite, square, False, a3):
             return _failed(x_next)
         for j in range(n):
             qs[j], vs[j] = q[j] + h * dq3[j], v[j] + h * a3[j]
         if not _stage(cfg, joint, noise, ts + h, driven, u, d, tau, parent, kind, frames, axes, body, gravity, qs,
-                      vs, work, composite, square, a4):
+                      vs, work, composite, square, False, a4):
             return _failed(x_next)
         for j in range(n):
             q[j] += h6 * (v[j] + 2.0 * (dq2[j] + dq3[j]) + vs[j])
