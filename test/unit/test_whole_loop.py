@@ -112,7 +112,7 @@ def test_a_non_finite_state_stops_both_alike(paper):
 
 
 def test_what_the_kernel_does_not_take(paper):
-    """A URDF arm (Pinocchio) or the reference numerics stay with simulate."""
+    """The reference numerics stay with simulate (a URDF arm's kernel: test_urdf_whole_loop.py)."""
     ref = paper["b"].reference.shape
     slow = build_plant(replace(paper["b"].plant, implementation="reference"))
     law = build_controller(paper["b"].controller, "afc")
