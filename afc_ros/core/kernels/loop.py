@@ -204,6 +204,58 @@ def interface_period(t: float, x: np.ndarray, icfg: np.ndarray, cfg: np.ndarray,
     return True
 
 
+@helper
+def observe(k: int, t: float, x: np.ndarray, robot: bool, icfg: np.ndarray, draws: np.ndarray, T: float,
+            mem: np.ndarray, ref: np.ndarray, seen: np.ndarray, inp: np.ndarray) -> None:
+    """The law's input of tick k: the state the robot reports (sense; x itself on the ideal
+    interface) and SinusoidReference.sample at t, into inp = [seen, q_d, q_d', q_d'']."""
+    m = seen.shape[0] // 2
+    if robot:
+        sense(k, x, icfg, draws, T, mem, seen)
+    else:
+        for i in range(2 * m):
+            seen[i] = x[i]
+    for i in range(2 * m):
+        inp[i] = seen[i]
+    for i in range(m):
+        a, w, p, o = ref[i], ref[m + i], ref[2 * m + i], ref[3 * m + i]
+        s, c = math.sin(w * t + p), math.cos(w * t + p)
+        inp[2 * m + i] = a * s + o
+        inp[3 * m + i] = a * w * c
+        inp[4 * m + i] = -a * w * w * s
+
+
+@helper
+def record(x: np.ndarray, seen: np.ndarray, inp: np.ndarray, applied: np.ndarray, bounds: np.ndarray,
+           row: np.ndarray) -> int:
+    """The tick's log row (x, q_d, q_d', the applied torque, the state seen), then
+    simulate.divergence's checks in its order: OK, or the STOP_* code that ends the run
+    (STOP_STATE and STOP_EFFORT: a sample that is not finite, not recorded)."""
+    m = applied.shape[0]
+    finite_x = True
+    for i in range(2 * m):
+        row[i] = x[i]
+        row[5 * m + i] = seen[i]
+        finite_x = finite_x and math.isfinite(x[i])
+    finite_u, umax, err = True, 0.0, 0.0
+    for i in range(m):
+        row[2 * m + i] = inp[2 * m + i]
+        row[3 * m + i] = inp[3 * m + i]
+        row[4 * m + i] = applied[i]
+        finite_u = finite_u and math.isfinite(applied[i])
+        umax = max(umax, abs(applied[i]))
+        err = max(err, abs(inp[2 * m + i] - x[2 * i]))
+    if not finite_x:
+        return STOP_STATE
+    if not finite_u:
+        return STOP_EFFORT
+    if umax > bounds[1]:
+        return STOP_EFFORT_BOUND
+    if err > bounds[0]:
+        return STOP_ERROR_BOUND
+    return OK
+
+
 @kernel
 def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarray, ref: np.ndarray,
                 cfg: np.ndarray, noise: np.ndarray, x0: np.ndarray, period_ns: int, bounds: np.ndarray,
@@ -228,19 +280,7 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
     T = cfg[P_DT]
     for k in range(log.shape[0]):
         t = (k * period_ns) / 1e9  # timing.ns_to_seconds: the int is exact in a double, one rounding
-        if robot:
-            sense(k, x, icfg, draws, T, mem, seen)
-        else:
-            for i in range(2 * m):
-                seen[i] = x[i]
-        for i in range(2 * m):
-            inp[i] = seen[i]
-        for i in range(m):  # SinusoidReference.sample
-            a, w, p, o = ref[i], ref[m + i], ref[2 * m + i], ref[3 * m + i]
-            s, c = math.sin(w * t + p), math.cos(w * t + p)
-            inp[2 * m + i] = a * s + o
-            inp[3 * m + i] = a * w * c
-            inp[4 * m + i] = -a * w * w * s
+        observe(k, t, x, robot, icfg, draws, T, mem, ref, seen, inp)
         if law == LAW_AFC:
             afc_update(inp, design, theta, work)
             for i in range(m):
@@ -253,33 +293,14 @@ def closed_loop(law: int, design: np.ndarray, theta: np.ndarray, work: np.ndarra
             ct_update(inp, design[0:4], design[4:6], design[6:8], design[8:10], out)
             for i in range(m):
                 u[i] = out[i]
-        row = log[k]
-        finite_x = True
-        for i in range(2 * m):
-            row[i] = x[i]
-            row[10 + i] = seen[i]
-            finite_x = finite_x and math.isfinite(x[i])
         if robot:
             accept(u, accepted, icfg, cfg[P_LIMIT:P_LIMIT + 2], applied)
         else:
             for i in range(m):
                 applied[i] = actuate(u[i], cfg[P_LIMIT + i])
-        finite_u, umax, err = True, 0.0, 0.0
-        for i in range(m):
-            row[4 + i] = inp[2 * m + i]
-            row[6 + i] = inp[3 * m + i]
-            row[8 + i] = applied[i]
-            finite_u = finite_u and math.isfinite(applied[i])
-            umax = max(umax, abs(applied[i]))
-            err = max(err, abs(inp[2 * m + i] - x[2 * i]))
-        if not finite_x:  # simulate.divergence, in its order; a non-finite sample is not recorded
-            return k, STOP_STATE
-        if not finite_u:
-            return k, STOP_EFFORT
-        if umax > bounds[1]:
-            return k + 1, STOP_EFFORT_BOUND
-        if err > bounds[0]:
-            return k + 1, STOP_ERROR_BOUND
+        status = record(x, seen, inp, applied, bounds, log[k])
+        if status != OK:  # a non-finite sample is not recorded
+            return (k if status <= STOP_EFFORT else k + 1), status
         if not robot:
             if not plant_period(t, x, u[0], u[1], cfg, noise, x_next):
                 return k + 1, STOP_STEP

@@ -40,8 +40,8 @@ import numpy as np
 from . import helper, kernel
 from .arm import actuate
 from .baselines import ct_tree_update, pd_tree_update
-from .loop import (I_FRICTION, I_LAG, I_ON, LAW_AFC, LAW_PD, OK, STOP_EFFORT, STOP_EFFORT_BOUND, STOP_ERROR_BOUND,
-                   STOP_LIMIT, STOP_ROBOT, STOP_STATE, STOP_STEP, accept, command_sent, interface_pieces, sense)
+from .loop import (I_FRICTION, I_LAG, I_ON, LAW_AFC, LAW_PD, OK, STOP_EFFORT, STOP_LIMIT, STOP_ROBOT, STOP_STEP, accept,
+                   command_sent, interface_pieces, observe, record)
 from .residual import residual_update
 from .tree import rnea
 from .urdf_plant import U_DT, U_SUBSTEPS, urdf_plant_period
@@ -144,19 +144,7 @@ def urdf_closed_loop(law: int, model: tuple, design: np.ndarray, theta: np.ndarr
     T = cfg[U_DT]
     for k in range(log.shape[0]):
         t = (k * period_ns) / 1e9  # timing.ns_to_seconds: the int is exact in a double, one rounding
-        if robot:
-            sense(k, x, icfg, draws, T, mem, seen)
-        else:
-            for i in range(2 * m):
-                seen[i] = x[i]
-        for i in range(2 * m):
-            inp[i] = seen[i]
-        for i in range(m):  # SinusoidReference.sample
-            a, w, p, o = ref[i], ref[m + i], ref[2 * m + i], ref[3 * m + i]
-            s, c = math.sin(w * t + p), math.cos(w * t + p)
-            inp[2 * m + i] = a * s + o
-            inp[3 * m + i] = a * w * c
-            inp[4 * m + i] = -a * w * w * s
+        observe(k, t, x, robot, icfg, draws, T, mem, ref, seen, inp)
         if law == LAW_AFC:
             parent, kind, frames, axes, inertia, gravity, work = model
             residual_update(inp, parent, kind, frames, axes, inertia, gravity, work, design, theta, out)
@@ -166,33 +154,14 @@ def urdf_closed_loop(law: int, model: tuple, design: np.ndarray, theta: np.ndarr
             ct_tree_update(inp, design[0:m], design[m:2 * m], design[2 * m:3 * m], model, scratch, out)
         for i in range(m):
             u[i] = out[i]
-        row = log[k]
-        finite_x = True
-        for i in range(2 * m):
-            row[i] = x[i]
-            row[5 * m + i] = seen[i]
-            finite_x = finite_x and math.isfinite(x[i])
         if robot:
             accept(u, accepted, icfg, limit, applied)
         else:
             for i in range(m):
                 applied[i] = actuate(u[i], limit[i])
-        finite_u, umax, err = True, 0.0, 0.0
-        for i in range(m):
-            row[2 * m + i] = inp[2 * m + i]
-            row[3 * m + i] = inp[3 * m + i]
-            row[4 * m + i] = applied[i]
-            finite_u = finite_u and math.isfinite(applied[i])
-            umax = max(umax, abs(applied[i]))
-            err = max(err, abs(inp[2 * m + i] - x[2 * i]))
-        if not finite_x:  # simulate.divergence, in its order; a non-finite sample is not recorded
-            return k, STOP_STATE
-        if not finite_u:
-            return k, STOP_EFFORT
-        if umax > bounds[1]:
-            return k + 1, STOP_EFFORT_BOUND
-        if err > bounds[0]:
-            return k + 1, STOP_ERROR_BOUND
+        status = record(x, seen, inp, applied, bounds, log[k])
+        if status != OK:  # a non-finite sample is not recorded
+            return (k if status <= STOP_EFFORT else k + 1), status
         if not robot:  # Plant.step
             if not _period(t, x, applied, cfg, plant, linear, x_next):
                 return k + 1, STOP_STEP
