@@ -386,10 +386,6 @@ class CompiledUrdfPlant(Plant):
             if self.limits is not None else np.zeros((3, m))
         return plant, self._linear, _limits(self.effort_limit, m), limits, self.limits is not None
 
-    def tree_arrays(self) -> tuple:
-        """The arm's tree as the tree kernels take it (model_arrays)."""
-        return model_arrays(self._tree)
-
 
 class TreeGravity:
     """A URDF model's g(q) by RNEA over its tree (UrdfArm.gravity's compiled twin): the robot's
