@@ -184,23 +184,24 @@ class CompiledAdaptiveFuzzyController(AdaptiveFuzzyController):
         self.state.delta = float(self._work[0])
 
 
-_BASELINE = internals.Layout(internals.BASELINE, 2)  # the baseline kernels' output after u (2 joints)
-
-
 class _CompiledBaseline:
-    """What the compiled pd and ct share: the kernels' input and output buffers, the effort
-    limit, and one kernel call per update (layout in afc_ros.core.kernels.baselines)."""
+    """What the compiled pd and ct share (the two-link arm's and a URDF arm's): the kernels'
+    input and output buffers, the effort limit, and one kernel call per update (layout in
+    afc_ros.core.kernels.baselines)."""
 
-    def _buffers(self, effort_limit: Optional[Sequence[float]]) -> None:
+    def _buffers(self, effort_limit: Optional[Sequence[float]], m: int) -> None:
         ready()
-        self._limit = _limits(effort_limit, 2)
-        self._inp, self._out = np.empty(10), np.zeros(5)
+        self._limit = _limits(effort_limit, m)
+        self._inp, self._out = np.empty(5 * m), np.zeros(2 * m + 1)
+        self._layout = internals.Layout(internals.BASELINE, m)  # the kernels' output after u
 
-    def _run(self, kernel, x: Sequence[float], ref: ReferenceSample, *gains: np.ndarray) -> ControlOutput:
+    def _run(self, kernel, x: Sequence[float], ref: ReferenceSample, *args) -> ControlOutput:
+        """kernel(inp, *args, out) on the tick's input."""
         _pack(self._inp, x, ref)
-        kernel(self._inp, *gains, self._limit, self._out)
+        kernel(self._inp, *args, self._out)
         values = self._out.tolist()
-        return ControlOutput(tuple(values[:2]), _BASELINE.unpack(values[2:]))
+        m = self._limit.size
+        return ControlOutput(tuple(values[:m]), self._layout.unpack(values[m:]))
 
 
 class CompiledPdController(_CompiledBaseline, PdController):
@@ -208,12 +209,12 @@ class CompiledPdController(_CompiledBaseline, PdController):
 
     def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        self._buffers(effort_limit)
+        self._buffers(effort_limit, 2)
         super().__init__(model, lam, k0, effort_limit)
         self._kp, self._kd = np.ascontiguousarray(self.kp), np.ascontiguousarray(self.kd)
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        return self._run(baseline_kernels.pd_update, x, ref, self._kp, self._kd, self._lam)
+        return self._run(baseline_kernels.pd_update, x, ref, self._kp, self._kd, self._lam, self._limit)
 
     def loop_arrays(self) -> tuple:
         """(law, design, gains, work) for the whole-loop kernel (layout in loop_kernel)."""
@@ -226,12 +227,12 @@ class CompiledComputedTorqueController(_CompiledBaseline, ComputedTorqueControll
 
     def __init__(self, model: TwoLinkArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        self._buffers(effort_limit)
+        self._buffers(effort_limit, 2)
         super().__init__(model, lam, k0, effort_limit)
         self._a = np.array((model.a1, model.a2, model.a3, model.a4))
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        return self._run(baseline_kernels.ct_update, x, ref, self._a, self._lam, self._k0)
+        return self._run(baseline_kernels.ct_update, x, ref, self._a, self._lam, self._k0, self._limit)
 
     def loop_arrays(self) -> tuple:
         """(law, design, unused, work) for the whole-loop kernel (layout in loop_kernel)."""
@@ -406,56 +407,45 @@ def model_arrays(tree: KinematicTree) -> tuple:
     return tree.parent, tree.kind, tree.frames, tree.axes, tree.inertia, tree.gravity, tree.work
 
 
-class CompiledTreePdController(PdController):
+class CompiledTreePdController(_CompiledBaseline, PdController):
     """PdController of a URDF arm in one kernel call (baseline_kernels.pd_tree_update): the
     model's gravity by RNEA over its tree (core.tree), no Pinocchio call in the tick."""
 
     def __init__(self, model: UrdfArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None, coupled: bool = True) -> None:
-        ready()
+        self._buffers(effort_limit, model.n_joints)
         super().__init__(model, lam, k0, effort_limit, coupled)
         m = self.n_joints
-        self._model = model_arrays(KinematicTree(model.model))
+        self._model, self._scratch = model_arrays(KinematicTree(model.model)), np.zeros((4, m))
         self._gains = np.ascontiguousarray(np.vstack((self.kp, self.kd)))
-        self._design = np.concatenate((self._lam, _limits(effort_limit, m)))
-        self._inp, self._out, self._scratch = np.empty(5 * m), np.zeros(2 * m + 1), np.zeros((4, m))
-        self._layout = internals.Layout(internals.BASELINE, m)
+        self._design = np.concatenate((self._lam, self._limit))
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        m = self.n_joints
-        _pack(self._inp, x, ref)
-        baseline_kernels.pd_tree_update(self._inp, self._gains[:m], self._gains[m:], self._design[:m],
-                                        self._design[m:], self._model, self._scratch, self._out)
-        values = self._out.tolist()
-        return ControlOutput(tuple(values[:m]), self._layout.unpack(values[m:]))
+        m, d = self.n_joints, self._design
+        return self._run(baseline_kernels.pd_tree_update, x, ref, self._gains[:m], self._gains[m:], d[:m], d[m:],
+                         self._model, self._scratch)
 
     def loop_arrays(self) -> tuple:
         """(law, model, design, theta, out, scratch) for urdf_loop_kernel.urdf_closed_loop."""
         return loop_kernel.LAW_PD, self._model, self._design, self._gains, self._out, self._scratch
 
 
-class CompiledTreeComputedTorqueController(ComputedTorqueController):
+class CompiledTreeComputedTorqueController(_CompiledBaseline, ComputedTorqueController):
     """ComputedTorqueController of a URDF arm in one kernel call (baseline_kernels.ct_tree_update):
     M v + C q' + g by RNEA over the model's tree."""
 
     def __init__(self, model: UrdfArm, lam: Sequence[float], k0: Sequence[float],
                  effort_limit: Optional[Sequence[float]] = None) -> None:
-        ready()
+        self._buffers(effort_limit, model.n_joints)
         super().__init__(model, lam, k0, effort_limit)
         m = self.n_joints
-        self._model = model_arrays(KinematicTree(model.model))
-        self._design = np.concatenate((self._lam, self._k0, _limits(effort_limit, m)))
-        self._inp, self._out, self._scratch = np.empty(5 * m), np.zeros(2 * m + 1), np.zeros((4, m))
-        self._layout = internals.Layout(internals.BASELINE, m)
+        self._model, self._scratch = model_arrays(KinematicTree(model.model)), np.zeros((4, m))
+        self._design = np.concatenate((self._lam, self._k0, self._limit))
 
     def update(self, t: float, x: Sequence[float], ref: ReferenceSample, record: bool = True) -> ControlOutput:
-        m = self.n_joints
-        _pack(self._inp, x, ref)
-        d = self._design
-        baseline_kernels.ct_tree_update(self._inp, d[:m], d[m:2 * m], d[2 * m:], self._model, self._scratch,
-                                        self._out)
-        values = self._out.tolist()
-        return ControlOutput(tuple(values[:m]), self._layout.unpack(values[m:]))
+        m, d = self.n_joints, self._design
+        return self._run(baseline_kernels.ct_tree_update, x, ref, d[:m], d[m:2 * m], d[2 * m:], self._model,
+                         self._scratch)
 
     def loop_arrays(self) -> tuple:
         """(law, model, design, theta, out, scratch) for urdf_loop_kernel.urdf_closed_loop."""

@@ -25,7 +25,7 @@ from . import helper, kernel
 
 REVOLUTE, PRISMATIC = 0, 1
 WORK = 16  # the last size of the work array: X (columns 0-5), S, v, a, f (6-9), the reference velocity and
-#            temporaries (10-13), CRBA's R and p (12-15, its own pass)
+#            temporaries (10-13) of rnea_reference; each joint's R and p (12-15) of crba and rnea
 
 
 @helper
@@ -167,44 +167,11 @@ def rnea(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axes: np.ndar
          tau: np.ndarray) -> None:
     """tau = M(q) a + C(q, v) v + g(q), [P1] generalised, by the recursive Newton–Euler
     algorithm (Pinocchio's rnea): v_i = X v_p + S q'_i, a_i = X a_p + S q''_i + v_i × S q'_i,
-    f_i = I a_i + v_i ×* I v_i.  The plant's forward dynamics runs it eight times a period, so
-    its products stay fused by hand (rnea_reference, once a tick, is written with the helpers).
-    ``work``: (n, 6, WORK) scratch (X, then S, v, a, f and temporaries)."""
-    X = work[:, :, :6]
-    S, vel, acc, force = work[:, :, 6], work[:, :, 7], work[:, :, 8], work[:, :, 9]
-    t1, t2 = work[0, :, 10], work[0, :, 11]
+    f_i = I a_i + v_i ×* I v_i, on each joint's pose (joint_pose into ``work``'s columns
+    12-15, as crba leaves them; _newton_euler).  ``work``: (n, 6, WORK) scratch."""
     for i in range(parent.shape[0]):
-        joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
-        subspace(kind[i], axes[i], S[i])
-        p = parent[i]
-        for r in range(6):
-            vp = 0.0
-            ap = 0.0
-            for k in range(6):
-                if p >= 0:
-                    vp += X[i, r, k] * vel[p, k]
-                    ap += X[i, r, k] * acc[p, k]
-                elif k < 3:
-                    ap -= X[i, r, k] * gravity[k]
-            vel[i, r] = vp + S[i, r] * v[i]
-            acc[i, r] = ap + S[i, r] * a[i]
-        for r in range(6):
-            t1[r] = S[i, r] * v[i]
-        _motion_cross(vel[i], t1, t2)
-        for r in range(6):
-            acc[i, r] += t2[r]
-        for r in range(6):  # f = I a + v ×* (I v)
-            fa = 0.0
-            iv = 0.0
-            for k in range(6):
-                fa += inertia[i, r, k] * acc[i, k]
-                iv += inertia[i, r, k] * vel[i, k]
-            force[i, r] = fa
-            t1[r] = iv
-        _force_cross(vel[i], t1, t2)
-        for r in range(6):
-            force[i, r] += t2[r]
-    _backward(parent, X, S, force, tau)
+        joint_pose(frames[i], axes[i], kind[i], q[i], work[i, 0:3, 12:15], work[i, 0:3, 15])
+    _newton_euler(parent, kind, axes, inertia, gravity, v, a, work, tau)
 
 
 @kernel
@@ -355,11 +322,11 @@ def cholesky_solve(mass: np.ndarray, rhs: np.ndarray, factor: np.ndarray, out: n
 
 
 @helper
-def _bias(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.ndarray, gravity: np.ndarray,
-          v: np.ndarray, work: np.ndarray, tau: np.ndarray) -> None:
-    """tau = C(q, v) v + g(q): rnea at q'' = 0 on the poses (R, p) crba left in ``work`` (its
-    columns 12-15), rather than on 6 × 6 transforms: a parent's motion (l; ω) reaches the child
-    as (Rᵀ (l + ω × p); Rᵀ ω), a child's force (f; n) its parent as (R f; R n + p × R f), and a
+def _newton_euler(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.ndarray, gravity: np.ndarray,
+                  v: np.ndarray, a: np.ndarray, work: np.ndarray, tau: np.ndarray) -> None:
+    """tau = M(q) a + C(q, v) v + g(q) (rnea) on the poses (R, p) in ``work``'s columns 12-15,
+    rather than on 6 × 6 transforms: a parent's motion (l; ω) reaches the child as
+    (Rᵀ (l + ω × p); Rᵀ ω), a child's force (f; n) its parent as (R f; R n + p × R f), and a
     body's inertia acts as I (l; ω) = (m l + ω × h; h × l + Ī ω) with its (m, h = m c, Ī about
     its origin).  The velocities, accelerations and forces take columns 7-9."""
     n = parent.shape[0]
@@ -384,6 +351,10 @@ def _bias(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inertia: np.nd
                 vel[r] = vel[3 + r] = acc[3 + r] = 0.0
                 acc[r] = -(R[0, r] * gravity[0] + R[1, r] * gravity[1] + R[2, r] * gravity[2])
         a0, a1, a2 = axes[i, 0] * v[i], axes[i, 1] * v[i], axes[i, 2] * v[i]  # S q'
+        o = 3 if kind[i] == REVOLUTE else 0  # acc += S q''
+        acc[o] += axes[i, 0] * a[i]
+        acc[o + 1] += axes[i, 1] * a[i]
+        acc[o + 2] += axes[i, 2] * a[i]
         if kind[i] == REVOLUTE:  # acc += vel × (0; a q'), vel += (0; a q')
             acc[0] += vel[1] * a2 - vel[2] * a1
             acc[1] += vel[2] * a0 - vel[0] * a2
@@ -458,7 +429,9 @@ def accelerations(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inerti
     has just computed M at this q (the plant's friction step) does not compute it again."""
     n = parent.shape[0]
     mass, factor, bias = square[0], square[1], square[2, 0]
-    _bias(parent, kind, axes, inertia, gravity, v, work, bias)  # on crba's poses
+    for i in range(n):
+        ddq[i] = 0.0  # q'' = 0 for the bias (then the solve's output)
+    _newton_euler(parent, kind, axes, inertia, gravity, v, ddq, work, bias)  # C q' + g on crba's poses
     for i in range(n):
         bias[i] = tau[i] - bias[i]
     return cholesky_solve(mass, bias, factor, ddq)
