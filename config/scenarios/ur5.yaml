@@ -18,7 +18,7 @@ plant_node:
     initial_velocities: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # the URDF's: 150 N m (base, shoulder, elbow), 28 (wrist)
     step_size: 0.001
-    substeps: 2                                         # RK4 at 0.5 ms
+    substeps: 1                                         # RK4 at 1 ms (doc/decisions/0077)
     disturbance:
       payload: {enabled: true, time: 10.0, mass: 2.0, inertia: 0.001, frame: tool0}
 
