@@ -13,7 +13,8 @@ import functools
 import math
 from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from ..core.reference import SampledTrajectory, derivatives
+from ..core.reference import SampledTrajectory
+from ..core.splines import derivatives
 from ..core.timing import NS_PER_S
 from ..errors import Rejected
 
@@ -114,7 +115,7 @@ def trajectory_to_sampled(msg: Any, joints: Sequence[str], now_ns: Optional[int]
     Without it (the reference node's latched horizons), stamps are absolute, t = 0 included,
     and a state past the last point waits for the next horizon.  Every point carries the positions of every joint, and
     either velocities and accelerations too, or velocities only, or nothing more: the
-    missing derivatives then come from a spline through the points (core.reference.derivatives).
+    missing derivatives then come from a spline through the points (core.splines.derivatives).
     """
     if len(msg.joint_names) > MAX_JOINTS or len(msg.points) > 100_000:
         raise Rejected("oversized message")

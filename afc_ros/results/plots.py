@@ -12,8 +12,12 @@ the curves the paper is about are visible at all; the first column shows the who
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import threading
+from functools import partial
 from pathlib import Path
-from typing import List, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import matplotlib
 
@@ -25,26 +29,68 @@ from ..core.internals import known  # noqa: E402
 from ..core.simulate import SimResult  # noqa: E402
 
 Run = Tuple[str, SimResult]  # (label, samples)
+Job = Callable[[], Path]  # draws and writes one figure
 
 _TRANSIENT_S = 2.0
 
 
 def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str]) -> List[Path]:
     """Write every figure for ``runs`` into ``out_dir``; returns the paths written."""
+    return render(figure_jobs(runs, out_dir, title, joint_names))
+
+
+def figure_jobs(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str]) -> List[Job]:
+    """The figures of ``runs``, each a job that draws and writes it (``render`` runs them)."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [
-        _tracking(runs, out_dir / "positions.png", f"{title}: position tracking", joint_names, "q", "rad"),
-        _tracking(runs, out_dir / "velocities.png", f"{title}: velocity tracking", joint_names, "dq", "rad/s"),
-        _two_column(runs, out_dir / "efforts.png", f"{title}: control inputs", joint_names,
-                    lambda r: r.u, "u [N m]"),
-        _two_column(runs, out_dir / "errors.png", f"{title}: tracking errors", joint_names,
-                    lambda r: r.qd - r.q, "e = q_d − q [rad]"),
+    jobs = [
+        partial(_tracking, runs, out_dir / "positions.png", f"{title}: position tracking", joint_names, "q", "rad"),
+        partial(_tracking, runs, out_dir / "velocities.png", f"{title}: velocity tracking", joint_names, "dq",
+                "rad/s"),
+        partial(_two_column, runs, out_dir / "efforts.png", f"{title}: control inputs", joint_names, _effort,
+                "u [N m]"),
+        partial(_two_column, runs, out_dir / "errors.png", f"{title}: tracking errors", joint_names, _error,
+                "e = q_d − q [rad]"),
     ]
     adaptive = [(label, r) for label, r in runs if any(name in r.internals for name in ADAPTIVE)]
     if adaptive:
         labels = ", ".join(label for label, _ in adaptive)
-        paths.append(_internals(adaptive, out_dir / "internals.png", f"{title}: internals of {labels}"))
-    return paths
+        jobs.append(partial(_internals, adaptive, out_dir / "internals.png", f"{title}: internals of {labels}"))
+    return jobs
+
+
+_JOBS: List[Job] = []  # what the forked workers of render draw (inherited, nothing pickled but an index)
+
+
+def render(jobs: Sequence[Job], cpus: Optional[int] = None) -> List[Path]:
+    """Run the figure jobs (their results in order) on as many of this process's CPUs (or
+    ``cpus``) as there are jobs.  Matplotlib draws on one core, a tick label at a time: a
+    6-joint run's five figures take 3-4 s, most of ``afc_ros.sim``'s start-up.  The workers
+    are forks (the data and matplotlib already in memory), so only a process without threads
+    forks; with one CPU, or threads (a ROS node's executor), it draws here."""
+    global _JOBS
+    if cpus is None:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    workers = min(len(jobs), cpus)
+    if workers < 2 or threading.active_count() > 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [job() for job in jobs]
+    _JOBS = list(jobs)
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            return pool.map(_draw, range(len(jobs)), chunksize=1)
+    finally:
+        _JOBS = []
+
+
+def _draw(index: int) -> Path:
+    return _JOBS[index]()
+
+
+def _effort(r: SimResult) -> np.ndarray:
+    return r.u
+
+
+def _error(r: SimResult) -> np.ndarray:
+    return r.qd - r.q
 
 
 #: Beyond this many joints the tracking figures are a grid of small plots, two per row.

@@ -13,7 +13,7 @@ import numpy as np
 from ..core.internals import SATURATED, known
 from ..core.metrics import tracking_metrics
 from ..core.simulate import SimResult
-from .plots import write_figures
+from .plots import figure_jobs, render
 
 #: Controller internals whose value at the end of the run is reported (NaN-free: None if absent).
 FINAL_INTERNALS = known(("theta_f_norm", "theta_g_norm", "delta", "min_sigma_g_hat", "theta_w_norm"))
@@ -63,13 +63,16 @@ def write_runs(out: Optional[Path], name: str, joints: Sequence[str], runs: Sequ
     ``out/summary.json`` in ``out``.  Prints the table (and where the results are)."""
     per_kind = len(runs) > 1 if per_kind is None else per_kind
     if out is not None:
+        jobs = []  # every run's figures, then the overlays, drawn together (plots.render)
         for kind, result, doc in runs:
             run_dir = out / kind if per_kind else out
             write_metrics(doc, run_dir)
-            write_figures([(kind, result)], run_dir, f"{name} / {kind}{title_suffix}", joints)
+            jobs += figure_jobs([(kind, result)], run_dir, f"{name} / {kind}{title_suffix}", joints)
         if len(runs) > 1:
-            write_figures([(k, r) for k, r, _ in runs], out, f"{name}: " + " vs ".join(k for k, _, _ in runs)
-                          + title_suffix, joints)
+            jobs += figure_jobs([(k, r) for k, r, _ in runs], out, f"{name}: " + " vs ".join(k for k, _, _ in runs)
+                                + title_suffix, joints)
+        render(jobs)
+        if len(runs) > 1:
             (out / "summary.json").write_text(json.dumps([d for _, _, d in runs], indent=2, allow_nan=False) + "\n")
     print(format_table([d for _, _, d in runs]))
     for kind, result, _ in runs:
