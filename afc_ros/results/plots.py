@@ -128,7 +128,9 @@ def _legend_above(ax, n: int) -> None:
 
 
 def _two_column(runs: Sequence[Run], path: Path, title: str, joints: Sequence[str], series, ylabel: str) -> Path:
-    fig, axes = plt.subplots(len(joints), 2, figsize=(12, 3.0 * len(joints)), squeeze=False)
+    # each column one time axis (the whole run, after the transient): its ticks labelled once,
+    # at the bottom (half the figure's drawing time is tick labels)
+    fig, axes = plt.subplots(len(joints), 2, figsize=(12, 3.0 * len(joints)), squeeze=False, sharex="col")
     for j, name in enumerate(joints):
         for label, r in runs:
             y = series(r)[:, j]
