@@ -11,8 +11,10 @@ joints, whose state is the angle, [P7]; PRISMATIC), ``frames[i]`` its placement 
 parent's frame (R row-major, then p), ``axes[i]`` its unit axis, ``inertia[i]`` its body's
 spatial inertia (fixed links merged in by Pinocchio's parser, a payload added).
 
-``X[i]`` is the motion transform from the parent's frame to joint i's at the joint angle q_i;
-the force transform back is its transpose.  Work arrays are the caller's: nothing allocates.
+Every recursion runs on each joint's pose (R, p) in its parent's frame at q_i (joint_pose),
+rather than on 6 × 6 transforms: a motion carried into the child's frame, a force back into
+the parent's, a body's inertia applied as (m, h = m c, Ī).  Work arrays are the caller's:
+nothing allocates.
 """
 
 from __future__ import annotations
@@ -24,8 +26,9 @@ import numpy as np
 from . import helper, kernel
 
 REVOLUTE, PRISMATIC = 0, 1
-WORK = 16  # the last size of the work array: X (columns 0-5), S, v, a, f (6-9), the reference velocity and
-#            temporaries (10-13) of rnea_reference; each joint's R and p (12-15) of crba and rnea
+WORK = 16  # the last size of the work array: each joint's velocity, acceleration, force (columns 7-9) and
+#            reference velocity (10, rnea_reference), its pose R, p (12-15, of crba and the recursions);
+#            joint 0's columns 0-2 and 10-11 the temporaries of rnea_reference and crba
 
 
 @helper
@@ -52,35 +55,14 @@ def joint_pose(frame: np.ndarray, axis: np.ndarray, kind: int, qi: float, R: np.
 
 
 @helper
-def joint_transform(frame: np.ndarray, axis: np.ndarray, kind: int, qi: float, X: np.ndarray) -> None:
-    """X (6 × 6): the motion transform parent → child for the joint at ``qi``,
-    X = [[Rᵀ, −Rᵀ p̂], [0, Rᵀ]] of the child's pose (R, p) in the parent's frame (joint_pose;
-    R built in X's lower left block, which ends zero, p in its last column's upper half, which
-    is overwritten last)."""
-    R = X[3:6, 0:3]
-    joint_pose(frame, axis, kind, qi, R, X[0:3, 5])
-    p0, p1, p2 = X[0, 5], X[1, 5], X[2, 5]
+def _into_child(R: np.ndarray, p: np.ndarray, motion: np.ndarray, out: np.ndarray) -> None:
+    """out = a parent's motion (l; ω) in the child's frame at (R, p): (Rᵀ (l + ω × p); Rᵀ ω)."""
+    l0 = motion[0] + motion[4] * p[2] - motion[5] * p[1]
+    l1 = motion[1] + motion[5] * p[0] - motion[3] * p[2]
+    l2 = motion[2] + motion[3] * p[1] - motion[4] * p[0]
     for r in range(3):
-        for k in range(3):
-            X[r, k] = R[k, r]  # Rᵀ
-    for r in range(3):
-        for k in range(3):
-            R[r, k] = 0.0
-            X[3 + r, 3 + k] = X[r, k]
-    for r in range(3):  # row r of −Rᵀ p̂ is −(c × p)ᵀ, c = column r of R (row r of Rᵀ)
-        c0, c1, c2 = X[r, 0], X[r, 1], X[r, 2]
-        X[r, 3] = -(c1 * p2 - c2 * p1)
-        X[r, 4] = -(c2 * p0 - c0 * p2)
-        X[r, 5] = -(c0 * p1 - c1 * p0)
-
-
-@helper
-def subspace(kind: int, axis: np.ndarray, S: np.ndarray) -> None:
-    """S (6): the joint's motion subspace in its frame, (0; a) revolute, (a; 0) prismatic."""
-    for r in range(6):
-        S[r] = 0.0
-    o = 3 if kind == REVOLUTE else 0
-    S[o], S[o + 1], S[o + 2] = axis[0], axis[1], axis[2]
+        out[r] = R[0, r] * l0 + R[1, r] * l1 + R[2, r] * l2
+        out[3 + r] = R[0, r] * motion[3] + R[1, r] * motion[4] + R[2, r] * motion[5]
 
 
 @helper
@@ -108,57 +90,43 @@ def _force_cross(v: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
 
 
 @helper
-def _carry(X: np.ndarray, S: np.ndarray, i: int, p: int, rows: np.ndarray, rate: float, out: np.ndarray) -> None:
-    """out[i] = X[i] rows[p] + S[i] rate: a motion of the parent's carried into joint i's
-    frame, plus the joint's own (a root's parent is at rest)."""
-    for r in range(6):
-        acc = S[i, r] * rate
-        if p >= 0:
-            for k in range(6):
-                acc += X[i, r, k] * rows[p, k]
-        out[i, r] = acc
+def _apply(I6: np.ndarray, motion: np.ndarray, out: np.ndarray) -> None:
+    """out = I motion for a body's spatial inertia (m, h = m c, Ī about its origin):
+    (m l + ω × h; h × l + Ī ω)."""
+    m, h0, h1, h2 = I6[0, 0], I6[5, 1], I6[3, 2], I6[4, 0]
+    l0, l1, l2, w0, w1, w2 = motion[0], motion[1], motion[2], motion[3], motion[4], motion[5]
+    out[0] = m * l0 + w1 * h2 - w2 * h1
+    out[1] = m * l1 + w2 * h0 - w0 * h2
+    out[2] = m * l2 + w0 * h1 - w1 * h0
+    for r in range(3):
+        out[3 + r] = I6[3 + r, 3] * w0 + I6[3 + r, 4] * w1 + I6[3 + r, 5] * w2
+    out[3] += h1 * l2 - h2 * l1
+    out[4] += h2 * l0 - h0 * l2
+    out[5] += h0 * l1 - h1 * l0
 
 
 @helper
-def _carry_rate(X: np.ndarray, S: np.ndarray, i: int, p: int, rows: np.ndarray, gravity: np.ndarray, rate: float,
-                out: np.ndarray) -> None:
-    """_carry for an acceleration: a root's parent accelerates at −gravity, so that every body
-    feels its weight."""
-    if p >= 0:
-        _carry(X, S, i, p, rows, rate, out)
-        return
-    for r in range(6):
-        acc = S[i, r] * rate
-        for k in range(3):
-            acc -= X[i, r, k] * gravity[k]
-        out[i, r] = acc
-
-
-@helper
-def _apply(inertia: np.ndarray, i: int, motion: np.ndarray, out: np.ndarray) -> None:
-    """out = I_i motion."""
-    for r in range(6):
-        acc = 0.0
-        for k in range(6):
-            acc += inertia[i, r, k] * motion[k]
-        out[r] = acc
-
-
-@helper
-def _backward(parent: np.ndarray, X: np.ndarray, S: np.ndarray, force: np.ndarray, tau: np.ndarray) -> None:
-    """tau_i = S_iᵀ f_i from the tips to the base, each f_i added to its parent's (Xᵀ f_i)."""
+def _backward(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, work: np.ndarray, tau: np.ndarray) -> None:
+    """tau_i = S_iᵀ f_i from the tips to the base, each force (f; n) in ``work``'s column 9
+    added to its parent's as (R f; R n + p × R f)."""
     for i in range(parent.shape[0] - 1, -1, -1):
-        acc_tau = 0.0
-        for r in range(6):
-            acc_tau += S[i, r] * force[i, r]
-        tau[i] = acc_tau
-        p = parent[i]
-        if p >= 0:
-            for k in range(6):
-                fk = 0.0
-                for r in range(6):
-                    fk += X[i, r, k] * force[i, r]
-                force[p, k] += fk
+        force = work[i, :, 9]
+        o = 3 if kind[i] == REVOLUTE else 0
+        tau[i] = axes[i, 0] * force[o] + axes[i, 1] * force[o + 1] + axes[i, 2] * force[o + 2]
+        par = parent[i]
+        if par >= 0:
+            R, p, up = work[i, 0:3, 12:15], work[i, 0:3, 15], work[par, :, 9]
+            f0 = R[0, 0] * force[0] + R[0, 1] * force[1] + R[0, 2] * force[2]
+            f1 = R[1, 0] * force[0] + R[1, 1] * force[1] + R[1, 2] * force[2]
+            f2 = R[2, 0] * force[0] + R[2, 1] * force[1] + R[2, 2] * force[2]
+            up[0] += f0
+            up[1] += f1
+            up[2] += f2
+            for r in range(3):
+                up[3 + r] += R[r, 0] * force[3] + R[r, 1] * force[4] + R[r, 2] * force[5]
+            up[3] += p[1] * f2 - p[2] * f1
+            up[4] += p[2] * f0 - p[0] * f2
+            up[5] += p[0] * f1 - p[1] * f0
 
 
 @kernel
@@ -185,36 +153,49 @@ def rnea_reference(parent: np.ndarray, kind: np.ndarray, frames: np.ndarray, axe
     f_i = I ω̇_i + ½ (ν_i ×* I ω_i + ω_i ×* I ν_i + I (ν_i × ω_i)), ν_i the body's velocity:
     the body-level factorisation B(ν) = ½ ((ν×*) I + (Iν)×̄ − I (ν×)) of the ground frame
     (whose İ − 2B is skew), carried into the body's frame, where the frame's own motion adds
-    I (ν × ω).  With w = v it is rnea.  ``work``: (n, 6, WORK) scratch; the reference
-    velocities take column 10 of every joint."""
-    X = work[:, :, :6]
-    S, vel, acc, force, ref = work[:, :, 6], work[:, :, 7], work[:, :, 8], work[:, :, 9], work[:, :, 10]
-    t1, t2, t3 = work[0, :, 11], work[0, :, 12], work[0, :, 13]
-    for i in range(parent.shape[0]):
-        joint_transform(frames[i], axes[i], kind[i], q[i], X[i])
-        subspace(kind[i], axes[i], S[i])
-        _carry(X, S, i, parent[i], vel, v[i], vel)
-        _carry(X, S, i, parent[i], ref, w[i], ref)
-        _carry_rate(X, S, i, parent[i], acc, gravity, a[i], acc)
+    I (ν × ω).  With w = v it is rnea.  On the joints' poses as _newton_euler: ``work``'s
+    columns 12-15 the poses, 7-10 the velocities, accelerations, forces and reference
+    velocities, joint 0's columns 0-2 the temporaries."""
+    n = parent.shape[0]
+    t1, t2, t3 = work[0, :, 0], work[0, :, 1], work[0, :, 2]
+    for i in range(n):
+        joint_pose(frames[i], axes[i], kind[i], q[i], work[i, 0:3, 12:15], work[i, 0:3, 15])
+        R, p = work[i, 0:3, 12:15], work[i, 0:3, 15]
+        vel, acc, force, ref = work[i, :, 7], work[i, :, 8], work[i, :, 9], work[i, :, 10]
+        par = parent[i]
+        if par >= 0:
+            _into_child(R, p, work[par, :, 7], vel)
+            _into_child(R, p, work[par, :, 10], ref)
+            _into_child(R, p, work[par, :, 8], acc)
+        else:  # a root's parent is at rest, accelerating at −gravity
+            for r in range(3):
+                vel[r] = vel[3 + r] = ref[r] = ref[3 + r] = acc[3 + r] = 0.0
+                acc[r] = -(R[0, r] * gravity[0] + R[1, r] * gravity[1] + R[2, r] * gravity[2])
+        o = 3 if kind[i] == REVOLUTE else 0
         for r in range(6):
-            t1[r] = S[i, r] * v[i]
-        _motion_cross(ref[i], t1, t2)  # ω_i × S v_i
+            t1[r] = 0.0
+        for r in range(3):  # S q', S w, S a
+            t1[o + r] = axes[i, r] * v[i]
+            vel[o + r] += t1[o + r]
+            ref[o + r] += axes[i, r] * w[i]
+            acc[o + r] += axes[i, r] * a[i]
+        _motion_cross(ref, t1, t2)  # ω_i × S v_i
         for r in range(6):
-            acc[i, r] += t2[r]
-        _apply(inertia, i, acc[i], force[i])  # I ω̇
-        _apply(inertia, i, ref[i], t1)  # I ω
-        _force_cross(vel[i], t1, t3)  # ν ×* I ω
+            acc[r] += t2[r]
+        _apply(inertia[i], acc, force)  # I ω̇
+        _apply(inertia[i], ref, t1)  # I ω
+        _force_cross(vel, t1, t3)  # ν ×* I ω
         for r in range(6):
-            force[i, r] += 0.5 * t3[r]
-        _apply(inertia, i, vel[i], t2)  # I ν
-        _force_cross(ref[i], t2, t3)  # ω ×* I ν
+            force[r] += 0.5 * t3[r]
+        _apply(inertia[i], vel, t2)  # I ν
+        _force_cross(ref, t2, t3)  # ω ×* I ν
         for r in range(6):
-            force[i, r] += 0.5 * t3[r]
-        _motion_cross(vel[i], ref[i], t1)  # ν × ω
-        _apply(inertia, i, t1, t2)  # I (ν × ω)
+            force[r] += 0.5 * t3[r]
+        _motion_cross(vel, ref, t1)  # ν × ω
+        _apply(inertia[i], t1, t2)  # I (ν × ω)
         for r in range(6):
-            force[i, r] += 0.5 * t2[r]
-    _backward(parent, X, S, force, tau)
+            force[r] += 0.5 * t2[r]
+    _backward(parent, kind, axes, work, tau)
 
 
 @kernel
@@ -334,18 +315,8 @@ def _newton_euler(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inerti
         R, p, vel, acc = work[i, 0:3, 12:15], work[i, 0:3, 15], work[i, :, 7], work[i, :, 8]
         par = parent[i]
         if par >= 0:  # the parent's velocity and acceleration in this frame
-            pv, pa = work[par, :, 7], work[par, :, 8]
-            vl0 = pv[0] + pv[4] * p[2] - pv[5] * p[1]
-            vl1 = pv[1] + pv[5] * p[0] - pv[3] * p[2]
-            vl2 = pv[2] + pv[3] * p[1] - pv[4] * p[0]
-            al0 = pa[0] + pa[4] * p[2] - pa[5] * p[1]
-            al1 = pa[1] + pa[5] * p[0] - pa[3] * p[2]
-            al2 = pa[2] + pa[3] * p[1] - pa[4] * p[0]
-            for r in range(3):
-                vel[r] = R[0, r] * vl0 + R[1, r] * vl1 + R[2, r] * vl2
-                vel[3 + r] = R[0, r] * pv[3] + R[1, r] * pv[4] + R[2, r] * pv[5]
-                acc[r] = R[0, r] * al0 + R[1, r] * al1 + R[2, r] * al2
-                acc[3 + r] = R[0, r] * pa[3] + R[1, r] * pa[4] + R[2, r] * pa[5]
+            _into_child(R, p, work[par, :, 7], vel)
+            _into_child(R, p, work[par, :, 8], acc)
         else:  # a root's parent is at rest, accelerating at −gravity
             for r in range(3):
                 vel[r] = vel[3 + r] = acc[3 + r] = 0.0
@@ -391,24 +362,7 @@ def _newton_euler(parent: np.ndarray, kind: np.ndarray, axes: np.ndarray, inerti
                     + (w2 * n0 - w0 * n2 + l2 * p0 - l0 * p2))
         force[5] = (h0 * c1 - h1 * c0 + I6[5, 3] * b0 + I6[5, 4] * b1 + I6[5, 5] * b2
                     + (w0 * n1 - w1 * n0 + l0 * p1 - l1 * p0))
-    for i in range(n - 1, -1, -1):  # tau_i = S_iᵀ f_i, f_i into the parent's frame
-        force = work[i, :, 9]
-        o = 3 if kind[i] == REVOLUTE else 0
-        tau[i] = axes[i, 0] * force[o] + axes[i, 1] * force[o + 1] + axes[i, 2] * force[o + 2]
-        par = parent[i]
-        if par >= 0:
-            R, p, up = work[i, 0:3, 12:15], work[i, 0:3, 15], work[par, :, 9]
-            f0 = R[0, 0] * force[0] + R[0, 1] * force[1] + R[0, 2] * force[2]
-            f1 = R[1, 0] * force[0] + R[1, 1] * force[1] + R[1, 2] * force[2]
-            f2 = R[2, 0] * force[0] + R[2, 1] * force[1] + R[2, 2] * force[2]
-            up[0] += f0
-            up[1] += f1
-            up[2] += f2
-            for r in range(3):
-                up[3 + r] += R[r, 0] * force[3] + R[r, 1] * force[4] + R[r, 2] * force[5]
-            up[3] += p[1] * f2 - p[2] * f1
-            up[4] += p[2] * f0 - p[0] * f2
-            up[5] += p[0] * f1 - p[1] * f0
+    _backward(parent, kind, axes, work, tau)  # tau_i = S_iᵀ f_i, f_i into the parent's frame
 
 
 @kernel
