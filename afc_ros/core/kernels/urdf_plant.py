@@ -8,7 +8,11 @@ reference), in the same order of operations.
 rows: the torque's bias and amplitude), ``friction`` (F, 2, n) the viscous
 and Coulomb coefficients of each friction model and ``smoothing`` (F) their tanh scales,
 ``noise`` the noise samples (rows of n, reaching the sample after ``t + dt``), ``vectors``
-(N_VECTORS, n) the scratch of the stages and the Newton iterations.
+(N_VECTORS, n) the scratch of the stages and the Newton iterations, and in its last two rows
+what ``square[0]`` and ``work``'s poses hold between periods: with friction a period ends
+on M(q) at its final q (the last friction step's), which is the next period's first; row
+V_HELD_Q is that q, ``vectors[V_HELD_BODY, 0]`` which body (1 unloaded, 2 loaded; anything
+else, as the zeros a caller allocates: nothing held).
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ U_NOISE, U_NOISE_PERIOD = 6, 7  # RandomTorqueNoise
 U_SIZE = 8
 J_BIAS, J_AMPLITUDE = 0, 1
 J_SIZE = 2
-N_VECTORS = 18
+V_HELD_Q, V_HELD_BODY = 18, 19
+N_VECTORS = 20
 NEWTON_ITERATIONS, NEWTON_TOLERANCE = 50, 1e-12  # as core.urdf's [P6]
 
 
@@ -182,10 +187,15 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
         q[j], v[j], u[j] = x[2 * j], x[2 * j + 1], u_in[j]
     driven = 0.0 if rubs else 1.0  # with friction, u is in the half steps [P6]
     dq2, dq3 = vectors[16], vectors[17]  # the velocities of stages 2 and 3
+    which = 2.0 if t >= cfg[U_PAYLOAD_TIME] - 1e-12 else 1.0
+    held = rubs and vectors[V_HELD_BODY, 0] == which
+    for j in range(n):
+        held = held and vectors[V_HELD_Q, j] == q[j]
+    vectors[V_HELD_BODY, 0] = 0.0  # the stages overwrite M and the poses; held again at the end
     for i in range(substeps):
         ts = t + i * h
         if rubs:
-            if i == 0:  # later sub-steps start where the last one's friction step left M(q)
+            if i == 0 and not held:  # later sub-steps start where the last one's friction step left M(q)
                 crba(parent, kind, frames, axes, body, q, work, composite, square[0])
             if not friction_step(square[0], v, u, hh, friction, smoothing, linear, square, vectors, vs):
                 return _failed(x_next)
@@ -220,6 +230,10 @@ def urdf_plant_period(t: float, x: np.ndarray, u_in: np.ndarray, cfg: np.ndarray
                 return _failed(x_next)
             for j in range(n):
                 v[j] = vs[j]
+    if rubs:  # M(q) and the poses at the final q, the next period's first (what crba would give again)
+        vectors[V_HELD_BODY, 0] = which
+        for j in range(n):
+            vectors[V_HELD_Q, j] = q[j]
     finite = True
     for j in range(n):
         x_next[2 * j], x_next[2 * j + 1] = q[j], v[j]
