@@ -20,6 +20,7 @@ from typing import Optional, Sequence
 
 from .errors import BagError, PartialRecord
 from .results.analysis import analyze
+from .system.ending import exit_with
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -46,4 +47,4 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

@@ -29,6 +29,7 @@ from .configuration.schema import MODES
 from .core.laws import LAW_NAMES, controllers_to_run
 from .errors import ParameterError
 from .results.report import write_runs
+from .system.ending import exit_with
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -93,4 +94,4 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

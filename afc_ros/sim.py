@@ -22,6 +22,7 @@ from .configuration.files import DEFAULT_DURATION, PAPER_LITERAL_OVERRIDES, load
 from .core.laws import LAW_NAMES, controllers_to_run
 from .errors import ParameterError
 from .results.report import run_metrics, write_runs
+from .system.ending import exit_with
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -67,4 +68,4 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

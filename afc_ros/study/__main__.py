@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..errors import StudyError
+from ..system.ending import exit_with
 from .spec import load_study
 
 
@@ -78,4 +79,4 @@ def _export(study, out: Path, run_id: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())
