@@ -20,6 +20,7 @@ from typing import Optional, Sequence
 
 from .errors import BagError, PartialRecord
 from .results.analysis import analyze
+from .results.plots import own_cpus
 from .system.ending import exit_with
 
 
@@ -36,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        runs = analyze(args.bags, args.out, args.allow_partial)
+        runs = analyze(args.bags, args.out, args.allow_partial, own_cpus())  # no ROS here: figures in workers
     except PartialRecord as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

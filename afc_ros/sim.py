@@ -21,6 +21,7 @@ from .configuration.build import run_offline
 from .configuration.files import DEFAULT_DURATION, PAPER_LITERAL_OVERRIDES, load_scenario
 from .core.laws import LAW_NAMES, controllers_to_run
 from .errors import ParameterError
+from .results.plots import own_cpus
 from .results.report import run_metrics, write_runs
 from .system.ending import exit_with
 
@@ -63,7 +64,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as exc:  # e.g. a plant step that differs from the control period
         print(f"error: {args.scenario}: {exc}", file=sys.stderr)
         return 2
-    write_runs(args.out, name, joints, runs)
+    write_runs(args.out, name, joints, runs, cpus=own_cpus())  # no ROS, no threads: the figures in workers
     return 1 if any(r.diverged for _, r, _ in runs) else 0
 
 

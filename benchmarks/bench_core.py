@@ -41,7 +41,7 @@ from afc_ros.core.fuzzy import FuzzyBasis
 from afc_ros.core.laws import IMPLEMENTATIONS
 from afc_ros.core.metrics import tracking_metrics
 from afc_ros.core.reference import ReferenceSample
-from afc_ros.results.plots import write_figures
+from afc_ros.results.plots import own_cpus, write_figures
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 SUB = {name: load_scenario(SCENARIOS / f"{name}.yaml").plant.substeps for name in ("planar3", "ur5", "panda", "so101")}
@@ -118,7 +118,7 @@ def startup(scenario: Path, duration: float) -> dict:
         result = run_offline(loaded, loaded.controller.controller_type, duration)
         start = time.perf_counter()
         write_figures([(loaded.controller.controller_type, result)], Path(out) / "again", "bench",
-                      loaded.plant.joint_names)
+                      loaded.plant.joint_names, own_cpus())  # as afc_ros.sim draws them
         figures = time.perf_counter() - start
     return {"beyond": wall - loop, "imports": imports, "ready": ready, "figures": figures}
 

@@ -352,9 +352,10 @@ class Analysis(NamedTuple):
     run: BagRun
 
 
-def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = False
+def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = False, cpus: int = 1
             ) -> List[Tuple[str, SimResult, Dict[str, Any]]]:
-    """Analyse ``bags`` (one scenario, e.g. afc vs pd vs ct) and write the results to ``out``.
+    """Analyse ``bags`` (one scenario, e.g. afc vs pd vs ct) and write the results to ``out``
+    (the figures on ``cpus``: plots.render).
     A partial record (BagRun.completeness) raises PartialRecord unless ``allow_partial``: then
     its metrics cover the part that is there and say which (``span_s``, ``partial``)."""
     runs = []
@@ -369,5 +370,6 @@ def analyze(bags: Sequence[Path], out: Optional[Path], allow_partial: bool = Fal
         runs = [(Path(b).name, r, {**d, "controller": Path(b).name}) for b, (_, r, d) in zip(bags, runs)]
     first = runs[0][2]
     partial = any(d["partial"] for _, _, d in runs)
-    write_runs(out, first["scenario"], first["joint_names"], runs, " (bag, partial)" if partial else " (bag)")
+    write_runs(out, first["scenario"], first["joint_names"], runs, " (bag, partial)" if partial else " (bag)",
+               cpus=cpus)
     return runs

@@ -17,7 +17,7 @@ import os
 import threading
 from functools import partial
 from pathlib import Path
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, List, Sequence, Tuple
 
 import matplotlib
 
@@ -34,9 +34,10 @@ Job = Callable[[], Path]  # draws and writes one figure
 _TRANSIENT_S = 2.0
 
 
-def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str]) -> List[Path]:
-    """Write every figure for ``runs`` into ``out_dir``; returns the paths written."""
-    return render(figure_jobs(runs, out_dir, title, joint_names))
+def write_figures(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str],
+                  cpus: int = 1) -> List[Path]:
+    """Write every figure for ``runs`` into ``out_dir`` (on ``cpus``: render); returns the paths."""
+    return render(figure_jobs(runs, out_dir, title, joint_names), cpus)
 
 
 def figure_jobs(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Sequence[str]) -> List[Job]:
@@ -61,15 +62,14 @@ def figure_jobs(runs: Sequence[Run], out_dir: Path, title: str, joint_names: Seq
 _JOBS: List[Job] = []  # what the forked workers of render draw (inherited, nothing pickled but an index)
 
 
-def render(jobs: Sequence[Job], cpus: Optional[int] = None) -> List[Path]:
-    """Run the figure jobs (their results in order) on as many of this process's CPUs (or
-    ``cpus``) as there are jobs.  Matplotlib draws on one core, a tick label at a time: a
-    6-joint run's five figures take 3-4 s, most of ``afc_ros.sim``'s start-up.  The workers
-    are forks (the data and matplotlib already in memory), so only a process without threads
-    forks; with one CPU, or threads (a ROS node's executor), it draws here."""
+def render(jobs: Sequence[Job], cpus: int = 1) -> List[Path]:
+    """Run the figure jobs (their results in order), on up to ``cpus`` of this process's CPUs.
+    Matplotlib draws on one core, a tick label at a time: a 6-joint run's five figures take
+    3-4 s, most of ``afc_ros.sim``'s start-up.  The workers are forks (the data and matplotlib
+    already in memory), so only a caller that knows its process has no threads of its own
+    (``own_cpus``: the offline tools; never one that has run ROS, whose DDS threads a fork would
+    copy mid-lock) asks for more than one; with threads of Python's running it draws here."""
     global _JOBS
-    if cpus is None:
-        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     workers = min(len(jobs), cpus)
     if workers < 2 or threading.active_count() > 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [job() for job in jobs]
@@ -79,6 +79,11 @@ def render(jobs: Sequence[Job], cpus: Optional[int] = None) -> List[Path]:
             return pool.map(_draw, range(len(jobs)), chunksize=1)
     finally:
         _JOBS = []
+
+
+def own_cpus() -> int:
+    """The CPUs this process may run on (its affinity): what an offline tool draws on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def _draw(index: int) -> Path:

@@ -57,10 +57,11 @@ def run_metrics(
 
 
 def write_runs(out: Optional[Path], name: str, joints: Sequence[str], runs: Sequence[Tuple[str, SimResult, Dict]],
-               title_suffix: str = "", per_kind: Optional[bool] = None) -> None:
+               title_suffix: str = "", per_kind: Optional[bool] = None, cpus: int = 1) -> None:
     """One run: ``out/metrics.json`` + figures; several (or ``per_kind``: the run tool when it
     planned several and fewer finished): ``out/<controller>/`` each, overlays and
-    ``out/summary.json`` in ``out``.  Prints the table (and where the results are)."""
+    ``out/summary.json`` in ``out``; the figures on ``cpus`` (plots.render).  Prints the table
+    (and where the results are)."""
     per_kind = len(runs) > 1 if per_kind is None else per_kind
     if out is not None:
         jobs = []  # every run's figures, then the overlays, drawn together (plots.render)
@@ -71,7 +72,7 @@ def write_runs(out: Optional[Path], name: str, joints: Sequence[str], runs: Sequ
         if len(runs) > 1:
             jobs += figure_jobs([(k, r) for k, r, _ in runs], out, f"{name}: " + " vs ".join(k for k, _, _ in runs)
                                 + title_suffix, joints)
-        render(jobs)
+        render(jobs, cpus)
         if len(runs) > 1:
             (out / "summary.json").write_text(json.dumps([d for _, _, d in runs], indent=2, allow_nan=False) + "\n")
     print(format_table([d for _, _, d in runs]))

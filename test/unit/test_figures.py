@@ -1,6 +1,7 @@
 """The figures afc_ros.sim and afc_ros.analyze write: drawn on the process's CPUs in forked
-workers (plots.render), the same bytes as drawn in the process itself, and in the process
-whenever a fork would not be safe (a thread running)."""
+workers when the tool asks (plots.render), the same bytes as drawn in the process itself,
+and in the process by default (afc_ros.run, whose process has run ROS) and whenever a
+thread runs."""
 
 import os
 import threading
@@ -40,6 +41,7 @@ def test_a_process_with_a_thread_draws_itself(runs):
     others = threading.active_count() > 1  # the test runner's own (a timeout's watchdog) count too
     forked = render([_where] * 3, cpus=2)
     assert all(pid == os.getpid() for pid in forked) == others
+    assert render([_where] * 3) == [os.getpid()] * 3  # by default: here
     thread = threading.Thread(target=stop.wait)
     thread.start()
     try:
