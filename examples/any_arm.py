@@ -6,12 +6,13 @@
     .venv/bin/python examples/any_arm.py z1_description/urdf/z1.urdf 2.0 jointGripper=0.0
 
 What a user changes in a copy of config/scenarios/ur5.yaml (doc/urdf_arms.md): the URDF, its
-movable joints (a gripper held: HELD, ``name=position, ...``), one entry per joint in every
-per-joint array, the work pose (here the middle of each joint's limits, 0 for a continuous
-joint, each joint swinging 0.3 rad about it, the arm starting on the reference at its speed),
-and the arm's datasheet payload
-(``residual.payload_rating``, doc/theory.md [R9]); half of it is picked up at the arm's tip at
-half time.  Everything else (gains, rates, memberships, the 20 % model error) stays ur5.yaml's.
+movable joints (a gripper held: HELD, ``name=position, ...``), the work pose (here the middle
+of each joint's limits, 0 for a continuous joint: the memberships' centres, the reference's
+offsets, each joint swinging 0.3 rad about it, the arm starting on the reference at its
+speed), and the arm's datasheet payload (``residual.payload_rating``, doc/theory.md [R9]);
+half of it is picked up at the arm's tip at half time.  Everything else (the gains, the
+effort limits, the rates, the memberships' spans, the 20 % model error) stays ur5.yaml's, one
+value for every joint.
 """
 
 import math
@@ -37,12 +38,10 @@ phase = [(i + math.pi) % (2.0 * math.pi) - math.pi for i in range(m)]  # i rad, 
 described = {"urdf_file": robot, "joint_names": list(arm.joint_names),
              "held_joints": ", ".join(f"{name}={value}" for name, value in held.items())}
 plant = {**described, "initial_positions": [c + 0.3 * math.sin(p) for c, p in zip(pose, phase)],
-         "initial_velocities": [0.3 * math.cos(p) for p in phase], "effort_limit": [0.0] * m,
+         "initial_velocities": [0.3 * math.cos(p) for p in phase],
          "disturbance.payload.mass": rating / 2, "disturbance.payload.time": seconds / 2,
          "disturbance.payload.frame": arm.tip_frame}
-controller = {**described, "lambda_gains": [30.0] * m, "k0_gains": [5.0] * m, "effort_limit": [0.0] * m,
-              "residual.position_center": pose, "residual.position_span": [0.5] * m,
-              "residual.velocity_span": [0.5] * m, "residual.payload_rating": rating}
+controller = {**described, "residual.position_center": pose, "residual.payload_rating": rating}
 reference = {"joint_names": list(arm.joint_names), "amplitude": [0.3] * m, "omega": [1.0] * m, "phase": phase,
              "offset": pose}
 ur5 = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "ur5.yaml"

@@ -414,10 +414,11 @@ class ControllerConfig:
                                                                     for law in LAWS.values()), choices=LAW_NAMES)
     control_rate: float = param(1000.0, "Control rate [Hz] (THEORY §7: 1 kHz, zero-order hold)", low=1.0,
                                 high=10000.0)
-    lambda_gains: Floats = _per_joint(_AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30)", low=0.0, high=1e4,
-                                      low_open=True)
-    k0_gains: Floats = _per_joint(_AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5)", low=0.0,
-                                  high=1e4, low_open=True)
+    lambda_gains: Floats = _per_joint(_AFC.lam, "Λ of κ = e' + Λ e, [C2] (THEORY §7: 30) [1/s]; one value: every "
+                                      "joint", low=0.0, high=1e4, low_open=True, broadcast=True)
+    k0_gains: Floats = _per_joint(_AFC.k0, "K0 of the error dynamics κ' = −K0 κ, [C5] (THEORY §7: 5) [1/s] (afc's "
+                                  "per-joint rule base: per unit of each joint's design inertia, R2); one value: every "
+                                  "joint", low=0.0, high=1e4, low_open=True, broadcast=True)
     trip: TripConfig = group(TripConfig)
     implementation: str = _implementation()
     state_publish_rate: float = param(
@@ -450,9 +451,10 @@ class ControllerConfig:
                                     "> 0) [rad or m]", low=-100.0, high=100.0, per_joint=1),
             "position_span": rule("s_i: position memberships span c_i ± s_i (fuzzy.centers on the normalised "
                                   "(q_i − c_i) / s_i); 0 = half the URDF's position range, centred on its middle "
-                                  "(a continuous joint: ±π about 0) [rad or m]", low=0.0, high=100.0, per_joint=1),
-            "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]",
-                                  low=0.0, high=1e3, per_joint=1),
+                                  "(a continuous joint: ±π about 0) [rad or m]; one value: every joint", low=0.0,
+                                  high=100.0, per_joint=1, broadcast=True),
+            "velocity_span": rule("v_i: velocity memberships on q_i' / v_i; 0 = the URDF's velocity limit [rad/s]; "
+                                  "one value: every joint", low=0.0, high=1e3, per_joint=1, broadcast=True),
             "payload_rating": rule("[R9] the load the arm is rated for (its datasheet's payload) [kg]: each joint's "
                                    "design inertia, which the gain K, eta, eta_rho and rho0 are per unit of, is M0_ii "
                                    "at the home pose with this mass at payload_frame, so that one set of values "

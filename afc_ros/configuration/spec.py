@@ -292,9 +292,15 @@ def _specs(cls: type, prefix: str, g: Optional[_Group]) -> Tuple[ParamSpec, ...]
 
 
 def build(cls: type, values: Mapping[str, Any], node: str) -> Any:
-    """The configuration ``cls`` of ``node`` from checked values (every declared name present).
-    A rule across parameters that a dataclass checks (its ValueError) becomes ParameterError
+    """The configuration ``cls`` of ``node`` from checked values (every declared name present),
+    a per-joint array given as one value for all (``broadcast``) as one entry per joint
+    (check_joint_sizes has allowed it): every reader sees m entries.  A rule across
+    parameters that a dataclass checks (its ValueError) becomes ParameterError
     "<node>: <prefix>.<message>"."""
+    if "joint_names" in values:
+        m = len(values["joint_names"])
+        values = {**values, **{spec.name: tuple(values[spec.name]) * m ** spec.per_joint for spec in specs(cls)
+                               if spec.per_joint and spec.broadcast and len(values[spec.name]) == 1 and m > 1}}
     return _build(cls, values, node, "", None, "")
 
 

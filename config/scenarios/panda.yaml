@@ -19,7 +19,7 @@ plant_node:
   ros__parameters:
     initial_positions: [0.0, -0.347559, 0.272789, -1.957664, -0.227041, 1.512323, 0.716175]   # q_d(0)
     initial_velocities: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # the URDF's: 87 N m (joints 1-4), 12 (5-7)
+    effort_limit: [0.0]   # the URDF's: 87 N m (joints 1-4), 12 (5-7)
     step_size: 0.001
     substeps: 1                                          # RK4 at 1 ms (doc/decisions/0077)
     disturbance:
@@ -30,9 +30,9 @@ controller_node:
     use_sim_time: true
     controller_type: afc
     control_rate: 1000.0
-    lambda_gains: [30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0]
-    k0_gains: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
-    effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    lambda_gains: [30.0]         # one value: every joint (rates, 1/s: K and the rates are per unit of
+    k0_gains: [5.0]              # each joint's design inertia, doc/theory.md [R2], [R9]: nothing per arm)
+    effort_limit: [0.0]
     model_mass_scale: 0.8
     residual:
       enabled: true
@@ -42,8 +42,8 @@ controller_node:
       rho0: 0.0
       boundary: 0.02
       position_center: [0.0, -0.6, 0.0, -2.0, 0.0, 1.8, 0.8]   # q0: the memberships cover the work range
-      position_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
-      velocity_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      position_span: [0.5]
+      velocity_span: [0.5]
     fuzzy:
       centers: [-1.25, 0.0, 1.25]
       width: 0.5

@@ -16,7 +16,7 @@ plant_node:
   ros__parameters:
     initial_positions: [0.0, -0.947559, 1.772789, -1.757664, -1.797041, -0.287677]   # q_d(0)
     initial_velocities: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # the URDF's: 150 N m (base, shoulder, elbow), 28 (wrist)
+    effort_limit: [0.0]      # the URDF's: 150 N m (base, shoulder, elbow), 28 (wrist)
     step_size: 0.001
     substeps: 1                                         # RK4 at 1 ms (doc/decisions/0077)
     disturbance:
@@ -27,9 +27,9 @@ controller_node:
     use_sim_time: true
     controller_type: afc
     control_rate: 1000.0
-    lambda_gains: [30.0, 30.0, 30.0, 30.0, 30.0, 30.0]
-    k0_gains: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
-    effort_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    lambda_gains: [30.0]         # one value: every joint (rates, 1/s: K and the rates are per unit of
+    k0_gains: [5.0]              # each joint's design inertia, doc/theory.md [R2], [R9]: nothing per arm)
+    effort_limit: [0.0]
     model_mass_scale: 0.8
     residual:
       enabled: true
@@ -39,8 +39,8 @@ controller_node:
       rho0: 0.0
       boundary: 0.02
       position_center: [0.0, -1.2, 1.5, -1.8, -1.57, 0.0]   # q0: the memberships cover the work range
-      position_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
-      velocity_span: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
+      position_span: [0.5]
+      velocity_span: [0.5]
     fuzzy:
       centers: [-1.25, 0.0, 1.25]                      # the paper's sets, on each joint's normalised inputs
       width: 0.5

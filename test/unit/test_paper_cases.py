@@ -200,7 +200,7 @@ def test_loop_delay_margin_without_and_with_the_realtime_limits(paper):
     two = delayed_run(free, 2)
     assert two.diverged and two.t[-1] < 3.0, two.message
     realtime = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
-    assert realtime.controller.effort_limit == (200.0,) == realtime.plant.effort_limit
+    assert realtime.controller.effort_limit == (200.0, 200.0) == realtime.plant.effort_limit  # one value: every joint
     for periods, bound in ((2, 0.02), (10, 0.1)):
         r = delayed_run(realtime, periods)
         e = np.abs(r.q - r.qd)[r.t >= 3.0].max()

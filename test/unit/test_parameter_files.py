@@ -46,8 +46,8 @@ def test_paper_files_write_every_float_as_a_float():
          r"plant_node\.step_size: must be a double .* got 1 \(integer\)"),
         ("controller_node:\n  ros__parameters:\n    afc: {eps: 0.1}\n",
          r"unknown parameter 'afc\.eps' \(did you mean 'afc\.eps0'\?\)"),
-        ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0]\n",
-         r"controller_node\.lambda_gains: needs 2 entries for the 2 joint_names \(joint1, joint2\), got 1"),
+        ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0, 30.0, 30.0]\n",
+         r"controller_node\.lambda_gains: needs 2 entries \(or one for all\) for the 2 joint_names \(joint1, joint2\), got 3"),
         ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0, -1.0]\n", r"each in \(0, 10000\]"),
         ("controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
         ("controller_node:\n  ros__parameters:\n    afc: {robust: 1}\n", r"afc\.robust: must be a bool"),
@@ -126,7 +126,7 @@ def test_a_second_file_overrides_the_scenario_and_its_errors_name_it(tmp_path):
     --params-file do in ROS; a bad value names the file that holds it."""
     s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
     assert s.plant.mode == s.controller.mode == "realtime"
-    assert s.plant.effort_limit == (200.0,) and s.controller.loop.trip_max_error == 1.0
+    assert s.plant.effort_limit == (200.0, 200.0) and s.controller.loop.trip_max_error == 1.0
     assert s.controller.afc.robust is True  # untouched values stay the scenario's
     assert s.params_files == (str(SCENARIOS / "paper_b.yaml"), str(CONFIG / "realtime.yaml"))
     bad = tmp_path / "limits.yaml"
@@ -156,3 +156,22 @@ def test_layered_files_merge_file_by_file_as_rcl_does(tmp_path):
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_one_value_stands_for_every_joint_of_a_urdf_arm():
+    """ur5.yaml gives its gains, effort limits and memberships' spans one value each (what a
+    copy for another arm keeps): every reader sees one entry per joint, and the run is the
+    run of six equal entries, sample for sample."""
+    from afc_ros.study.runs import simulate_run
+
+    one = load_scenario(SCENARIOS / "ur5.yaml")
+    each = one.with_params("controller_node", {
+        "lambda_gains": [30.0] * 6, "k0_gains": [5.0] * 6, "effort_limit": [0.0] * 6,
+        "residual.position_span": [0.5] * 6, "residual.velocity_span": [0.5] * 6})
+    c = one.controller
+    assert c.lambda_gains == (30.0,) * 6 and c.k0_gains == (5.0,) * 6 and c.effort_limit == (0.0,) * 6
+    assert c.residual.position_span == c.residual.velocity_span == (0.5,) * 6 and one.plant.effort_limit == (0.0,) * 6
+    assert each.controller == c
+    for law in ("afc", "pd", "ct"):
+        a, b = simulate_run(one, law, 2.0), simulate_run(each, law, 2.0)
+        assert not a.diverged and (a.x == b.x).all() and (a.u == b.u).all(), law
