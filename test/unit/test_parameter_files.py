@@ -47,7 +47,8 @@ def test_paper_files_write_every_float_as_a_float():
         ("controller_node:\n  ros__parameters:\n    afc: {eps: 0.1}\n",
          r"unknown parameter 'afc\.eps' \(did you mean 'afc\.eps0'\?\)"),
         ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0, 30.0, 30.0]\n",
-         r"controller_node\.lambda_gains: needs 2 entries \(or one for all\) for the 2 joint_names \(joint1, joint2\), got 3"),
+         r"controller_node\.lambda_gains: needs 2 entries \(or one for all\) for the 2 joint_names "
+         r"\(joint1, joint2\), got 3"),
         ("controller_node:\n  ros__parameters:\n    lambda_gains: [30.0, -1.0]\n", r"each in \(0, 10000\]"),
         ("controller_node:\n  ros__parameters:\n    controller_type: lqr\n", r"one of afc, pd, ct"),
         ("controller_node:\n  ros__parameters:\n    afc: {robust: 1}\n", r"afc\.robust: must be a bool"),

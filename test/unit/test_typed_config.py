@@ -80,7 +80,7 @@ def test_with_params_validates_and_rebuilds(paper):
 def test_a_layer_reaches_the_nested_configs():
     s = load_scenario(SCENARIOS / "paper_b.yaml", layers=[CONFIG / "realtime.yaml"])
     assert not s.plant.loop.lockstep and not s.controller.loop.lockstep
-    assert s.plant.effort_limit == s.controller.effort_limit == (200.0, 200.0)  # one value for every joint, as every reader sees it
+    assert s.plant.effort_limit == s.controller.effort_limit == (200.0, 200.0)  # one value: every joint's
     # realtime.yaml: 5000 points
     assert isinstance(s.reference, ReferenceConfig) and s.reference.horizon_s == pytest.approx(5.0)
 
